@@ -1,0 +1,241 @@
+// The critter command line. Exit codes: 0 success, 1 internal failure, 2 bad usage or input.
+// Every error is one line on stderr. Option names are the names of the options structs' fields
+// (with '-' accepted for '_').
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <optional>
+#include <string>
+
+#include "critter/critter.hpp"
+
+namespace fs = std::filesystem;
+using namespace critter;
+
+namespace {
+
+// "--name_with_underscores,--name-with-underscores", so that both spellings work.
+std::string flag(std::string_view name) {
+  std::string dashed(name);
+  std::replace(dashed.begin(), dashed.end(), '_', '-');
+  if (dashed == name) return fmt::format("--{}", name);
+  return fmt::format("--{},--{}", name, dashed);
+}
+
+HistoryFormat parse_format(const std::string& format, const fs::path& output) {
+  if (format == "csv") return HistoryFormat::csv;
+  if (format == "npy") return HistoryFormat::npy;
+  return output.extension() == ".csv" ? HistoryFormat::csv : HistoryFormat::npy;
+}
+
+struct SimulateCommand {
+  std::string world = "critter";
+  SimulateOptions simulate;
+  CritterWorldOptions critter;
+  std::string wall_contact = wall_contact_name(CritterWorldOptions{}.wall_contact);
+  fs::path output;
+  std::string format = "auto";
+  std::optional<fs::path> figure;
+
+  void add_to(CLI::App& app) {
+    auto* sub = app.add_subcommand("simulate",
+                                   "Run a built-in world with random actions and "
+                                   "write its history and truth file");
+    sub->add_option("--world", world, "World to simulate")
+        ->check(CLI::IsMember(world_names()))
+        ->capture_default_str();
+    sub->add_option("--steps", simulate.steps, "Steps to simulate (at least 2)")
+        ->capture_default_str();
+    sub->add_option("--seed", simulate.seed, "Seed of the start state and the actions")
+        ->capture_default_str();
+    sub->add_option("-o,--output", output,
+                    "History to write: FILE.csv, or a folder for the NPY pair")
+        ->required();
+    sub->add_option("--format", format, "csv, npy, or auto (csv when the output ends in .csv)")
+        ->check(CLI::IsMember({"auto", "csv", "npy"}))
+        ->capture_default_str();
+    sub->add_option("--figure", figure, "Also write the world figure (Figure 1) as SVG here");
+    sub->add_option(flag("figure_steps"), simulate.figure_steps, "Steps of path in the figure")
+        ->capture_default_str();
+    add_critter_options(*sub, critter, wall_contact);
+    sub->callback([this] { run(); });
+  }
+
+  static void add_critter_options(CLI::App& sub, CritterWorldOptions& o, std::string& wall) {
+    const char* group = "Critter world";
+    sub.add_option(flag("sonar_range"), o.sonar_range, "Sonar range, cells")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("smell_falloff"), o.smell_falloff, "Smell falloff distance, cells")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("body_radius"), o.body_radius, "Critter body radius, cells")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("max_turn_deg"), o.max_turn_deg, "Largest turn per step, degrees")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("max_advance"), o.max_advance, "Largest advance per step, cells")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("wall_contact"), wall,
+                   "At a wall or obstacle: stop, slide (keep heading) or align (slide and turn "
+                   "along it)")
+        ->group(group)
+        ->check(CLI::IsMember({"slide", "stop", "align"}))
+        ->capture_default_str();
+  }
+
+  void run() {
+    critter.wall_contact = parse_wall_contact(wall_contact);
+    CritterWorld critter_world(critter);
+    const HistoryFormat history_format = parse_format(format, output);
+    const SimulateResult result =
+        simulate_to_files(critter_world, simulate, output, history_format, figure);
+    const auto& stats = result.truth["statistics"];
+    fmt::print(stderr, "wrote {} steps to {} and the truth to {}{}\n", result.steps,
+               output.string(), truth_path_for(output).string(),
+               figure ? fmt::format(" and the figure to {}", figure->string()) : "");
+    fmt::print(stderr, "blocked: {:.1f}% of advancing steps moved less than half their command\n",
+               100.0 * stats["blocked_fraction_of_advancing"].get<double>());
+  }
+};
+
+struct DemoCommand {
+  fs::path output = "critter-demo";
+  SimulateOptions simulate;
+
+  void add_to(CLI::App& app) {
+    auto* sub = app.add_subcommand(
+        "demo", "Run the whole method on the built-in critter world and write the results");
+    sub->add_option("-o,--output", output, "Folder for the results")->capture_default_str();
+    sub->add_option("--steps", simulate.steps, "Steps to simulate")->capture_default_str();
+    sub->add_option("--seed", simulate.seed, "Seed of the simulation")->capture_default_str();
+    sub->callback([this] { run(); });
+  }
+
+  void run() {
+    std::error_code error;
+    fs::create_directories(output, error);
+    if (error) {
+      throw InputError(
+          fmt::format("cannot create the folder {}: {}", output.string(), error.message()));
+    }
+    CritterWorld world;
+    const fs::path history = output / "history.csv";
+    const fs::path figure = output / "world.svg";
+    const SimulateResult result =
+        simulate_to_files(world, simulate, history, HistoryFormat::csv, figure);
+    fmt::print("critter demo: simulated {} steps of the critter world (seed {})\n", result.steps,
+               simulate.seed);
+    fmt::print("  history:  {}\n", history.string());
+    fmt::print("  truth:    {}\n", truth_path_for(history).string());
+    fmt::print("  figure 1: {}\n", figure.string());
+  }
+};
+
+struct ConvertCommand {
+  fs::path input;
+  fs::path output;
+  std::string format = "auto";
+
+  void add_to(CLI::App& app) {
+    auto* sub = app.add_subcommand("convert", "Check a history and write it in another format");
+    sub->add_option("input", input, "History to read: FILE.csv or an NPY folder")->required();
+    sub->add_option("-o,--output", output, "History to write: FILE.csv or an NPY folder")
+        ->required();
+    sub->add_option("--format", format, "csv, npy, or auto (csv when the output ends in .csv)")
+        ->check(CLI::IsMember({"auto", "csv", "npy"}))
+        ->capture_default_str();
+    sub->callback([this] { run(); });
+  }
+
+  void run() {
+    auto reader = open_history(input);
+    auto writer = create_history_writer(output, reader->header(), parse_format(format, output));
+    HistoryChunk chunk;
+    while (reader->read(chunk)) {
+      for (std::size_t row = 0; row < chunk.steps; ++row) {
+        writer->write(chunk.sense(row), chunk.action(row));
+      }
+    }
+    writer->close();
+    fmt::print(stderr, "wrote {} steps to {}\n", writer->steps_written(), output.string());
+  }
+};
+
+struct InfoCommand {
+  fs::path input;
+
+  void add_to(CLI::App& app) {
+    auto* sub = app.add_subcommand("info", "Check a history and print its size and value ranges");
+    sub->add_option("input", input, "History to read: FILE.csv or an NPY folder")->required();
+    sub->callback([this] { run(); });
+  }
+
+  void run() {
+    auto reader = open_history(input);
+    const HistoryHeader& header = reader->header();
+    const std::size_t ns = header.sense_count(), na = header.action_count();
+    std::vector<double> low(ns + na, std::numeric_limits<double>::infinity());
+    std::vector<double> high(ns + na, -std::numeric_limits<double>::infinity());
+    HistoryChunk chunk;
+    while (reader->read(chunk)) {
+      for (std::size_t row = 0; row < chunk.steps; ++row) {
+        for (std::size_t c = 0; c < ns; ++c) {
+          low[c] = std::min(low[c], chunk.sense(row)[c]);
+          high[c] = std::max(high[c], chunk.sense(row)[c]);
+        }
+        for (std::size_t c = 0; c < na; ++c) {
+          low[ns + c] = std::min(low[ns + c], chunk.action(row)[c]);
+          high[ns + c] = std::max(high[ns + c], chunk.action(row)[c]);
+        }
+      }
+    }
+    fmt::print("{}: {} steps, {} senses, {} actions\n", input.string(), reader->steps_read(), ns,
+               na);
+    for (std::size_t c = 0; c < ns + na; ++c) {
+      const bool sense = c < ns;
+      fmt::print("  {:>3} {:<16} {:>12.6g} .. {:<12.6g}\n", sense ? c : c - ns,
+                 sense ? header.senses[c] : header.actions[c - ns], low[c], high[c]);
+    }
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("critter: learn an uninterpreted sensorimotor apparatus (Pierce 1991)", "critter");
+  app.require_subcommand(1);
+  SimulateCommand simulate;
+  DemoCommand demo;
+  ConvertCommand convert;
+  InfoCommand info;
+  simulate.add_to(app);
+  demo.add_to(app);
+  convert.add_to(app);
+  info.add_to(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::string message = e.what();
+    std::replace(message.begin(), message.end(), '\n', ' ');
+    fmt::print(stderr, "critter: {}; see 'critter --help'\n", message);
+    return 2;
+  } catch (const InputError& e) {
+    fmt::print(stderr, "critter: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "critter: internal error: {}\n", e.what());
+    return 1;
+  }
+  return 0;
+}

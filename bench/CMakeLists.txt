@@ -1,0 +1,10 @@
+find_package(benchmark REQUIRED)
+
+foreach(name IN ITEMS critter_world_bench history_csv_bench)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE critter::critter benchmark::benchmark_main critter_warnings)
+endforeach()
+
+# Plain programs that print figures.
+add_executable(critter_wander critter_wander.cpp)
+target_link_libraries(critter_wander PRIVATE critter::critter critter_warnings)

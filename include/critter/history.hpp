@@ -1,0 +1,136 @@
+// Sensorimotor histories (Pierce 1991, §4.1: "the history" h(t, c)) and the files that hold them.
+//
+// A history is a sequence of steps t = 0..T-1. Step t holds the sense vector s_t (ns real
+// numbers) observed at t and the action a_t (na numbers in [-1, 1]) taken right after it, which
+// produced s_{t+1}; the last step's action is not used. Two file formats hold histories (the
+// contracts in DESIGN.md):
+//
+//   CSV  a header line of column names, then one row per step. `s_<name>` is a sense component,
+//        `a_<name>` an action component, `t` or `time` is ignored; anything else is an error.
+//        Sense index k is the k-th `s_` column.
+//   NPY  a folder with senses.npy (T x ns) and actions.npy (T x na), float32 or float64, C
+//        order, little-endian. Names default to s_0.. and a_0..; an optional names.json in the
+//        folder ({"senses": [...], "actions": [...]}) gives other names.
+//
+// Readers stream: they hand out chunks of steps, so memory does not grow with T. Every problem
+// with a file raises InputError naming the file, line (or array index), column and value.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace critter {
+
+enum class HistoryFormat { csv, npy };
+
+// The names of a history's components, prefixes included ("s_sonar_3", "a_turn").
+struct HistoryHeader {
+  std::vector<std::string> senses;
+  std::vector<std::string> actions;
+
+  std::size_t sense_count() const { return senses.size(); }
+  std::size_t action_count() const { return actions.size(); }
+  friend bool operator==(const HistoryHeader&, const HistoryHeader&) = default;
+};
+
+// Consecutive steps first .. first + steps - 1, row-major.
+struct HistoryChunk {
+  std::size_t first = 0;
+  std::size_t steps = 0;
+  std::size_t sense_count = 0;
+  std::size_t action_count = 0;
+  std::vector<double> senses;   // steps x sense_count
+  std::vector<double> actions;  // steps x action_count
+
+  std::span<const double> sense(std::size_t row) const {
+    return {senses.data() + row * sense_count, sense_count};
+  }
+  std::span<const double> action(std::size_t row) const {
+    return {actions.data() + row * action_count, action_count};
+  }
+};
+
+// Steps per chunk when a caller does not say.
+inline constexpr std::size_t kDefaultChunkSteps = 4096;
+
+class HistoryReader {
+ public:
+  virtual ~HistoryReader() = default;
+
+  const HistoryHeader& header() const { return header_; }
+  const std::filesystem::path& path() const { return path_; }
+  // Steps handed out so far.
+  std::size_t steps_read() const { return steps_read_; }
+
+  // Replaces chunk's contents with the next steps, at most max_steps (> 0) of them. Returns
+  // false, with chunk.steps == 0, once the history is exhausted. Throws InputError on malformed
+  // data, and at the end when the whole history held fewer than 2 steps.
+  virtual bool read(HistoryChunk& chunk, std::size_t max_steps = kDefaultChunkSteps) = 0;
+
+ protected:
+  HistoryReader(std::filesystem::path path) : path_(std::move(path)) {}
+  // Throws the "empty" or "single step" error once the end is reached with fewer than 2 steps.
+  void check_length_at_end() const;
+
+  std::filesystem::path path_;
+  HistoryHeader header_;
+  std::size_t steps_read_ = 0;
+};
+
+// The format a path names: a ".csv" file is CSV; a folder, or a file named "*.npy", is the NPY
+// pair (the folder, or the folder holding the file). Throws InputError for anything else.
+HistoryFormat history_format_of(const std::filesystem::path& path);
+
+// Opens a history for streaming. The header is read and checked at once.
+std::unique_ptr<HistoryReader> open_history(const std::filesystem::path& path);
+
+// The truth file that a simulator writes beside a history: "run.csv" -> "run.truth.json"; for the
+// NPY folder "run" -> "run/truth.json".
+std::filesystem::path truth_path_for(const std::filesystem::path& history_path);
+
+// Checks the component names of a header against the CSV contract (prefixes, no duplicates, at
+// least one sense). Throws InputError naming the file and column.
+void check_header(const HistoryHeader& header, const std::filesystem::path& file);
+
+class HistoryWriter {
+ public:
+  virtual ~HistoryWriter() = default;
+  // Appends one step. senses and actions must have the header's sizes; values must be finite and
+  // actions in [-1, 1] (InputError otherwise), so that every written file reads back.
+  virtual void write(std::span<const double> senses, std::span<const double> actions) = 0;
+  // Finishes the file(s) and moves them into place. A writer destroyed without close() leaves
+  // no file behind.
+  virtual void close() = 0;
+  std::size_t steps_written() const { return steps_written_; }
+
+ protected:
+  void check_step(std::span<const double> senses, std::span<const double> actions) const;
+
+  HistoryHeader header_;
+  std::filesystem::path path_;
+  std::size_t steps_written_ = 0;
+};
+
+// Creates a writer. For NPY, path is the folder (created if missing) that receives senses.npy,
+// actions.npy and names.json; values are written as float64. CSV values are written in their
+// shortest exact decimal form, so a CSV -> NPY -> CSV round trip gives the same file.
+std::unique_ptr<HistoryWriter> create_history_writer(const std::filesystem::path& path,
+                                                     const HistoryHeader& header,
+                                                     HistoryFormat format);
+
+// A whole history in memory, for tests and small data.
+struct History {
+  HistoryHeader header;
+  std::size_t steps = 0;
+  std::vector<double> senses;   // steps x ns
+  std::vector<double> actions;  // steps x na
+};
+
+History read_history(const std::filesystem::path& path);
+void write_history(const std::filesystem::path& path, const History& history, HistoryFormat format);
+
+}  // namespace critter

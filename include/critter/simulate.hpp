@@ -1,0 +1,45 @@
+// Histories from a simulated world: the random wander of Pierce (1991), §4 ("a sensorimotor
+// history produced as the critter wanders randomly in its world"). Every step the robot senses,
+// then takes an action drawn uniformly from [-1, 1]^na. Row t of the history holds s_t and the
+// action a_t taken right after it.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <vector>
+
+#include "critter/history.hpp"
+#include "critter/world.hpp"
+
+namespace critter {
+
+struct SimulateOptions {
+  // Length of the history, steps (at least 2).
+  std::size_t steps = 20000;
+  // Seeds the start state (World::reset) and the actions; the same seed, the same history.
+  std::uint64_t seed = 1;
+  // Steps of the path drawn in the world figure.
+  std::size_t figure_steps = 2000;
+};
+
+struct SimulateResult {
+  std::size_t steps = 0;
+  // The world's truth after the run (its statistics cover the whole run), plus the seed.
+  nlohmann::json truth;
+  // The world's state at each of the first figure_steps steps.
+  std::vector<std::vector<double>> path;
+};
+
+// Runs the wander, handing every step to writer (which may be null) without closing it.
+SimulateResult simulate(World& world, const SimulateOptions& options, HistoryWriter* writer);
+
+// Runs the wander and writes the history (format as given), its truth file
+// (truth_path_for(history)) and, when figure is set, the world figure. All files appear whole or
+// not at all.
+SimulateResult simulate_to_files(World& world, const SimulateOptions& options,
+                                 const std::filesystem::path& history, HistoryFormat format,
+                                 const std::optional<std::filesystem::path>& figure);
+
+}  // namespace critter

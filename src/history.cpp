@@ -1,0 +1,162 @@
+#include "critter/history.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <unordered_map>
+
+#include "critter/error.hpp"
+#include "history_internal.hpp"
+
+namespace critter {
+namespace detail {
+
+ColumnRole classify_column(std::string_view name, const std::filesystem::path& file,
+                           std::size_t line, std::size_t column) {
+  if (name.empty()) {
+    throw InputError(file, line, column,
+                     fmt::format("header column {} has no name; name every column "
+                                 "('s_<name>' for a sense, 'a_<name>' for an action)",
+                                 column));
+  }
+  if (name == "t" || name == "time") return ColumnRole::ignored;
+  const bool sense = name.starts_with("s_");
+  const bool action = name.starts_with("a_");
+  if (!sense && !action) {
+    throw InputError(file, line, column,
+                     fmt::format("header column {} '{}' is neither a sense ('s_<name>'), an action "
+                                 "('a_<name>') nor 't'/'time'; rename or remove it",
+                                 column, name));
+  }
+  if (name.size() == 2) {
+    throw InputError(file, line, column,
+                     fmt::format("header column {} '{}' has nothing after its prefix; write a name "
+                                 "such as '{}0'",
+                                 column, name, name));
+  }
+  return sense ? ColumnRole::sense : ColumnRole::action;
+}
+
+std::string action_range_message(std::string_view name, double value) {
+  return fmt::format("action '{}' is {}, outside [-1, 1]; scale actions into [-1, 1]", name, value);
+}
+
+}  // namespace detail
+
+void HistoryReader::check_length_at_end() const {
+  if (steps_read_ == 0) {
+    throw InputError(path_, 0, 0, "the history holds no steps; it needs at least 2");
+  }
+  if (steps_read_ == 1) {
+    throw InputError(path_, 0, 0,
+                     "the history holds a single step; it needs at least 2 (a change needs two "
+                     "observations)");
+  }
+}
+
+HistoryFormat history_format_of(const std::filesystem::path& path) {
+  const std::string extension = path.extension().string();
+  if (extension == ".csv") return HistoryFormat::csv;
+  if (extension == ".npy" || std::filesystem::is_directory(path)) return HistoryFormat::npy;
+  throw InputError(fmt::format(
+      "{}: not a history: give a .csv file or a folder holding senses.npy and actions.npy",
+      path.string()));
+}
+
+std::unique_ptr<HistoryReader> open_history(const std::filesystem::path& path) {
+  if (history_format_of(path) == HistoryFormat::csv) return detail::open_csv_history(path);
+  return detail::open_npy_history(path.extension() == ".npy" ? path.parent_path() : path);
+}
+
+std::filesystem::path truth_path_for(const std::filesystem::path& history_path) {
+  if (history_path.extension() == ".csv") {
+    std::filesystem::path truth = history_path;
+    return truth.replace_extension(".truth.json");
+  }
+  const std::filesystem::path folder =
+      history_path.extension() == ".npy" ? history_path.parent_path() : history_path;
+  return folder / "truth.json";
+}
+
+void check_header(const HistoryHeader& header, const std::filesystem::path& file) {
+  std::unordered_map<std::string_view, std::size_t> seen;
+  std::size_t column = 0;
+  auto check = [&](const std::string& name, detail::ColumnRole expected) {
+    ++column;
+    if (detail::classify_column(name, file, 0, column) != expected) {
+      throw InputError(
+          file, 0, column,
+          fmt::format("'{}' is listed as {} but its prefix says otherwise", name,
+                      expected == detail::ColumnRole::sense ? "a sense" : "an action"));
+    }
+    auto [it, inserted] = seen.emplace(name, column);
+    if (!inserted) {
+      throw InputError(file, 0, column,
+                       fmt::format("column {} '{}' repeats column {}; every column needs its "
+                                   "own name",
+                                   column, name, it->second));
+    }
+  };
+  for (const std::string& name : header.senses) check(name, detail::ColumnRole::sense);
+  for (const std::string& name : header.actions) check(name, detail::ColumnRole::action);
+  if (header.senses.empty()) {
+    throw InputError(file, 0, 0, "the history has no sense component ('s_<name>' column)");
+  }
+}
+
+void HistoryWriter::check_step(std::span<const double> senses,
+                               std::span<const double> actions) const {
+  if (senses.size() != header_.sense_count() || actions.size() != header_.action_count()) {
+    throw InputError(
+        fmt::format("{}: step {} has {} senses and {} actions; the header has {} and {}",
+                    path_.string(), steps_written_, senses.size(), actions.size(),
+                    header_.sense_count(), header_.action_count()));
+  }
+  for (std::size_t k = 0; k < senses.size(); ++k) {
+    if (!std::isfinite(senses[k])) {
+      throw InputError(fmt::format("{}: step {}: sense '{}' is {}; values must be finite",
+                                   path_.string(), steps_written_, header_.senses[k], senses[k]));
+    }
+  }
+  for (std::size_t k = 0; k < actions.size(); ++k) {
+    if (!(actions[k] >= -1.0 && actions[k] <= 1.0)) {
+      throw InputError(fmt::format("{}: step {}: {}", path_.string(), steps_written_,
+                                   detail::action_range_message(header_.actions[k], actions[k])));
+    }
+  }
+}
+
+std::unique_ptr<HistoryWriter> create_history_writer(const std::filesystem::path& path,
+                                                     const HistoryHeader& header,
+                                                     HistoryFormat format) {
+  check_header(header, path);
+  if (format == HistoryFormat::csv) return detail::create_csv_writer(path, header);
+  return detail::create_npy_writer(path, header);
+}
+
+History read_history(const std::filesystem::path& path) {
+  auto reader = open_history(path);
+  History history;
+  history.header = reader->header();
+  HistoryChunk chunk;
+  while (reader->read(chunk)) {
+    history.senses.insert(history.senses.end(), chunk.senses.begin(), chunk.senses.end());
+    history.actions.insert(history.actions.end(), chunk.actions.begin(), chunk.actions.end());
+    history.steps += chunk.steps;
+  }
+  return history;
+}
+
+void write_history(const std::filesystem::path& path, const History& history,
+                   HistoryFormat format) {
+  auto writer = create_history_writer(path, history.header, format);
+  const std::size_t ns = history.header.sense_count();
+  const std::size_t na = history.header.action_count();
+  for (std::size_t t = 0; t < history.steps; ++t) {
+    writer->write(std::span(history.senses).subspan(t * ns, ns),
+                  std::span(history.actions).subspan(t * na, na));
+  }
+  writer->close();
+}
+
+}  // namespace critter

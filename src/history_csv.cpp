@@ -1,0 +1,305 @@
+// History CSV reading and writing. Reading is a hot path: the file is read in large blocks, lines
+// and fields are found with memchr and numbers parsed with std::from_chars, never iostreams.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string_view>
+#include <unordered_map>
+
+#include "critter/atomic_file.hpp"
+#include "critter/error.hpp"
+#include "history_internal.hpp"
+
+namespace critter::detail {
+namespace {
+
+constexpr std::size_t kBlockBytes = std::size_t{1} << 20;
+
+std::string_view trim(std::string_view text) {
+  while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);
+  while (!text.empty() && (text.back() == ' ' || text.back() == '\t')) text.remove_suffix(1);
+  return text;
+}
+
+// Shows a field in a message, shortened when it is long.
+std::string quoted(std::string_view field) {
+  if (field.size() > 40) return fmt::format("'{}...'", field.substr(0, 40));
+  return fmt::format("'{}'", field);
+}
+
+class CsvHistoryReader final : public HistoryReader {
+ public:
+  explicit CsvHistoryReader(const std::filesystem::path& path) : HistoryReader(path) {
+    file_ = std::fopen(path.c_str(), "rb");
+    if (file_ == nullptr) {
+      throw InputError(
+          fmt::format("cannot open history {}: {}", path.string(), std::strerror(errno)));
+    }
+    buffer_.resize(kBlockBytes);
+    read_header();
+  }
+  ~CsvHistoryReader() override { std::fclose(file_); }
+  CsvHistoryReader(const CsvHistoryReader&) = delete;
+  CsvHistoryReader& operator=(const CsvHistoryReader&) = delete;
+
+  bool read(HistoryChunk& chunk, std::size_t max_steps) override {
+    const std::size_t ns = header_.sense_count();
+    const std::size_t na = header_.action_count();
+    chunk.first = steps_read_;
+    chunk.sense_count = ns;
+    chunk.action_count = na;
+    // Room for the rows grows as they come, so a wide file with few rows stays small.
+    std::size_t room = std::min(max_steps, std::max<std::size_t>(1, (1u << 16) / (ns + na)));
+    chunk.senses.resize(room * ns);
+    chunk.actions.resize(room * na);
+    std::size_t rows = 0;
+    std::string_view line;
+    while (rows < max_steps && next_line(line)) {
+      if (line.empty()) {
+        blank_lines_ = blank_lines_ == 0 ? line_ : blank_lines_;
+        continue;
+      }
+      if (blank_lines_ != 0) {
+        throw InputError(path_, blank_lines_, 0,
+                         "empty line inside the history; remove it (only the end may be blank)");
+      }
+      if (rows == room) {
+        room = std::min(max_steps, 2 * room);
+        chunk.senses.resize(room * ns);
+        chunk.actions.resize(room * na);
+      }
+      parse_row(line, chunk.senses.data() + rows * ns, chunk.actions.data() + rows * na);
+      ++rows;
+    }
+    chunk.steps = rows;
+    chunk.senses.resize(rows * ns);
+    chunk.actions.resize(rows * na);
+    steps_read_ += rows;
+    if (rows == 0) check_length_at_end();
+    return rows > 0;
+  }
+
+ private:
+  // Sets line to the next line without its end-of-line characters. False at the end of the file.
+  bool next_line(std::string_view& line) {
+    for (;;) {
+      const char* start = buffer_.data() + begin_;
+      const void* newline = std::memchr(start, '\n', end_ - begin_);
+      if (newline != nullptr) {
+        const auto length = static_cast<std::size_t>(static_cast<const char*>(newline) - start);
+        line = std::string_view(start, length);
+        begin_ += length + 1;
+        break;
+      }
+      if (eof_) {
+        if (begin_ == end_) return false;
+        line = std::string_view(start, end_ - begin_);
+        begin_ = end_;
+        break;
+      }
+      refill();
+    }
+    ++line_;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    return true;
+  }
+
+  // Moves the unread tail to the front of the buffer and reads more, growing the buffer when a
+  // single line is longer than it.
+  void refill() {
+    const std::size_t tail = end_ - begin_;
+    if (begin_ > 0) std::memmove(buffer_.data(), buffer_.data() + begin_, tail);
+    begin_ = 0;
+    end_ = tail;
+    if (end_ == buffer_.size()) buffer_.resize(buffer_.size() * 2);
+    const std::size_t got = std::fread(buffer_.data() + end_, 1, buffer_.size() - end_, file_);
+    end_ += got;
+    if (got == 0) {
+      if (std::ferror(file_) != 0) {
+        throw InputError(
+            fmt::format("reading {} failed: {}", path_.string(), std::strerror(errno)));
+      }
+      eof_ = true;
+    }
+  }
+
+  void read_header() {
+    std::string_view line;
+    if (!next_line(line)) {
+      throw InputError(path_, 0, 0,
+                       "the file is empty; a history CSV starts with a header line such as "
+                       "'s_0,s_1,a_0'");
+    }
+    if (line.starts_with("\xEF\xBB\xBF")) line.remove_prefix(3);  // a UTF-8 byte order mark
+    std::unordered_map<std::string, std::size_t> seen;
+    std::size_t column = 0;
+    for (;;) {
+      const std::size_t comma = line.find(',');
+      const std::string name(trim(line.substr(0, comma)));
+      ++column;
+      const ColumnRole role = classify_column(name, path_, line_, column);
+      auto [it, inserted] = seen.emplace(name, column);
+      if (!inserted) {
+        throw InputError(path_, line_, column,
+                         fmt::format("header column {} '{}' repeats column {}; every column needs "
+                                     "its own name",
+                                     column, name, it->second));
+      }
+      roles_.push_back(role);
+      names_.push_back(name);
+      if (role == ColumnRole::sense) header_.senses.push_back(name);
+      if (role == ColumnRole::action) header_.actions.push_back(name);
+      if (comma == std::string_view::npos) break;
+      line.remove_prefix(comma + 1);
+    }
+    if (header_.senses.empty()) {
+      throw InputError(path_, line_, 0,
+                       "the header has no sense column; name sense columns 's_<name>'");
+    }
+  }
+
+  [[noreturn]] void ragged(std::string_view line) const {
+    const std::size_t fields =
+        static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1;
+    throw InputError(path_, line_, 0,
+                     fmt::format("the row has {} fields but the header has {}; every row needs one "
+                                 "value per column",
+                                 fields, roles_.size()));
+  }
+
+  void parse_row(std::string_view line, double* senses, double* actions) {
+    const char* cursor = line.data();
+    const char* const end = line.data() + line.size();
+    const std::size_t columns = roles_.size();
+    for (std::size_t column = 0; column < columns; ++column) {
+      const char* comma = static_cast<const char*>(
+          std::memchr(cursor, ',', static_cast<std::size_t>(end - cursor)));
+      const bool last = column + 1 == columns;
+      if (last != (comma == nullptr)) ragged(line);
+      const char* field_end = last ? end : comma;
+      if (roles_[column] != ColumnRole::ignored) {
+        const double value = parse_number(cursor, field_end, column);
+        if (roles_[column] == ColumnRole::sense) {
+          *senses++ = value;
+        } else {
+          if (!(value >= -1.0 && value <= 1.0)) {
+            throw InputError(path_, line_, column + 1, action_range_message(names_[column], value));
+          }
+          *actions++ = value;
+        }
+      }
+      cursor = field_end + 1;
+    }
+  }
+
+  double parse_number(const char* first, const char* last, std::size_t column) const {
+    const char* begin = first;
+    while (begin < last && (*begin == ' ' || *begin == '\t')) ++begin;
+    const char* end = last;
+    while (end > begin && (end[-1] == ' ' || end[-1] == '\t')) --end;
+    if (begin < end && *begin == '+') ++begin;
+    double value = 0.0;
+    const auto [stop, error] = std::from_chars(begin, end, value);
+    const std::string_view field(first, static_cast<std::size_t>(last - first));
+    if (begin == end) {
+      throw InputError(path_, line_, column + 1,
+                       fmt::format("column '{}' is empty; every value must be a finite decimal",
+                                   names_[column]));
+    }
+    if (error == std::errc::result_out_of_range) {
+      throw InputError(path_, line_, column + 1,
+                       fmt::format("column '{}': {} is out of the range of a double",
+                                   names_[column], quoted(field)));
+    }
+    if (error != std::errc() || stop != end) {
+      throw InputError(path_, line_, column + 1,
+                       fmt::format("column '{}': {} is not a number; values must be finite "
+                                   "decimals such as 0.25 or -1e-3",
+                                   names_[column], quoted(trim(field))));
+    }
+    if (!std::isfinite(value)) {
+      throw InputError(path_, line_, column + 1,
+                       fmt::format("column '{}': {} is not finite; NaN and Inf are not allowed "
+                                   "(drop or fill such steps first)",
+                                   names_[column], quoted(trim(field))));
+    }
+    return value;
+  }
+
+  std::FILE* file_ = nullptr;
+  std::vector<char> buffer_;
+  std::size_t begin_ = 0;
+  std::size_t end_ = 0;
+  bool eof_ = false;
+  std::size_t line_ = 0;         // number of the line last returned, 1-based
+  std::size_t blank_lines_ = 0;  // first blank line seen since the last row, 0 if none
+  std::vector<ColumnRole> roles_;
+  std::vector<std::string> names_;
+};
+
+class CsvHistoryWriter final : public HistoryWriter {
+ public:
+  CsvHistoryWriter(const std::filesystem::path& path, const HistoryHeader& header) : file_(path) {
+    header_ = header;
+    path_ = path;
+    std::string line;
+    for (const auto* names : {&header.senses, &header.actions}) {
+      for (const std::string& name : *names) {
+        if (!line.empty()) line += ',';
+        line += name;
+      }
+    }
+    line += '\n';
+    buffer_.reserve(kBlockBytes + 4096);
+    buffer_ += line;
+  }
+
+  void write(std::span<const double> senses, std::span<const double> actions) override {
+    check_step(senses, actions);
+    char number[32];
+    bool first = true;
+    for (std::span<const double> values : {senses, actions}) {
+      for (double value : values) {
+        if (!first) buffer_ += ',';
+        first = false;
+        const auto result = std::to_chars(number, number + sizeof number, value);
+        buffer_.append(number, result.ptr);
+      }
+    }
+    buffer_ += '\n';
+    ++steps_written_;
+    if (buffer_.size() >= kBlockBytes) flush();
+  }
+
+  void close() override {
+    flush();
+    file_.commit();
+  }
+
+ private:
+  void flush() {
+    file_.write(buffer_);
+    buffer_.clear();
+  }
+
+  AtomicFile file_;
+  std::string buffer_;
+};
+
+}  // namespace
+
+std::unique_ptr<HistoryReader> open_csv_history(const std::filesystem::path& path) {
+  return std::make_unique<CsvHistoryReader>(path);
+}
+
+std::unique_ptr<HistoryWriter> create_csv_writer(const std::filesystem::path& path,
+                                                 const HistoryHeader& header) {
+  return std::make_unique<CsvHistoryWriter>(path, header);
+}
+
+}  // namespace critter::detail

@@ -1,0 +1,377 @@
+// History NPY pairs: senses.npy (T x ns) and actions.npy (T x na) in one folder, read a block
+// of rows at a time. The format is numpy's own (NEP 1): a magic string, a version, a header
+// length and a Python dict literal with 'descr', 'fortran_order' and 'shape'.
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <bit>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string_view>
+
+#include "critter/atomic_file.hpp"
+#include "critter/error.hpp"
+#include "history_internal.hpp"
+
+namespace critter::detail {
+namespace {
+
+static_assert(std::endian::native == std::endian::little,
+              "the NPY reader and writer assume a little-endian machine");
+
+constexpr std::string_view kMagic = "\x93NUMPY";
+
+// One open .npy file of a 2-D float array.
+class NpyArray {
+ public:
+  explicit NpyArray(std::filesystem::path path) : path_(std::move(path)) {
+    file_ = std::fopen(path_.c_str(), "rb");
+    if (file_ == nullptr) {
+      throw InputError(
+          fmt::format("cannot open {}: {}; an NPY history is a folder holding "
+                      "senses.npy and actions.npy",
+                      path_.string(), std::strerror(errno)));
+    }
+    parse_header();
+  }
+  ~NpyArray() { std::fclose(file_); }
+  NpyArray(const NpyArray&) = delete;
+  NpyArray& operator=(const NpyArray&) = delete;
+
+  std::size_t rows() const { return rows_; }
+  std::size_t columns() const { return columns_; }
+  const std::filesystem::path& path() const { return path_; }
+
+  // Reads the next `count` rows as doubles into out (count x columns).
+  void read_rows(std::size_t count, double* out) {
+    const std::size_t values = count * columns_;
+    if (values == 0) return;
+    if (item_size_ == 8) {
+      read_exact(out, values * 8);
+    } else {
+      scratch_.resize(values);
+      read_exact(scratch_.data(), values * 4);
+      for (std::size_t k = 0; k < values; ++k) out[k] = scratch_[k];
+    }
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const { throw InputError(path_, 0, 0, what); }
+
+  void read_exact(void* out, std::size_t bytes) {
+    if (std::fread(out, 1, bytes, file_) != bytes) {
+      fail("the data ends early; the file is truncated");
+    }
+  }
+
+  // The text after `'key':` in the header dict, or fail naming the missing key.
+  std::string_view value_of(std::string_view dict, std::string_view key) const {
+    const std::string quoted_key = fmt::format("'{}'", key);
+    std::size_t at = dict.find(quoted_key);
+    if (at == std::string_view::npos) {
+      fail(fmt::format("the NPY header has no {} entry; write the file with numpy.save",
+                       quoted_key));
+    }
+    at = dict.find(':', at + quoted_key.size());
+    if (at == std::string_view::npos) fail("the NPY header is malformed");
+    std::string_view rest = dict.substr(at + 1);
+    while (!rest.empty() && rest.front() == ' ') rest.remove_prefix(1);
+    return rest;
+  }
+
+  void parse_header() {
+    char preamble[10];
+    if (std::fread(preamble, 1, 8, file_) != 8 || std::string_view(preamble, 6) != kMagic) {
+      fail("not an NPY file (it does not start with \\x93NUMPY); write it with numpy.save");
+    }
+    const int major = static_cast<unsigned char>(preamble[6]);
+    std::size_t header_length = 0;
+    std::size_t offset = 0;
+    if (major == 1) {
+      unsigned char length[2];
+      if (std::fread(length, 1, 2, file_) != 2) fail("the NPY header is truncated");
+      header_length = length[0] | (std::size_t{length[1]} << 8);
+      offset = 10;
+    } else if (major == 2 || major == 3) {
+      unsigned char length[4];
+      if (std::fread(length, 1, 4, file_) != 4) fail("the NPY header is truncated");
+      header_length = length[0] | (std::size_t{length[1]} << 8) | (std::size_t{length[2]} << 16) |
+                      (std::size_t{length[3]} << 24);
+      offset = 12;
+    } else {
+      fail(fmt::format("NPY format version {} is not supported (1, 2 and 3 are)", major));
+    }
+    std::string dict(header_length, '\0');
+    if (std::fread(dict.data(), 1, header_length, file_) != header_length) {
+      fail("the NPY header is truncated");
+    }
+    offset += header_length;
+
+    // descr: the dtype.
+    std::string_view descr = value_of(dict, "descr");
+    if (descr.empty() || descr.front() != '\'') {
+      fail("the dtype is structured; save a plain 2-D float array");
+    }
+    descr = descr.substr(1, descr.find('\'', 1) - 1);
+    if (descr == "<f8" || descr == "<f4") {
+      item_size_ = descr == "<f8" ? 8 : 4;
+    } else if (descr == ">f8" || descr == ">f4") {
+      fail(fmt::format("the data is big-endian ('{}'); convert it with a.astype('<f{}')", descr,
+                       descr.back()));
+    } else {
+      fail(
+          fmt::format("dtype '{}' is not supported; save float32 or float64 "
+                      "(a.astype(numpy.float64))",
+                      descr));
+    }
+
+    // fortran_order: must be False.
+    if (value_of(dict, "fortran_order").starts_with("True")) {
+      fail("the array is in Fortran order; save numpy.ascontiguousarray(a)");
+    }
+
+    // shape: a 2-tuple.
+    std::string_view shape = value_of(dict, "shape");
+    if (shape.empty() || shape.front() != '(') fail("the NPY header's shape is malformed");
+    shape = shape.substr(1, shape.find(')') - 1);
+    std::vector<std::size_t> dims;
+    while (!shape.empty()) {
+      while (!shape.empty() && (shape.front() == ' ' || shape.front() == ','))
+        shape.remove_prefix(1);
+      if (shape.empty()) break;
+      std::size_t dim = 0;
+      const auto [stop, error] = std::from_chars(shape.data(), shape.data() + shape.size(), dim);
+      if (error != std::errc()) fail("the NPY header's shape is malformed");
+      dims.push_back(dim);
+      shape.remove_prefix(static_cast<std::size_t>(stop - shape.data()));
+    }
+    if (dims.size() != 2) {
+      fail(
+          fmt::format("the array has shape ({}) but must be 2-D (steps x components); for one "
+                      "component save a.reshape(-1, 1)",
+                      fmt::join(dims, ", ")));
+    }
+    rows_ = dims[0];
+    columns_ = dims[1];
+
+    // The data must be all there.
+    const std::uintmax_t expected = offset + rows_ * columns_ * item_size_;
+    const std::uintmax_t actual = std::filesystem::file_size(path_);
+    if (actual < expected) {
+      fail(
+          fmt::format("the file is truncated: its header promises {} x {} values ({} bytes) but "
+                      "it holds {} bytes",
+                      rows_, columns_, expected, actual));
+    }
+    if (actual > expected) {
+      fail(
+          fmt::format("the file holds {} bytes after its {} x {} array; it is not a single "
+                      "array written by numpy.save",
+                      actual - expected, rows_, columns_));
+    }
+  }
+
+  std::filesystem::path path_;
+  std::FILE* file_ = nullptr;
+  std::size_t item_size_ = 8;
+  std::size_t rows_ = 0;
+  std::size_t columns_ = 0;
+  std::vector<float> scratch_;
+};
+
+std::vector<std::string> default_names(std::string_view prefix, std::size_t count) {
+  std::vector<std::string> names;
+  for (std::size_t k = 0; k < count; ++k) names.push_back(fmt::format("{}{}", prefix, k));
+  return names;
+}
+
+class NpyHistoryReader final : public HistoryReader {
+ public:
+  explicit NpyHistoryReader(const std::filesystem::path& folder)
+      : HistoryReader(folder), senses_(folder / "senses.npy"), actions_(folder / "actions.npy") {
+    if (senses_.rows() != actions_.rows()) {
+      throw InputError(
+          fmt::format("{}: senses.npy has {} steps but actions.npy has {}; both "
+                      "need one row per step",
+                      folder.string(), senses_.rows(), actions_.rows()));
+    }
+    header_.senses = default_names("s_", senses_.columns());
+    header_.actions = default_names("a_", actions_.columns());
+    read_names(folder / "names.json");
+    check_header(header_, folder);
+  }
+
+  bool read(HistoryChunk& chunk, std::size_t max_steps) override {
+    const std::size_t ns = header_.sense_count();
+    const std::size_t na = header_.action_count();
+    const std::size_t rows = std::min(max_steps, senses_.rows() - steps_read_);
+    chunk.first = steps_read_;
+    chunk.steps = rows;
+    chunk.sense_count = ns;
+    chunk.action_count = na;
+    chunk.senses.resize(rows * ns);
+    chunk.actions.resize(rows * na);
+    senses_.read_rows(rows, chunk.senses.data());
+    actions_.read_rows(rows, chunk.actions.data());
+    for (std::size_t r = 0; r < rows; ++r) {
+      for (std::size_t c = 0; c < ns; ++c) {
+        const double value = chunk.senses[r * ns + c];
+        if (!std::isfinite(value)) {
+          throw InputError(senses_.path(), 0, 0,
+                           fmt::format("senses[{}, {}] ('{}') is {}; values must be finite",
+                                       steps_read_ + r, c, header_.senses[c], value));
+        }
+      }
+      for (std::size_t c = 0; c < na; ++c) {
+        const double value = chunk.actions[r * na + c];
+        if (!(value >= -1.0 && value <= 1.0)) {
+          throw InputError(actions_.path(), 0, 0,
+                           fmt::format("actions[{}, {}]: {}", steps_read_ + r, c,
+                                       action_range_message(header_.actions[c], value)));
+        }
+      }
+    }
+    steps_read_ += rows;
+    if (rows == 0) check_length_at_end();
+    return rows > 0;
+  }
+
+ private:
+  void read_names(const std::filesystem::path& path) {
+    if (!std::filesystem::exists(path)) return;
+    std::ifstream in(path);
+    nlohmann::json names;
+    try {
+      names = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception& error) {
+      throw InputError(path, 0, 0, fmt::format("not valid JSON: {}", error.what()));
+    }
+    auto take = [&](const char* key, std::vector<std::string>& target) {
+      if (!names.contains(key)) return;
+      const auto& list = names[key];
+      if (!list.is_array() || list.size() != target.size()) {
+        throw InputError(path, 0, 0,
+                         fmt::format("'{}' must list {} names, one per column of {}.npy", key,
+                                     target.size(), key));
+      }
+      for (std::size_t k = 0; k < target.size(); ++k) {
+        if (!list[k].is_string()) {
+          throw InputError(path, 0, 0, fmt::format("'{}'[{}] is not a string", key, k));
+        }
+        target[k] = list[k].get<std::string>();
+      }
+    };
+    take("senses", header_.senses);
+    take("actions", header_.actions);
+  }
+
+  NpyArray senses_;
+  NpyArray actions_;
+};
+
+// A float64 .npy file whose row count is patched into the header when the file is closed.
+class NpyArrayWriter {
+ public:
+  NpyArrayWriter(const std::filesystem::path& path, std::size_t columns)
+      : file_(path), columns_(columns) {
+    file_.write(header(0));
+  }
+
+  void append(std::span<const double> row) {
+    buffer_.insert(buffer_.end(), row.begin(), row.end());
+    ++rows_;
+    if (buffer_.size() >= (std::size_t{1} << 17)) flush();
+  }
+
+  void close() {
+    flush();
+    file_.seek(0);
+    file_.write(header(rows_));
+    file_.commit();
+  }
+
+ private:
+  // A version 1.0 header padded to 128 bytes, enough for any shape.
+  std::string header(std::size_t rows) const {
+    std::string dict = fmt::format(
+        "{{'descr': '<f8', 'fortran_order': False, 'shape': ({}, {}), }}", rows, columns_);
+    constexpr std::size_t kTotal = 128;
+    dict.resize(kTotal - 10 - 1, ' ');
+    dict += '\n';
+    std::string text(kMagic);
+    text += '\x01';
+    text += '\x00';
+    text += static_cast<char>(dict.size() & 0xff);
+    text += static_cast<char>(dict.size() >> 8);
+    return text + dict;
+  }
+
+  void flush() {
+    file_.write(buffer_.data(), buffer_.size() * sizeof(double));
+    buffer_.clear();
+  }
+
+  AtomicFile file_;
+  std::size_t columns_;
+  std::size_t rows_ = 0;
+  std::vector<double> buffer_;
+};
+
+std::filesystem::path make_folder(const std::filesystem::path& folder) {
+  std::error_code error;
+  std::filesystem::create_directories(folder, error);
+  if (error) {
+    throw InputError(
+        fmt::format("cannot create the folder {}: {}", folder.string(), error.message()));
+  }
+  return folder;
+}
+
+class NpyHistoryWriter final : public HistoryWriter {
+ public:
+  NpyHistoryWriter(const std::filesystem::path& folder, const HistoryHeader& header)
+      : senses_(make_folder(folder) / "senses.npy", header.sense_count()),
+        actions_(folder / "actions.npy", header.action_count()) {
+    header_ = header;
+    path_ = folder;
+  }
+
+  void write(std::span<const double> senses, std::span<const double> actions) override {
+    check_step(senses, actions);
+    senses_.append(senses);
+    actions_.append(actions);
+    ++steps_written_;
+  }
+
+  void close() override {
+    const nlohmann::json names = {{"senses", header_.senses}, {"actions", header_.actions}};
+    AtomicFile names_file(path_ / "names.json");
+    names_file.write(names.dump(1) + "\n");
+    senses_.close();
+    actions_.close();
+    names_file.commit();
+  }
+
+ private:
+  NpyArrayWriter senses_;
+  NpyArrayWriter actions_;
+};
+
+}  // namespace
+
+std::unique_ptr<HistoryReader> open_npy_history(const std::filesystem::path& folder) {
+  return std::make_unique<NpyHistoryReader>(folder);
+}
+
+std::unique_ptr<HistoryWriter> create_npy_writer(const std::filesystem::path& folder,
+                                                 const HistoryHeader& header) {
+  return std::make_unique<NpyHistoryWriter>(folder, header);
+}
+
+}  // namespace critter::detail

@@ -1,0 +1,21 @@
+#include "critter/world.hpp"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "critter/critter_world.hpp"
+#include "critter/error.hpp"
+
+namespace critter {
+
+std::vector<std::string> world_names() {
+  return {"critter"};
+}
+
+std::unique_ptr<World> make_world(std::string_view name) {
+  if (name == "critter") return std::make_unique<CritterWorld>();
+  throw InputError(
+      fmt::format("unknown world '{}'; the worlds are: {}", name, fmt::join(world_names(), ", ")));
+}
+
+}  // namespace critter

@@ -1,0 +1,27 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test program per source module, named after it.
+set(CRITTER_TESTS
+  history_csv_test
+  history_npy_test
+  critter_world_test
+  simulate_test
+  cli_test)
+foreach(name IN LISTS CRITTER_TESTS)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE critter::critter fmt::fmt GTest::gtest_main critter_warnings)
+  target_compile_definitions(${name} PRIVATE
+    CRITTER_EXE="$<TARGET_FILE:critter_cli>"
+    CRITTER_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endforeach()
+add_dependencies(cli_test critter_cli)
+
+# The formatting check: every C++ file must be as clang-format writes it.
+find_program(CLANG_FORMAT clang-format)
+if(CLANG_FORMAT)
+  add_test(NAME clang_format
+           COMMAND ${CMAKE_COMMAND} -DCLANG_FORMAT=${CLANG_FORMAT} -DROOT=${PROJECT_SOURCE_DIR}
+                   -P ${PROJECT_SOURCE_DIR}/scripts/check_format.cmake)
+endif()

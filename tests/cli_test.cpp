@@ -1,0 +1,142 @@
+// The critter command line, run as a user runs it: exit codes, one-line errors, files written.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+
+#include "test_util.hpp"
+
+namespace critter {
+namespace {
+
+using test::read_file;
+using test::TempDir;
+using test::write_file;
+
+struct Outcome {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+// Runs the critter executable with arguments (a shell fragment) and captures everything.
+Outcome run(const TempDir& dir, const std::string& arguments) {
+  const auto out = dir / "stdout.txt";
+  const auto err = dir / "stderr.txt";
+  const std::string command = std::string(CRITTER_EXE) + " " + arguments + " >" + out.string() +
+                              " 2>" + err.string() + " </dev/null";
+  const int status = std::system(command.c_str());
+  Outcome result;
+  result.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  result.out = read_file(out);
+  result.err = read_file(err);
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  return result;
+}
+
+int lines(const std::string& text) {
+  return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
+}
+
+TEST(Cli, HelpExitsZero) {
+  TempDir dir;
+  const Outcome r = run(dir, "--help");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("simulate"), std::string::npos);
+  EXPECT_NE(r.out.find("demo"), std::string::npos);
+  for (const char* command : {"simulate", "demo", "convert", "info"}) {
+    EXPECT_EQ(run(dir, std::string(command) + " --help").code, 0) << command;
+  }
+}
+
+TEST(Cli, BadUsageExitsTwoWithOneLine) {
+  TempDir dir;
+  for (const char* arguments : {"", "simulate", "simulate -o x.csv --steps many", "frobnicate",
+                                "simulate -o x.csv --world tank"}) {
+    const Outcome r = run(dir, arguments);
+    EXPECT_EQ(r.code, 2) << arguments;
+    EXPECT_EQ(lines(r.err), 1) << arguments << ": " << r.err;
+    EXPECT_TRUE(r.err.starts_with("critter: ")) << r.err;
+  }
+}
+
+TEST(Cli, SimulateWritesHistoryTruthAndFigure) {
+  TempDir dir;
+  const Outcome r =
+      run(dir, "simulate --world critter --steps 500 --seed 3 -o " + (dir / "h.csv").string() +
+                   " --figure " + (dir / "w.svg").string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "h.csv"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "h.truth.json"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "w.svg"));
+  const Outcome again =
+      run(dir, "simulate --steps 500 --seed 3 --sonar-range 50 --wall_contact align -o " +
+                   (dir / "h2.csv").string());
+  EXPECT_EQ(again.code, 0) << again.err;
+  EXPECT_TRUE(read_file(dir / "h.csv") == read_file(dir / "h2.csv"));
+}
+
+TEST(Cli, BadHistoryExitsTwoWithTheReadersMessage) {
+  TempDir dir;
+  write_file(dir / "bad.csv", "s_a,s_b\n1,2\n3,x\n");
+  const Outcome r = run(dir, "info " + (dir / "bad.csv").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err, "critter: " + (dir / "bad.csv").string() +
+                       ":3:2: column 's_b': 'x' is not a number; values must be finite decimals "
+                       "such as 0.25 or -1e-3\n");
+}
+
+TEST(Cli, ConvertOfABadHistoryLeavesNoOutput) {
+  TempDir dir;
+  write_file(dir / "bad.csv", "s_a,a_b\n1,0\n2,0\n3,7\n");
+  const Outcome r =
+      run(dir, "convert " + (dir / "bad.csv").string() + " -o " + (dir / "out.csv").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(lines(r.err), 1);
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.csv.partial"));
+}
+
+TEST(Cli, ConvertRoundTripsThroughNpy) {
+  TempDir dir;
+  ASSERT_EQ(run(dir, "simulate --steps 200 -o " + (dir / "h.csv").string()).code, 0);
+  ASSERT_EQ(run(dir, "convert " + (dir / "h.csv").string() + " -o " + (dir / "npy").string() +
+                         " --format npy")
+                .code,
+            0);
+  ASSERT_EQ(
+      run(dir, "convert " + (dir / "npy").string() + " -o " + (dir / "back.csv").string()).code, 0);
+  EXPECT_TRUE(read_file(dir / "h.csv") == read_file(dir / "back.csv"));
+}
+
+TEST(Cli, InfoPrintsSizeAndRanges) {
+  TempDir dir;
+  write_file(dir / "h.csv", "s_a,a_b\n1,0\n-2.5,0.5\n");
+  const Outcome r = run(dir, "info " + (dir / "h.csv").string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 steps, 1 senses, 1 actions"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("-2.5"), std::string::npos) << r.out;
+}
+
+TEST(Cli, DemoWritesItsFilesAndSaysWhere) {
+  TempDir dir;
+  const Outcome r = run(dir, "demo --steps 1000 -o " + (dir / "demo").string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  for (const char* name : {"history.csv", "history.truth.json", "world.svg"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "demo" / name)) << name;
+    EXPECT_NE(r.out.find((dir / "demo" / name).string()), std::string::npos) << r.out;
+  }
+}
+
+TEST(Cli, UnwritableOutputExitsTwo) {
+  TempDir dir;
+  const Outcome r = run(dir, "simulate --steps 10 -o " + (dir / "missing" / "h.csv").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("check that its folder exists"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace critter

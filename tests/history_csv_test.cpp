@@ -1,0 +1,290 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "critter/history.hpp"
+#include "test_util.hpp"
+
+namespace critter {
+namespace {
+
+using test::input_error_of;
+using test::read_file;
+using test::TempDir;
+using test::write_file;
+
+// Writes text to a CSV file in dir and reads it whole.
+History read_text(const TempDir& dir, const std::string& text) {
+  const auto path = dir / "h.csv";
+  write_file(path, text);
+  return read_history(path);
+}
+
+// The exact error for a CSV file holding text.
+std::string error_for(const TempDir& dir, const std::string& text) {
+  const auto path = dir / "h.csv";
+  write_file(path, text);
+  return input_error_of([&] { read_history(path); });
+}
+
+TEST(HistoryCsv, ReadsSensesAndActionsInColumnOrder) {
+  TempDir dir;
+  const History h = read_text(dir, "t,s_b,a_x,s_a,time\n0,0.5,-1,2.5,9\n1,-0.25,1,+3e-1,9\n");
+  EXPECT_EQ(h.header.senses, (std::vector<std::string>{"s_b", "s_a"}));
+  EXPECT_EQ(h.header.actions, (std::vector<std::string>{"a_x"}));
+  ASSERT_EQ(h.steps, 2u);
+  EXPECT_EQ(h.senses, (std::vector<double>{0.5, 2.5, -0.25, 0.3}));
+  EXPECT_EQ(h.actions, (std::vector<double>{-1.0, 1.0}));
+}
+
+TEST(HistoryCsv, AcceptsCrlfSpacesAndNoFinalNewline) {
+  TempDir dir;
+  const History h = read_text(dir, "s_a , a_b\r\n 1.5 ,\t0.5\r\n2,-0.5");
+  EXPECT_EQ(h.header.senses, (std::vector<std::string>{"s_a"}));
+  EXPECT_EQ(h.senses, (std::vector<double>{1.5, 2.0}));
+  EXPECT_EQ(h.actions, (std::vector<double>{0.5, -0.5}));
+}
+
+TEST(HistoryCsv, TrailingBlankLinesAreAllowed) {
+  TempDir dir;
+  EXPECT_EQ(read_text(dir, "s_a\n1\n2\n\n\n").steps, 2u);
+}
+
+TEST(HistoryCsv, AHistoryWithoutActionsReads) {
+  TempDir dir;
+  const History h = read_text(dir, "s_a,s_b\n1,2\n3,4\n");
+  EXPECT_EQ(h.header.action_count(), 0u);
+  EXPECT_EQ(h.senses, (std::vector<double>{1, 2, 3, 4}));
+}
+
+TEST(HistoryCsv, ChunkedReadingEqualsWholeReading) {
+  TempDir dir;
+  std::string text = "s_a,a_b\n";
+  for (int t = 0; t < 10; ++t) text += std::to_string(t) + "," + std::to_string(t % 2) + "\n";
+  write_file(dir / "h.csv", text);
+  auto reader = open_history(dir / "h.csv");
+  HistoryChunk chunk;
+  std::vector<double> senses;
+  std::vector<std::size_t> firsts;
+  while (reader->read(chunk, 3)) {
+    EXPECT_LE(chunk.steps, 3u);
+    firsts.push_back(chunk.first);
+    senses.insert(senses.end(), chunk.senses.begin(), chunk.senses.end());
+  }
+  EXPECT_EQ(firsts, (std::vector<std::size_t>{0, 3, 6, 9}));
+  EXPECT_EQ(senses, read_history(dir / "h.csv").senses);
+  EXPECT_EQ(reader->steps_read(), 10u);
+}
+
+TEST(HistoryCsv, LinesLongerThanTheReadBlockAreRead) {
+  TempDir dir;
+  // 300 000 columns of 5 characters: each line is 1.8 MB, longer than the 1 MiB block.
+  constexpr int kColumns = 300000;
+  std::string text;
+  for (int c = 0; c < kColumns; ++c) text += (c ? ",s_" : "s_") + std::to_string(c);
+  text += '\n';
+  for (int t = 0; t < 3; ++t) {
+    for (int c = 0; c < kColumns; ++c) text += (c ? ",0.25" : "0.5");
+    text += '\n';
+  }
+  const History h = read_text(dir, text);
+  ASSERT_EQ(h.steps, 3u);
+  EXPECT_EQ(h.senses[0], 0.5);
+  EXPECT_EQ(h.senses.back(), 0.25);
+  EXPECT_EQ(h.header.senses.back(), "s_299999");
+}
+
+TEST(HistoryCsv, EmptyFile) {
+  TempDir dir;
+  EXPECT_EQ(error_for(dir, ""),
+            (dir / "h.csv").string() +
+                ": the file is empty; a history CSV starts with a header line such as "
+                "'s_0,s_1,a_0'");
+}
+
+TEST(HistoryCsv, MissingHeaderName) {
+  TempDir dir;
+  EXPECT_EQ(error_for(dir, "s_a,,a_b\n1,2,0\n"),
+            (dir / "h.csv").string() +
+                ":1:2: header column 2 has no name; name every column ('s_<name>' for a sense, "
+                "'a_<name>' for an action)");
+}
+
+TEST(HistoryCsv, DuplicateHeaderName) {
+  TempDir dir;
+  EXPECT_EQ(error_for(dir, "s_a,a_b,s_a\n1,0,2\n"),
+            (dir / "h.csv").string() +
+                ":1:3: header column 3 's_a' repeats column 1; every column needs its own name");
+}
+
+TEST(HistoryCsv, ColumnThatIsNeitherSenseNorAction) {
+  TempDir dir;
+  EXPECT_EQ(error_for(dir, "s_a,speed\n1,2\n"),
+            (dir / "h.csv").string() +
+                ":1:2: header column 2 'speed' is neither a sense ('s_<name>'), an action "
+                "('a_<name>') nor 't'/'time'; rename or remove it");
+}
+
+TEST(HistoryCsv, PrefixWithoutName) {
+  TempDir dir;
+  EXPECT_EQ(error_for(dir, "s_a,a_\n1,0\n"),
+            (dir / "h.csv").string() +
+                ":1:2: header column 2 'a_' has nothing after its prefix; write a name such as "
+                "'a_0'");
+}
+
+TEST(HistoryCsv, NoSenseColumn) {
+  TempDir dir;
+  EXPECT_EQ(error_for(dir, "t,a_x\n0,0\n1,0\n"),
+            (dir / "h.csv").string() +
+                ":1: the header has no sense column; name sense columns 's_<name>'");
+}
+
+TEST(HistoryCsv, RaggedRows) {
+  TempDir dir;
+  const std::string file = (dir / "h.csv").string();
+  EXPECT_EQ(error_for(dir, "s_a,s_b,a_c\n1,2,0\n1,2\n"),
+            file +
+                ":3: the row has 2 fields but the header has 3; every row needs one value "
+                "per column");
+  EXPECT_EQ(error_for(dir, "s_a,s_b,a_c\n1,2,0,4\n"),
+            file +
+                ":2: the row has 4 fields but the header has 3; every row needs one value "
+                "per column");
+}
+
+TEST(HistoryCsv, NotANumber) {
+  TempDir dir;
+  EXPECT_EQ(error_for(dir, "s_a,s_b\n1,2\n3,4x\n"),
+            (dir / "h.csv").string() +
+                ":3:2: column 's_b': '4x' is not a number; values must be finite decimals such "
+                "as 0.25 or -1e-3");
+}
+
+TEST(HistoryCsv, EmptyValue) {
+  TempDir dir;
+  EXPECT_EQ(error_for(dir, "s_a,s_b\n1, \n"),
+            (dir / "h.csv").string() +
+                ":2:2: column 's_b' is empty; every value must be a finite decimal");
+}
+
+TEST(HistoryCsv, NanAndInf) {
+  TempDir dir;
+  const std::string file = (dir / "h.csv").string();
+  EXPECT_EQ(error_for(dir, "s_a,s_b\n1,2\nnan,4\n"),
+            file +
+                ":3:1: column 's_a': 'nan' is not finite; NaN and Inf are not allowed (drop "
+                "or fill such steps first)");
+  EXPECT_EQ(error_for(dir, "s_a,s_b\n1,-inf\n"),
+            file +
+                ":2:2: column 's_b': '-inf' is not finite; NaN and Inf are not allowed (drop "
+                "or fill such steps first)");
+}
+
+TEST(HistoryCsv, OutOfDoubleRange) {
+  TempDir dir;
+  EXPECT_EQ(
+      error_for(dir, "s_a\n1e999\n2\n"),
+      (dir / "h.csv").string() + ":2:1: column 's_a': '1e999' is out of the range of a double");
+}
+
+TEST(HistoryCsv, ActionOutsideUnitInterval) {
+  TempDir dir;
+  EXPECT_EQ(error_for(dir, "s_a,a_turn\n1,0.5\n2,1.0001\n"),
+            (dir / "h.csv").string() +
+                ":3:2: action 'a_turn' is 1.0001, outside [-1, 1]; scale actions into [-1, 1]");
+}
+
+TEST(HistoryCsv, SensesOutsideUnitIntervalAreKept) {
+  TempDir dir;
+  EXPECT_EQ(read_text(dir, "s_range\n7.5\n-12\n").senses, (std::vector<double>{7.5, -12.0}));
+}
+
+TEST(HistoryCsv, EmptyHistory) {
+  TempDir dir;
+  EXPECT_EQ(error_for(dir, "s_a,a_b\n"),
+            (dir / "h.csv").string() + ": the history holds no steps; it needs at least 2");
+}
+
+TEST(HistoryCsv, SingleStep) {
+  TempDir dir;
+  EXPECT_EQ(error_for(dir, "s_a,a_b\n1,0\n"),
+            (dir / "h.csv").string() +
+                ": the history holds a single step; it needs at least 2 (a change needs two "
+                "observations)");
+}
+
+TEST(HistoryCsv, BlankLineInside) {
+  TempDir dir;
+  EXPECT_EQ(error_for(dir, "s_a\n1\n\n2\n"),
+            (dir / "h.csv").string() +
+                ":3: empty line inside the history; remove it (only the end may be blank)");
+}
+
+TEST(HistoryCsv, MissingFile) {
+  TempDir dir;
+  EXPECT_EQ(input_error_of([&] { open_history(dir / "nope.csv"); }),
+            "cannot open history " + (dir / "nope.csv").string() + ": No such file or directory");
+}
+
+TEST(HistoryCsv, UnknownFormat) {
+  TempDir dir;
+  EXPECT_EQ(input_error_of([&] { open_history(dir / "h.txt"); }),
+            (dir / "h.txt").string() +
+                ": not a history: give a .csv file or a folder holding senses.npy and actions.npy");
+}
+
+TEST(HistoryCsv, WriterRefusesValuesThatWouldNotReadBack) {
+  TempDir dir;
+  const HistoryHeader header{{"s_a"}, {"a_b"}};
+  auto writer = create_history_writer(dir / "w.csv", header, HistoryFormat::csv);
+  const double nan = std::nan("");
+  const double ok = 0.0, bad_action = 1.5;
+  EXPECT_EQ(input_error_of([&] {
+              writer->write({&nan, 1}, {&ok, 1});
+            }),
+            (dir / "w.csv").string() + ": step 0: sense 's_a' is nan; values must be finite");
+  EXPECT_EQ(input_error_of([&] {
+              writer->write({&ok, 1}, {&bad_action, 1});
+            }),
+            (dir / "w.csv").string() +
+                ": step 0: action 'a_b' is 1.5, outside [-1, 1]; scale actions into [-1, 1]");
+}
+
+TEST(HistoryCsv, WriterLeavesNothingBehindWithoutClose) {
+  TempDir dir;
+  {
+    auto writer =
+        create_history_writer(dir / "w.csv", HistoryHeader{{"s_a"}, {}}, HistoryFormat::csv);
+    const double value = 1.0;
+    writer->write({&value, 1}, {});
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+}
+
+TEST(HistoryCsv, WriterRefusesBadNames) {
+  TempDir dir;
+  EXPECT_EQ(
+      input_error_of([&] {
+        create_history_writer(dir / "w.csv", HistoryHeader{{"s_a", "s_a"}, {}}, HistoryFormat::csv);
+      }),
+      (dir / "w.csv").string() +
+          ": column 2 's_a' repeats column 1; every column needs its own name");
+}
+
+TEST(HistoryCsv, RoundTripThroughNpyIsExact) {
+  TempDir dir;
+  // Values whose shortest decimal forms are long, negative zero, and large magnitudes.
+  const std::string text =
+      "s_a,s_b,a_c,a_d\n"
+      "0.1,-0,1,-1\n"
+      "0.30000000000000004,123456789.125,-0.3333333333333333,0.7071067811865476\n"
+      "1e-300,-2.5e+100,0,5e-324\n";
+  write_file(dir / "in.csv", text);
+  write_history(dir / "npy", read_history(dir / "in.csv"), HistoryFormat::npy);
+  write_history(dir / "out.csv", read_history(dir / "npy"), HistoryFormat::csv);
+  EXPECT_EQ(read_file(dir / "out.csv"), text);
+}
+
+}  // namespace
+}  // namespace critter

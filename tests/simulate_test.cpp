@@ -1,0 +1,142 @@
+#include "critter/simulate.hpp"
+
+#include <gtest/gtest.h>
+
+#include "critter/critter_world.hpp"
+#include "test_util.hpp"
+
+namespace critter {
+namespace {
+
+using test::read_file;
+using test::TempDir;
+
+SimulateOptions small_run(std::uint64_t seed) {
+  SimulateOptions o;
+  o.steps = 3000;
+  o.seed = seed;
+  o.figure_steps = 500;
+  return o;
+}
+
+TEST(Simulate, SameSeedGivesByteIdenticalFiles) {
+  TempDir dir;
+  CritterWorld world;
+  simulate_to_files(world, small_run(5), dir / "a.csv", HistoryFormat::csv, dir / "a.svg");
+  simulate_to_files(world, small_run(5), dir / "b.csv", HistoryFormat::csv, dir / "b.svg");
+  simulate_to_files(world, small_run(6), dir / "c.csv", HistoryFormat::csv, std::nullopt);
+  EXPECT_TRUE(read_file(dir / "a.csv") == read_file(dir / "b.csv"));
+  EXPECT_EQ(read_file(dir / "a.truth.json"), read_file(dir / "b.truth.json"));
+  EXPECT_EQ(read_file(dir / "a.svg"), read_file(dir / "b.svg"));
+  EXPECT_TRUE(read_file(dir / "a.csv") != read_file(dir / "c.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "c.svg"));
+}
+
+TEST(Simulate, RowTHoldsTheSensesThenTheActionThatProducedTheNextRow) {
+  TempDir dir;
+  CritterWorld world;
+  simulate_to_files(world, small_run(3), dir / "h.csv", HistoryFormat::csv, std::nullopt);
+  const History h = read_history(dir / "h.csv");
+  ASSERT_EQ(h.steps, 3000u);
+  EXPECT_EQ(h.header, world.header());
+  // Replaying the recorded actions from the same start reproduces every recorded sense vector.
+  CritterWorld replay;
+  replay.reset(3);
+  std::vector<double> s(21);
+  for (std::size_t t = 0; t < h.steps; ++t) {
+    replay.sense(s);
+    for (std::size_t c = 0; c < 21; ++c) ASSERT_EQ(s[c], h.senses[t * 21 + c]) << t << "," << c;
+    replay.act(std::span(h.actions).subspan(t * 2, 2));
+  }
+}
+
+TEST(Simulate, NpyAndCsvHoldTheSameHistory) {
+  TempDir dir;
+  CritterWorld world;
+  simulate_to_files(world, small_run(4), dir / "h.csv", HistoryFormat::csv, std::nullopt);
+  simulate_to_files(world, small_run(4), dir / "npy", HistoryFormat::npy, std::nullopt);
+  const History csv = read_history(dir / "h.csv");
+  const History npy = read_history(dir / "npy");
+  EXPECT_EQ(csv.senses, npy.senses);
+  EXPECT_EQ(csv.actions, npy.actions);
+  EXPECT_EQ(csv.header, npy.header);
+  EXPECT_TRUE(std::filesystem::exists(dir / "npy" / "truth.json"));
+}
+
+TEST(Simulate, TruthRecordsSeedStepsAndStatistics) {
+  TempDir dir;
+  CritterWorld world;
+  const auto result =
+      simulate_to_files(world, small_run(8), dir / "h.csv", HistoryFormat::csv, std::nullopt);
+  const auto truth = nlohmann::json::parse(read_file(dir / "h.truth.json"));
+  EXPECT_EQ(truth, result.truth);
+  EXPECT_EQ(truth["seed"], 8);
+  EXPECT_EQ(truth["steps"], 3000);
+  EXPECT_EQ(truth["statistics"]["steps"], 3000);
+  // About half of uniform advance commands are positive.
+  EXPECT_NEAR(truth["statistics"]["advancing_steps"].get<double>(), 1500.0, 150.0);
+}
+
+// The statistics of a 50 000-step wander with the given wall contact.
+nlohmann::json wander_statistics(WallContact contact) {
+  CritterWorldOptions o;
+  o.wall_contact = contact;
+  CritterWorld world(o);
+  SimulateOptions run = small_run(11);
+  run.steps = 50000;
+  return simulate(world, run, nullptr).truth["statistics"];
+}
+
+TEST(Simulate, AligningAtWallsFreesTheWanderThatStoppingPins) {
+  // With stop-at-contact a random critter stays pinned against walls (about two thirds of its
+  // advancing steps blocked); sliding frees some of it, aligning along the wall nearly all.
+  const auto stop = wander_statistics(WallContact::stop);
+  const auto slide = wander_statistics(WallContact::slide);
+  const auto align = wander_statistics(WallContact::align);
+  const auto blocked = [](const nlohmann::json& s) {
+    return s["blocked_fraction_of_advancing"].get<double>();
+  };
+  EXPECT_GT(blocked(stop), 0.55);
+  EXPECT_LT(blocked(slide), 0.7 * blocked(stop));
+  EXPECT_LT(blocked(align), 0.05);
+  // Every reachable cell of the 10 x 10 partition is visited (3 lie inside obstacles), and the
+  // aligned wander spreads its time far more evenly.
+  EXPECT_EQ(align["cells_visited_of_100"], 97);
+  EXPECT_GT(align["effective_cells_of_100"].get<double>(), 80.0);
+  EXPECT_LT(slide["effective_cells_of_100"].get<double>(), 70.0);
+}
+
+TEST(Simulate, TheFigureShowsTheWorldAndThePath) {
+  TempDir dir;
+  CritterWorld world;
+  simulate_to_files(world, small_run(2), dir / "h.csv", HistoryFormat::csv, dir / "w.svg");
+  const std::string svg = read_file(dir / "w.svg");
+  EXPECT_TRUE(svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\""));
+  EXPECT_NE(svg.find("<polyline"), std::string::npos);
+  // The frame, four obstacles, and the at-food square.
+  std::size_t rects = 0;
+  for (std::size_t at = svg.find("<rect"); at != std::string::npos; at = svg.find("<rect", at + 1))
+    ++rects;
+  EXPECT_EQ(rects, 6u);
+}
+
+TEST(Simulate, TooFewStepsIsAnInputError) {
+  CritterWorld world;
+  SimulateOptions o;
+  o.steps = 1;
+  EXPECT_EQ(test::input_error_of([&] { simulate(world, o, nullptr); }),
+            "steps must be at least 2, got 1");
+}
+
+TEST(Simulate, AFailedRunLeavesNoFile) {
+  TempDir dir;
+  CritterWorld world;
+  SimulateOptions o;
+  o.steps = 1;
+  EXPECT_THROW(simulate_to_files(world, o, dir / "h.csv", HistoryFormat::csv, dir / "w.svg"),
+               InputError);
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+}
+
+}  // namespace
+}  // namespace critter
