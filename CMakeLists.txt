@@ -37,7 +37,10 @@ add_library(critter
   src/svg.cpp
   src/world.cpp
   src/critter_world.cpp
-  src/simulate.cpp)
+  src/simulate.cpp
+  src/sense_statistics.cpp
+  src/metric.cpp
+  src/grouping.cpp)
 add_library(critter::critter ALIAS critter)
 target_compile_features(critter PUBLIC cxx_std_20)
 target_include_directories(critter PUBLIC

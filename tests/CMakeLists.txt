@@ -7,6 +7,8 @@ set(CRITTER_TESTS
   history_npy_test
   critter_world_test
   simulate_test
+  sense_statistics_test
+  grouping_test
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
   add_executable(${name} ${name}.cpp)

@@ -1,0 +1,36 @@
+// The intersensor distance metrics of Pierce (1991), §4.2, from the pass 1 statistics.
+//
+//   d1(i,j) = k1 sum_t |h(t,i) - h(t,j)|                 sensors alike moment by moment
+//   d2(i,j) = k2 sum_x |D_i{h}(x) - D_j{h}(x)|           alike value distributions
+//   d3(i,j) = k3 sum_x |D_i{dt h}(x) - D_j{dt h}(x)|     alike distributions of change
+//   d       = sqrt(d1^2 + d2^2 + d3^2)
+//
+// Each k normalizes its metric so that the largest value over all pairs is 1, so the scale of
+// every metric depends on which other sensors exist. Degenerate cases: a metric whose every pair
+// is 0 (identical sensors, or a single sensor) stays 0 rather than dividing by 0; a constant
+// sensor is an ordinary sensor whose distributions have one occupied bin.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "critter/sense_statistics.hpp"
+
+namespace critter {
+
+struct SensorDistances {
+  std::size_t n = 0;
+  // n x n, row-major, symmetric, zero on the diagonal, each in [0, 1] (d in [0, sqrt 3]).
+  std::vector<double> d1, d2, d3, d;
+
+  double operator()(const std::vector<double>& m, std::size_t i, std::size_t j) const {
+    return m[i * n + j];
+  }
+};
+
+SensorDistances sensor_distances(const SenseStatistics& statistics);
+
+// Scales a non-negative matrix so that its largest entry is 1; an all-zero matrix stays zero.
+void normalize_to_unit_max(std::vector<double>& matrix);
+
+}  // namespace critter

@@ -1,0 +1,93 @@
+// Pass 1 of the learner: the statistics of a sensory history that the intersensor metrics need
+// (Pierce 1991, §4.1-4.2), kept as a streaming, mergeable accumulator.
+//
+// For every pair of sense components i, j it keeps the sum over time of |h(t,i) - h(t,j)|
+// (metric d1); for every component c the value distribution D_c{h} (metric d2) and the
+// distribution of the time derivative D_c{dt h}, dt h(t,c) = h(t,c) - h(t-1,c) (metric d3).
+//
+// Binning. Values are binned over [value_low, value_high] (default [-1, 1], the paper's range)
+// into `bins` equal bins; derivatives over [-(high-low), +(high-low)] (default [-2, 2]) into the
+// same number of bins, so a derivative bin is twice as wide as a value bin. A derivative near
+// +-2, such as a compass wrapping from +180 to -180 degrees, is binned as it is: the learner does
+// not know that a component is an angle, and such jumps are part of what tells that component
+// apart. Values or derivatives outside their range fall into the end bins and are counted in
+// out_of_range(c), never dropped.
+//
+// Determinism. Steps are processed in blocks of a fixed size whatever the chunks handed to
+// add(), and each pair's sum is computed by one thread in one order, so the result depends only
+// on the sequence of steps: not on chunking, nor on the thread count. merge() of the statistics
+// of consecutive parts gives the statistics of the whole up to floating-point rounding of the
+// pair sums (histograms and counts are exact).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "critter/history.hpp"
+
+namespace critter {
+
+struct SenseStatisticsOptions {
+  // Bins of each distribution (the paper's nb).
+  std::size_t bins = 100;
+  // The range of the value histograms. The derivative range is +-(value_high - value_low).
+  double value_low = -1.0;
+  double value_high = 1.0;
+  // Worker threads for the pair sums; 0 means all cores. The result does not depend on it.
+  std::size_t threads = 0;
+};
+
+class SenseStatistics {
+ public:
+  // Steps buffered before their pair sums are computed.
+  static constexpr std::size_t kBlockSteps = 512;
+
+  // Throws InputError when bins is 0 or the value range is empty.
+  SenseStatistics(std::size_t sense_count, SenseStatisticsOptions options = {});
+
+  // Adds the steps of a chunk (sense_count columns), which follow the steps added so far.
+  void add(const HistoryChunk& chunk);
+  // Adds one step.
+  void add(std::span<const double> senses);
+  // Adds the statistics of the steps that come right after this one's (the derivative across
+  // the boundary is counted). Both must have the same sense count and options.
+  void merge(const SenseStatistics& next);
+
+  std::size_t sense_count() const { return sense_count_; }
+  std::size_t steps() const { return steps_; }
+  const SenseStatisticsOptions& options() const { return options_; }
+
+  // Sum over t of |h(t,i) - h(t,j)|, a symmetric sense_count x sense_count matrix, row-major.
+  std::vector<double> pair_sums() const;
+  // Counts of D_c{h} and D_c{dt h}, bins values each.
+  std::span<const std::uint64_t> value_histogram(std::size_t c) const;
+  std::span<const std::uint64_t> delta_histogram(std::size_t c) const;
+  // Values and derivatives of component c that lay outside their histogram range.
+  std::uint64_t out_of_range(std::size_t c) const { return out_of_range_[c]; }
+
+ private:
+  std::size_t bin_of(double position, std::uint64_t& outside) const;
+  void bin_delta(std::size_t c, double delta);
+  void bin_step(const double* senses);
+  void flush_block();
+
+  std::size_t sense_count_;
+  SenseStatisticsOptions options_;
+  std::size_t steps_ = 0;
+  std::vector<double> pairs_;  // upper triangle of the pair sums, row-major ns x ns
+  std::vector<std::uint64_t> values_;
+  std::vector<std::uint64_t> deltas_;
+  std::vector<std::uint64_t> out_of_range_;
+  std::vector<double> first_;  // the first step's senses, for merge
+  std::vector<double> last_;   // the last step's senses, for the next derivative
+  std::vector<double> block_;  // buffered steps, sense-major: block_[c * kBlockSteps + t]
+  std::size_t block_steps_ = 0;
+};
+
+// The sum over t of |h(t,i) - h(t,j)| for every pair computed directly from a whole history,
+// the naive reference for tests.
+std::vector<double> naive_pair_sums(const History& history);
+
+}  // namespace critter

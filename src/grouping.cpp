@@ -1,0 +1,149 @@
+#include "critter/grouping.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <numeric>
+#include <tuple>
+
+#include "critter/error.hpp"
+
+namespace critter {
+namespace {
+
+// Union-find over n elements, with path halving.
+class DisjointSets {
+ public:
+  explicit DisjointSets(std::size_t n) : parent_(n) {
+    std::iota(parent_.begin(), parent_.end(), std::size_t{0});
+  }
+  std::size_t find(std::size_t x) {
+    while (parent_[x] != x) x = parent_[x] = parent_[parent_[x]];
+    return x;
+  }
+  // Joins the sets of a and b; false when they were one already.
+  bool join(std::size_t a, std::size_t b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return false;
+    parent_[std::max(a, b)] = std::min(a, b);
+    return true;
+  }
+  Groups groups() {
+    std::vector<std::vector<std::size_t>> by_root(parent_.size());
+    for (std::size_t x = 0; x < parent_.size(); ++x) by_root[find(x)].push_back(x);
+    Groups out;
+    for (auto& group : by_root) {
+      if (!group.empty()) out.push_back(std::move(group));
+    }
+    // Members were added in increasing order, and groups come out by increasing first member.
+    return out;
+  }
+
+ private:
+  std::vector<std::size_t> parent_;
+};
+
+std::size_t largest_group(const Groups& groups) {
+  std::size_t largest = 0;
+  for (const auto& g : groups) largest = std::max(largest, g.size());
+  return largest;
+}
+
+}  // namespace
+
+Groups mcrt(const std::vector<double>& d, std::size_t n, double threshold) {
+  Groups out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      if (i == j || d[i * n + j] < threshold) out[i].push_back(j);
+    }
+  }
+  return out;
+}
+
+Groups closure(const Groups& related) {
+  DisjointSets sets(related.size());
+  for (std::size_t i = 0; i < related.size(); ++i) {
+    for (std::size_t j : related[i]) sets.join(i, j);
+  }
+  return sets.groups();
+}
+
+std::vector<SweepInterval> threshold_sweep(const std::vector<double>& d, std::size_t n, double low,
+                                           double high) {
+  std::vector<std::tuple<double, std::size_t, std::size_t>> pairs;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i + 1; j < n; ++j) pairs.emplace_back(d[i * n + j], i, j);
+  }
+  std::sort(pairs.begin(), pairs.end());
+  DisjointSets sets(n);
+  std::size_t k = 0;
+  const auto join_below = [&](double limit, bool inclusive) {
+    while (k < pairs.size() &&
+           (std::get<0>(pairs[k]) < limit || (inclusive && std::get<0>(pairs[k]) == limit))) {
+      sets.join(std::get<1>(pairs[k]), std::get<2>(pairs[k]));
+      ++k;
+    }
+  };
+  // At threshold th the closure joins every pair with d < th.
+  join_below(low, false);
+  std::vector<SweepInterval> sweep;
+  double from = low;
+  for (;;) {
+    // The next distance at which a pair joins two different groups ends the interval.
+    while (k < pairs.size() && std::get<0>(pairs[k]) < high &&
+           sets.find(std::get<1>(pairs[k])) == sets.find(std::get<2>(pairs[k]))) {
+      ++k;
+    }
+    const double to =
+        k < pairs.size() && std::get<0>(pairs[k]) < high ? std::get<0>(pairs[k]) : high;
+    if (to > from) {
+      SweepInterval interval{from, to, sets.groups(), 0};
+      interval.largest = largest_group(interval.groups);
+      sweep.push_back(std::move(interval));
+    }
+    if (to >= high) break;
+    // Above `to`, every pair at that distance is joined.
+    join_below(to, true);
+    from = to;
+  }
+  return sweep;
+}
+
+ThresholdChoice choose_threshold(const std::vector<SweepInterval>& sweep, std::size_t n,
+                                 std::size_t min_group) {
+  const auto pick = [&](bool allow_everything) {
+    std::size_t best = sweep.size();
+    for (std::size_t k = 0; k < sweep.size(); ++k) {
+      const auto& s = sweep[k];
+      if (s.largest < min_group) continue;
+      if (!allow_everything && s.largest == n) continue;
+      if (best == sweep.size() || s.to - s.from > sweep[best].to - sweep[best].from) best = k;
+    }
+    return best;
+  };
+  std::size_t best = pick(false);
+  const bool everything = best == sweep.size();
+  if (everything) best = pick(true);
+  if (best == sweep.size()) {
+    throw InputError(
+        fmt::format("--threshold auto: no threshold in [{}, {}) gives a group of "
+                    "at least min_group = {} sensors; lower min_group or give a "
+                    "threshold",
+                    sweep.empty() ? 0.0 : sweep.front().from, sweep.empty() ? 0.0 : sweep.back().to,
+                    min_group));
+  }
+  const auto& s = sweep[best];
+  ThresholdChoice choice;
+  choice.interval = best;
+  choice.threshold = 0.5 * (s.from + s.to);
+  choice.reason = fmt::format(
+      "middle of [{:.4f}, {:.4f}), the widest stable interval{} whose largest group has at "
+      "least {} members ({} groups, the largest of {})",
+      s.from, s.to, everything ? "" : " short of one group of all sensors", min_group,
+      s.groups.size(), s.largest);
+  return choice;
+}
+
+}  // namespace critter

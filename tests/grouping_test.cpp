@@ -1,0 +1,97 @@
+#include "critter/grouping.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "critter/metric.hpp"
+#include "test_util.hpp"
+
+namespace critter {
+namespace {
+
+// Five sensors: a chain 0-1-2 (neighbours 0.1 apart, ends 0.5), a pair 3-4 at 0.2, and the two
+// clusters 0.9 apart.
+std::vector<double> chain_and_pair() {
+  const double x = 0.9;
+  return {0.0, 0.1, 0.5, x,   x,    //
+          0.1, 0.0, 0.1, x,   x,    //
+          0.5, 0.1, 0.0, x,   x,    //
+          x,   x,   x,   0.0, 0.2,  //
+          x,   x,   x,   0.2, 0.0};
+}
+
+TEST(Grouping, McrtThresholdsAndClosureJoinsTransitively) {
+  const auto d = chain_and_pair();
+  const Groups related = mcrt(d, 5, 0.15);
+  EXPECT_EQ(related, (Groups{{0, 1}, {0, 1, 2}, {1, 2}, {3}, {4}}));
+  // 0 and 2 are not related (0.5) but their closure joins them through 1.
+  EXPECT_EQ(closure(related), (Groups{{0, 1, 2}, {3}, {4}}));
+  EXPECT_EQ(closure(mcrt(d, 5, 0.3)), (Groups{{0, 1, 2}, {3, 4}}));
+  EXPECT_EQ(closure(mcrt(d, 5, 0.1)), (Groups{{0}, {1}, {2}, {3}, {4}}));  // strict <
+  EXPECT_EQ(closure(mcrt(d, 5, 1.0)), (Groups{{0, 1, 2, 3, 4}}));
+}
+
+TEST(Grouping, SweepListsTheStableIntervals) {
+  const auto sweep = threshold_sweep(chain_and_pair(), 5, 0.0, 1.5);
+  ASSERT_EQ(sweep.size(), 4u);
+  EXPECT_EQ(sweep[0].from, 0.0);
+  EXPECT_EQ(sweep[0].to, 0.1);
+  EXPECT_EQ(sweep[0].groups.size(), 5u);
+  EXPECT_EQ(sweep[1].to, 0.2);
+  EXPECT_EQ(sweep[1].groups, (Groups{{0, 1, 2}, {3}, {4}}));
+  EXPECT_EQ(sweep[2].from, 0.2);
+  EXPECT_EQ(sweep[2].to, 0.9);
+  EXPECT_EQ(sweep[2].groups, (Groups{{0, 1, 2}, {3, 4}}));
+  EXPECT_EQ(sweep[3].to, 1.5);
+  EXPECT_EQ(sweep[3].largest, 5u);
+  // Every interval's groups are the closure at its middle.
+  for (const auto& s : sweep) {
+    EXPECT_EQ(s.groups, closure(mcrt(chain_and_pair(), 5, 0.5 * (s.from + s.to))));
+  }
+}
+
+TEST(Grouping, AutoThresholdTakesTheWidestIntervalWithABigEnoughGroup) {
+  const auto sweep = threshold_sweep(chain_and_pair(), 5, 0.0, 1.5);
+  const ThresholdChoice choice = choose_threshold(sweep, 5, 3);
+  EXPECT_EQ(choice.interval, 2u);
+  EXPECT_DOUBLE_EQ(choice.threshold, 0.55);
+  // Only the all-in-one interval has a group of 4 or more: it is taken, and said so.
+  const ThresholdChoice all = choose_threshold(sweep, 5, 4);
+  EXPECT_EQ(all.interval, 3u);
+  EXPECT_EQ(test::input_error_of([&] { choose_threshold(sweep, 5, 6); }),
+            "--threshold auto: no threshold in [0, 1.5) gives a group of at least min_group = 6 "
+            "sensors; lower min_group or give a threshold");
+}
+
+TEST(Metric, NormalizationAndDegenerateMatrices) {
+  std::vector<double> m = {0, 2, 4, 0};
+  normalize_to_unit_max(m);
+  EXPECT_EQ(m, (std::vector<double>{0, 0.5, 1, 0}));
+  std::vector<double> zero(4, 0.0);
+  normalize_to_unit_max(zero);
+  EXPECT_EQ(zero, std::vector<double>(4, 0.0));
+}
+
+TEST(Metric, IdenticalAndConstantSensors) {
+  // Sensors 0 and 1 identical, 2 constant, 3 the negation of 0.
+  SenseStatistics s(4);
+  for (int t = 0; t < 100; ++t) {
+    const double v = std::sin(2.0 * 3.141592653589793 * t / 100.0);
+    const double step[4] = {v, v, 0.5, -v};
+    s.add(std::span(step, 4));
+  }
+  const SensorDistances d = sensor_distances(s);
+  EXPECT_EQ(d(d.d, 0, 1), 0.0);
+  EXPECT_EQ(d(d.d1, 0, 3), 1.0);  // the largest sum of differences
+  for (const auto* m : {&d.d1, &d.d2, &d.d3, &d.d}) {
+    for (double v : *m) EXPECT_TRUE(std::isfinite(v) && v >= 0.0);
+  }
+  EXPECT_GT(d(d.d2, 0, 2), 0.0);
+  // Over whole periods sin takes each value and its negation equally often: 0 and its
+  // negation have the same value distribution, up to values on bin edges.
+  EXPECT_LT(d(d.d2, 0, 3), 0.05);
+}
+
+}  // namespace
+}  // namespace critter

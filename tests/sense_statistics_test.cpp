@@ -1,0 +1,134 @@
+#include "critter/sense_statistics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "critter/critter_world.hpp"
+#include "critter/rng.hpp"
+#include "critter/simulate.hpp"
+#include "test_util.hpp"
+
+namespace critter {
+namespace {
+
+// A random history of ns sensors: values in [-1, 1], some sensors constant or two-valued.
+History random_history(std::size_t steps, std::size_t ns, std::uint64_t seed) {
+  History h;
+  for (std::size_t c = 0; c < ns; ++c) h.header.senses.push_back("s_" + std::to_string(c));
+  h.steps = steps;
+  Rng rng(seed);
+  for (std::size_t t = 0; t < steps; ++t) {
+    for (std::size_t c = 0; c < ns; ++c) {
+      double v = rng.uniform(-1.0, 1.0);
+      if (c == 0) v = 0.25;                // constant
+      if (c == 1) v = v < 0 ? -1.0 : 1.0;  // two values, exactly on the range edges
+      h.senses.push_back(v);
+    }
+  }
+  return h;
+}
+
+SenseStatistics accumulate(const History& h, std::size_t first, std::size_t last,
+                           SenseStatisticsOptions options = {}) {
+  SenseStatistics s(h.header.sense_count(), options);
+  const std::size_t ns = h.header.sense_count();
+  for (std::size_t t = first; t < last; ++t) s.add(std::span(h.senses).subspan(t * ns, ns));
+  return s;
+}
+
+// Pair sums are sums of up to 10^4 terms of at most 2; in double their rounding error is far
+// below 1e-9 relative.
+void expect_pair_sums_near(const std::vector<double>& a, const std::vector<double>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_NEAR(a[k], b[k], 1e-9 * std::max(1.0, std::abs(b[k]))) << "entry " << k;
+  }
+}
+
+TEST(SenseStatistics, PairSumsMatchTheNaiveLoop) {
+  for (std::size_t ns : {1u, 2u, 7u, 33u}) {
+    for (std::size_t steps : {2u, 511u, 512u, 513u, 2000u}) {
+      const History h = random_history(steps, ns, ns * 1000 + steps);
+      expect_pair_sums_near(accumulate(h, 0, steps).pair_sums(), naive_pair_sums(h));
+    }
+  }
+}
+
+TEST(SenseStatistics, ChunkingDoesNotChangeTheResult) {
+  const History h = random_history(3000, 9, 4);
+  const SenseStatistics one_by_one = accumulate(h, 0, h.steps);
+  SenseStatistics chunked(9);
+  HistoryChunk chunk;
+  chunk.sense_count = 9;
+  for (std::size_t t = 0; t < h.steps; t += 700) {
+    chunk.steps = std::min<std::size_t>(700, h.steps - t);
+    chunk.senses.assign(h.senses.begin() + static_cast<long>(t * 9),
+                        h.senses.begin() + static_cast<long>((t + chunk.steps) * 9));
+    chunked.add(chunk);
+  }
+  EXPECT_EQ(one_by_one.pair_sums(), chunked.pair_sums());  // bit for bit
+  for (std::size_t c = 0; c < 9; ++c) {
+    EXPECT_TRUE(std::ranges::equal(one_by_one.value_histogram(c), chunked.value_histogram(c)));
+  }
+}
+
+TEST(SenseStatistics, ThreadCountDoesNotChangeTheResult) {
+  // 200 sensors: enough work per block for the threads to be used.
+  const History h = random_history(1500, 200, 5);
+  SenseStatisticsOptions one, two, three;
+  one.threads = 1;
+  two.threads = 2;
+  three.threads = 3;
+  const auto a = accumulate(h, 0, h.steps, one).pair_sums();
+  EXPECT_EQ(a, accumulate(h, 0, h.steps, two).pair_sums());
+  EXPECT_EQ(a, accumulate(h, 0, h.steps, three).pair_sums());
+}
+
+TEST(SenseStatistics, MergeOfTwoHalvesEqualsTheWhole) {
+  const History h = random_history(2500, 6, 6);
+  const SenseStatistics whole = accumulate(h, 0, h.steps);
+  for (std::size_t cut : {1u, 700u, 1024u, 2499u}) {
+    SenseStatistics merged = accumulate(h, 0, cut);
+    merged.merge(accumulate(h, cut, h.steps));
+    EXPECT_EQ(merged.steps(), whole.steps());
+    expect_pair_sums_near(merged.pair_sums(), whole.pair_sums());
+    for (std::size_t c = 0; c < 6; ++c) {
+      EXPECT_TRUE(std::ranges::equal(merged.value_histogram(c), whole.value_histogram(c)));
+      // Exact, the derivative across the cut included.
+      EXPECT_TRUE(std::ranges::equal(merged.delta_histogram(c), whole.delta_histogram(c)))
+          << "cut " << cut << " sensor " << c;
+      EXPECT_EQ(merged.out_of_range(c), whole.out_of_range(c));
+    }
+  }
+}
+
+TEST(SenseStatistics, HistogramsBinValuesAndDerivatives) {
+  SenseStatisticsOptions o;
+  o.bins = 4;  // value bins [-1,-.5) [-.5,0) [0,.5) [.5,1]; delta bins of width 1 over [-2,2]
+  SenseStatistics s(1, o);
+  for (double v : {-1.0, -0.2, 0.2, 1.0, 1.0, 3.0}) s.add(std::span(&v, 1));
+  const auto values = s.value_histogram(0);
+  EXPECT_EQ(std::vector<std::uint64_t>(values.begin(), values.end()),
+            (std::vector<std::uint64_t>{1, 1, 1, 3}));
+  // Derivatives 0.8, 0.4, 0.8, 0, 2.0: bins [0,1) x4... 2.0 is the top edge of the last bin.
+  const auto deltas = s.delta_histogram(0);
+  EXPECT_EQ(std::vector<std::uint64_t>(deltas.begin(), deltas.end()),
+            (std::vector<std::uint64_t>{0, 0, 4, 1}));
+  // 3.0 lies outside the value range; its derivative 2.0 does not.
+  EXPECT_EQ(s.out_of_range(0), 1u);
+  EXPECT_EQ(s.steps(), 6u);
+}
+
+TEST(SenseStatistics, BadOptionsAreInputErrors) {
+  SenseStatisticsOptions o;
+  o.bins = 0;
+  EXPECT_EQ(test::input_error_of([&] { SenseStatistics s(3, o); }), "bins must be at least 1");
+  SenseStatistics s(3);
+  const double two[2] = {0, 0};
+  EXPECT_EQ(test::input_error_of([&] { s.add(std::span(two, 2)); }),
+            "a step has 2 senses; these statistics are for 3");
+}
+
+}  // namespace
+}  // namespace critter
