@@ -21,7 +21,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 add_library(critter_warnings INTERFACE)
 target_compile_options(critter_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wnon-virtual-dtor
-  -Wold-style-cast -Woverloaded-virtual -Wnull-dereference -Wimplicit-fallthrough)
+  -Wold-style-cast -Woverloaded-virtual -Wimplicit-fallthrough)
 if(CRITTER_SANITIZE)
   target_compile_options(critter_warnings INTERFACE
     -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
@@ -40,7 +40,11 @@ add_library(critter
   src/simulate.cpp
   src/sense_statistics.cpp
   src/metric.cpp
-  src/grouping.cpp)
+  src/grouping.cpp
+  src/formation.cpp
+  src/synthetic.cpp
+  src/scoring.cpp
+  src/learn.cpp)
 add_library(critter::critter ALIAS critter)
 target_compile_features(critter PUBLIC cxx_std_20)
 target_include_directories(critter PUBLIC

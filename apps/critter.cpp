@@ -3,8 +3,11 @@
 // (with '-' accepted for '_').
 #include <fmt/format.h>
 
+#include <fmt/ranges.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <charconv>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
@@ -168,6 +171,85 @@ struct ConvertCommand {
   }
 };
 
+struct LearnCommand {
+  fs::path input;
+  fs::path output;
+  LearnOptions options;
+  std::string threshold = "auto";
+
+  void add_to(CLI::App& app) {
+    auto* sub = app.add_subcommand(
+        "learn", "Learn the sensor structure of a history: metrics, groups, formation");
+    sub->add_option("input", input, "History to learn from: FILE.csv or an NPY folder")->required();
+    sub->add_option("-o,--output", output, "Folder for model.json and the figures")->required();
+    auto& s = options.statistics;
+    auto& g = options.grouping;
+    auto& f = options.formation;
+    sub->add_option(flag("bins"), s.bins, "Bins of each distribution (nb)")->capture_default_str();
+    sub->add_option(flag("value_low"), s.value_low, "Low edge of the value histograms")
+        ->capture_default_str();
+    sub->add_option(flag("value_high"), s.value_high, "High edge of the value histograms")
+        ->capture_default_str();
+    sub->add_option(flag("threads"), s.threads, "Threads for pass 1 (0: all cores)")
+        ->capture_default_str();
+    sub->add_option(flag("threshold"), threshold,
+                    "mcrt threshold on d, or auto (middle of the widest stable interval)")
+        ->capture_default_str();
+    sub->add_option(flag("min_group"), g.min_group, "Smallest group that gets a formation")
+        ->capture_default_str();
+    sub->add_option(flag("sweep_low"), g.sweep_low, "Lowest threshold of the sweep")
+        ->capture_default_str();
+    sub->add_option(flag("sweep_high"), g.sweep_high, "Highest threshold of the sweep")
+        ->capture_default_str();
+    sub->add_option(flag("neighbours"), f.neighbours,
+                    "Neighbours per sensor in the formation graph (0: choose)")
+        ->capture_default_str();
+    sub->add_option(flag("init"), f.init, "Initial formation: geodesic or random")
+        ->check(CLI::IsMember({"geodesic", "random"}))
+        ->capture_default_str();
+    sub->add_option(flag("iterations"), f.iterations, "Formation refinement iterations, at most")
+        ->capture_default_str();
+    sub->add_option(flag("tolerance"), f.tolerance, "Relative stress change that stops them")
+        ->capture_default_str();
+    sub->add_option(flag("weight_power"), f.weight_power,
+                    "Pair weights in the refinement: geodesic^-weight_power")
+        ->capture_default_str();
+    sub->add_option(flag("seed"), f.seed, "Seed of the random initial formation")
+        ->capture_default_str();
+    sub->callback([this] { run(); });
+  }
+
+  void run() {
+    if (threshold != "auto") {
+      double value = 0.0;
+      const auto [end, error] =
+          std::from_chars(threshold.data(), threshold.data() + threshold.size(), value);
+      if (error != std::errc() || end != threshold.data() + threshold.size() || !(value >= 0)) {
+        throw InputError(
+            fmt::format("--threshold must be auto or a number >= 0, got '{}'", threshold));
+      }
+      options.grouping.threshold = value;
+    }
+    const Model model = learn_to_folder(input, output, options);
+    fmt::print("critter learn: {} steps, {} senses, {} actions\n", model.steps,
+               model.header.sense_count(), model.header.action_count());
+    fmt::print("  threshold {:.4f} ({})\n", model.threshold, model.threshold_reason);
+    fmt::print("  {} groups:", model.groups.size());
+    for (const auto& group : model.groups) fmt::print(" ({})", fmt::join(group, " "));
+    fmt::print("\n");
+    for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
+      const Formation& f = model.sensoria[k].formation;
+      fmt::print("  sensorium {}: {} senses, formation stress {:.4f} ({} neighbours)\n", k,
+                 f.sensors.size(), f.stress, f.neighbours);
+    }
+    if (model.sensoria.empty()) {
+      fmt::print("  no group has min_group = {} senses: no formation\n",
+                 options.grouping.min_group);
+    }
+    fmt::print("  wrote {}\n", (output / "model.json").string());
+  }
+};
+
 struct InfoCommand {
   fs::path input;
 
@@ -215,7 +297,9 @@ int main(int argc, char** argv) {
   DemoCommand demo;
   ConvertCommand convert;
   InfoCommand info;
+  LearnCommand learn;
   simulate.add_to(app);
+  learn.add_to(app);
   demo.add_to(app);
   convert.add_to(app);
   info.add_to(app);

@@ -113,36 +113,45 @@ std::vector<SweepInterval> threshold_sweep(const std::vector<double>& d, std::si
 
 ThresholdChoice choose_threshold(const std::vector<SweepInterval>& sweep, std::size_t n,
                                  std::size_t min_group) {
-  const auto pick = [&](bool allow_everything) {
+  if (sweep.empty()) throw InputError("--threshold auto: the threshold sweep is empty");
+  // The widest interval whose largest group has at least `smallest` members, optionally not
+  // counting the one group of all sensors.
+  const auto pick = [&](std::size_t smallest, bool allow_everything) {
     std::size_t best = sweep.size();
     for (std::size_t k = 0; k < sweep.size(); ++k) {
       const auto& s = sweep[k];
-      if (s.largest < min_group) continue;
-      if (!allow_everything && s.largest == n) continue;
+      if (s.largest < smallest) continue;
+      if (!allow_everything && s.largest == n && n > 1) continue;
       if (best == sweep.size() || s.to - s.from > sweep[best].to - sweep[best].from) best = k;
     }
     return best;
   };
-  std::size_t best = pick(false);
-  const bool everything = best == sweep.size();
-  if (everything) best = pick(true);
-  if (best == sweep.size()) {
-    throw InputError(
-        fmt::format("--threshold auto: no threshold in [{}, {}) gives a group of "
-                    "at least min_group = {} sensors; lower min_group or give a "
-                    "threshold",
-                    sweep.empty() ? 0.0 : sweep.front().from, sweep.empty() ? 0.0 : sweep.back().to,
-                    min_group));
+  std::string why;
+  std::size_t best = pick(min_group, false);
+  if (best != sweep.size()) {
+    why = fmt::format(
+        "the widest stable interval short of one group of all sensors whose "
+        "largest group has at least {} members",
+        min_group);
+  } else if ((best = pick(min_group, true)) != sweep.size()) {
+    why = fmt::format(
+        "the only stable interval with a group of at least {} members: one group "
+        "of all sensors",
+        min_group);
+  } else {
+    best = pick(0, false);
+    if (best == sweep.size()) best = pick(0, true);
+    why = fmt::format(
+        "no threshold gives a group of min_group = {} members, so no sensorium; "
+        "the widest stable interval",
+        min_group);
   }
   const auto& s = sweep[best];
   ThresholdChoice choice;
   choice.interval = best;
   choice.threshold = 0.5 * (s.from + s.to);
-  choice.reason = fmt::format(
-      "middle of [{:.4f}, {:.4f}), the widest stable interval{} whose largest group has at "
-      "least {} members ({} groups, the largest of {})",
-      s.from, s.to, everything ? "" : " short of one group of all sensors", min_group,
-      s.groups.size(), s.largest);
+  choice.reason = fmt::format("middle of [{:.4f}, {:.4f}), {} ({} groups, the largest of {})",
+                              s.from, s.to, why, s.groups.size(), s.largest);
   return choice;
 }
 

@@ -9,6 +9,8 @@ set(CRITTER_TESTS
   simulate_test
   sense_statistics_test
   grouping_test
+  formation_test
+  learn_test
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
   add_executable(${name} ${name}.cpp)

@@ -140,3 +140,37 @@ TEST(Cli, UnwritableOutputExitsTwo) {
 
 }  // namespace
 }  // namespace critter
+
+namespace critter {
+namespace {
+
+TEST(Cli, LearnWritesTheModelAndSaysWhatItFound) {
+  TempDir dir;
+  ASSERT_EQ(run(dir, "simulate --steps 3000 -o " + (dir / "h.csv").string()).code, 0);
+  const Outcome r = run(dir, "learn " + (dir / "h.csv").string() + " -o " + (dir / "out").string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "model.json"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "formation_0.svg"));
+  const Outcome fixed = run(dir, "learn " + (dir / "h.csv").string() + " -o " +
+                                     (dir / "out2").string() + " --threshold 0.6 --min-group 16");
+  EXPECT_EQ(fixed.code, 0) << fixed.err;
+  EXPECT_NE(fixed.out.find("threshold 0.6000 (given)"), std::string::npos) << fixed.out;
+}
+
+TEST(Cli, LearnOnBadInputExitsTwoAndWritesNothing) {
+  TempDir dir;
+  write_file(dir / "bad.csv", "s_a,s_b\n1,2\n3,4,5\n");
+  const Outcome r =
+      run(dir, "learn " + (dir / "bad.csv").string() + " -o " + (dir / "out").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "model.json"));
+  const Outcome t = run(dir, "learn " + (dir / "bad.csv").string() + " -o " +
+                                 (dir / "out").string() + " --threshold lots");
+  EXPECT_EQ(t.code, 2);
+  EXPECT_EQ(t.err, "critter: --threshold must be auto or a number >= 0, got 'lots'\n");
+}
+
+}  // namespace
+}  // namespace critter

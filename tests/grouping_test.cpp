@@ -59,9 +59,11 @@ TEST(Grouping, AutoThresholdTakesTheWidestIntervalWithABigEnoughGroup) {
   // Only the all-in-one interval has a group of 4 or more: it is taken, and said so.
   const ThresholdChoice all = choose_threshold(sweep, 5, 4);
   EXPECT_EQ(all.interval, 3u);
-  EXPECT_EQ(test::input_error_of([&] { choose_threshold(sweep, 5, 6); }),
-            "--threshold auto: no threshold in [0, 1.5) gives a group of at least min_group = 6 "
-            "sensors; lower min_group or give a threshold");
+  EXPECT_NE(all.reason.find("one group of all sensors"), std::string::npos) << all.reason;
+  // No group can reach 6: the widest interval of all, [0.2, 0.9), and the reason says so.
+  const ThresholdChoice none = choose_threshold(sweep, 5, 6);
+  EXPECT_EQ(none.interval, 2u);
+  EXPECT_NE(none.reason.find("no threshold gives a group of min_group = 6"), std::string::npos);
 }
 
 TEST(Metric, NormalizationAndDegenerateMatrices) {

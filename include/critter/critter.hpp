@@ -3,9 +3,16 @@
 // includes the parts, in the order of the pipeline.
 #pragma once
 
-#include "critter/critter_world.hpp"  // §3 the critter world
-#include "critter/error.hpp"          // InputError
-#include "critter/history.hpp"        // §4.1 histories: CSV and NPY files, streaming readers
-#include "critter/simulate.hpp"       // random wander -> history + truth
-#include "critter/svg.hpp"            // figures
-#include "critter/world.hpp"          // the World interface
+#include "critter/critter_world.hpp"     // §3 the critter world
+#include "critter/error.hpp"             // InputError
+#include "critter/formation.hpp"         // §4.4 formation
+#include "critter/grouping.hpp"          // §4.3 mcrt, closure, threshold sweep
+#include "critter/history.hpp"           // §4.1 histories: CSV and NPY files, streaming readers
+#include "critter/learn.hpp"             // the learner over a history file
+#include "critter/metric.hpp"            // §4.2 d1, d2, d3, d
+#include "critter/scoring.hpp"           // measures against the truth
+#include "critter/sense_statistics.hpp"  // §4.1-4.2 pass 1
+#include "critter/simulate.hpp"
+#include "critter/svg.hpp"  // figures
+#include "critter/synthetic.hpp"  // sensor arrays of known geometry       // random wander -> history + truth
+#include "critter/world.hpp"  // the World interface

@@ -42,8 +42,9 @@ struct ThresholdChoice {
 };
 
 // The automatic threshold: the middle of the widest interval of the sweep whose largest group
-// has at least min_group members and which does not put every sensor into one group, unless no
-// other interval qualifies. Throws InputError when no interval has such a group.
+// has at least min_group members and which does not put every sensor into one group; failing
+// that, the one group of all sensors; failing that (no group can reach min_group), the widest
+// interval of all, which gives no sensorium. The reason says which.
 ThresholdChoice choose_threshold(const std::vector<SweepInterval>& sweep, std::size_t n,
                                  std::size_t min_group);
 

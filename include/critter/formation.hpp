@@ -1,0 +1,72 @@
+// Formation, Pierce (1991), §4.4: a two-dimensional position for every sensor of a group, such
+// that distances between positions follow the distances d1 between the sensors.
+//
+// The paper relaxes a spring system from random positions. That recovers the critter's ring of
+// 16 sonars, but folds long arcs and grids: d1 saturates for sensors far apart (their values
+// are unrelated, whatever the distance), so far pairs all ask for the same length. critter
+// therefore trusts only near pairs:
+//   1. a neighbourhood graph joins each sensor to its `neighbours` nearest by d1, and geodesic
+//      distances along it replace d1 (as in Isomap);
+//   2. classical MDS of the geodesic distances gives the initial layout (or, with
+//      init = "random", seeded random positions as in the paper);
+//   3. stress majorization (weighted SMACOF) refines it, each pair weighted by
+//      geodesic^-weight_power, so near pairs count most;
+//   4. the layout is centred and scaled so that its largest distance is 1.
+// With neighbours = 0 (the default) steps 1-3 run for several neighbourhood sizes and the layout
+// with the least stress is kept.
+// The result is deterministic: no random draw unless init = "random", and then from `seed`.
+//
+// Degenerate input: a group of 1 sensor sits at the origin; a group whose d1 distances are all
+// 0 (identical sensors) is placed evenly on a circle of diameter 1, with stress 0, since no
+// layout is better than another.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace critter {
+
+struct FormationOptions {
+  // Nearest neighbours per sensor in the neighbourhood graph. 0 chooses: layouts are made for
+  // 2, 3, 4, 6, 8 and 12 neighbours and the one with the least normalized stress is kept (a
+  // ring wants few, whose geodesics run along it; a grid more, whose geodesics cut across).
+  std::size_t neighbours = 0;
+  // Initial layout: "geodesic" (classical MDS of the geodesic distances) or "random".
+  std::string init = "geodesic";
+  // Each pair's weight in the refinement is geodesic^-weight_power: larger trusts near pairs
+  // more.
+  double weight_power = 2.0;
+  // Stress majorization iterations at most, and the relative stress change that stops them.
+  std::size_t iterations = 300;
+  double tolerance = 1e-7;
+  // Seed of the random initial layout.
+  std::uint64_t seed = 1;
+};
+
+using Point = std::array<double, 2>;
+
+struct Formation {
+  std::vector<std::size_t> sensors;  // sense indices, in the order of the positions
+  std::vector<Point> initial;        // the layout before refinement, scaled like positions
+  std::vector<Point> positions;      // largest distance 1
+  // Weighted normalized stress of the final layout against the geodesic distances:
+  // sum w (g - |x_i - x_j|)^2 / sum w g^2 at the best scale, in [0, 1].
+  double stress = 0.0;
+  std::size_t iterations = 0;  // majorization iterations run
+  std::size_t neighbours = 0;  // neighbours per sensor of the graph used
+};
+
+// The formation of the sensors `group` from the full n x n matrix d1 (row-major). Throws
+// InputError for an unknown init or a sensor index out of range.
+Formation formation(const std::vector<double>& d1, std::size_t n,
+                    const std::vector<std::size_t>& group, const FormationOptions& options = {});
+
+// Geodesic distances along the symmetric k-nearest-neighbour graph of a distance matrix (m x m).
+// Infinite between unconnected sensors.
+std::vector<double> geodesic_distances(const std::vector<double>& distances, std::size_t m,
+                                       std::size_t neighbours);
+
+}  // namespace critter

@@ -1,0 +1,85 @@
+// `critter learn`: the learner's pipeline over a history file, and the model it writes.
+// Pass 1 streams the history through SenseStatistics (§4.1-4.2); then come the metrics, mcrt and
+// closure with a fixed or automatic threshold (§4.3), and the formation of every group of at
+// least min_group sensors (§4.4). The learner never reads the truth file and never assumes what
+// a column means: a history with its columns shuffled gives the same model with its indices
+// shuffled.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "critter/formation.hpp"
+#include "critter/grouping.hpp"
+#include "critter/history.hpp"
+#include "critter/metric.hpp"
+#include "critter/sense_statistics.hpp"
+
+namespace critter {
+
+struct GroupingOptions {
+  // The mcrt threshold on d; unset means automatic (choose_threshold over the sweep). The
+  // paper's value is 0.3; in critter's world the sonar ring holds together only above about
+  // 0.35 (adjacent sonars sit at d of 0.30 to 0.35), so the default is automatic.
+  std::optional<double> threshold;
+  // The smallest group that gets a formation (the paper: 10).
+  std::size_t min_group = 10;
+  // The range of the threshold sweep.
+  double sweep_low = 0.0;
+  double sweep_high = 1.5;
+};
+
+struct LearnOptions {
+  SenseStatisticsOptions statistics;
+  GroupingOptions grouping;
+  FormationOptions formation;
+};
+
+// One group with a formation: a sensorium.
+struct Sensorium {
+  Formation formation;
+};
+
+struct Model {
+  HistoryHeader header;
+  std::size_t steps = 0;
+  LearnOptions options;
+  SensorDistances distances;
+  std::vector<SweepInterval> sweep;
+  double threshold = 0.0;        // the threshold used
+  std::string threshold_reason;  // why (automatic), or "given"
+  Groups mcrt;
+  Groups groups;
+  std::vector<Sensorium> sensoria;
+  std::vector<std::uint64_t> out_of_range;  // per sense: values outside the histogram range
+};
+
+// Learns the sensor structure from the statistics of a history.
+Model learn_structure(const HistoryHeader& header, const SenseStatistics& statistics,
+                      const LearnOptions& options);
+// Streams a history file through pass 1 and learns its structure.
+Model learn_structure(const std::filesystem::path& history, const LearnOptions& options);
+
+// The model as model.json (the contract in DESIGN.md, with additions).
+nlohmann::json model_json(const Model& model);
+// The options as the model's "parameters" block (the option names of the command line). The
+// thread count is left out: it changes nothing in the model.
+nlohmann::json parameters_json(const LearnOptions& options);
+
+// Figures of the sensor structure, as SVG documents.
+std::string distance_figure(const Model& model);
+std::string sweep_figure(const Model& model);
+// Figure 3 of the paper for one sensorium: initial and final formation, each sensor labelled
+// with its sense index.
+std::string formation_figure(const Model& model, std::size_t sensorium);
+
+// Runs learn_structure on a history file and writes outdir/model.json and the figures
+// (distance.svg, sweep.svg, formation_<k>.svg), all or none. Returns the model.
+Model learn_to_folder(const std::filesystem::path& history, const std::filesystem::path& outdir,
+                      const LearnOptions& options);
+
+}  // namespace critter

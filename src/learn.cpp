@@ -1,0 +1,275 @@
+#include "critter/learn.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "critter/atomic_file.hpp"
+#include "critter/error.hpp"
+#include "critter/svg.hpp"
+
+namespace critter {
+
+Model learn_structure(const HistoryHeader& header, const SenseStatistics& statistics,
+                      const LearnOptions& options) {
+  Model model;
+  model.header = header;
+  model.steps = statistics.steps();
+  model.options = options;
+  const std::size_t n = statistics.sense_count();
+  for (std::size_t c = 0; c < n; ++c) model.out_of_range.push_back(statistics.out_of_range(c));
+
+  // §4.2 the metrics, §4.3 the groups.
+  model.distances = sensor_distances(statistics);
+  const auto& g = options.grouping;
+  model.sweep = threshold_sweep(model.distances.d, n, g.sweep_low, g.sweep_high);
+  if (g.threshold) {
+    model.threshold = *g.threshold;
+    model.threshold_reason = "given";
+  } else {
+    const ThresholdChoice choice = choose_threshold(model.sweep, n, g.min_group);
+    model.threshold = choice.threshold;
+    model.threshold_reason = choice.reason;
+  }
+  model.mcrt = mcrt(model.distances.d, n, model.threshold);
+  model.groups = closure(model.mcrt);
+
+  // §4.4 a formation for every group big enough.
+  for (const auto& group : model.groups) {
+    if (group.size() < g.min_group) continue;
+    model.sensoria.push_back({formation(model.distances.d1, n, group, options.formation)});
+  }
+  return model;
+}
+
+Model learn_structure(const std::filesystem::path& history, const LearnOptions& options) {
+  auto reader = open_history(history);
+  SenseStatistics statistics(reader->header().sense_count(), options.statistics);
+  HistoryChunk chunk;
+  while (reader->read(chunk)) statistics.add(chunk);
+  return learn_structure(reader->header(), statistics, options);
+}
+
+nlohmann::json parameters_json(const LearnOptions& options) {
+  const auto& s = options.statistics;
+  const auto& g = options.grouping;
+  const auto& f = options.formation;
+  nlohmann::json threshold = "auto";
+  if (g.threshold) threshold = *g.threshold;
+  return {{"bins", s.bins},
+          {"value_low", s.value_low},
+          {"value_high", s.value_high},
+          {"threshold", threshold},
+          {"min_group", g.min_group},
+          {"sweep_low", g.sweep_low},
+          {"sweep_high", g.sweep_high},
+          {"neighbours", f.neighbours},
+          {"init", f.init},
+          {"iterations", f.iterations},
+          {"tolerance", f.tolerance},
+          {"weight_power", f.weight_power},
+          {"seed", f.seed}};
+}
+
+namespace {
+
+nlohmann::json matrix_json(const std::vector<double>& m, std::size_t n) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (std::size_t i = 0; i < n; ++i) {
+    rows.push_back(std::vector<double>(m.begin() + static_cast<long>(i * n),
+                                       m.begin() + static_cast<long>((i + 1) * n)));
+  }
+  return rows;
+}
+
+nlohmann::json points_json(const std::vector<Point>& points) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const Point& p : points) out.push_back({p[0], p[1]});
+  return out;
+}
+
+}  // namespace
+
+nlohmann::json model_json(const Model& model) {
+  const std::size_t n = model.distances.n;
+  nlohmann::json sweep = nlohmann::json::array();
+  for (const auto& s : model.sweep) {
+    sweep.push_back({{"from", s.from}, {"to", s.to}, {"groups", s.groups}, {"largest", s.largest}});
+  }
+  nlohmann::json sensoria = nlohmann::json::array();
+  for (const auto& s : model.sensoria) {
+    const Formation& f = s.formation;
+    sensoria.push_back({{"sensors", f.sensors},
+                        {"positions", points_json(f.positions)},
+                        {"stress", f.stress},
+                        {"initial_positions", points_json(f.initial)},
+                        {"neighbours", f.neighbours},
+                        {"iterations", f.iterations}});
+  }
+  return {{"format", "critter-model"},
+          {"version", 1},
+          {"senses", model.header.senses},
+          {"actions", model.header.actions},
+          {"steps", model.steps},
+          {"parameters", parameters_json(model.options)},
+          {"distance",
+           {{"d1", matrix_json(model.distances.d1, n)},
+            {"d2", matrix_json(model.distances.d2, n)},
+            {"d3", matrix_json(model.distances.d3, n)},
+            {"d", matrix_json(model.distances.d, n)}}},
+          {"threshold", {{"used", model.threshold}, {"reason", model.threshold_reason}}},
+          {"threshold_sweep", sweep},
+          {"mcrt", model.mcrt},
+          {"groups", model.groups},
+          {"sensoria", sensoria},
+          {"out_of_range", model.out_of_range}};
+}
+
+namespace {
+
+constexpr const char* kFont = "font-family:sans-serif;font-size:11px";
+
+// A colour from white (0) to dark blue (1).
+std::string shade(double value) {
+  const double v = std::clamp(value, 0.0, 1.0);
+  const auto channel = [&](double low, double high) {
+    return static_cast<int>(std::lround(high + (low - high) * v));
+  };
+  return fmt::format("#{:02x}{:02x}{:02x}", channel(20, 255), channel(50, 255), channel(120, 255));
+}
+
+}  // namespace
+
+std::string distance_figure(const Model& model) {
+  const std::size_t n = model.distances.n;
+  const double cell =
+      std::max(2.0, std::min(14.0, 240.0 / static_cast<double>(std::max<std::size_t>(n, 1))));
+  const double side = cell * static_cast<double>(n);
+  const double gap = 40.0;
+  Svg svg(4 * (side + gap) + gap, side + 90);
+  svg.text(gap, 18, "Intersensor distances (white 0, dark 1; d scaled by 1/sqrt 3)", kFont);
+  const std::pair<const char*, const std::vector<double>*> panels[] = {{"d1", &model.distances.d1},
+                                                                       {"d2", &model.distances.d2},
+                                                                       {"d3", &model.distances.d3},
+                                                                       {"d", &model.distances.d}};
+  double left = gap;
+  for (const auto& [name, matrix] : panels) {
+    const double scale = std::string(name) == "d" ? 1.0 / std::sqrt(3.0) : 1.0;
+    svg.text(left, 40, name, "font-family:sans-serif;font-size:13px;font-weight:bold");
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = 0; j < n; ++j) {
+        svg.rect(left + cell * static_cast<double>(j), 50 + cell * static_cast<double>(i), cell,
+                 cell, "stroke:none;fill:" + shade((*matrix)[i * n + j] * scale));
+      }
+    }
+    if (cell >= 8) {
+      for (std::size_t i = 0; i < n; ++i) {
+        svg.text(left - 14, 50 + cell * (static_cast<double>(i) + 0.8), std::to_string(i),
+                 "font-family:sans-serif;font-size:7px");
+      }
+    }
+    left += side + gap;
+  }
+  svg.text(gap, side + 75, fmt::format("{} senses; row and column k are sense k", n), kFont);
+  return svg.str();
+}
+
+std::string sweep_figure(const Model& model) {
+  const double width = 560, height = 260, left = 50, top = 30, bottom = 40;
+  const auto& sweep = model.sweep;
+  const double low = model.options.grouping.sweep_low;
+  const double high = model.options.grouping.sweep_high;
+  const double n = static_cast<double>(std::max<std::size_t>(model.distances.n, 1));
+  const double plot_w = width - left - 20, plot_h = height - top - bottom;
+  auto x = [&](double th) { return left + (th - low) / (high - low) * plot_w; };
+  auto y = [&](double count) { return top + plot_h * (1.0 - count / n); };
+  Svg svg(width, height);
+  svg.text(left, 18,
+           fmt::format("Threshold sweep: groups (blue) and largest group (orange); chosen {:.3f}",
+                       model.threshold),
+           kFont);
+  svg.rect(left, top, plot_w, plot_h, "fill:none;stroke:#888");
+  // The interval that holds the chosen threshold, shaded.
+  for (const auto& s : sweep) {
+    if (model.threshold >= s.from && model.threshold < s.to) {
+      svg.rect(x(s.from), top, x(s.to) - x(s.from), plot_h, "fill:#fde8c8;stroke:none");
+    }
+  }
+  std::vector<std::pair<double, double>> groups, largest;
+  for (const auto& s : sweep) {
+    const double g = static_cast<double>(s.groups.size());
+    const double l = static_cast<double>(s.largest);
+    groups.emplace_back(x(s.from), y(g));
+    groups.emplace_back(x(s.to), y(g));
+    largest.emplace_back(x(s.from), y(l));
+    largest.emplace_back(x(s.to), y(l));
+  }
+  svg.polyline(groups, "fill:none;stroke:#2a5db0;stroke-width:2");
+  svg.polyline(largest, "fill:none;stroke:#e07b00;stroke-width:2");
+  svg.line(x(model.threshold), top, x(model.threshold), top + plot_h,
+           "stroke:#c0392b;stroke-width:1.5;stroke-dasharray:4 3");
+  for (double th = low; th <= high + 1e-9; th += 0.25) {
+    svg.text(x(th) - 8, top + plot_h + 16, fmt::format("{:.2f}", th), kFont);
+  }
+  svg.text(left + plot_w / 2 - 30, height - 6, "threshold on d", kFont);
+  svg.text(4, top + 8, fmt::format("{:.0f}", n), kFont);
+  svg.text(4, top + plot_h, "0", kFont);
+  return svg.str();
+}
+
+std::string formation_figure(const Model& model, std::size_t sensorium) {
+  const Formation& f = model.sensoria.at(sensorium).formation;
+  const double panel = 300, gap = 30;
+  Svg svg(2 * panel + 3 * gap, panel + 70);
+  svg.text(gap, 18,
+           fmt::format("Formation of sensorium {} ({} senses): initial and final layout, stress "
+                       "{:.4f}",
+                       sensorium, f.sensors.size(), f.stress),
+           kFont);
+  const auto draw = [&](const std::vector<Point>& points, double left, const char* title) {
+    svg.text(left, 40, title, "font-family:sans-serif;font-size:12px;font-weight:bold");
+    svg.rect(left, 48, panel, panel, "fill:#fbfbf8;stroke:#bbb");
+    // Positions are centred with largest distance 1: they fit in [-1, 1]^2 scaled to the panel.
+    const auto px = [&](const Point& p) { return left + panel / 2 + p[0] * panel * 0.45; };
+    const auto py = [&](const Point& p) { return 48 + panel / 2 - p[1] * panel * 0.45; };
+    const bool labels = points.size() <= 64;
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      svg.circle(px(points[k]), py(points[k]), labels ? 3 : 1.5, "fill:#2a5db0");
+      if (labels) {
+        svg.text(px(points[k]) + 4, py(points[k]) - 3, std::to_string(f.sensors[k]),
+                 "font-family:sans-serif;font-size:9px");
+      }
+    }
+  };
+  draw(f.initial, gap, "initial");
+  draw(f.positions, 2 * gap + panel, "final");
+  return svg.str();
+}
+
+Model learn_to_folder(const std::filesystem::path& history, const std::filesystem::path& outdir,
+                      const LearnOptions& options) {
+  Model model = learn_structure(history, options);
+  std::error_code error;
+  std::filesystem::create_directories(outdir, error);
+  if (error) {
+    throw InputError(
+        fmt::format("cannot create the folder {}: {}", outdir.string(), error.message()));
+  }
+  // Every file is written under a temporary name first; all are moved into place at the end.
+  std::vector<std::unique_ptr<AtomicFile>> files;
+  const auto add = [&](const std::string& name, const std::string& text) {
+    files.push_back(std::make_unique<AtomicFile>(outdir / name));
+    files.back()->write(text);
+  };
+  add("model.json", model_json(model).dump(1) + "\n");
+  add("distance.svg", distance_figure(model));
+  add("sweep.svg", sweep_figure(model));
+  for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
+    add(fmt::format("formation_{}.svg", k), formation_figure(model, k));
+  }
+  for (auto& file : files) file->commit();
+  return model;
+}
+
+}  // namespace critter

@@ -1,0 +1,102 @@
+#include "critter/scoring.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace critter {
+namespace {
+
+double distance(const Point& a, const Point& b) {
+  return std::hypot(a[0] - b[0], a[1] - b[1]);
+}
+
+// The indices of the `count` points nearest to point i, ties broken by index.
+std::vector<std::size_t> nearest(const std::vector<Point>& points, std::size_t i,
+                                 std::size_t count) {
+  std::vector<std::size_t> order;
+  for (std::size_t j = 0; j < points.size(); ++j) {
+    if (j != i) order.push_back(j);
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return distance(points[i], points[a]) < distance(points[i], points[b]);
+  });
+  order.resize(std::min(count, order.size()));
+  std::sort(order.begin(), order.end());
+  return order;
+}
+
+std::vector<double> ranks(const std::vector<double>& values) {
+  std::vector<std::size_t> order(values.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return values[a] < values[b]; });
+  std::vector<double> out(values.size());
+  for (std::size_t k = 0; k < order.size();) {
+    std::size_t end = k;
+    while (end + 1 < order.size() && values[order[end + 1]] == values[order[k]]) ++end;
+    const double rank = 0.5 * static_cast<double>(k + end);
+    for (std::size_t m = k; m <= end; ++m) out[order[m]] = rank;
+    k = end + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
+double neighbour_score(const std::vector<Point>& learned, const std::vector<Point>& truth,
+                       std::size_t count, const std::vector<bool>& only) {
+  std::size_t good = 0, judged = 0;
+  for (std::size_t i = 0; i < learned.size(); ++i) {
+    if (!only.empty() && !only[i]) continue;
+    ++judged;
+    good += nearest(learned, i, count) == nearest(truth, i, count) ? 1 : 0;
+  }
+  return judged > 0 ? static_cast<double>(good) / static_cast<double>(judged) : 0.0;
+}
+
+double spearman(const std::vector<double>& a, const std::vector<double>& b) {
+  const std::vector<double> ra = ranks(a), rb = ranks(b);
+  const double n = static_cast<double>(a.size());
+  const double ma = std::accumulate(ra.begin(), ra.end(), 0.0) / n;
+  const double mb = std::accumulate(rb.begin(), rb.end(), 0.0) / n;
+  double sab = 0, saa = 0, sbb = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    sab += (ra[k] - ma) * (rb[k] - mb);
+    saa += (ra[k] - ma) * (ra[k] - ma);
+    sbb += (rb[k] - mb) * (rb[k] - mb);
+  }
+  return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0.0;
+}
+
+std::vector<double> pairwise_distances(const std::vector<Point>& points) {
+  std::vector<double> out;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    for (std::size_t j = i + 1; j < points.size(); ++j)
+      out.push_back(distance(points[i], points[j]));
+  }
+  return out;
+}
+
+double procrustes_disparity(const std::vector<Point>& learned, const std::vector<Point>& truth) {
+  const auto m = static_cast<Eigen::Index>(learned.size());
+  Eigen::MatrixX2d a(m, 2), b(m, 2);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    a.row(i) << learned[static_cast<std::size_t>(i)][0], learned[static_cast<std::size_t>(i)][1];
+    b.row(i) << truth[static_cast<std::size_t>(i)][0], truth[static_cast<std::size_t>(i)][1];
+  }
+  a.rowwise() -= a.colwise().mean();
+  b.rowwise() -= b.colwise().mean();
+  if (a.norm() == 0.0 || b.norm() == 0.0) return 1.0;
+  a /= a.norm();
+  b /= b.norm();
+  // The best orthogonal map's residual is 1 - (sum of singular values of b'a)^2. For a 2 x 2
+  // matrix [p q; r s] that sum is the larger of |(p + s, r - q)| and |(p - s, q + r)|.
+  const Eigen::Matrix2d c = b.transpose() * a;
+  const double trace = std::max(std::hypot(c(0, 0) + c(1, 1), c(1, 0) - c(0, 1)),
+                                std::hypot(c(0, 0) - c(1, 1), c(0, 1) + c(1, 0)));
+  return std::max(0.0, 1.0 - trace * trace);
+}
+
+}  // namespace critter

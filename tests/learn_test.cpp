@@ -1,0 +1,265 @@
+#include "critter/learn.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numeric>
+
+#include "critter/critter_world.hpp"
+#include "critter/rng.hpp"
+#include "critter/scoring.hpp"
+#include "critter/simulate.hpp"
+#include "test_util.hpp"
+
+namespace critter {
+namespace {
+
+using test::TempDir;
+
+// A critter-world history in memory.
+History critter_history(std::size_t steps, std::uint64_t seed) {
+  CritterWorld world;
+  SimulateOptions o;
+  o.steps = steps;
+  o.seed = seed;
+  o.figure_steps = 0;
+  std::vector<double> senses(21), action(2);
+  History h;
+  h.header = world.header();
+  h.steps = steps;
+  world.reset(seed);
+  Rng rng(seed, 2);
+  for (std::size_t t = 0; t < steps; ++t) {
+    world.sense(senses);
+    for (double& a : action) a = rng.uniform(-1.0, 1.0);
+    h.senses.insert(h.senses.end(), senses.begin(), senses.end());
+    h.actions.insert(h.actions.end(), action.begin(), action.end());
+    world.act(action);
+  }
+  return h;
+}
+
+Model learn(const History& h, LearnOptions options = {}) {
+  SenseStatistics s(h.header.sense_count(), options.statistics);
+  const std::size_t ns = h.header.sense_count();
+  for (std::size_t t = 0; t < h.steps; ++t) s.add(std::span(h.senses).subspan(t * ns, ns));
+  return learn_structure(h.header, s, options);
+}
+
+std::vector<std::size_t> sonars() {
+  std::vector<std::size_t> out(16);
+  std::iota(out.begin(), out.end(), std::size_t{1});
+  return out;
+}
+
+// The fraction of sonars whose two nearest sonars in the formation are their ring neighbours.
+double ring_score(const Formation& f) {
+  std::vector<Point> truth;
+  for (std::size_t s : f.sensors) {
+    const double a = -2.0 * 3.141592653589793 * static_cast<double>(s - 1) / 16.0;
+    truth.push_back({std::cos(a), std::sin(a)});
+  }
+  return neighbour_score(f.positions, truth, 2);
+}
+
+TEST(Learn, CritterSonarsFormOneRingOverFiveSeeds) {
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const Model model = learn(critter_history(20000, seed));
+    ASSERT_EQ(model.sensoria.size(), 1u) << "seed " << seed;
+    EXPECT_EQ(model.sensoria[0].formation.sensors, sonars()) << "seed " << seed;
+    EXPECT_EQ(ring_score(model.sensoria[0].formation), 1.0) << "seed " << seed;
+    // Every other component is a group of its own.
+    EXPECT_EQ(model.groups.size(), 6u) << "seed " << seed;
+  }
+}
+
+TEST(Learn, FewestStepsForTheRingHoldForFiveSeeds) {
+  // 1500 steps is the fewest (of 700, 1000, 1500, 2000) at which all five seeds give the ring.
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const Model model = learn(critter_history(1500, seed));
+    ASSERT_EQ(model.sensoria.size(), 1u) << "seed " << seed;
+    EXPECT_EQ(model.sensoria[0].formation.sensors, sonars()) << "seed " << seed;
+    EXPECT_EQ(ring_score(model.sensoria[0].formation), 1.0) << "seed " << seed;
+  }
+}
+
+TEST(Learn, ShuffledColumnsGiveTheSameModelShuffled) {
+  const History h = critter_history(5000, 3);
+  // perm[k] is the original index of the k-th shuffled column.
+  std::vector<std::size_t> perm(21);
+  std::iota(perm.begin(), perm.end(), std::size_t{0});
+  Rng rng(77);
+  for (std::size_t k = 20; k > 0; --k) std::swap(perm[k], perm[rng.next() % (k + 1)]);
+  History shuffled = h;
+  for (std::size_t t = 0; t < h.steps; ++t) {
+    for (std::size_t k = 0; k < 21; ++k) shuffled.senses[t * 21 + k] = h.senses[t * 21 + perm[k]];
+  }
+  for (std::size_t k = 0; k < 21; ++k) shuffled.header.senses[k] = h.header.senses[perm[k]];
+  const Model a = learn(h);
+  const Model b = learn(shuffled);
+  // The same distances, permuted.
+  for (std::size_t i = 0; i < 21; ++i) {
+    for (std::size_t j = 0; j < 21; ++j) {
+      EXPECT_EQ(b.distances.d[i * 21 + j], a.distances.d[perm[i] * 21 + perm[j]]);
+    }
+  }
+  EXPECT_EQ(a.threshold, b.threshold);
+  // The same groups, mapped back to the original indices.
+  Groups mapped;
+  for (const auto& g : b.groups) {
+    std::vector<std::size_t> m;
+    for (std::size_t k : g) m.push_back(perm[k]);
+    std::sort(m.begin(), m.end());
+    mapped.push_back(m);
+  }
+  std::sort(mapped.begin(), mapped.end());
+  Groups original = a.groups;
+  std::sort(original.begin(), original.end());
+  EXPECT_EQ(mapped, original);
+  // The same layout up to a rigid motion: equal distances between the same sensors.
+  ASSERT_EQ(a.sensoria.size(), 1u);
+  ASSERT_EQ(b.sensoria.size(), 1u);
+  const Formation& fa = a.sensoria[0].formation;
+  const Formation& fb = b.sensoria[0].formation;
+  const auto where = [](const Formation& f, std::size_t sensor) {
+    return static_cast<std::size_t>(std::find(f.sensors.begin(), f.sensors.end(), sensor) -
+                                    f.sensors.begin());
+  };
+  for (std::size_t i = 0; i < fb.sensors.size(); ++i) {
+    for (std::size_t j = 0; j < fb.sensors.size(); ++j) {
+      const Point& p = fb.positions[i];
+      const Point& q = fb.positions[j];
+      const Point& r = fa.positions[where(fa, perm[fb.sensors[i]])];
+      const Point& s = fa.positions[where(fa, perm[fb.sensors[j]])];
+      // Floating-point sums in another order: 1e-6 of a layout of size 1.
+      EXPECT_NEAR(std::hypot(p[0] - q[0], p[1] - q[1]), std::hypot(r[0] - s[0], r[1] - s[1]), 1e-6);
+    }
+  }
+}
+
+TEST(Learn, StreamingFromAFileEqualsLearningInMemory) {
+  TempDir dir;
+  const History h = critter_history(3000, 4);
+  write_history(dir / "h.csv", h, HistoryFormat::csv);
+  const Model streamed = learn_structure(dir / "h.csv", {});
+  EXPECT_EQ(model_json(streamed), model_json(learn(h)));
+}
+
+TEST(Learn, ThreadCountDoesNotChangeTheModel) {
+  const History h = critter_history(4000, 5);
+  LearnOptions one, two;
+  one.statistics.threads = 1;
+  two.statistics.threads = 2;
+  EXPECT_EQ(model_json(learn(h, one)).dump(), model_json(learn(h, two)).dump());
+}
+
+TEST(Learn, ModelJsonHasTheContractFields) {
+  const Model model = learn(critter_history(2000, 6));
+  const nlohmann::json j = model_json(model);
+  EXPECT_EQ(j["format"], "critter-model");
+  EXPECT_EQ(j["version"], 1);
+  EXPECT_EQ(j["senses"].size(), 21u);
+  EXPECT_EQ(j["actions"], (nlohmann::json{"a_turn", "a_advance"}));
+  EXPECT_EQ(j["steps"], 2000);
+  for (const char* key : {"d1", "d2", "d3", "d"}) {
+    ASSERT_EQ(j["distance"][key].size(), 21u) << key;
+    EXPECT_EQ(j["distance"][key][0].size(), 21u) << key;
+  }
+  EXPECT_EQ(j["mcrt"].size(), 21u);
+  EXPECT_EQ(j["parameters"]["bins"], 100);
+  EXPECT_EQ(j["parameters"]["threshold"], "auto");
+  EXPECT_EQ(j["parameters"]["min_group"], 10);
+  EXPECT_FALSE(j["parameters"].contains("threads"));
+  const auto& s = j["sensoria"][0];
+  EXPECT_EQ(s["sensors"].size(), s["positions"].size());
+  EXPECT_TRUE(s["stress"].is_number());
+  // Positions have largest distance 1.
+  double largest = 0;
+  for (const auto& p : s["positions"]) {
+    for (const auto& q : s["positions"]) {
+      largest = std::max(largest, std::hypot(p[0].get<double>() - q[0].get<double>(),
+                                             p[1].get<double>() - q[1].get<double>()));
+    }
+  }
+  EXPECT_NEAR(largest, 1.0, 1e-9);
+}
+
+// A history of the given columns (sense-major lists of values), no actions.
+History columns(const std::vector<std::vector<double>>& values) {
+  History h;
+  for (std::size_t c = 0; c < values.size(); ++c)
+    h.header.senses.push_back("s_" + std::to_string(c));
+  h.steps = values[0].size();
+  for (std::size_t t = 0; t < h.steps; ++t) {
+    for (const auto& column : values) h.senses.push_back(column[t]);
+  }
+  return h;
+}
+
+void expect_finite(const Model& model) {
+  for (const auto* m :
+       {&model.distances.d1, &model.distances.d2, &model.distances.d3, &model.distances.d}) {
+    for (double v : *m) EXPECT_TRUE(std::isfinite(v));
+  }
+  for (const auto& s : model.sensoria) {
+    for (const Point& p : s.formation.positions) EXPECT_TRUE(std::isfinite(p[0] + p[1]));
+    EXPECT_TRUE(std::isfinite(s.formation.stress));
+  }
+}
+
+TEST(Learn, DegenerateHistoriesGiveAClearOutcome) {
+  // A constant sensor, two identical sensors and a sensor with two values, over 50 steps.
+  std::vector<double> wave, constant(50, 0.5), two_valued;
+  for (int t = 0; t < 50; ++t) {
+    wave.push_back(std::sin(0.3 * t));
+    two_valued.push_back(t % 3 == 0 ? 1.0 : -1.0);
+  }
+  LearnOptions small;
+  small.grouping.min_group = 2;
+  const Model m = learn(columns({wave, wave, constant, two_valued}), small);
+  expect_finite(m);
+  EXPECT_EQ(m.distances.d[0 * 4 + 1], 0.0);
+  // The identical pair is one group, which gets a formation of its two sensors.
+  EXPECT_NE(std::find(m.groups.begin(), m.groups.end(), std::vector<std::size_t>{0, 1}),
+            m.groups.end());
+
+  // Two steps only.
+  const Model two = learn(columns({{0.1, 0.2}, {0.3, -0.1}, {0.5, 0.5}}));
+  expect_finite(two);
+  EXPECT_EQ(two.steps, 2u);
+  EXPECT_TRUE(two.sensoria.empty());
+
+  // No group can reach min_group: no sensorium, and the reason says why.
+  const Model none = learn(columns({wave, constant, two_valued}));
+  EXPECT_TRUE(none.sensoria.empty());
+  EXPECT_NE(none.threshold_reason.find("no threshold gives a group of min_group = 10"),
+            std::string::npos)
+      << none.threshold_reason;
+}
+
+TEST(Learn, GivenThresholdIsUsed) {
+  LearnOptions o;
+  o.grouping.threshold = 0.0;
+  const Model m = learn(critter_history(1000, 1), o);
+  EXPECT_EQ(m.threshold, 0.0);
+  EXPECT_EQ(m.threshold_reason, "given");
+  EXPECT_EQ(m.groups.size(), 21u);  // nothing is below 0
+  EXPECT_TRUE(m.sensoria.empty());
+}
+
+TEST(Learn, WritesModelAndFiguresOrNothing) {
+  TempDir dir;
+  write_history(dir / "h.csv", critter_history(2000, 2), HistoryFormat::csv);
+  learn_to_folder(dir / "h.csv", dir / "out", {});
+  for (const char* name : {"model.json", "distance.svg", "sweep.svg", "formation_0.svg"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "out" / name)) << name;
+  }
+  const auto json = nlohmann::json::parse(test::read_file(dir / "out" / "model.json"));
+  EXPECT_EQ(json["format"], "critter-model");
+  test::write_file(dir / "bad.csv", "s_a,s_b\n1,2\n");
+  EXPECT_THROW(learn_to_folder(dir / "bad.csv", dir / "bad_out", {}), InputError);
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad_out" / "model.json"));
+}
+
+}  // namespace
+}  // namespace critter
