@@ -44,7 +44,10 @@ add_library(critter
   src/formation.cpp
   src/synthetic.cpp
   src/scoring.cpp
-  src/learn.cpp)
+  src/learn.cpp
+  src/motion.cpp
+  src/amvf.cpp
+  src/action_space.cpp)
 add_library(critter::critter ALIAS critter)
 target_compile_features(critter PUBLIC cxx_std_20)
 target_include_directories(critter PUBLIC

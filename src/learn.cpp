@@ -38,7 +38,9 @@ Model learn_structure(const HistoryHeader& header, const SenseStatistics& statis
   // §4.4 a formation for every group big enough.
   for (const auto& group : model.groups) {
     if (group.size() < g.min_group) continue;
-    model.sensoria.push_back({formation(model.distances.d1, n, group, options.formation)});
+    Sensorium sensorium;
+    sensorium.formation = formation(model.distances.d1, n, group, options.formation);
+    model.sensoria.push_back(std::move(sensorium));
   }
   return model;
 }
@@ -49,6 +51,31 @@ Model learn_structure(const std::filesystem::path& history, const LearnOptions& 
   HistoryChunk chunk;
   while (reader->read(chunk)) statistics.add(chunk);
   return learn_structure(reader->header(), statistics, options);
+}
+
+void learn_actions(Model& model, HistoryReader& history) {
+  if (model.header.action_count() == 0 || model.sensoria.empty()) return;
+  std::vector<MotionDetectors> detectors;
+  for (const auto& s : model.sensoria) detectors.emplace_back(s.formation, model.options.motion);
+  std::vector<AmvfAccumulator> accumulators;
+  for (const auto& d : detectors) {
+    accumulators.emplace_back(d, model.header.action_count(), model.options.amvf);
+  }
+  HistoryChunk chunk;
+  while (history.read(chunk)) {
+    for (auto& accumulator : accumulators) accumulator.add(chunk);
+  }
+  for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
+    model.sensoria[k].isolated_units = detectors[k].isolated();
+    model.sensoria[k].action_space = action_space(accumulators[k], model.options.action);
+  }
+}
+
+Model learn(const std::filesystem::path& history, const LearnOptions& options) {
+  Model model = learn_structure(history, options);
+  auto second = open_history(history);
+  learn_actions(model, *second);
+  return model;
 }
 
 nlohmann::json parameters_json(const LearnOptions& options) {
@@ -69,7 +96,16 @@ nlohmann::json parameters_json(const LearnOptions& options) {
           {"iterations", f.iterations},
           {"tolerance", f.tolerance},
           {"weight_power", f.weight_power},
-          {"seed", f.seed}};
+          {"seed", f.seed},
+          {"radius", options.motion.radius},
+          {"spatial_gradient", options.motion.spatial_gradient},
+          {"boxes_per_component", options.amvf.boxes_per_component},
+          {"min_count", options.action.min_count},
+          {"max_components", options.action.max_components},
+          {"noise_factor", options.action.noise_factor},
+          {"min_share", options.action.min_share},
+          {"min_strength", options.action.min_strength},
+          {"significance", options.action.significance}};
 }
 
 namespace {
@@ -91,6 +127,46 @@ nlohmann::json points_json(const std::vector<Point>& points) {
 
 }  // namespace
 
+namespace {
+
+nlohmann::json action_space_json(const ActionSpace& space) {
+  nlohmann::json amvf = nlohmann::json::array();
+  for (const auto& b : space.amvf) {
+    amvf.push_back({{"center", b.center},
+                    {"count", b.count},
+                    {"field", b.field},
+                    {"used", b.used},
+                    {"standard_error", b.standard_error},
+                    {"coefficients", b.coefficients},
+                    {"explained", b.explained}});
+  }
+  nlohmann::json components = nlohmann::json::array();
+  for (const auto& c : space.components) {
+    components.push_back({{"singular_value", c.singular_value},
+                          {"variance_fraction", c.variance_fraction},
+                          {"field", c.field}});
+  }
+  nlohmann::json primitives = nlohmann::json::array();
+  for (const auto& p : space.primitives) {
+    primitives.push_back({{"component", p.component},
+                          {"action", p.action},
+                          {"sign", p.sign},
+                          {"cosine", p.cosine},
+                          {"share", p.share},
+                          {"strength", p.strength}});
+  }
+  return {{"boxes_per_component", space.boxes_per_component},
+          {"amvf", amvf},
+          {"mean_field", space.mean_field},
+          {"components", components},
+          {"primitives", primitives},
+          {"noise_singular_value", space.noise_singular_value},
+          {"significant_components", space.significant},
+          {"dof", space.dof}};
+}
+
+}  // namespace
+
 nlohmann::json model_json(const Model& model) {
   const std::size_t n = model.distances.n;
   nlohmann::json sweep = nlohmann::json::array();
@@ -105,7 +181,9 @@ nlohmann::json model_json(const Model& model) {
                         {"stress", f.stress},
                         {"initial_positions", points_json(f.initial)},
                         {"neighbours", f.neighbours},
-                        {"iterations", f.iterations}});
+                        {"iterations", f.iterations},
+                        {"isolated_units", s.isolated_units}});
+    if (s.action_space) sensoria.back()["action_space"] = action_space_json(*s.action_space);
   }
   return {{"format", "critter-model"},
           {"version", 1},
@@ -249,7 +327,7 @@ std::string formation_figure(const Model& model, std::size_t sensorium) {
 
 Model learn_to_folder(const std::filesystem::path& history, const std::filesystem::path& outdir,
                       const LearnOptions& options) {
-  Model model = learn_structure(history, options);
+  Model model = learn(history, options);
   std::error_code error;
   std::filesystem::create_directories(outdir, error);
   if (error) {

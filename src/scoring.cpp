@@ -1,6 +1,7 @@
 #include "critter/scoring.hpp"
 
 #include <Eigen/Dense>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -97,6 +98,46 @@ double procrustes_disparity(const std::vector<Point>& learned, const std::vector
   const double trace = std::max(std::hypot(c(0, 0) + c(1, 1), c(1, 0) - c(0, 1)),
                                 std::hypot(c(0, 0) - c(1, 1), c(0, 1) + c(1, 0)));
   return std::max(0.0, 1.0 - trace * trace);
+}
+
+double rotation_cosine(const MotionDetectors& detectors, const Formation& formation,
+                       const std::vector<double>& field) {
+  const auto& p = formation.positions;
+  double cx = 0, cy = 0;
+  for (const Point& q : p) cx += q[0], cy += q[1];
+  cx /= static_cast<double>(p.size());
+  cy /= static_cast<double>(p.size());
+  std::vector<double> flow;
+  for (const Point& q : p) flow.insert(flow.end(), {-(q[1] - cy), q[0] - cx});
+  const std::vector<double> ideal = detectors.response(flow);
+  const double norms =
+      std::sqrt(std::inner_product(ideal.begin(), ideal.end(), ideal.begin(), 0.0) *
+                std::inner_product(field.begin(), field.end(), field.begin(), 0.0));
+  return norms > 0
+             ? std::abs(std::inner_product(ideal.begin(), ideal.end(), field.begin(), 0.0)) / norms
+             : 0.0;
+}
+
+double translation_cosine(const MotionDetectors& detectors, const std::vector<double>& field) {
+  // The responses to translations along x and along y span the ideal translation fields; the
+  // best cosine is the norm of the field's projection on that plane over the field's norm.
+  const std::size_t n = detectors.size();
+  std::vector<double> along_x, along_y;
+  for (std::size_t i = 0; i < n; ++i) {
+    along_x.insert(along_x.end(), {1.0, 0.0});
+    along_y.insert(along_y.end(), {0.0, 1.0});
+  }
+  const std::vector<double> rx = detectors.response(along_x), ry = detectors.response(along_y);
+  Eigen::MatrixX2d basis(static_cast<Eigen::Index>(2 * n), 2);
+  for (std::size_t k = 0; k < 2 * n; ++k) {
+    basis(static_cast<Eigen::Index>(k), 0) = rx[k];
+    basis(static_cast<Eigen::Index>(k), 1) = ry[k];
+  }
+  const Eigen::Map<const Eigen::VectorXd> f(field.data(), static_cast<Eigen::Index>(field.size()));
+  const Eigen::HouseholderQR<Eigen::MatrixX2d> qr(basis);
+  const Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(basis.rows(), 2);
+  const double norm = f.norm();
+  return norm > 0 ? (q.transpose() * f).norm() / norm : 0.0;
 }
 
 }  // namespace critter

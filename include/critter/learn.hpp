@@ -13,10 +13,13 @@
 #include <string>
 #include <vector>
 
+#include "critter/action_space.hpp"
+#include "critter/amvf.hpp"
 #include "critter/formation.hpp"
 #include "critter/grouping.hpp"
 #include "critter/history.hpp"
 #include "critter/metric.hpp"
+#include "critter/motion.hpp"
 #include "critter/sense_statistics.hpp"
 
 namespace critter {
@@ -37,11 +40,17 @@ struct LearnOptions {
   SenseStatisticsOptions statistics;
   GroupingOptions grouping;
   FormationOptions formation;
+  MotionOptions motion;
+  AmvfOptions amvf;
+  ActionSpaceOptions action;
 };
 
-// One group with a formation: a sensorium.
+// One group with a formation: a sensorium, and what the actions do to it (set when the history
+// has action components).
 struct Sensorium {
   Formation formation;
+  std::optional<ActionSpace> action_space;
+  std::size_t isolated_units = 0;  // units with no neighbour within the motion radius
 };
 
 struct Model {
@@ -63,6 +72,12 @@ Model learn_structure(const HistoryHeader& header, const SenseStatistics& statis
                       const LearnOptions& options);
 // Streams a history file through pass 1 and learns its structure.
 Model learn_structure(const std::filesystem::path& history, const LearnOptions& options);
+// Pass 2 (§4.5-4.7): streams the history again through the motion detectors and amvf
+// accumulators of every sensorium, and characterizes the action space of each. Does nothing
+// when the history has no action component.
+void learn_actions(Model& model, HistoryReader& history);
+// Both passes over a history file.
+Model learn(const std::filesystem::path& history, const LearnOptions& options);
 
 // The model as model.json (the contract in DESIGN.md, with additions).
 nlohmann::json model_json(const Model& model);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "critter/formation.hpp"
+#include "critter/motion.hpp"
 
 namespace critter {
 
@@ -24,5 +25,14 @@ std::vector<double> pairwise_distances(const std::vector<Point>& points);
 // reflection and scale of `learned` onto `truth`, both first centred and scaled to unit norm.
 // 0 for the same shape, at most 1.
 double procrustes_disparity(const std::vector<Point>& learned, const std::vector<Point>& truth);
+
+// The cosine (sign ignored) between a motion field (2 values per unit of the detectors) and the
+// ideal rotation field of the learned layout: the detectors' response to a rotation of the
+// pattern about the layout's centroid.
+double rotation_cosine(const MotionDetectors& detectors, const Formation& formation,
+                       const std::vector<double>& field);
+// The largest cosine between a field and the detectors' response to a uniform translation of
+// the pattern (over all directions of translation).
+double translation_cosine(const MotionDetectors& detectors, const std::vector<double>& field);
 
 }  // namespace critter

@@ -1,0 +1,89 @@
+// Average motion vector fields, Pierce (1991), §4.6: pass 2 of the learner. The action space
+// [-1, 1]^na is cut into boxes_per_component intervals per component (the paper: 11, centres
+// +-10/11 = +-0.91, ..., 0), and every change s(t-1) -> s(t) of the history adds its motion
+// field (MotionDetectors) to the box of the action a(t-1) that produced it. The amvf of a box is
+// the mean of its fields.
+//
+// Like pass 1 this is a streaming, mergeable accumulator; merge() of the accumulators of
+// consecutive parts equals the whole up to floating-point rounding (counts are exact). Boxes
+// are stored sparsely, so any number of action components (1 to 6) works; only boxes that
+// some step falls into take memory.
+#pragma once
+
+#include <cstddef>
+#include <map>
+#include <span>
+#include <vector>
+
+#include "critter/history.hpp"
+#include "critter/motion.hpp"
+
+namespace critter {
+
+struct AmvfOptions {
+  // Intervals per action component.
+  std::size_t boxes_per_component = 11;
+};
+
+// The boxes of [-1, 1]^na: box ids are in lexicographic order of their centres, component 0
+// varying slowest.
+class ActionBoxes {
+ public:
+  ActionBoxes(std::size_t action_count, std::size_t per_component);
+  std::size_t action_count() const { return action_count_; }
+  std::size_t per_component() const { return per_component_; }
+  // per_component^action_count.
+  std::size_t count() const { return count_; }
+  // The box holding an action (values in [-1, 1]; 1 belongs to the last interval).
+  std::size_t box_of(std::span<const double> action) const;
+  // The centre of a box: -1 + (2k + 1) / per_component for interval k of each component.
+  std::vector<double> center(std::size_t box) const;
+
+ private:
+  std::size_t action_count_;
+  std::size_t per_component_;
+  std::size_t count_;
+};
+
+class AmvfAccumulator {
+ public:
+  struct Box {
+    std::size_t count = 0;
+    std::vector<double> sum;   // 2 * units values: sum of the motion fields
+    double squared_norms = 0;  // sum of |field|^2, for the box's noise level
+  };
+
+  // detectors must outlive the accumulator. Throws InputError when boxes_per_component is 0 or
+  // the box count exceeds 10^7.
+  AmvfAccumulator(const MotionDetectors& detectors, std::size_t action_count,
+                  AmvfOptions options = {});
+
+  // Adds one step of the history (all senses, the action taken after them), in order.
+  void add(std::span<const double> senses, std::span<const double> action);
+  void add(const HistoryChunk& chunk);
+  // Adds the accumulator of the steps right after this one's.
+  void merge(const AmvfAccumulator& next);
+
+  const ActionBoxes& boxes() const { return boxes_; }
+  const std::map<std::size_t, Box>& sums() const { return sums_; }
+  std::size_t units() const { return detectors_->size(); }
+  // Changes credited so far (steps - 1).
+  std::size_t transitions() const { return transitions_; }
+  // The amvf of a box: its mean field, zeros for an empty box.
+  std::vector<double> mean_field(std::size_t box) const;
+
+ private:
+  void credit(std::span<const double> previous, std::span<const double> action,
+              std::span<const double> current);
+
+  const MotionDetectors* detectors_;
+  ActionBoxes boxes_;
+  std::map<std::size_t, Box> sums_;
+  std::size_t transitions_ = 0;
+  std::vector<double> first_senses_;
+  std::vector<double> last_senses_;
+  std::vector<double> last_action_;
+  std::vector<double> scratch_;
+};
+
+}  // namespace critter

@@ -1,0 +1,68 @@
+// Local motion detectors, Pierce (1991), §4.5: one per unit of a sensorium, built on its
+// formation. The motion seen at unit i is a weighted sum, over the units j closer than `radius`
+// in the layout, of the one-dimensional optical flow from i towards j (Horn 1986):
+//
+//   v_ij = -E_t * E_x,   E_t = s_i(t) - s_i(t-1),   E_x = (s_j - s_i) / |x_j - x_i|
+//
+// (the flow -E_t / E_x weighted by E_x^2, so that it is large where the pattern has an edge),
+// times the unit vector from i to j, with weights proportional to 1 / |x_j - x_i| and summing to
+// 1. The paper takes E_x from the current frame only. Then -E_t * E_x is not odd in the
+// direction of motion: on a ring a turn also shows an inward or outward field, which can swamp
+// the weaker translation field. spatial_gradient = "average" (the default) takes E_x as the
+// mean of the frames t-1 and t, which is odd; "current" is the paper's.
+//
+// Degenerate input: a unit with no neighbour within the radius sees no motion (a zero vector);
+// such units are counted in isolated().
+#pragma once
+
+#include <cstddef>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "critter/formation.hpp"
+
+namespace critter {
+
+struct MotionOptions {
+  // Neighbour radius in the layout, whose largest distance is 1 (the paper: 0.3).
+  double radius = 0.3;
+  // "average" (E_x over frames t-1 and t) or "current" (frame t only, as printed in the paper).
+  std::string spatial_gradient = "average";
+};
+
+class MotionDetectors {
+ public:
+  // Throws InputError for a radius that is not positive or an unknown spatial_gradient.
+  MotionDetectors(const Formation& formation, const MotionOptions& options = {});
+
+  // Units of the sensorium, in the order of formation.sensors.
+  std::size_t size() const { return sensors_.size(); }
+  const std::vector<std::size_t>& sensors() const { return sensors_; }
+  // Units with no neighbour within the radius.
+  std::size_t isolated() const { return isolated_; }
+
+  // The instantaneous motion field between two full sense vectors (all sense components, in
+  // history order): 2 values (x, y) per unit, written to field (2 * size() values).
+  void field(std::span<const double> previous, std::span<const double> current,
+             std::span<double> field) const;
+
+  // The response of the detectors to a uniform flow of the pattern with velocity `flow[i]` at
+  // each unit i (2 values per unit): sum_j w_ij (flow_i . u_ij) u_ij. Used to build the ideal
+  // translation and rotation fields of a layout, for scoring.
+  std::vector<double> response(std::span<const double> flow) const;
+
+ private:
+  struct Link {
+    std::size_t to;           // index of the neighbour within the sensorium
+    double weight;            // proportional to 1 / distance, summing to 1 over the links
+    double inverse_distance;  // 1 / distance, for E_x
+    double ux, uy;            // unit vector from the unit to the neighbour
+  };
+  std::vector<std::size_t> sensors_;
+  std::vector<std::vector<Link>> links_;
+  bool average_ = true;
+  std::size_t isolated_ = 0;
+};
+
+}  // namespace critter

@@ -1,0 +1,68 @@
+#include "critter/motion.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "critter/error.hpp"
+
+namespace critter {
+
+MotionDetectors::MotionDetectors(const Formation& formation, const MotionOptions& options)
+    : sensors_(formation.sensors) {
+  if (!(options.radius > 0.0)) {
+    throw InputError(fmt::format("motion radius must be positive, got {}", options.radius));
+  }
+  if (options.spatial_gradient != "average" && options.spatial_gradient != "current") {
+    throw InputError(fmt::format("spatial_gradient '{}' is not one of: average, current",
+                                 options.spatial_gradient));
+  }
+  average_ = options.spatial_gradient == "average";
+  const auto& p = formation.positions;
+  links_.resize(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    double total = 0.0;
+    for (std::size_t j = 0; j < p.size(); ++j) {
+      const double dx = p[j][0] - p[i][0], dy = p[j][1] - p[i][1];
+      const double distance = std::hypot(dx, dy);
+      if (j == i || !(distance < options.radius) || distance == 0.0) continue;
+      links_[i].push_back({j, 1.0 / distance, 1.0 / distance, dx / distance, dy / distance});
+      total += 1.0 / distance;
+    }
+    for (Link& link : links_[i]) link.weight /= total;
+    isolated_ += links_[i].empty() ? 1 : 0;
+  }
+}
+
+void MotionDetectors::field(std::span<const double> previous, std::span<const double> current,
+                            std::span<double> field) const {
+  for (std::size_t i = 0; i < links_.size(); ++i) {
+    const std::size_t si = sensors_[i];
+    const double et = current[si] - previous[si];
+    double vx = 0.0, vy = 0.0;
+    for (const Link& link : links_[i]) {
+      const std::size_t sj = sensors_[link.to];
+      double difference = current[sj] - current[si];
+      if (average_) difference = 0.5 * (difference + previous[sj] - previous[si]);
+      const double v = -et * difference * link.inverse_distance * link.weight;
+      vx += v * link.ux;
+      vy += v * link.uy;
+    }
+    field[2 * i] = vx;
+    field[2 * i + 1] = vy;
+  }
+}
+
+std::vector<double> MotionDetectors::response(std::span<const double> flow) const {
+  std::vector<double> out(2 * links_.size(), 0.0);
+  for (std::size_t i = 0; i < links_.size(); ++i) {
+    for (const Link& link : links_[i]) {
+      const double along = flow[2 * i] * link.ux + flow[2 * i + 1] * link.uy;
+      out[2 * i] += link.weight * along * link.ux;
+      out[2 * i + 1] += link.weight * along * link.uy;
+    }
+  }
+  return out;
+}
+
+}  // namespace critter
