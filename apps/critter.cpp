@@ -241,6 +241,17 @@ struct LearnCommand {
       const Formation& f = model.sensoria[k].formation;
       fmt::print("  sensorium {}: {} senses, formation stress {:.4f} ({} neighbours)\n", k,
                  f.sensors.size(), f.stress, f.neighbours);
+      if (!model.sensoria[k].action_space) continue;
+      const ActionSpace& space = *model.sensoria[k].action_space;
+      fmt::print("    action space: {} degrees of freedom; variance fractions", space.dof);
+      for (std::size_t c = 0; c < std::min<std::size_t>(4, space.components.size()); ++c) {
+        fmt::print(" {:.3f}", space.components[c].variance_fraction);
+      }
+      fmt::print("\n");
+      for (const Primitive& p : space.primitives) {
+        fmt::print("    primitive of PC{} ({}): ({:.2f}), cosine {:.3f}\n", p.component + 1,
+                   p.sign > 0 ? "+" : "-", fmt::join(p.action, ", "), p.cosine);
+      }
     }
     if (model.sensoria.empty()) {
       fmt::print("  no group has min_group = {} senses: no formation\n",

@@ -40,7 +40,8 @@ std::vector<double> ActionBoxes::center(std::size_t box) const {
   for (std::size_t k = action_count_; k-- > 0;) {
     const std::size_t index = box % per_component_;
     box /= per_component_;
-    out[k] = -1.0 + (2.0 * static_cast<double>(index) + 1.0) / n;
+    // (2k + 1 - n) / n: exactly symmetric about 0, and exactly 0 in the middle.
+    out[k] = (2.0 * static_cast<double>(index) + 1.0 - n) / n;
   }
   return out;
 }

@@ -11,6 +11,8 @@ set(CRITTER_TESTS
   grouping_test
   formation_test
   learn_test
+  motion_test
+  amvf_test
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
   add_executable(${name} ${name}.cpp)

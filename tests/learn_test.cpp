@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "critter/critter_world.hpp"
+#include "critter/motion.hpp"
 #include "critter/rng.hpp"
 #include "critter/scoring.hpp"
 #include "critter/simulate.hpp"
@@ -39,11 +40,40 @@ History critter_history(std::size_t steps, std::uint64_t seed) {
   return h;
 }
 
+// An in-memory history as a reader, for pass 2.
+class MemoryReader final : public HistoryReader {
+ public:
+  explicit MemoryReader(const History& h) : HistoryReader("memory"), history_(h) {
+    header_ = h.header;
+  }
+  bool read(HistoryChunk& chunk, std::size_t max_steps) override {
+    const std::size_t ns = header_.sense_count(), na = header_.action_count();
+    const std::size_t rows = std::min(max_steps, history_.steps - steps_read_);
+    chunk.first = steps_read_;
+    chunk.steps = rows;
+    chunk.sense_count = ns;
+    chunk.action_count = na;
+    chunk.senses.assign(history_.senses.begin() + static_cast<long>(steps_read_ * ns),
+                        history_.senses.begin() + static_cast<long>((steps_read_ + rows) * ns));
+    chunk.actions.assign(history_.actions.begin() + static_cast<long>(steps_read_ * na),
+                         history_.actions.begin() + static_cast<long>((steps_read_ + rows) * na));
+    steps_read_ += rows;
+    return rows > 0;
+  }
+
+ private:
+  const History& history_;
+};
+
+// Both passes over an in-memory history.
 Model learn(const History& h, LearnOptions options = {}) {
   SenseStatistics s(h.header.sense_count(), options.statistics);
   const std::size_t ns = h.header.sense_count();
   for (std::size_t t = 0; t < h.steps; ++t) s.add(std::span(h.senses).subspan(t * ns, ns));
-  return learn_structure(h.header, s, options);
+  Model model = learn_structure(h.header, s, options);
+  MemoryReader reader(h);
+  learn_actions(model, reader);
+  return model;
 }
 
 std::vector<std::size_t> sonars() {
@@ -80,6 +110,52 @@ TEST(Learn, FewestStepsForTheRingHoldForFiveSeeds) {
     ASSERT_EQ(model.sensoria.size(), 1u) << "seed " << seed;
     EXPECT_EQ(model.sensoria[0].formation.sensors, sonars()) << "seed " << seed;
     EXPECT_EQ(ring_score(model.sensoria[0].formation), 1.0) << "seed " << seed;
+  }
+}
+
+// PC1 and PC2 of the sonar sensorium against the ideal rotation and translation fields.
+struct ActionScores {
+  double rotation = 0, translation = 0;
+};
+ActionScores scores(const Model& model) {
+  const auto& s = model.sensoria.at(0);
+  const MotionDetectors detectors(s.formation, model.options.motion);
+  const auto& c = s.action_space->components;
+  return {rotation_cosine(detectors, s.formation, c.at(0).field),
+          translation_cosine(detectors, c.at(1).field)};
+}
+
+TEST(Learn, CritterActionSpaceIsThePapersOverFiveSeeds) {
+  // 15 000 steps is the fewest (of 5 000, 10 000, 15 000, 20 000) at which all five seeds give
+  // the paper's three primitives.
+  const double turn = 10.0 / 11.0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const Model model = learn(critter_history(15000, seed));
+    ASSERT_EQ(model.sensoria.size(), 1u);
+    const ActionSpace& space = *model.sensoria[0].action_space;
+    const ActionScores score = scores(model);
+    EXPECT_GE(score.rotation, 0.9) << "seed " << seed;
+    EXPECT_GE(score.translation, 0.8) << "seed " << seed;
+    EXPECT_EQ(space.dof, 2u) << "seed " << seed;
+    // PC1: pure turns both ways, (+-0.91, -0.91); PC2: pure advance (0, 0.91).
+    std::vector<std::vector<double>> pc1, pc2;
+    for (const Primitive& p : space.primitives) (p.component == 0 ? pc1 : pc2).push_back(p.action);
+    std::sort(pc1.begin(), pc1.end());
+    EXPECT_EQ(pc1, (std::vector<std::vector<double>>{{-turn, -turn}, {turn, -turn}}))
+        << "seed " << seed;
+    EXPECT_EQ(pc2, (std::vector<std::vector<double>>{{0.0, turn}})) << "seed " << seed;
+  }
+}
+
+TEST(Learn, AveragedSpatialGradientKeepsTranslationOutOfTheRadialField) {
+  // With E_x from the current frame only, turning adds a radial field that mixes into PC2.
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const History h = critter_history(15000, seed);
+    LearnOptions current;
+    current.motion.spatial_gradient = "current";
+    const double averaged = scores(learn(h)).translation;
+    const double paper = scores(learn(h, current)).translation;
+    EXPECT_GT(averaged, paper + 0.15) << "seed " << seed << ": " << averaged << " vs " << paper;
   }
 }
 
@@ -141,7 +217,7 @@ TEST(Learn, StreamingFromAFileEqualsLearningInMemory) {
   TempDir dir;
   const History h = critter_history(3000, 4);
   write_history(dir / "h.csv", h, HistoryFormat::csv);
-  const Model streamed = learn_structure(dir / "h.csv", {});
+  const Model streamed = critter::learn(dir / "h.csv", {});
   EXPECT_EQ(model_json(streamed), model_json(learn(h)));
 }
 
@@ -182,6 +258,19 @@ TEST(Learn, ModelJsonHasTheContractFields) {
     }
   }
   EXPECT_NEAR(largest, 1.0, 1e-9);
+  // The action space, as in DESIGN.md.
+  const auto& a = s["action_space"];
+  EXPECT_EQ(a["boxes_per_component"], 11);
+  ASSERT_FALSE(a["amvf"].empty());
+  for (const char* key : {"center", "count", "field"}) EXPECT_TRUE(a["amvf"][0].contains(key));
+  EXPECT_EQ(a["amvf"][0]["field"].size(), 2 * s["sensors"].size());
+  for (const char* key : {"singular_value", "variance_fraction", "field"}) {
+    EXPECT_TRUE(a["components"][0].contains(key)) << key;
+  }
+  for (const char* key : {"component", "action", "sign", "cosine"}) {
+    EXPECT_TRUE(a["primitives"][0].contains(key)) << key;
+  }
+  EXPECT_TRUE(a["dof"].is_number_unsigned());
 }
 
 // A history of the given columns (sense-major lists of values), no actions.

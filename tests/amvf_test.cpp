@@ -1,0 +1,145 @@
+#include "critter/amvf.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "critter/action_space.hpp"
+#include "critter/rng.hpp"
+#include "test_util.hpp"
+
+namespace critter {
+namespace {
+
+TEST(ActionBoxes, CentresAndBoxesOfTheActionSquare) {
+  const ActionBoxes boxes(2, 11);
+  EXPECT_EQ(boxes.count(), 121u);
+  EXPECT_NEAR(boxes.center(0)[0], -10.0 / 11.0, 1e-15);
+  EXPECT_NEAR(boxes.center(120)[1], 10.0 / 11.0, 1e-15);
+  EXPECT_NEAR(boxes.center(5 * 11 + 10)[0], 0.0, 1e-15);
+  EXPECT_NEAR(boxes.center(5 * 11 + 10)[1], 10.0 / 11.0, 1e-15);
+  const double corner[2] = {-1.0, 1.0}, middle[2] = {0.0, 0.05}, edge[2] = {1.0, -1.0};
+  EXPECT_EQ(boxes.box_of(corner), 10u);
+  EXPECT_EQ(boxes.box_of(middle), 5u * 11 + 5);
+  EXPECT_EQ(boxes.box_of(edge), 10u * 11);
+  EXPECT_EQ(ActionBoxes(3, 11).count(), 1331u);
+  EXPECT_EQ(test::input_error_of([] { ActionBoxes b(7, 11); }),
+            "7 action components with 11 boxes each make more than 10^7 boxes; use fewer boxes "
+            "per component");
+}
+
+// Eleven units on a line looking at a blurred edge. Action component 0 moves the edge by one
+// unit per step times its value; component 1 does nothing.
+struct LineWorld {
+  Formation formation;
+  MotionDetectors detectors;
+  LineWorld() : formation(make()), detectors(formation, {0.15, "average"}) {}
+  static Formation make() {
+    Formation f;
+    for (std::size_t i = 0; i < 11; ++i) {
+      f.sensors.push_back(i);
+      f.positions.push_back({0.1 * static_cast<double>(i), 0.0});
+    }
+    return f;
+  }
+  // steps of (senses, action), the edge starting at position 5.
+  std::vector<std::pair<std::vector<double>, std::vector<double>>> history(std::size_t steps,
+                                                                           std::uint64_t seed) {
+    Rng rng(seed);
+    double edge = 5.0;
+    std::vector<std::pair<std::vector<double>, std::vector<double>>> out;
+    for (std::size_t t = 0; t < steps; ++t) {
+      std::vector<double> senses(11);
+      for (std::size_t i = 0; i < 11; ++i) senses[i] = std::tanh(static_cast<double>(i) - edge);
+      std::vector<double> action = {rng.uniform(-1, 1), rng.uniform(-1, 1)};
+      out.emplace_back(senses, action);
+      edge += action[0];
+      if (edge < 2 || edge > 8) edge = 5.0;  // keep the edge in view
+    }
+    return out;
+  }
+};
+
+double mean_x(const std::vector<double>& field) {
+  double sum = 0.0;
+  for (std::size_t i = 0; i < field.size(); i += 2) sum += field[i];
+  return sum;
+}
+
+TEST(Amvf, EachChangeIsCreditedToTheActionThatProducedIt) {
+  LineWorld world;
+  AmvfAccumulator amvf(world.detectors, 2);
+  for (const auto& [senses, action] : world.history(4000, 1)) amvf.add(senses, action);
+  EXPECT_EQ(amvf.transitions(), 3999u);
+  // Boxes that move the edge towards +x see motion towards +x, and the reverse.
+  const double right[2] = {0.9, 0.0}, left[2] = {-0.9, 0.0}, still[2] = {0.0, 0.9};
+  const double r = mean_x(amvf.mean_field(amvf.boxes().box_of(right)));
+  const double l = mean_x(amvf.mean_field(amvf.boxes().box_of(left)));
+  const double s = mean_x(amvf.mean_field(amvf.boxes().box_of(still)));
+  EXPECT_GT(r, 0.0);
+  EXPECT_LT(l, 0.0);
+  EXPECT_LT(std::abs(s), 0.1 * r);
+  // Crediting each change to the action of the same row instead (one row off) loses the signal:
+  // that action has not happened yet.
+  AmvfAccumulator off(world.detectors, 2);
+  const auto h = world.history(4000, 1);
+  for (std::size_t t = 0; t + 1 < h.size(); ++t) off.add(h[t].first, h[t + 1].second);
+  const double r_off = mean_x(off.mean_field(off.boxes().box_of(right)));
+  EXPECT_LT(std::abs(r_off), 0.2 * r);
+}
+
+TEST(Amvf, MergeOfTwoPartsEqualsTheWhole) {
+  LineWorld world;
+  const auto h = world.history(3000, 2);
+  AmvfAccumulator whole(world.detectors, 2), first(world.detectors, 2), second(world.detectors, 2);
+  for (std::size_t t = 0; t < h.size(); ++t) {
+    whole.add(h[t].first, h[t].second);
+    (t < 1234 ? first : second).add(h[t].first, h[t].second);
+  }
+  first.merge(second);
+  EXPECT_EQ(first.transitions(), whole.transitions());
+  ASSERT_EQ(first.sums().size(), whole.sums().size());
+  for (const auto& [id, box] : whole.sums()) {
+    const auto& merged = first.sums().at(id);
+    EXPECT_EQ(merged.count, box.count);
+    for (std::size_t k = 0; k < box.sum.size(); ++k) {
+      EXPECT_NEAR(merged.sum[k], box.sum[k], 1e-9 * (1.0 + std::abs(box.sum[k])));
+    }
+  }
+}
+
+TEST(ActionSpace, OneDegreeOfFreedomWithItsTwoPrimitives) {
+  // Only component 0 does anything: one principal field, the shift, produced by +0.91 and by
+  // -0.91 in component 0 (component 1 is irrelevant: any of its boxes may be taken).
+  LineWorld world;
+  AmvfAccumulator amvf(world.detectors, 2);
+  for (const auto& [senses, action] : world.history(20000, 3)) amvf.add(senses, action);
+  const ActionSpace space = action_space(amvf);
+  EXPECT_EQ(space.dof, 1u);
+  EXPECT_GT(space.components[0].variance_fraction, 0.9);
+  ASSERT_EQ(space.primitives.size(), 2u);
+  for (const Primitive& p : space.primitives) {
+    EXPECT_EQ(p.component, 0u);
+    EXPECT_NEAR(std::abs(p.action[0]), 10.0 / 11.0, 1e-12);
+    EXPECT_GT(p.cosine, 0.9);
+  }
+  EXPECT_EQ(space.primitives[0].action[0], -space.primitives[1].action[0]);
+  // The one component explains the fields of the boxes that move the edge far.
+  for (const auto& b : space.amvf) {
+    if (b.used && std::abs(b.center[0]) > 0.5) {
+      EXPECT_GT(b.explained, 0.8) << b.center[0] << "," << b.center[1];
+    }
+  }
+}
+
+TEST(ActionSpace, TooFewFilledBoxesIsAnInputError) {
+  LineWorld world;
+  AmvfAccumulator amvf(world.detectors, 2);
+  for (const auto& [senses, action] : world.history(3, 4)) amvf.add(senses, action);
+  EXPECT_EQ(test::input_error_of([&] { action_space(amvf); }),
+            "only 0 action boxes have min_count = 5 steps; the action space needs 2 or more (a "
+            "longer history, or fewer boxes)");
+}
+
+}  // namespace
+}  // namespace critter

@@ -1,0 +1,119 @@
+#include "critter/motion.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "critter/synthetic.hpp"
+#include "test_util.hpp"
+
+namespace critter {
+namespace {
+
+// Eleven units on a line, 0.1 apart along x.
+Formation line() {
+  Formation f;
+  for (std::size_t i = 0; i < 11; ++i) {
+    f.sensors.push_back(i);
+    f.positions.push_back({0.1 * static_cast<double>(i), 0.0});
+  }
+  return f;
+}
+
+TEST(Motion, APatternShiftedAlongALineMovesThatWay) {
+  MotionDetectors detectors(line(), {0.15, "average"});
+  EXPECT_EQ(detectors.isolated(), 0u);
+  // A ramp with an edge, shifted by one unit towards +x.
+  std::vector<double> before(11), after(11), field(22);
+  for (std::size_t i = 0; i < 11; ++i) {
+    before[i] = std::tanh(static_cast<double>(i) - 5.0);
+    after[i] = std::tanh(static_cast<double>(i) - 6.0);
+  }
+  detectors.field(before, after, field);
+  // Unit 5, at the edge: E_t < 0 and E_x > 0, so v = -E_t E_x > 0: motion towards +x. Neighbours
+  // 4 and 6 are 0.1 away, weights 1/2 each.
+  const double et = after[5] - before[5];
+  const double ex_right = 0.5 * ((after[6] - after[5]) + (before[6] - before[5])) / 0.1;
+  const double ex_left = 0.5 * ((after[4] - after[5]) + (before[4] - before[5])) / 0.1;
+  const double expected = 0.5 * (-et * ex_right) * 1.0 + 0.5 * (-et * ex_left) * -1.0;
+  EXPECT_NEAR(field[10], expected, 1e-12);
+  EXPECT_GT(field[10], 0.0);
+  EXPECT_EQ(field[11], 0.0);  // no motion across the line
+  // Every unit sees motion towards +x or none; shifting back reverses every vector.
+  std::vector<double> back(22);
+  detectors.field(after, before, back);
+  for (std::size_t i = 0; i < 11; ++i) {
+    EXPECT_GE(field[2 * i], 0.0) << "unit " << i;
+    EXPECT_NEAR(back[2 * i], -field[2 * i], 1e-12) << "unit " << i;
+  }
+}
+
+TEST(Motion, TheCurrentFrameGradientIsNotOddInTheDirectionOfMotion) {
+  // The paper's E_x from frame t alone: shifting forward and back do not give opposite fields.
+  MotionDetectors detectors(line(), {0.15, "current"});
+  std::vector<double> before(11), after(11), forward(22), back(22);
+  for (std::size_t i = 0; i < 11; ++i) {
+    before[i] = std::tanh(static_cast<double>(i) - 5.0);
+    after[i] = std::tanh(static_cast<double>(i) - 6.0);
+  }
+  detectors.field(before, after, forward);
+  detectors.field(after, before, back);
+  double sum = 0.0;
+  for (std::size_t k = 0; k < 22; ++k) sum += std::abs(forward[k] + back[k]);
+  EXPECT_GT(sum, 1e-3);
+}
+
+TEST(Motion, ARotatingRingGivesTangentVectors) {
+  // 16 units on a ring; a pattern around the ring turned by one unit counterclockwise.
+  Formation ring;
+  ring.positions = ring_positions(16);
+  for (std::size_t i = 0; i < 16; ++i) ring.sensors.push_back(i);
+  MotionDetectors detectors(ring, {0.3, "average"});
+  std::vector<double> before(16), after(16), field(32);
+  for (std::size_t i = 0; i < 16; ++i) {
+    const double a = 2.0 * std::numbers::pi * static_cast<double>(i) / 16.0;
+    before[i] = std::sin(a) + 0.5 * std::cos(3 * a);
+    const double b = a - 2.0 * std::numbers::pi / 16.0;
+    after[i] = std::sin(b) + 0.5 * std::cos(3 * b);
+  }
+  detectors.field(before, after, field);
+  // Each unit's vector points counterclockwise along the ring (chords to its two neighbours
+  // lean inwards, so a unit whose two flows differ shows some radial part); summed over the
+  // units, the tangential parts make up most of the vectors' lengths.
+  double along = 0.0, length = 0.0;
+  for (std::size_t i = 0; i < 16; ++i) {
+    const auto& p = ring.positions[i];
+    const double tangential = -field[2 * i] * p[1] + field[2 * i + 1] * p[0];
+    EXPECT_GE(tangential, -1e-12) << "unit " << i;
+    along += tangential / std::hypot(p[0], p[1]);
+    length += std::hypot(field[2 * i], field[2 * i + 1]);
+  }
+  EXPECT_GT(along / length, 0.9);
+}
+
+TEST(Motion, IsolatedUnitsSeeNothing) {
+  Formation f;
+  f.sensors = {0, 1, 2};
+  f.positions = {{0, 0}, {0.1, 0}, {1, 0}};
+  MotionDetectors detectors(f, {0.3, "average"});
+  EXPECT_EQ(detectors.isolated(), 1u);
+  std::vector<double> field(6);
+  detectors.field(std::vector<double>{0, 1, 0}, std::vector<double>{1, 0, 1}, field);
+  EXPECT_EQ(field[4], 0.0);
+  EXPECT_EQ(field[5], 0.0);
+}
+
+TEST(Motion, BadOptionsAreInputErrors) {
+  EXPECT_EQ(test::input_error_of([] {
+              MotionDetectors d(line(), {0.0, "average"});
+            }),
+            "motion radius must be positive, got 0");
+  EXPECT_EQ(test::input_error_of([] {
+              MotionDetectors d(line(), {0.3, "sideways"});
+            }),
+            "spatial_gradient 'sideways' is not one of: average, current");
+}
+
+}  // namespace
+}  // namespace critter
