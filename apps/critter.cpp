@@ -179,7 +179,7 @@ struct LearnCommand {
 
   void add_to(CLI::App& app) {
     auto* sub = app.add_subcommand(
-        "learn", "Learn the sensor structure of a history: metrics, groups, formation");
+        "learn", "Learn a history: metrics, groups, formation, motion fields, primitive actions");
     sub->add_option("input", input, "History to learn from: FILE.csv or an NPY folder")->required();
     sub->add_option("-o,--output", output, "Folder for model.json and the figures")->required();
     auto& s = options.statistics;
@@ -215,6 +215,36 @@ struct LearnCommand {
                     "Pair weights in the refinement: geodesic^-weight_power")
         ->capture_default_str();
     sub->add_option(flag("seed"), f.seed, "Seed of the random initial formation")
+        ->capture_default_str();
+    auto& m = options.motion;
+    auto& a = options.action;
+    sub->add_option(flag("radius"), m.radius, "Motion detector neighbour radius (layout size 1)")
+        ->capture_default_str();
+    sub->add_option(flag("max_neighbours"), m.max_neighbours,
+                    "At most this many nearest neighbours per detector (0: no limit)")
+        ->capture_default_str();
+    sub->add_option(flag("spatial_gradient"), m.spatial_gradient,
+                    "E_x of the detectors: average (frames t-1 and t) or current (the paper's)")
+        ->check(CLI::IsMember({"average", "current"}))
+        ->capture_default_str();
+    sub->add_option(flag("boxes_per_component"), options.amvf.boxes_per_component,
+                    "Action boxes per action component")
+        ->capture_default_str();
+    sub->add_option(flag("min_count"), a.min_count, "Steps a box needs to enter the SVD")
+        ->capture_default_str();
+    sub->add_option(flag("max_components"), a.max_components, "Principal fields kept")
+        ->capture_default_str();
+    sub->add_option(flag("noise_factor"), a.noise_factor,
+                    "A component is significant above noise_factor x the noise singular value")
+        ->capture_default_str();
+    sub->add_option(flag("min_share"), a.min_share,
+                    "A primitive's share of its field along its component")
+        ->capture_default_str();
+    sub->add_option(flag("min_strength"), a.min_strength,
+                    "A primitive's strength relative to the strongest box's")
+        ->capture_default_str();
+    sub->add_option(flag("significance"), a.significance,
+                    "A primitive's strength in standard errors")
         ->capture_default_str();
     sub->callback([this] { run(); });
   }

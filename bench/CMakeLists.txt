@@ -1,6 +1,6 @@
 find_package(benchmark REQUIRED)
 
-foreach(name IN ITEMS critter_world_bench history_csv_bench sense_statistics_bench)
+foreach(name IN ITEMS critter_world_bench history_csv_bench sense_statistics_bench amvf_bench)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE critter::critter benchmark::benchmark_main critter_warnings)
 endforeach()

@@ -98,6 +98,7 @@ nlohmann::json parameters_json(const LearnOptions& options) {
           {"weight_power", f.weight_power},
           {"seed", f.seed},
           {"radius", options.motion.radius},
+          {"max_neighbours", options.motion.max_neighbours},
           {"spatial_gradient", options.motion.spatial_gradient},
           {"boxes_per_component", options.amvf.boxes_per_component},
           {"min_count", options.action.min_count},
@@ -345,6 +346,11 @@ Model learn_to_folder(const std::filesystem::path& history, const std::filesyste
   add("sweep.svg", sweep_figure(model));
   for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
     add(fmt::format("formation_{}.svg", k), formation_figure(model, k));
+    if (!model.sensoria[k].action_space) continue;
+    add(fmt::format("amvf_{}.svg", k), amvf_figure(model, k));
+    add(fmt::format("components_{}.svg", k), components_figure(model, k));
+    add(fmt::format("spectrum_{}.svg", k), spectrum_figure(model, k));
+    add(fmt::format("coefficients_{}.svg", k), coefficient_figure(model, k));
   }
   for (auto& file : files) file->commit();
   return model;

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "critter/error.hpp"
@@ -21,11 +22,19 @@ MotionDetectors::MotionDetectors(const Formation& formation, const MotionOptions
   const auto& p = formation.positions;
   links_.resize(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) {
-    double total = 0.0;
+    // The units within the radius, nearest first (ties by index), at most max_neighbours.
+    std::vector<std::pair<double, std::size_t>> near;
     for (std::size_t j = 0; j < p.size(); ++j) {
+      const double distance = std::hypot(p[j][0] - p[i][0], p[j][1] - p[i][1]);
+      if (j != i && distance < options.radius && distance > 0.0) near.emplace_back(distance, j);
+    }
+    std::sort(near.begin(), near.end());
+    if (options.max_neighbours > 0 && near.size() > options.max_neighbours) {
+      near.resize(options.max_neighbours);
+    }
+    double total = 0.0;
+    for (const auto& [distance, j] : near) {
       const double dx = p[j][0] - p[i][0], dy = p[j][1] - p[i][1];
-      const double distance = std::hypot(dx, dy);
-      if (j == i || !(distance < options.radius) || distance == 0.0) continue;
       links_[i].push_back({j, 1.0 / distance, 1.0 / distance, dx / distance, dy / distance});
       total += 1.0 / distance;
     }

@@ -33,7 +33,7 @@ TEST(ActionBoxes, CentresAndBoxesOfTheActionSquare) {
 struct LineWorld {
   Formation formation;
   MotionDetectors detectors;
-  LineWorld() : formation(make()), detectors(formation, {0.15, "average"}) {}
+  LineWorld() : formation(make()), detectors(formation, {0.15, 8, "average"}) {}
   static Formation make() {
     Formation f;
     for (std::size_t i = 0; i < 11; ++i) {

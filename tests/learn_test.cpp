@@ -340,7 +340,9 @@ TEST(Learn, WritesModelAndFiguresOrNothing) {
   TempDir dir;
   write_history(dir / "h.csv", critter_history(2000, 2), HistoryFormat::csv);
   learn_to_folder(dir / "h.csv", dir / "out", {});
-  for (const char* name : {"model.json", "distance.svg", "sweep.svg", "formation_0.svg"}) {
+  for (const char* name :
+       {"model.json", "distance.svg", "sweep.svg", "formation_0.svg", "amvf_0.svg",
+        "components_0.svg", "spectrum_0.svg", "coefficients_0.svg"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / "out" / name)) << name;
   }
   const auto json = nlohmann::json::parse(test::read_file(dir / "out" / "model.json"));

@@ -92,8 +92,18 @@ std::string sweep_figure(const Model& model);
 // with its sense index.
 std::string formation_figure(const Model& model, std::size_t sensorium);
 
+// Figures of a sensorium's action space (it must have one): Figure 4 of the paper (the amvf of
+// six boxes, or of the primitives' boxes when the motor does not have two components), Figure 6
+// (the first three principal fields), the singular value spectrum, and every box's coefficients
+// on b1 and b2 over the action plane.
+std::string amvf_figure(const Model& model, std::size_t sensorium);
+std::string components_figure(const Model& model, std::size_t sensorium);
+std::string spectrum_figure(const Model& model, std::size_t sensorium);
+std::string coefficient_figure(const Model& model, std::size_t sensorium);
+
 // Runs learn_structure on a history file and writes outdir/model.json and the figures
-// (distance.svg, sweep.svg, formation_<k>.svg), all or none. Returns the model.
+// (distance.svg, sweep.svg, formation_<k>.svg, and with actions amvf_<k>.svg,
+// components_<k>.svg, spectrum_<k>.svg, coefficients_<k>.svg), all or none. Returns the model.
 Model learn_to_folder(const std::filesystem::path& history, const std::filesystem::path& outdir,
                       const LearnOptions& options);
 

@@ -6,10 +6,11 @@
 //
 // (the flow -E_t / E_x weighted by E_x^2, so that it is large where the pattern has an edge),
 // times the unit vector from i to j, with weights proportional to 1 / |x_j - x_i| and summing to
-// 1. The paper takes E_x from the current frame only. Then -E_t * E_x is not odd in the
-// direction of motion: on a ring a turn also shows an inward or outward field, which can swamp
-// the weaker translation field. spatial_gradient = "average" (the default) takes E_x as the
-// mean of the frames t-1 and t, which is odd; "current" is the paper's.
+// 1. Only the max_neighbours nearest units within the radius count. The paper takes E_x from the
+// current frame only. Then -E_t * E_x is not odd in the direction of motion: on a ring a turn also
+// shows an inward or outward field, which can swamp the weaker translation field. spatial_gradient
+// = "average" (the default) takes E_x as the mean of the frames t-1 and t, which is odd; "current"
+// is the paper's.
 //
 // Degenerate input: a unit with no neighbour within the radius sees no motion (a zero vector);
 // such units are counted in isolated().
@@ -27,6 +28,11 @@ namespace critter {
 struct MotionOptions {
   // Neighbour radius in the layout, whose largest distance is 1 (the paper: 0.3).
   double radius = 0.3;
+  // At most this many of the nearest units within the radius are neighbours (0: no limit). On
+  // the critter's ring of 16 only the two adjacent sonars lie within 0.3, but on a 32 x 32
+  // retina 0.3 of the layout is a disc of some 500 receptors; 8 keeps the detectors local
+  // (a 3 x 3 neighbourhood on a grid) and pass 2 linear in the number of units.
+  std::size_t max_neighbours = 8;
   // "average" (E_x over frames t-1 and t) or "current" (frame t only, as printed in the paper).
   std::string spatial_gradient = "average";
 };

@@ -1,0 +1,99 @@
+// Pass 2 (motion detectors + amvf accumulation) and the action-space SVD.
+//   BM_Pass2Critter    10^6 critter-world steps, 16 sonars on a ring, 121 boxes
+//   BM_Pass2Wide       a 32 x 32 sensorium (1024 units) x 10^5 steps, 3 action components
+//                      (1331 boxes)
+//   BM_ActionSpaceWide the SVD and primitives of that 1331 x 2048 amvf table
+#include <benchmark/benchmark.h>
+
+#include "critter/action_space.hpp"
+#include "critter/amvf.hpp"
+#include "critter/critter_world.hpp"
+#include "critter/rng.hpp"
+#include "critter/synthetic.hpp"
+
+namespace {
+
+critter::Formation layout(const std::vector<critter::Point>& points, std::size_t first_sense) {
+  critter::Formation f;
+  double largest = 0;
+  for (const auto& p : points) {
+    for (const auto& q : points) largest = std::max(largest, std::hypot(p[0] - q[0], p[1] - q[1]));
+  }
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    f.sensors.push_back(first_sense + i);
+    f.positions.push_back({points[i][0] / largest, points[i][1] / largest});
+  }
+  return f;
+}
+
+void BM_Pass2Critter(benchmark::State& state) {
+  constexpr std::size_t kSteps = 1'000'000;
+  // The critter world's history in one chunk; the sonars are senses 1..16.
+  static const critter::HistoryChunk chunk = [] {
+    critter::CritterWorld world;
+    world.reset(1);
+    critter::Rng rng(1, 2);
+    critter::HistoryChunk c;
+    c.steps = kSteps;
+    c.sense_count = 21;
+    c.action_count = 2;
+    c.senses.resize(kSteps * 21);
+    c.actions.resize(kSteps * 2);
+    for (std::size_t t = 0; t < kSteps; ++t) {
+      world.sense(std::span(c.senses).subspan(t * 21, 21));
+      c.actions[2 * t] = rng.uniform(-1, 1);
+      c.actions[2 * t + 1] = rng.uniform(-1, 1);
+      world.act(std::span(c.actions).subspan(2 * t, 2));
+    }
+    return c;
+  }();
+  // The sonars' ring, numbered clockwise like the critter's.
+  auto ring = critter::ring_positions(16);
+  for (auto& p : ring) p[1] = -p[1];
+  const critter::MotionDetectors detectors(layout(ring, 1));
+  for (auto _ : state) {
+    critter::AmvfAccumulator amvf(detectors, 2);
+    amvf.add(chunk);
+    benchmark::DoNotOptimize(amvf.transitions());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kSteps));
+}
+BENCHMARK(BM_Pass2Critter)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// A 1024-unit sensorium with 3 action components: random senses, the accumulator filled.
+struct Wide {
+  critter::MotionDetectors detectors{layout(critter::grid_positions(32, 32), 0)};
+  critter::HistoryChunk chunk;
+  Wide() {
+    constexpr std::size_t kChunk = 4000;
+    chunk.steps = kChunk;
+    chunk.sense_count = 1024;
+    chunk.action_count = 3;
+    critter::Rng rng(3);
+    for (std::size_t k = 0; k < kChunk * 1024; ++k) chunk.senses.push_back(rng.uniform(-1, 1));
+    for (std::size_t k = 0; k < kChunk * 3; ++k) chunk.actions.push_back(rng.uniform(-1, 1));
+  }
+};
+
+void BM_Pass2Wide(benchmark::State& state) {
+  static const Wide wide;
+  constexpr std::size_t kSteps = 100'000;
+  for (auto _ : state) {
+    critter::AmvfAccumulator amvf(wide.detectors, 3);
+    for (std::size_t done = 0; done < kSteps; done += wide.chunk.steps) amvf.add(wide.chunk);
+    benchmark::DoNotOptimize(amvf.transitions());
+    state.counters["boxes"] = static_cast<double>(amvf.sums().size());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kSteps));
+}
+BENCHMARK(BM_Pass2Wide)->Unit(benchmark::kSecond)->Iterations(1);
+
+void BM_ActionSpaceWide(benchmark::State& state) {
+  static const Wide wide;
+  critter::AmvfAccumulator amvf(wide.detectors, 3);
+  for (std::size_t done = 0; done < 100'000; done += wide.chunk.steps) amvf.add(wide.chunk);
+  for (auto _ : state) benchmark::DoNotOptimize(critter::action_space(amvf).dof);
+}
+BENCHMARK(BM_ActionSpaceWide)->Unit(benchmark::kSecond)->Iterations(1);
+
+}  // namespace
