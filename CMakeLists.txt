@@ -48,7 +48,8 @@ add_library(critter
   src/motion.cpp
   src/amvf.cpp
   src/action_space.cpp
-  src/action_figures.cpp)
+  src/action_figures.cpp
+  src/diagnosis.cpp)
 add_library(critter::critter ALIAS critter)
 target_compile_features(critter PUBLIC cxx_std_20)
 target_include_directories(critter PUBLIC

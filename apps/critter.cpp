@@ -10,10 +10,12 @@
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <optional>
 #include <string>
 
+#include "critter/atomic_file.hpp"
 #include "critter/critter.hpp"
 
 namespace fs = std::filesystem;
@@ -108,39 +110,6 @@ struct SimulateCommand {
   }
 };
 
-struct DemoCommand {
-  fs::path output = "critter-demo";
-  SimulateOptions simulate;
-
-  void add_to(CLI::App& app) {
-    auto* sub = app.add_subcommand(
-        "demo", "Run the whole method on the built-in critter world and write the results");
-    sub->add_option("-o,--output", output, "Folder for the results")->capture_default_str();
-    sub->add_option("--steps", simulate.steps, "Steps to simulate")->capture_default_str();
-    sub->add_option("--seed", simulate.seed, "Seed of the simulation")->capture_default_str();
-    sub->callback([this] { run(); });
-  }
-
-  void run() {
-    std::error_code error;
-    fs::create_directories(output, error);
-    if (error) {
-      throw InputError(
-          fmt::format("cannot create the folder {}: {}", output.string(), error.message()));
-    }
-    CritterWorld world;
-    const fs::path history = output / "history.csv";
-    const fs::path figure = output / "world.svg";
-    const SimulateResult result =
-        simulate_to_files(world, simulate, history, HistoryFormat::csv, figure);
-    fmt::print("critter demo: simulated {} steps of the critter world (seed {})\n", result.steps,
-               simulate.seed);
-    fmt::print("  history:  {}\n", history.string());
-    fmt::print("  truth:    {}\n", truth_path_for(history).string());
-    fmt::print("  figure 1: {}\n", figure.string());
-  }
-};
-
 struct ConvertCommand {
   fs::path input;
   fs::path output;
@@ -171,11 +140,142 @@ struct ConvertCommand {
   }
 };
 
+struct DiagnoseCommand {
+  std::string world = "critter";
+  fs::path model;
+  std::optional<fs::path> output;
+  DiagnosisOptions options;
+
+  void add_to(CLI::App& app) {
+    auto* sub = app.add_subcommand(
+        "diagnose",
+        "Repeat every primitive of a model in a world: turn (with its period) or travel");
+    sub->add_option("--world", world, "World to act in")
+        ->check(CLI::IsMember(world_names()))
+        ->capture_default_str();
+    sub->add_option("--model", model, "model.json written by critter learn")->required();
+    sub->add_option("-o,--output", output,
+                    "Where to write diagnosis.json (default: beside the model)");
+    add_options(*sub, options);
+    sub->callback([this] { run(); });
+  }
+
+  static void add_options(CLI::App& sub, DiagnosisOptions& o) {
+    const char* group = "Diagnosis";
+    sub.add_option(flag("starts"), o.starts, "Start states")->group(group)->capture_default_str();
+    sub.add_option(flag("repeats"), o.repeats, "Repetitions from each start")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("diagnosis_seed"), o.seed, "Seed of the start states")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("return_fraction"), o.return_fraction,
+                   "A near-return: below this fraction of the run's median distance")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("min_returns"), o.min_returns, "Returns a periodic run needs")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("cluster_tolerance"), o.cluster_tolerance,
+                   "Intervals within this fraction of their median are clustered")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("period_tolerance"), o.period_tolerance,
+                   "Largest relative spread of a turn's period over the starts")
+        ->group(group)
+        ->capture_default_str();
+  }
+
+  void run() {
+    std::ifstream in(model);
+    if (!in) throw InputError(fmt::format("cannot open the model {}", model.string()));
+    nlohmann::json json;
+    try {
+      json = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception& error) {
+      throw InputError(fmt::format("{}: not valid JSON: {}", model.string(), error.what()));
+    }
+    auto w = make_world(world);
+    const nlohmann::json result = diagnose_model(*w, json, options);
+    const fs::path where = output ? *output : model.parent_path() / "diagnosis.json";
+    write_file_atomically(where, result.dump(1) + "\n");
+    print_diagnosis(result);
+    fmt::print("  wrote {}\n", where.string());
+  }
+
+  static void print_diagnosis(const nlohmann::json& result) {
+    for (const auto& p : result["primitives"]) {
+      const auto action = p["action"].get<std::vector<double>>();
+      std::vector<std::string> parts;
+      for (double v : action) parts.push_back(fmt::format("{:.2f}", v));
+      fmt::print("  primitive ({}) of PC{}: {}", fmt::join(parts, ", "),
+                 p["component"].get<int>() + 1, p["verdict"].get<std::string>());
+      if (p["verdict"] == "turn") {
+        fmt::print(", period {:.3f} steps (spread {:.2f}%)", p["period"].get<double>(),
+                   100 * p["period_spread"].get<double>());
+      }
+      fmt::print("\n");
+    }
+  }
+};
+
+struct DemoCommand {
+  fs::path output = "critter-demo";
+  SimulateOptions simulate;
+
+  void add_to(CLI::App& app) {
+    auto* sub = app.add_subcommand(
+        "demo", "Run the whole method on the built-in critter world and write the results");
+    sub->add_option("-o,--output", output, "Folder for the results")->capture_default_str();
+    sub->add_option("--steps", simulate.steps, "Steps to simulate")->capture_default_str();
+    sub->add_option("--seed", simulate.seed, "Seed of the simulation")->capture_default_str();
+    sub->callback([this] { run(); });
+  }
+
+  void run() {
+    std::error_code error;
+    fs::create_directories(output, error);
+    if (error) {
+      throw InputError(
+          fmt::format("cannot create the folder {}: {}", output.string(), error.message()));
+    }
+    // Simulate.
+    CritterWorld world;
+    const fs::path history = output / "history.csv";
+    const fs::path figure = output / "world.svg";
+    const SimulateResult result =
+        simulate_to_files(world, simulate, history, HistoryFormat::csv, figure);
+    fmt::print("critter demo: simulated {} steps of the critter world (seed {})\n", result.steps,
+               simulate.seed);
+    fmt::print("  history:  {}\n", history.string());
+    fmt::print("  truth:    {}\n", truth_path_for(history).string());
+    fmt::print("  figure 1: {}\n", figure.string());
+    // Learn.
+    const Model model = learn_to_folder(history, output, LearnOptions{});
+    fmt::print("  groups:  ");
+    for (const auto& group : model.groups) fmt::print(" ({})", fmt::join(group, " "));
+    fmt::print("\n");
+    for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
+      const auto& space = model.sensoria[k].action_space;
+      fmt::print("  sensorium {}: {} senses, {} degrees of freedom\n", k,
+                 model.sensoria[k].formation.sensors.size(), space ? space->dof : 0);
+    }
+    fmt::print("  model:    {} (and its figures)\n", (output / "model.json").string());
+    // Diagnose.
+    const nlohmann::json diagnosis = diagnose_model(world, model_json(model), DiagnosisOptions{});
+    write_file_atomically(output / "diagnosis.json", diagnosis.dump(1) + "\n");
+    DiagnoseCommand::print_diagnosis(diagnosis);
+    fmt::print("  diagnosis: {}\n", (output / "diagnosis.json").string());
+  }
+};
+
 struct LearnCommand {
   fs::path input;
   fs::path output;
   LearnOptions options;
   std::string threshold = "auto";
+  std::optional<std::string> diagnose_world;
+  DiagnosisOptions diagnosis;
 
   void add_to(CLI::App& app) {
     auto* sub = app.add_subcommand(
@@ -216,6 +316,10 @@ struct LearnCommand {
         ->capture_default_str();
     sub->add_option(flag("seed"), f.seed, "Seed of the random initial formation")
         ->capture_default_str();
+    sub->add_option("--diagnose", diagnose_world,
+                    "Then diagnose the primitives in this built-in world (the history's)")
+        ->check(CLI::IsMember(world_names()));
+    DiagnoseCommand::add_options(*sub, diagnosis);
     auto& m = options.motion;
     auto& a = options.action;
     sub->add_option(flag("radius"), m.radius, "Motion detector neighbour radius (layout size 1)")
@@ -288,6 +392,13 @@ struct LearnCommand {
                  options.grouping.min_group);
     }
     fmt::print("  wrote {}\n", (output / "model.json").string());
+    if (diagnose_world) {
+      auto w = make_world(*diagnose_world);
+      const nlohmann::json result = diagnose_model(*w, model_json(model), diagnosis);
+      write_file_atomically(output / "diagnosis.json", result.dump(1) + "\n");
+      DiagnoseCommand::print_diagnosis(result);
+      fmt::print("  wrote {}\n", (output / "diagnosis.json").string());
+    }
   }
 };
 
@@ -339,8 +450,10 @@ int main(int argc, char** argv) {
   ConvertCommand convert;
   InfoCommand info;
   LearnCommand learn;
+  DiagnoseCommand diagnose;
   simulate.add_to(app);
   learn.add_to(app);
+  diagnose.add_to(app);
   demo.add_to(app);
   convert.add_to(app);
   info.add_to(app);

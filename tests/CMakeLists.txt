@@ -13,6 +13,7 @@ set(CRITTER_TESTS
   learn_test
   motion_test
   amvf_test
+  diagnosis_test
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
   add_executable(${name} ${name}.cpp)

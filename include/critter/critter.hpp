@@ -3,13 +3,17 @@
 // includes the parts, in the order of the pipeline.
 #pragma once
 
+#include "critter/action_space.hpp"      // §4.7 principal fields and primitives
+#include "critter/amvf.hpp"              // §4.6 average motion vector fields
 #include "critter/critter_world.hpp"     // §3 the critter world
+#include "critter/diagnosis.hpp"         // §4.8 turn or travel
 #include "critter/error.hpp"             // InputError
 #include "critter/formation.hpp"         // §4.4 formation
 #include "critter/grouping.hpp"          // §4.3 mcrt, closure, threshold sweep
 #include "critter/history.hpp"           // §4.1 histories: CSV and NPY files, streaming readers
 #include "critter/learn.hpp"             // the learner over a history file
 #include "critter/metric.hpp"            // §4.2 d1, d2, d3, d
+#include "critter/motion.hpp"            // §4.5 local motion detectors
 #include "critter/scoring.hpp"           // measures against the truth
 #include "critter/sense_statistics.hpp"  // §4.1-4.2 pass 1
 #include "critter/simulate.hpp"

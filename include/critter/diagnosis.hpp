@@ -1,0 +1,74 @@
+// Recognizing turns and travels, Pierce (1991), §4.8: the step the paper described but did not
+// implement. From several start states, the robot remembers its sense vector s_0, repeats one
+// action many times and tracks |s_t - s_0|. A turn brings the senses back near s_0 again and
+// again, at clustered intervals whose mean is its period, the same wherever it starts; a travel
+// does not.
+//
+// Only the World interface (reset, sense, act) and the action are used: nothing about what the
+// senses are, so it works on every world. Thresholds are relative to each run's own data:
+//   - a near-return is a local minimum of |s_t - s_0| below return_fraction times the run's
+//     median distance; its time is refined between steps (by at most half a step) by fitting
+//     the V shape of the dip, since a turn seldom returns exactly on a step;
+//   - a run is periodic when it has at least min_returns returns and every interval between
+//     them (the first from t = 0) lies within cluster_tolerance of their median; its period is
+//     the time of the last return over the number of returns;
+//   - a run whose senses never change (a travel pinned from the start) has median 0 and no
+//     return: flat is not a return at every step.
+// Verdict: "turn" when at least turn_fraction of the starts are periodic and their periods
+// agree (relative spread at most period_tolerance); "travel" when fewer than travel_fraction
+// are periodic; "neither" otherwise.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "critter/world.hpp"
+
+namespace critter {
+
+struct DiagnosisOptions {
+  // Start states, each World::reset from a seed drawn from `seed`.
+  std::size_t starts = 12;
+  std::uint64_t seed = 1;
+  // Repetitions of the action from each start.
+  std::size_t repeats = 200;
+  double return_fraction = 0.5;
+  std::size_t min_returns = 2;
+  double cluster_tolerance = 0.1;
+  double period_tolerance = 0.02;
+  double turn_fraction = 0.75;
+  double travel_fraction = 0.25;
+};
+
+struct StartDiagnosis {
+  std::vector<double> returns;  // times of the near-returns, refined between steps
+  double median_distance = 0.0;
+  bool periodic = false;
+  double period = 0.0;  // when periodic
+};
+
+struct ActionDiagnosis {
+  std::vector<double> action;
+  std::string verdict;         // "turn", "travel" or "neither"
+  double period = 0.0;         // mean over the periodic starts, 0 when none
+  double period_spread = 0.0;  // their standard deviation over their mean
+  std::size_t periodic_starts = 0;
+  std::vector<StartDiagnosis> starts;
+};
+
+// Diagnoses one action (world.action_count() values in [-1, 1]).
+ActionDiagnosis diagnose_action(World& world, std::span<const double> action,
+                                const DiagnosisOptions& options = {});
+
+// Diagnoses every primitive of a model.json; the world must have the model's action count.
+// The result is diagnosis.json: {"world", "parameters", "primitives": [{"sensorium",
+// "component", "sign", "action", "verdict", "period", "period_spread", "periodic_starts",
+// "starts": [...]}]}.
+nlohmann::json diagnose_model(World& world, const nlohmann::json& model,
+                              const DiagnosisOptions& options = {});
+
+}  // namespace critter

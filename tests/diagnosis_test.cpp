@@ -1,0 +1,147 @@
+#include "critter/diagnosis.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "critter/critter_world.hpp"
+#include "critter/learn.hpp"
+#include "critter/simulate.hpp"
+#include "test_util.hpp"
+
+namespace critter {
+namespace {
+
+constexpr double kTurn = 10.0 / 11.0;
+
+// The period of a pure turn of a0 * 22.5 degrees a step.
+double true_period(double a0) {
+  return 360.0 / (std::abs(a0) * 22.5);
+}
+
+TEST(Diagnosis, PureTurnsHaveTheirPeriodWithinTwoPercent) {
+  CritterWorld world;
+  for (double a0 : {kTurn, -kTurn, 6.0 / 11.0, -2.0 / 11.0}) {
+    const double action[2] = {a0, -kTurn};
+    const ActionDiagnosis d = diagnose_action(world, action);
+    EXPECT_EQ(d.verdict, "turn") << a0;
+    EXPECT_GE(d.periodic_starts, 10u) << a0;
+    EXPECT_NEAR(d.period, true_period(a0), 0.02 * true_period(a0)) << a0;
+    EXPECT_LT(d.period_spread, 0.02) << a0;
+  }
+}
+
+TEST(Diagnosis, AdvancingIsATravel) {
+  CritterWorld world;
+  const double action[2] = {0.0, kTurn};
+  const ActionDiagnosis d = diagnose_action(world, action);
+  EXPECT_EQ(d.verdict, "travel");
+  EXPECT_EQ(d.period, 0.0);
+}
+
+TEST(Diagnosis, APinnedTravelIsNotAReturnAtEveryStep) {
+  // Stopping at walls: the travel ends pinned and its senses stop changing. The flat distance
+  // must not count as a return at every step.
+  CritterWorldOptions o;
+  o.wall_contact = WallContact::stop;
+  CritterWorld world(o);
+  const double action[2] = {0.0, 1.0};
+  DiagnosisOptions options;
+  options.repeats = 300;  // long enough for every start to reach a wall
+  const ActionDiagnosis d = diagnose_action(world, action, options);
+  EXPECT_EQ(d.verdict, "travel");
+  for (const auto& start : d.starts) {
+    EXPECT_GT(start.median_distance, 0.0);
+    EXPECT_LE(start.returns.size(), 1u);
+  }
+}
+
+TEST(Diagnosis, TheCrittersLearnedPrimitivesOverFiveSeeds) {
+  test::TempDir dir;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    CritterWorld world;
+    SimulateOptions run;
+    run.steps = 15000;
+    run.seed = seed;
+    run.figure_steps = 0;
+    simulate_to_files(world, run, dir / "h.csv", HistoryFormat::csv, std::nullopt);
+    const nlohmann::json diagnosis =
+        diagnose_model(world, model_json(learn(dir / "h.csv", {})), {});
+    ASSERT_EQ(diagnosis["primitives"].size(), 3u) << "seed " << seed;
+    for (const auto& p : diagnosis["primitives"]) {
+      const double a0 = p["action"][0].get<double>();
+      if (p["component"] == 0) {
+        EXPECT_EQ(p["verdict"], "turn") << "seed " << seed;
+        EXPECT_NEAR(p["period"].get<double>(), true_period(a0), 0.02 * true_period(a0));
+      } else {
+        EXPECT_EQ(p["verdict"], "travel") << "seed " << seed;
+      }
+    }
+  }
+}
+
+// A world of nothing but a dial: 12 senses read cos(angle - 30 k degrees), and the one action
+// turns the dial by 15 degrees times its value. Diagnosis knows nothing about it but the World
+// interface, and finds its period of 24 steps.
+class DialWorld final : public World {
+ public:
+  DialWorld() {
+    for (int k = 0; k < 12; ++k) header_.senses.push_back("s_" + std::to_string(k));
+    header_.actions = {"a_0"};
+  }
+  std::string name() const override { return "dial"; }
+  const HistoryHeader& header() const override { return header_; }
+  void reset(std::uint64_t seed) override { angle_ = static_cast<double>(seed % 360); }
+  void sense(std::span<double> out) const override {
+    for (int k = 0; k < 12; ++k) {
+      out[static_cast<std::size_t>(k)] = std::cos((angle_ - 30.0 * k) * std::numbers::pi / 180);
+    }
+  }
+  void act(std::span<const double> action) override { angle_ += 15.0 * action[0]; }
+  std::vector<double> state() const override { return {angle_}; }
+  nlohmann::json truth() const override { return {}; }
+  std::string figure_svg(std::span<const std::vector<double>>) const override { return ""; }
+
+ private:
+  HistoryHeader header_;
+  double angle_ = 0.0;
+};
+
+TEST(Diagnosis, WorksOnAnyWorld) {
+  DialWorld dial;
+  const double turn[1] = {1.0};
+  const ActionDiagnosis d = diagnose_action(dial, turn);
+  EXPECT_EQ(d.verdict, "turn");
+  EXPECT_NEAR(d.period, 24.0, 0.01);
+  const double still[1] = {0.0};
+  EXPECT_EQ(diagnose_action(dial, still).verdict, "travel");  // nothing ever changes
+}
+
+TEST(Diagnosis, IsDeterministic) {
+  CritterWorld a, b;
+  const double action[2] = {0.5, -0.5};
+  const auto da = diagnose_action(a, action), db = diagnose_action(b, action);
+  ASSERT_EQ(da.starts.size(), db.starts.size());
+  for (std::size_t k = 0; k < da.starts.size(); ++k) {
+    EXPECT_EQ(da.starts[k].returns, db.starts[k].returns);
+  }
+}
+
+TEST(Diagnosis, BadInputIsAnInputError) {
+  CritterWorld world;
+  const double one[1] = {0.5};
+  EXPECT_EQ(test::input_error_of([&] { diagnose_action(world, one); }),
+            "the action has 1 components but world 'critter' takes 2");
+  EXPECT_EQ(test::input_error_of([&] {
+              diagnose_model(world, {{"format", "other"}});
+            }),
+            R"(not a critter model: model.json has no "format": "critter-model")");
+  const nlohmann::json model = {{"format", "critter-model"}, {"actions", {"a_0"}}};
+  EXPECT_EQ(test::input_error_of([&] { diagnose_model(world, model); }),
+            "the model has 1 action components but world 'critter' takes 2; diagnose with the "
+            "world the history came from");
+}
+
+}  // namespace
+}  // namespace critter
