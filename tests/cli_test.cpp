@@ -174,3 +174,39 @@ TEST(Cli, LearnOnBadInputExitsTwoAndWritesNothing) {
 
 }  // namespace
 }  // namespace critter
+
+namespace critter {
+namespace {
+
+TEST(Cli, DemoRunsEveryStageAndDiagnoses) {
+  TempDir dir;
+  const Outcome r = run(dir, "demo --steps 15000 -o " + (dir / "demo").string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  for (const char* name : {"model.json", "diagnosis.json", "amvf_0.svg", "formation_0.svg"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "demo" / name)) << name;
+  }
+  EXPECT_NE(r.out.find("primitive (0.91, -0.91) of PC1: turn, period 17.59"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("primitive (0.00, 0.91) of PC2: travel"), std::string::npos) << r.out;
+}
+
+TEST(Cli, DiagnoseWritesBesideTheModelAndRefusesAMismatch) {
+  TempDir dir;
+  ASSERT_EQ(run(dir, "demo --steps 15000 -o " + (dir / "demo").string()).code, 0);
+  std::filesystem::remove(dir / "demo" / "diagnosis.json");
+  const Outcome r = run(
+      dir, "diagnose --world critter --starts 3 --model " + (dir / "demo" / "model.json").string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "demo" / "diagnosis.json"));
+  write_file(dir / "bad.json", "{\"format\": \"critter-model\", \"actions\": [\"a_0\"]}");
+  const Outcome bad = run(dir, "diagnose --model " + (dir / "bad.json").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_EQ(bad.err,
+            "critter: the model has 1 action components but world 'critter' takes 2; diagnose "
+            "with the world the history came from\n");
+  write_file(dir / "broken.json", "{");
+  EXPECT_EQ(run(dir, "diagnose --model " + (dir / "broken.json").string()).code, 2);
+}
+
+}  // namespace
+}  // namespace critter
