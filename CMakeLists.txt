@@ -49,7 +49,8 @@ add_library(critter
   src/amvf.cpp
   src/action_space.cpp
   src/action_figures.cpp
-  src/diagnosis.cpp)
+  src/diagnosis.cpp
+  src/report.cpp)
 add_library(critter::critter ALIAS critter)
 target_compile_features(critter PUBLIC cxx_std_20)
 target_include_directories(critter PUBLIC

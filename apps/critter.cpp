@@ -37,6 +37,11 @@ HistoryFormat parse_format(const std::string& format, const fs::path& output) {
   return output.extension() == ".csv" ? HistoryFormat::csv : HistoryFormat::npy;
 }
 
+// Says where the report is and how many of its measures are met.
+void print_report_summary(const fs::path& output) {
+  fmt::print("  report:   {}\n", (output / "report.html").string());
+}
+
 struct SimulateCommand {
   std::string world = "critter";
   SimulateOptions simulate;
@@ -266,6 +271,9 @@ struct DemoCommand {
     write_file_atomically(output / "diagnosis.json", diagnosis.dump(1) + "\n");
     DiagnoseCommand::print_diagnosis(diagnosis);
     fmt::print("  diagnosis: {}\n", (output / "diagnosis.json").string());
+    // Report.
+    write_report(output, model, history, diagnosis, world.figure_svg(result.path));
+    print_report_summary(output);
   }
 };
 
@@ -392,13 +400,16 @@ struct LearnCommand {
                  options.grouping.min_group);
     }
     fmt::print("  wrote {}\n", (output / "model.json").string());
+    std::optional<nlohmann::json> result;
     if (diagnose_world) {
       auto w = make_world(*diagnose_world);
-      const nlohmann::json result = diagnose_model(*w, model_json(model), diagnosis);
-      write_file_atomically(output / "diagnosis.json", result.dump(1) + "\n");
-      DiagnoseCommand::print_diagnosis(result);
+      result = diagnose_model(*w, model_json(model), diagnosis);
+      write_file_atomically(output / "diagnosis.json", result->dump(1) + "\n");
+      DiagnoseCommand::print_diagnosis(*result);
       fmt::print("  wrote {}\n", (output / "diagnosis.json").string());
     }
+    write_report(output, model, input, result, "");
+    print_report_summary(output);
   }
 };
 

@@ -14,6 +14,7 @@ set(CRITTER_TESTS
   motion_test
   amvf_test
   diagnosis_test
+  report_test
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
   add_executable(${name} ${name}.cpp)

@@ -1,0 +1,350 @@
+#include "critter/report.hpp"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numbers>
+
+#include "critter/atomic_file.hpp"
+#include "critter/error.hpp"
+#include "critter/motion.hpp"
+#include "critter/scoring.hpp"
+#include "critter/svg.hpp"
+
+namespace critter {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+std::string format_action(const std::vector<double>& action) {
+  std::vector<std::string> parts;
+  for (double v : action) parts.push_back(fmt::format("{:.2f}", v));
+  return fmt::format("({})", fmt::join(parts, ", "));
+}
+
+Groups sorted_groups(Groups groups) {
+  for (auto& g : groups) std::sort(g.begin(), g.end());
+  std::sort(groups.begin(), groups.end());
+  return groups;
+}
+
+// The true modalities of a truth file: senses that share a "modality" form one group.
+Groups true_modalities(const nlohmann::json& truth) {
+  std::map<std::string, std::vector<std::size_t>> by;
+  for (const auto& s : truth["senses"]) {
+    by[s.value("modality", s.value("name", ""))].push_back(s["index"].get<std::size_t>());
+  }
+  Groups out;
+  for (auto& [name, members] : by) out.push_back(members);
+  return sorted_groups(out);
+}
+
+double comb2(double n) {
+  return n * (n - 1) / 2;
+}
+
+// The index of the action component of the given kind in the truth file, or -1.
+int action_of_kind(const nlohmann::json& truth, const std::string& kind) {
+  for (const auto& a : truth["actions"]) {
+    if (a.value("kind", "") == kind) return a["index"].get<int>();
+  }
+  return -1;
+}
+
+void add_layout_measures(std::vector<QualityMeasure>& out, const Formation& f,
+                         const nlohmann::json& truth) {
+  std::vector<double> directions;
+  for (std::size_t s : f.sensors) {
+    const auto& sense = truth["senses"][s];
+    if (!sense.contains("direction_deg")) return;
+    directions.push_back(sense["direction_deg"].get<double>());
+  }
+  std::vector<Point> true_points;
+  for (double d : directions)
+    true_points.push_back({std::cos(d * kPi / 180), std::sin(d * kPi / 180)});
+  const auto [low, high] = std::minmax_element(directions.begin(), directions.end());
+  const bool ring = *high - *low >= 359.0 - 360.0 / static_cast<double>(directions.size());
+  std::vector<bool> inner(directions.size(), true);
+  if (!ring) {
+    inner[static_cast<std::size_t>(low - directions.begin())] = false;
+    inner[static_cast<std::size_t>(high - directions.begin())] = false;
+  }
+  const double nn = neighbour_score(f.positions, true_points, 2, inner);
+  out.push_back({"layout", "sensors whose two nearest are their true neighbours",
+                 fmt::format("{:.3f}", nn), "1.000", nn >= 1.0, true});
+  std::vector<double> separation;
+  for (std::size_t i = 0; i < directions.size(); ++i) {
+    for (std::size_t j = i + 1; j < directions.size(); ++j) {
+      double a = std::abs(directions[i] - directions[j]);
+      if (ring) a = std::min(a, 360.0 - a);
+      separation.push_back(a);
+    }
+  }
+  const double rho = spearman(pairwise_distances(f.positions), separation);
+  out.push_back({"layout", "Spearman: learned distance vs true angular separation",
+                 fmt::format("{:.3f}", rho), ">= 0.9", rho >= 0.9, true});
+  const double disparity = procrustes_disparity(f.positions, true_points);
+  out.push_back({"layout", "Procrustes disparity against the true directions",
+                 fmt::format("{:.4f}", disparity), "<= 0.1", disparity <= 0.1, true});
+}
+
+}  // namespace
+
+double adjusted_rand_index(const Groups& a, const Groups& b, std::size_t n) {
+  std::vector<std::size_t> la(n, 0), lb(n, 0);
+  for (std::size_t g = 0; g < a.size(); ++g) {
+    for (std::size_t i : a[g]) la[i] = g;
+  }
+  for (std::size_t g = 0; g < b.size(); ++g) {
+    for (std::size_t i : b[g]) lb[i] = g;
+  }
+  std::map<std::pair<std::size_t, std::size_t>, double> table;
+  std::vector<double> rows(a.size(), 0), cols(b.size(), 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    table[{la[i], lb[i]}] += 1;
+    rows[la[i]] += 1;
+    cols[lb[i]] += 1;
+  }
+  double index = 0, sum_rows = 0, sum_cols = 0;
+  for (const auto& [cell, count] : table) index += comb2(count);
+  for (double r : rows) sum_rows += comb2(r);
+  for (double c : cols) sum_cols += comb2(c);
+  const double expected = sum_rows * sum_cols / comb2(static_cast<double>(n));
+  const double maximum = 0.5 * (sum_rows + sum_cols);
+  return maximum == expected ? 1.0 : (index - expected) / (maximum - expected);
+}
+
+std::vector<QualityMeasure> quality_measures(const Model& model,
+                                             const std::optional<nlohmann::json>& truth,
+                                             const std::optional<nlohmann::json>& diagnosis) {
+  std::vector<QualityMeasure> out;
+  const std::size_t n = model.header.sense_count();
+  // Measures that need no truth.
+  for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
+    const auto& s = model.sensoria[k];
+    out.push_back({"layout", fmt::format("sensorium {}: formation stress", k),
+                   fmt::format("{:.4f}", s.formation.stress), "< 0.05", s.formation.stress < 0.05,
+                   false});
+    if (!s.action_space) continue;
+    const ActionSpace& a = *s.action_space;
+    std::size_t used = 0;
+    for (const auto& b : a.amvf) used += b.used ? 1 : 0;
+    out.push_back({"action space",
+                   fmt::format("sensorium {}: boxes with at least {} steps", k,
+                               model.options.action.min_count),
+                   fmt::format("{} of {}", used, a.amvf.size()), ">= 2", used >= 2, false});
+    std::vector<std::string> fractions;
+    for (std::size_t c = 0; c < std::min<std::size_t>(4, a.components.size()); ++c) {
+      fractions.push_back(fmt::format("{:.3f}", a.components[c].variance_fraction));
+    }
+    out.push_back({"action space", fmt::format("sensorium {}: variance fractions", k),
+                   fmt::format("{}", fmt::join(fractions, ", ")), "decreasing", true, false});
+    out.push_back({"action space", fmt::format("sensorium {}: degrees of freedom", k),
+                   std::to_string(a.dof), ">= 1", a.dof >= 1, false});
+  }
+  if (!truth) return out;
+
+  // Grouping against the true modalities.
+  const Groups expected = true_modalities(*truth);
+  const Groups learned = sorted_groups(model.groups);
+  out.push_back({"grouping", "closure groups equal the true modalities",
+                 learned == expected ? "yes" : "no", "yes", learned == expected, true});
+  const double ari = adjusted_rand_index(learned, expected, n);
+  out.push_back({"grouping", "adjusted Rand index", fmt::format("{:.3f}", ari), "1.000",
+                 ari >= 1.0 - 1e-12, true});
+
+  for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
+    const auto& s = model.sensoria[k];
+    add_layout_measures(out, s.formation, *truth);
+    if (!s.action_space || s.action_space->components.size() < 2) continue;
+    // The action space against the ideal fields of the learned layout.
+    const MotionDetectors detectors(s.formation, model.options.motion);
+    const auto& c = s.action_space->components;
+    const double rotation = rotation_cosine(detectors, s.formation, c[0].field);
+    const double translation = translation_cosine(detectors, c[1].field);
+    out.push_back({"action space", "PC1 cosine with the ideal rotation field",
+                   fmt::format("{:.3f}", rotation), ">= 0.9", rotation >= 0.9, true});
+    out.push_back({"action space", "PC2 cosine with the ideal translation field",
+                   fmt::format("{:.3f}", translation), ">= 0.8", translation >= 0.8, true});
+    // The paper's primitives, for a turn-and-advance motor.
+    const int turn = action_of_kind(*truth, "turn");
+    const int advance = action_of_kind(*truth, "advance");
+    if (turn >= 0 && advance >= 0 && model.header.action_count() == 2) {
+      const double e = 1.0 - 1.0 / static_cast<double>(s.action_space->boxes_per_component);
+      std::vector<std::vector<double>> pc1, pc2;
+      for (const auto& p : s.action_space->primitives) {
+        if (p.component == 0) pc1.push_back(p.action);
+        if (p.component == 1) pc2.push_back(p.action);
+      }
+      std::sort(pc1.begin(), pc1.end());
+      std::vector<double> minus(2), plus(2), forward(2);
+      minus[static_cast<std::size_t>(turn)] = -e;
+      plus[static_cast<std::size_t>(turn)] = e;
+      minus[static_cast<std::size_t>(advance)] = plus[static_cast<std::size_t>(advance)] = -e;
+      forward[static_cast<std::size_t>(advance)] = e;
+      std::vector<std::vector<double>> want1 = {minus, plus};
+      std::sort(want1.begin(), want1.end());
+      const bool paper = pc1 == want1 && pc2 == std::vector<std::vector<double>>{forward};
+      std::vector<std::string> shown;
+      for (const auto& p : s.action_space->primitives) {
+        shown.push_back(fmt::format("PC{} {}", p.component + 1, format_action(p.action)));
+      }
+      out.push_back({"action space", "primitives are the paper's",
+                     fmt::format("{}", fmt::join(shown, "; ")),
+                     fmt::format("PC1 {} and {}; PC2 {}", format_action(minus), format_action(plus),
+                                 format_action(forward)),
+                     paper, true});
+    }
+  }
+
+  // The diagnosis against the true turn per step.
+  const int turn = action_of_kind(*truth, "turn");
+  if (diagnosis && turn >= 0) {
+    double scale = 0.0;
+    for (const auto& a : (*truth)["actions"]) {
+      if (a["index"] == turn) scale = a.value("scale", 0.0);
+    }
+    const int advance = action_of_kind(*truth, "advance");
+    for (const auto& p : (*diagnosis)["primitives"]) {
+      const auto action = p["action"].get<std::vector<double>>();
+      const double degrees = action[static_cast<std::size_t>(turn)] * scale;
+      const bool moves = advance >= 0 && action[static_cast<std::size_t>(advance)] > 0.0;
+      const std::string verdict = p["verdict"].get<std::string>();
+      if (std::abs(degrees) > 1e-9 && !moves) {
+        const double period = 360.0 / std::abs(degrees);
+        const double measured = p["period"].get<double>();
+        const bool met = verdict == "turn" && std::abs(measured - period) <= 0.02 * period;
+        out.push_back(
+            {"diagnosis",
+             fmt::format("{}: turn, period vs 360 / turn per step", format_action(action)),
+             fmt::format("{}, {:.3f} steps", verdict, measured),
+             fmt::format("turn, {:.3f} steps within 2%", period), met, true});
+      } else if (std::abs(degrees) <= 1e-9) {
+        out.push_back({"diagnosis", fmt::format("{}: travel", format_action(action)), verdict,
+                       "travel", verdict == "travel", true});
+      }
+    }
+  }
+  return out;
+}
+
+std::string report_html(const Model& model, const ReportInputs& inputs) {
+  std::string body;
+  const auto section = [&](const std::string& title) {
+    body += fmt::format("<h2>{}</h2>\n", xml_escape(title));
+  };
+  const auto figure = [&](const std::string& svg, const std::string& caption) {
+    body +=
+        fmt::format("<figure>{}<figcaption>{}</figcaption></figure>\n", svg, xml_escape(caption));
+  };
+  body += fmt::format(
+      "<h1>critter report</h1>\n<p>History <code>{}</code>: {} steps, {} senses, "
+      "{} action components. {}</p>\n",
+      xml_escape(inputs.history), model.steps, model.header.sense_count(),
+      model.header.action_count(),
+      inputs.truth ? "A truth file was found: the measures against it are shown."
+                   : "No truth file: only the measures that need no truth are "
+                     "shown.");
+
+  // The quality table first: it is what a reader wants to know.
+  section("Measures of learning quality");
+  const auto measures = quality_measures(model, inputs.truth, inputs.diagnosis);
+  std::size_t met = 0;
+  body +=
+      "<table><tr><th>stage</th><th>measure</th><th>value</th><th>target</th><th>met</th></tr>\n";
+  for (const auto& m : measures) {
+    met += m.met ? 1 : 0;
+    body += fmt::format(
+        "<tr class=\"{}\"><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+        m.met ? "met" : "unmet", xml_escape(m.stage), xml_escape(m.name), xml_escape(m.value),
+        xml_escape(m.target), m.met ? "&#10003;" : "&#10007;");
+  }
+  body +=
+      fmt::format("</table>\n<p id=\"summary\">{} of {} measures met.</p>\n", met, measures.size());
+
+  if (!inputs.world_svg.empty()) {
+    section("The world (Figure 1)");
+    figure(inputs.world_svg, "Walls, obstacles, food and the path of the first steps.");
+  }
+  section("Groups (§4.3)");
+  body += fmt::format("<p>Threshold {:.4f}: {}.</p>\n<p>Groups:", model.threshold,
+                      xml_escape(model.threshold_reason));
+  for (const auto& g : model.groups) body += fmt::format(" ({})", fmt::join(g, " "));
+  body += "</p>\n";
+  figure(sweep_figure(model),
+         "Number of groups and size of the largest group against the "
+         "threshold; the chosen interval is shaded.");
+  figure(distance_figure(model), "The metrics d1, d2, d3 and d between every two senses (§4.2).");
+  for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
+    const auto& s = model.sensoria[k];
+    section(fmt::format("Sensorium {}: senses {}", k, fmt::join(s.formation.sensors, " ")));
+    figure(formation_figure(model, k), "Formation (Figure 3): initial and final layout (§4.4).");
+    if (!s.action_space) continue;
+    figure(amvf_figure(model, k), "Average motion vector fields (Figure 4, §4.6).");
+    figure(components_figure(model, k), "Principal fields (Figure 6, §4.7).");
+    figure(spectrum_figure(model, k), "Singular value spectrum.");
+    figure(coefficient_figure(model, k), "Coefficients of every box on b1 and b2.");
+    body +=
+        "<table><tr><th>component</th><th>sign</th><th>action</th><th>cosine</th>"
+        "<th>share</th></tr>\n";
+    for (const auto& p : s.action_space->primitives) {
+      body += fmt::format(
+          "<tr><td>PC{}</td><td>{}</td><td>{}</td><td>{:.3f}</td><td>{:.3f}</td>"
+          "</tr>\n",
+          p.component + 1, p.sign > 0 ? "+" : "&minus;", format_action(p.action), p.cosine,
+          p.share);
+    }
+    body += fmt::format("</table>\n<p>{} degrees of freedom.</p>\n", s.action_space->dof);
+  }
+  if (inputs.diagnosis) {
+    section("Turn or travel (§4.8)");
+    body +=
+        "<table><tr><th>action</th><th>verdict</th><th>period (steps)</th><th>spread</th>"
+        "<th>periodic starts</th></tr>\n";
+    for (const auto& p : (*inputs.diagnosis)["primitives"]) {
+      body += fmt::format(
+          "<tr><td>{}</td><td>{}</td><td>{:.3f}</td><td>{:.2f}%</td><td>{} of "
+          "{}</td></tr>\n",
+          format_action(p["action"].get<std::vector<double>>()),
+          xml_escape(p["verdict"].get<std::string>()), p["period"].get<double>(),
+          100 * p["period_spread"].get<double>(), p["periodic_starts"].get<int>(),
+          p["starts"].size());
+    }
+    body += "</table>\n";
+  }
+  return fmt::format(
+      "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
+      "<title>critter report</title>\n<style>\n"
+      "body {{ font-family: sans-serif; max-width: 1250px; margin: 2em auto; color: #222; }}\n"
+      "table {{ border-collapse: collapse; margin: 0.5em 0; }}\n"
+      "td, th {{ border: 1px solid #ccc; padding: 3px 8px; text-align: left; }}\n"
+      "tr.met td:last-child {{ color: #1a7f37; }} tr.unmet td:last-child {{ color: #c0392b; }}\n"
+      "figure {{ margin: 1em 0; }} figcaption {{ font-size: 0.9em; color: #555; }}\n"
+      "</style></head><body>\n{}</body></html>\n",
+      body);
+}
+
+void write_report(const std::filesystem::path& outdir, const Model& model,
+                  const std::filesystem::path& history,
+                  const std::optional<nlohmann::json>& diagnosis, const std::string& world_svg) {
+  ReportInputs inputs;
+  inputs.history = history.string();
+  inputs.diagnosis = diagnosis;
+  inputs.world_svg = world_svg;
+  const auto truth_path = truth_path_for(history);
+  if (std::filesystem::exists(truth_path)) {
+    std::ifstream in(truth_path);
+    try {
+      inputs.truth = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception& error) {
+      throw InputError(fmt::format("{}: not valid JSON: {}", truth_path.string(), error.what()));
+    }
+  }
+  write_file_atomically(outdir / "report.html", report_html(model, inputs));
+}
+
+}  // namespace critter

@@ -1,0 +1,80 @@
+#include "critter/report.hpp"
+
+#include <gtest/gtest.h>
+
+#include "critter/critter_world.hpp"
+#include "critter/diagnosis.hpp"
+#include "critter/simulate.hpp"
+#include "test_util.hpp"
+
+namespace critter {
+namespace {
+
+using test::TempDir;
+
+TEST(Report, AdjustedRandIndex) {
+  EXPECT_DOUBLE_EQ(adjusted_rand_index({{0, 1}, {2, 3}}, {{2, 3}, {0, 1}}, 4), 1.0);
+  // {0,1,2},{3,4,5} against {0,1},{2,3},{4,5}: a hand-computed 0.2424...
+  EXPECT_NEAR(adjusted_rand_index({{0, 1, 2}, {3, 4, 5}}, {{0, 1}, {2, 3}, {4, 5}}, 6),
+              (2.0 - 6.0 * 3.0 / 15.0) / (0.5 * (6.0 + 3.0) - 6.0 * 3.0 / 15.0), 1e-12);
+  EXPECT_LT(adjusted_rand_index({{0, 1, 2, 3, 4, 5}}, {{0}, {1}, {2}, {3}, {4}, {5}}, 6), 0.01);
+}
+
+// simulate -> learn -> diagnose for one seed, as the demo does.
+struct DemoRun {
+  Model model;
+  nlohmann::json truth;
+  nlohmann::json diagnosis;
+};
+DemoRun demo_run(const TempDir& dir, std::uint64_t seed) {
+  CritterWorld world;
+  SimulateOptions options;
+  options.seed = seed;
+  options.figure_steps = 0;
+  const auto result =
+      simulate_to_files(world, options, dir / "h.csv", HistoryFormat::csv, std::nullopt);
+  DemoRun run{learn(dir / "h.csv", {}), result.truth, {}};
+  run.diagnosis = diagnose_model(world, model_json(run.model), {});
+  return run;
+}
+
+TEST(Report, EveryMeasureIsMetOnTheDefaultSeedAndFourOthers) {
+  TempDir dir;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const DemoRun run = demo_run(dir, seed);
+    const auto measures = quality_measures(run.model, run.truth, run.diagnosis);
+    std::size_t with_truth = 0;
+    for (const auto& m : measures) {
+      EXPECT_TRUE(m.met) << "seed " << seed << ": " << m.stage << " / " << m.name << " = "
+                         << m.value << " (target " << m.target << ")";
+      with_truth += m.needs_truth ? 1 : 0;
+    }
+    // Grouping 2, layout 3, action space 3, diagnosis 3.
+    EXPECT_EQ(with_truth, 11u) << "seed " << seed;
+  }
+}
+
+TEST(Report, IsSelfContainedAndShowsOnlyTruthFreeMeasuresWithoutTruth) {
+  TempDir dir;
+  const DemoRun run = demo_run(dir, 2);
+  ReportInputs with;
+  with.history = "h.csv";
+  with.truth = run.truth;
+  with.diagnosis = run.diagnosis;
+  const std::string html = report_html(run.model, with);
+  EXPECT_TRUE(html.starts_with("<!DOCTYPE html>"));
+  EXPECT_NE(html.find("Figure 4"), std::string::npos);
+  EXPECT_NE(html.find("primitives are the paper"), std::string::npos);
+  // Nothing to fetch: no scripts, stylesheets or images from elsewhere.
+  for (const char* outside : {"<script", "<link", "<img", "src=", "https://"}) {
+    EXPECT_EQ(html.find(outside), std::string::npos) << outside;
+  }
+  const std::string bare = report_html(run.model, ReportInputs{"h.csv", {}, {}, ""});
+  EXPECT_NE(bare.find("No truth file"), std::string::npos);
+  EXPECT_EQ(bare.find("adjusted Rand index"), std::string::npos);
+  EXPECT_NE(bare.find("formation stress"), std::string::npos);
+  EXPECT_NE(bare.find("variance fractions"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace critter
