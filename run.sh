@@ -2,18 +2,21 @@
 # Sets critter up on a fresh Debian 12 machine and runs it.
 #   ./run.sh demo [DIR]   install what is missing, build, run `critter demo -o DIR` (critter-demo)
 #   ./run.sh test         install what is missing, build, run every test: the Release build and
-#                         an ASan + UBSan build (stopping at the first report), clang-format check
+#                         an ASan + UBSan build (stopping at the first report), clang-format check,
+#                         the demo's report in headless Chromium (screenshot in build/artifacts/)
 #   ./run.sh build        install what is missing and build build/critter only
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
 
 packages=(cmake g++ ninja-build libeigen3-dev libcli11-dev nlohmann-json3-dev libfmt-dev
           libgtest-dev libbenchmark-dev clang-format)
+# The test command also opens the report in a browser.
+test_packages=(chromium)
 jobs=$(nproc 2>/dev/null || echo 2)
 
 install_missing() {
   local missing=()
-  for p in "${packages[@]}"; do
+  for p in "${packages[@]}" "$@"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
   [ ${#missing[@]} -eq 0 ] && return 0
@@ -47,14 +50,14 @@ case "${1:-}" in
     build/critter demo -o "${2:-critter-demo}"
     ;;
   test)
-    install_missing
+    install_missing "${test_packages[@]}"
     build build -DCMAKE_BUILD_TYPE=Release
     (cd build && ctest --output-on-failure -j "$jobs")
     build build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCRITTER_SANITIZE=ON \
       -DCRITTER_BUILD_BENCHMARKS=OFF
     (cd build-sanitize && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
       UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j "$jobs" \
-      -E clang_format)
+      -E 'clang_format|report_in_browser')
     ;;
   build)
     install_missing

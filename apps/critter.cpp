@@ -5,9 +5,11 @@
 
 #include <fmt/ranges.h>
 
+#include <unistd.h>
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <charconv>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -36,6 +38,46 @@ HistoryFormat parse_format(const std::string& format, const fs::path& output) {
   if (format == "npy") return HistoryFormat::npy;
   return output.extension() == ".csv" ? HistoryFormat::csv : HistoryFormat::npy;
 }
+
+// Progress on stderr, at most a few times a second, only when stderr is a terminal and not
+// --quiet: stage, steps done, rate and, when the total is known, time left.
+class ProgressLine {
+ public:
+  explicit ProgressLine(bool quiet) : active_(!quiet && ::isatty(2) != 0) {}
+  ~ProgressLine() { finish(); }
+  Progress callback() {
+    if (!active_) return {};
+    return [this](std::string_view stage, std::size_t done, std::size_t total) {
+      const auto now = std::chrono::steady_clock::now();
+      if (stage != stage_) {
+        finish();
+        stage_ = stage;
+        start_ = now;
+      }
+      if (now - last_ < std::chrono::milliseconds(250)) return;
+      last_ = now;
+      const double seconds = std::chrono::duration<double>(now - start_).count();
+      const double rate = seconds > 0 ? static_cast<double>(done) / seconds : 0.0;
+      std::string line = fmt::format("\r{}: {} steps, {:.0f} steps/s", stage_, done, rate);
+      if (total > 0 && rate > 0) {
+        line += fmt::format(", {:.1f} s left",
+                            static_cast<double>(total - std::min(total, done)) / rate);
+      }
+      fmt::print(stderr, "{}\x1b[K", line);
+      shown_ = true;
+    };
+  }
+  void finish() {
+    if (shown_) fmt::print(stderr, "\r\x1b[K");
+    shown_ = false;
+  }
+
+ private:
+  bool active_;
+  bool shown_ = false;
+  std::string stage_;
+  std::chrono::steady_clock::time_point start_, last_;
+};
 
 // Says where the report is and how many of its measures are met.
 void print_report_summary(const fs::path& output) {
@@ -284,6 +326,7 @@ struct LearnCommand {
   std::string threshold = "auto";
   std::optional<std::string> diagnose_world;
   DiagnosisOptions diagnosis;
+  bool quiet = false;
 
   void add_to(CLI::App& app) {
     auto* sub = app.add_subcommand(
@@ -324,6 +367,7 @@ struct LearnCommand {
         ->capture_default_str();
     sub->add_option(flag("seed"), f.seed, "Seed of the random initial formation")
         ->capture_default_str();
+    sub->add_flag("-q,--quiet", quiet, "No progress on stderr");
     sub->add_option("--diagnose", diagnose_world,
                     "Then diagnose the primitives in this built-in world (the history's)")
         ->check(CLI::IsMember(world_names()));
@@ -372,7 +416,9 @@ struct LearnCommand {
       }
       options.grouping.threshold = value;
     }
-    const Model model = learn_to_folder(input, output, options);
+    ProgressLine progress(quiet);
+    const Model model = learn_to_folder(input, output, options, progress.callback());
+    progress.finish();
     fmt::print("critter learn: {} steps, {} senses, {} actions\n", model.steps,
                model.header.sense_count(), model.header.action_count());
     fmt::print("  threshold {:.4f} ({})\n", model.threshold, model.threshold_reason);

@@ -45,15 +45,19 @@ Model learn_structure(const HistoryHeader& header, const SenseStatistics& statis
   return model;
 }
 
-Model learn_structure(const std::filesystem::path& history, const LearnOptions& options) {
+Model learn_structure(const std::filesystem::path& history, const LearnOptions& options,
+                      const Progress& progress) {
   auto reader = open_history(history);
   SenseStatistics statistics(reader->header().sense_count(), options.statistics);
   HistoryChunk chunk;
-  while (reader->read(chunk)) statistics.add(chunk);
+  while (reader->read(chunk)) {
+    statistics.add(chunk);
+    if (progress) progress("pass 1", reader->steps_read(), 0);
+  }
   return learn_structure(reader->header(), statistics, options);
 }
 
-void learn_actions(Model& model, HistoryReader& history) {
+void learn_actions(Model& model, HistoryReader& history, const Progress& progress) {
   if (model.header.action_count() == 0 || model.sensoria.empty()) return;
   std::vector<MotionDetectors> detectors;
   for (const auto& s : model.sensoria) detectors.emplace_back(s.formation, model.options.motion);
@@ -64,6 +68,7 @@ void learn_actions(Model& model, HistoryReader& history) {
   HistoryChunk chunk;
   while (history.read(chunk)) {
     for (auto& accumulator : accumulators) accumulator.add(chunk);
+    if (progress) progress("pass 2", history.steps_read(), model.steps);
   }
   for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
     model.sensoria[k].isolated_units = detectors[k].isolated();
@@ -71,10 +76,11 @@ void learn_actions(Model& model, HistoryReader& history) {
   }
 }
 
-Model learn(const std::filesystem::path& history, const LearnOptions& options) {
-  Model model = learn_structure(history, options);
+Model learn(const std::filesystem::path& history, const LearnOptions& options,
+            const Progress& progress) {
+  Model model = learn_structure(history, options, progress);
   auto second = open_history(history);
-  learn_actions(model, *second);
+  learn_actions(model, *second, progress);
   return model;
 }
 
@@ -327,8 +333,8 @@ std::string formation_figure(const Model& model, std::size_t sensorium) {
 }
 
 Model learn_to_folder(const std::filesystem::path& history, const std::filesystem::path& outdir,
-                      const LearnOptions& options) {
-  Model model = learn(history, options);
+                      const LearnOptions& options, const Progress& progress) {
+  Model model = learn(history, options, progress);
   std::error_code error;
   std::filesystem::create_directories(outdir, error);
   if (error) {

@@ -33,3 +33,9 @@ if(CLANG_FORMAT)
            COMMAND ${CMAKE_COMMAND} -DCLANG_FORMAT=${CLANG_FORMAT} -DROOT=${PROJECT_SOURCE_DIR}
                    -P ${PROJECT_SOURCE_DIR}/scripts/check_format.cmake)
 endif()
+
+# The demo's report in headless Chromium; the screenshot is kept in artifacts/ of the build.
+add_test(NAME report_in_browser
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_browser_test.sh $<TARGET_FILE:critter_cli>
+                 ${CMAKE_BINARY_DIR}/artifacts)
+set_tests_properties(report_in_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)

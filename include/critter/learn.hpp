@@ -8,9 +8,11 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "critter/action_space.hpp"
@@ -67,17 +69,23 @@ struct Model {
   std::vector<std::uint64_t> out_of_range;  // per sense: values outside the histogram range
 };
 
+// Told how far a pass has come: the stage ("pass 1", "pass 2"), the steps read so far and, when
+// known, the steps in all (0 when not known yet). Called after every chunk.
+using Progress = std::function<void(std::string_view stage, std::size_t done, std::size_t total)>;
+
 // Learns the sensor structure from the statistics of a history.
 Model learn_structure(const HistoryHeader& header, const SenseStatistics& statistics,
                       const LearnOptions& options);
 // Streams a history file through pass 1 and learns its structure.
-Model learn_structure(const std::filesystem::path& history, const LearnOptions& options);
+Model learn_structure(const std::filesystem::path& history, const LearnOptions& options,
+                      const Progress& progress = {});
 // Pass 2 (§4.5-4.7): streams the history again through the motion detectors and amvf
 // accumulators of every sensorium, and characterizes the action space of each. Does nothing
 // when the history has no action component.
-void learn_actions(Model& model, HistoryReader& history);
+void learn_actions(Model& model, HistoryReader& history, const Progress& progress = {});
 // Both passes over a history file.
-Model learn(const std::filesystem::path& history, const LearnOptions& options);
+Model learn(const std::filesystem::path& history, const LearnOptions& options,
+            const Progress& progress = {});
 
 // The model as model.json (the contract in DESIGN.md, with additions).
 nlohmann::json model_json(const Model& model);
@@ -105,6 +113,6 @@ std::string coefficient_figure(const Model& model, std::size_t sensorium);
 // (distance.svg, sweep.svg, formation_<k>.svg, and with actions amvf_<k>.svg,
 // components_<k>.svg, spectrum_<k>.svg, coefficients_<k>.svg), all or none. Returns the model.
 Model learn_to_folder(const std::filesystem::path& history, const std::filesystem::path& outdir,
-                      const LearnOptions& options);
+                      const LearnOptions& options, const Progress& progress = {});
 
 }  // namespace critter
