@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "critter/error.hpp"
 #include "critter/rng.hpp"
@@ -57,7 +58,7 @@ StartDiagnosis analyse(const std::vector<double>& d, const DiagnosisOptions& o) 
 }  // namespace
 
 ActionDiagnosis diagnose_action(World& world, std::span<const double> action,
-                                const DiagnosisOptions& options) {
+                                const DiagnosisOptions& options, std::span<const double> travel) {
   if (action.size() != world.action_count()) {
     throw InputError(fmt::format("the action has {} components but world '{}' takes {}",
                                  action.size(), world.name(), world.action_count()));
@@ -71,6 +72,9 @@ ActionDiagnosis diagnose_action(World& world, std::span<const double> action,
   std::vector<double> first(world.sense_count()), now(world.sense_count());
   for (std::size_t k = 0; k < options.starts; ++k) {
     world.reset(seeds.next());
+    if (!travel.empty()) {
+      for (std::size_t t = 0; t < options.travel_steps; ++t) world.act(travel);
+    }
     world.sense(first);
     std::vector<double> d = {0.0};
     for (std::size_t t = 0; t < options.repeats; ++t) {
@@ -119,30 +123,70 @@ nlohmann::json diagnose_model(World& world, const nlohmann::json& model,
                     "diagnose with the world the history came from",
                     actions, world.name(), world.action_count()));
   }
-  nlohmann::json primitives = nlohmann::json::array();
+  // Every primitive from the reset starts.
+  struct Entry {
+    std::size_t sensorium;
+    nlohmann::json primitive;
+    ActionDiagnosis first;
+    std::optional<ActionDiagnosis> elsewhere;
+  };
+  std::vector<Entry> entries;
   const auto& sensoria = model.value("sensoria", nlohmann::json::array());
   for (std::size_t s = 0; s < sensoria.size(); ++s) {
     if (!sensoria[s].contains("action_space")) continue;
     for (const auto& p : sensoria[s]["action_space"]["primitives"]) {
       const std::vector<double> action = p["action"].get<std::vector<double>>();
-      const ActionDiagnosis d = diagnose_action(world, action, options);
-      nlohmann::json starts = nlohmann::json::array();
-      for (const auto& start : d.starts) {
-        starts.push_back({{"returns", start.returns},
-                          {"median_distance", start.median_distance},
-                          {"periodic", start.periodic},
-                          {"period", start.period}});
-      }
-      primitives.push_back({{"sensorium", s},
-                            {"component", p["component"]},
-                            {"sign", p["sign"]},
-                            {"action", action},
-                            {"verdict", d.verdict},
-                            {"period", d.period},
-                            {"period_spread", d.period_spread},
-                            {"periodic_starts", d.periodic_starts},
-                            {"starts", starts}});
+      entries.push_back({s, p, diagnose_action(world, action, options), std::nullopt});
     }
+  }
+  // The turns again, from starts that a travel primitive reached.
+  const Entry* travel = nullptr;
+  for (const Entry& e : entries) {
+    if (e.first.verdict == "travel" && travel == nullptr) travel = &e;
+  }
+  if (travel != nullptr) {
+    const std::vector<double> moving = travel->first.action;
+    for (Entry& e : entries) {
+      if (e.first.verdict != "turn") continue;
+      e.elsewhere = diagnose_action(world, e.first.action, options, moving);
+      const bool same =
+          e.elsewhere->verdict == "turn" && std::abs(e.elsewhere->period - e.first.period) <=
+                                                options.period_tolerance * e.first.period;
+      if (!same) e.first.verdict = "neither";
+    }
+  }
+  const auto starts_json = [](const ActionDiagnosis& d) {
+    nlohmann::json starts = nlohmann::json::array();
+    for (const auto& start : d.starts) {
+      starts.push_back({{"returns", start.returns},
+                        {"median_distance", start.median_distance},
+                        {"periodic", start.periodic},
+                        {"period", start.period}});
+    }
+    return starts;
+  };
+  nlohmann::json primitives = nlohmann::json::array();
+  for (const Entry& e : entries) {
+    const ActionDiagnosis& d = e.first;
+    nlohmann::json item = {{"sensorium", e.sensorium},
+                           {"component", e.primitive["component"]},
+                           {"sign", e.primitive["sign"]},
+                           {"action", d.action},
+                           {"verdict", d.verdict},
+                           {"period", d.period},
+                           {"period_spread", d.period_spread},
+                           {"periodic_starts", d.periodic_starts},
+                           {"starts", starts_json(d)}};
+    if (e.elsewhere) {
+      item["elsewhere"] = {{"travel", travel->first.action},
+                           {"travel_steps", options.travel_steps},
+                           {"verdict", e.elsewhere->verdict},
+                           {"period", e.elsewhere->period},
+                           {"period_spread", e.elsewhere->period_spread},
+                           {"periodic_starts", e.elsewhere->periodic_starts},
+                           {"starts", starts_json(*e.elsewhere)}};
+    }
+    primitives.push_back(std::move(item));
   }
   return {{"format", "critter-diagnosis"},
           {"version", 1},
@@ -156,7 +200,8 @@ nlohmann::json diagnose_model(World& world, const nlohmann::json& model,
             {"cluster_tolerance", options.cluster_tolerance},
             {"period_tolerance", options.period_tolerance},
             {"turn_fraction", options.turn_fraction},
-            {"travel_fraction", options.travel_fraction}}},
+            {"travel_fraction", options.travel_fraction},
+            {"travel_steps", options.travel_steps}}},
           {"primitives", primitives}};
 }
 

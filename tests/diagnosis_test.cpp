@@ -145,3 +145,41 @@ TEST(Diagnosis, BadInputIsAnInputError) {
 
 }  // namespace
 }  // namespace critter
+
+namespace critter {
+namespace {
+
+TEST(Diagnosis, ASmallCircleIsNotATurn) {
+  // A turn with a small advance returns with the turn's period in open space, so the paper's
+  // test alone calls it a turn. From starts reached by the travel primitive (against a wall)
+  // the circle is blocked and loses its period; the genuine turn keeps it.
+  const double e = 10.0 / 11.0;
+  const nlohmann::json model = {
+      {"format", "critter-model"},
+      {"actions", {"a_turn", "a_advance"}},
+      {"sensoria",
+       {{{"action_space",
+          {{"primitives",
+            {{{"component", 0}, {"sign", 1}, {"action", {e, -e}}},
+             {{"component", 1}, {"sign", 1}, {"action", {0.0, e}}},
+             {{"component", 2}, {"sign", 1}, {"action", {e, 0.1}}},
+             {{"component", 3}, {"sign", 1}, {"action", {6.0 / 11.0, 0.02}}}}}}}}}}};
+  CritterWorld world;
+  // The paper's test alone: every one but the travel is periodic like a turn.
+  for (const double a0 : {e, 6.0 / 11.0}) {
+    const double circle[2] = {a0, a0 == e ? 0.1 : 0.02};
+    EXPECT_EQ(diagnose_action(world, circle).verdict, "turn") << a0;
+  }
+  const nlohmann::json d = diagnose_model(world, model);
+  ASSERT_EQ(d["primitives"].size(), 4u);
+  EXPECT_EQ(d["primitives"][0]["verdict"], "turn");
+  EXPECT_EQ(d["primitives"][0]["elsewhere"]["verdict"], "turn");
+  EXPECT_NEAR(d["primitives"][0]["elsewhere"]["period"].get<double>(), true_period(e),
+              0.02 * true_period(e));
+  EXPECT_EQ(d["primitives"][1]["verdict"], "travel");
+  EXPECT_EQ(d["primitives"][2]["verdict"], "neither");
+  EXPECT_EQ(d["primitives"][3]["verdict"], "neither");
+}
+
+}  // namespace
+}  // namespace critter

@@ -17,6 +17,14 @@
 // Verdict: "turn" when at least turn_fraction of the starts are periodic and their periods
 // agree (relative spread at most period_tolerance); "travel" when fewer than travel_fraction
 // are periodic; "neither" otherwise.
+//
+// A turn with a small advance traces a small circle, which also returns with the turn's period
+// wherever it has room: the test above calls it a turn. A genuine turn does not move, so it
+// keeps its period wherever it is done, also right against a wall or an obstacle, where a
+// circle is blocked. diagnose_model therefore repeats the test for every action found periodic
+// from starts reached by a primitive diagnosed as a travel (travel_steps steps after each
+// reset); an action that is not a turn there too, with the same period within
+// period_tolerance, is "neither" (a circle, not a turn).
 #pragma once
 
 #include <cstddef>
@@ -42,6 +50,9 @@ struct DiagnosisOptions {
   double period_tolerance = 0.02;
   double turn_fraction = 0.75;
   double travel_fraction = 0.25;
+  // Steps of a travel primitive taken from each reset before the second test of a turn, so that
+  // it is repeated elsewhere, typically against a wall or an obstacle.
+  std::size_t travel_steps = 60;
 };
 
 struct StartDiagnosis {
@@ -60,9 +71,11 @@ struct ActionDiagnosis {
   std::vector<StartDiagnosis> starts;
 };
 
-// Diagnoses one action (world.action_count() values in [-1, 1]).
+// Diagnoses one action (world.action_count() values in [-1, 1]). With `travel`, each start
+// first repeats that action options.travel_steps times after its reset.
 ActionDiagnosis diagnose_action(World& world, std::span<const double> action,
-                                const DiagnosisOptions& options = {});
+                                const DiagnosisOptions& options = {},
+                                std::span<const double> travel = {});
 
 // Diagnoses every primitive of a model.json; the world must have the model's action count.
 // The result is diagnosis.json: {"world", "parameters", "primitives": [{"sensorium",
