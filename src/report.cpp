@@ -304,15 +304,22 @@ std::string report_html(const Model& model, const ReportInputs& inputs) {
     section("Turn or travel (§4.8)");
     body +=
         "<table><tr><th>action</th><th>verdict</th><th>period (steps)</th><th>spread</th>"
-        "<th>periodic starts</th></tr>\n";
+        "<th>periodic starts</th><th>after travelling</th></tr>\n";
     for (const auto& p : (*inputs.diagnosis)["primitives"]) {
+      std::string elsewhere = "&mdash;";
+      if (p.contains("elsewhere")) {
+        const auto& e = p["elsewhere"];
+        elsewhere = fmt::format(
+            "{}, period {:.3f}, {} of {} periodic", xml_escape(e["verdict"].get<std::string>()),
+            e["period"].get<double>(), e["periodic_starts"].get<int>(), e["starts"].size());
+      }
       body += fmt::format(
-          "<tr><td>{}</td><td>{}</td><td>{:.3f}</td><td>{:.2f}%</td><td>{} of "
-          "{}</td></tr>\n",
+          "<tr><td>{}</td><td>{}</td><td>{:.3f}</td><td>{:.2f}%</td><td>{} of {}</td><td>{}</td>"
+          "</tr>\n",
           format_action(p["action"].get<std::vector<double>>()),
           xml_escape(p["verdict"].get<std::string>()), p["period"].get<double>(),
           100 * p["period_spread"].get<double>(), p["periodic_starts"].get<int>(),
-          p["starts"].size());
+          p["starts"].size(), elsewhere);
     }
     body += "</table>\n";
   }
