@@ -92,6 +92,7 @@ struct SimulateCommand {
   fs::path output;
   std::string format = "auto";
   std::optional<fs::path> figure;
+  bool quiet = false;
 
   void add_to(CLI::App& app) {
     auto* sub = app.add_subcommand("simulate",
@@ -111,6 +112,7 @@ struct SimulateCommand {
         ->check(CLI::IsMember({"auto", "csv", "npy"}))
         ->capture_default_str();
     sub->add_option("--figure", figure, "Also write the world figure (Figure 1) as SVG here");
+    sub->add_flag("-q,--quiet", quiet, "No progress on stderr");
     sub->add_option(flag("figure_steps"), simulate.figure_steps, "Steps of path in the figure")
         ->capture_default_str();
     add_critter_options(*sub, critter, wall_contact);
@@ -146,8 +148,14 @@ struct SimulateCommand {
     critter.wall_contact = parse_wall_contact(wall_contact);
     CritterWorld critter_world(critter);
     const HistoryFormat history_format = parse_format(format, output);
+    ProgressLine line(quiet);
+    const Progress report = line.callback();
+    SimulateProgress progress;
+    if (report)
+      progress = [&](std::size_t done, std::size_t total) { report("simulate", done, total); };
     const SimulateResult result =
-        simulate_to_files(critter_world, simulate, output, history_format, figure);
+        simulate_to_files(critter_world, simulate, output, history_format, figure, progress);
+    line.finish();
     const auto& stats = result.truth["statistics"];
     fmt::print(stderr, "wrote {} steps to {} and the truth to {}{}\n", result.steps,
                output.string(), truth_path_for(output).string(),

@@ -8,7 +8,8 @@
 
 namespace critter {
 
-SimulateResult simulate(World& world, const SimulateOptions& options, HistoryWriter* writer) {
+SimulateResult simulate(World& world, const SimulateOptions& options, HistoryWriter* writer,
+                        const SimulateProgress& progress) {
   if (options.steps < 2) {
     throw InputError(fmt::format("steps must be at least 2, got {}", options.steps));
   }
@@ -23,6 +24,7 @@ SimulateResult simulate(World& world, const SimulateOptions& options, HistoryWri
     for (double& a : action) a = rng.uniform(-1.0, 1.0);
     if (writer != nullptr) writer->write(senses, action);
     world.act(action);
+    if (progress && (t + 1) % 4096 == 0) progress(t + 1, options.steps);
   }
   result.steps = options.steps;
   result.truth = world.truth();
@@ -34,9 +36,10 @@ SimulateResult simulate(World& world, const SimulateOptions& options, HistoryWri
 
 SimulateResult simulate_to_files(World& world, const SimulateOptions& options,
                                  const std::filesystem::path& history, HistoryFormat format,
-                                 const std::optional<std::filesystem::path>& figure) {
+                                 const std::optional<std::filesystem::path>& figure,
+                                 const SimulateProgress& progress) {
   auto writer = create_history_writer(history, world.header(), format);
-  SimulateResult result = simulate(world, options, writer.get());
+  SimulateResult result = simulate(world, options, writer.get(), progress);
   // Build every file before moving any into place, so a failure leaves none half-written.
   AtomicFile truth(truth_path_for(history));
   truth.write(result.truth.dump(2) + "\n");

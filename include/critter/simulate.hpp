@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -32,14 +33,19 @@ struct SimulateResult {
   std::vector<std::vector<double>> path;
 };
 
+// Told the steps simulated so far and in all, every 4096 steps.
+using SimulateProgress = std::function<void(std::size_t done, std::size_t total)>;
+
 // Runs the wander, handing every step to writer (which may be null) without closing it.
-SimulateResult simulate(World& world, const SimulateOptions& options, HistoryWriter* writer);
+SimulateResult simulate(World& world, const SimulateOptions& options, HistoryWriter* writer,
+                        const SimulateProgress& progress = {});
 
 // Runs the wander and writes the history (format as given), its truth file
 // (truth_path_for(history)) and, when figure is set, the world figure. All files appear whole or
 // not at all.
 SimulateResult simulate_to_files(World& world, const SimulateOptions& options,
                                  const std::filesystem::path& history, HistoryFormat format,
-                                 const std::optional<std::filesystem::path>& figure);
+                                 const std::optional<std::filesystem::path>& figure,
+                                 const SimulateProgress& progress = {});
 
 }  // namespace critter
