@@ -146,6 +146,7 @@ struct SimulateCommand {
 
   void run() {
     critter.wall_contact = parse_wall_contact(wall_contact);
+    if (world == "tank") critter.motor = Motor::tank;
     CritterWorld critter_world(critter);
     const HistoryFormat history_format = parse_format(format, output);
     ProgressLine line(quiet);

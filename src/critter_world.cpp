@@ -115,7 +115,8 @@ CritterWorld::CritterWorld(CritterWorldOptions options) : options_(std::move(opt
     sonar_sin_[k] = std::sin(offset);
   }
   for (const char* name : {"s_smell", "s_x", "s_y", "s_compass"}) header_.senses.push_back(name);
-  header_.actions = {"a_turn", "a_advance"};
+  header_.actions = o.motor == Motor::tank ? std::vector<std::string>{"a_left", "a_right"}
+                                           : std::vector<std::string>{"a_turn", "a_advance"};
   x_ = o.food_x;
   y_ = o.food_y;
 }
@@ -227,24 +228,35 @@ void CritterWorld::sense(std::span<double> out) const {
 
 void CritterWorld::act(std::span<const double> action) {
   if (action.size() != 2) {
-    throw InputError(fmt::format("the critter takes 2 action components (turn, advance), got {}",
+    throw InputError(fmt::format("the {} takes 2 action components ({}), got {}", name(),
+                                 options_.motor == Motor::tank ? "left, right" : "turn, advance",
                                  action.size()));
   }
   for (std::size_t k = 0; k < 2; ++k) {
     if (!(action[k] >= -1.0 && action[k] <= 1.0)) {
-      throw InputError(fmt::format("critter action {} is {}, outside [-1, 1]", k, action[k]));
+      throw InputError(fmt::format("{} action {} is {}, outside [-1, 1]", name(), k, action[k]));
     }
   }
   ++stats_.steps;
-  heading_ = wrap_angle(heading_ + action[0] * options_.max_turn_deg * kPi / 180.0);
-  if (action[1] > 0.0) {
-    const double distance = action[1] * options_.max_advance;
+  const double degrees = kPi / 180.0;
+  // The turn and the (signed) advance of this step; the tank turns half before and half after.
+  double turn = action[0] * options_.max_turn_deg * degrees;
+  double advance = action[1] > 0.0 ? action[1] * options_.max_advance : 0.0;
+  double turn_before = turn;
+  if (options_.motor == Motor::tank) {
+    turn = 0.5 * (action[1] - action[0]) * options_.max_turn_deg * degrees;
+    advance = 0.5 * (action[0] + action[1]) * options_.max_advance;
+    turn_before = 0.5 * turn;
+  }
+  heading_ = wrap_angle(heading_ + turn_before);
+  if (advance != 0.0) {
     const double x0 = x_, y0 = y_;
-    const bool touched = move(distance * std::cos(heading_), distance * std::sin(heading_));
+    const bool touched = move(advance * std::cos(heading_), advance * std::sin(heading_));
     ++stats_.advancing;
     stats_.contact += touched ? 1 : 0;
-    stats_.blocked += std::hypot(x_ - x0, y_ - y0) < 0.5 * distance ? 1 : 0;
+    stats_.blocked += std::hypot(x_ - x0, y_ - y0) < 0.5 * std::abs(advance) ? 1 : 0;
   }
+  if (turn_before != turn) heading_ = wrap_angle(heading_ + (turn - turn_before));
   const auto cell = [&](double v) {
     return std::min<std::size_t>(9, static_cast<std::size_t>(10.0 * v / options_.size));
   };
@@ -313,23 +325,45 @@ nlohmann::json CritterWorld::truth() const {
   senses.push_back({{"index", 19}, {"name", "s_y"}, {"kind", "position"}, {"modality", "y"}});
   senses.push_back(
       {{"index", 20}, {"name", "s_compass"}, {"kind", "compass"}, {"modality", "compass"}});
+  // The actions, and the motion they make as linear coefficients: turn (degrees
+  // counterclockwise) and advance (cells) per step, for scoring.
   json actions = json::array();
-  actions.push_back({{"index", 0},
-                     {"name", "a_turn"},
-                     {"kind", "turn"},
-                     {"scale", o.max_turn_deg},
-                     {"unit", "degrees counterclockwise per step at +1"},
-                     {"meaning", fmt::format("turn counterclockwise by a * {} degrees (clockwise "
-                                             "when negative), before advancing",
-                                             o.max_turn_deg)}});
-  actions.push_back({{"index", 1},
-                     {"name", "a_advance"},
-                     {"kind", "advance"},
-                     {"scale", o.max_advance},
-                     {"unit", "cells per step at +1"},
-                     {"meaning", fmt::format("advance a * {} cells along the new heading; no "
-                                             "motion when a <= 0",
-                                             o.max_advance)}});
+  json motion;
+  if (o.motor == Motor::tank) {
+    for (int side = 0; side < 2; ++side) {
+      actions.push_back(
+          {{"index", side},
+           {"name", header_.actions[static_cast<std::size_t>(side)]},
+           {"kind", side == 0 ? "left-track" : "right-track"},
+           {"meaning", fmt::format("{} track speed: the step turns (right - left) / 2 * {} "
+                                   "degrees counterclockwise and advances (left + right) / 2 * "
+                                   "{} cells",
+                                   side == 0 ? "left" : "right", o.max_turn_deg, o.max_advance)}});
+    }
+    motion = {{"turn_deg", {-0.5 * o.max_turn_deg, 0.5 * o.max_turn_deg}},
+              {"advance", {0.5 * o.max_advance, 0.5 * o.max_advance}},
+              {"advance_forward_only", false}};
+  } else {
+    actions.push_back({{"index", 0},
+                       {"name", "a_turn"},
+                       {"kind", "turn"},
+                       {"scale", o.max_turn_deg},
+                       {"unit", "degrees counterclockwise per step at +1"},
+                       {"meaning", fmt::format("turn counterclockwise by a * {} degrees "
+                                               "(clockwise when negative), before advancing",
+                                               o.max_turn_deg)}});
+    actions.push_back({{"index", 1},
+                       {"name", "a_advance"},
+                       {"kind", "advance"},
+                       {"scale", o.max_advance},
+                       {"unit", "cells per step at +1"},
+                       {"meaning", fmt::format("advance a * {} cells along the new heading; no "
+                                               "motion when a <= 0",
+                                               o.max_advance)}});
+    motion = {{"turn_deg", {o.max_turn_deg, 0.0}},
+              {"advance", {0.0, o.max_advance}},
+              {"advance_forward_only", true}};
+  }
   json obstacles = json::array();
   for (const Rect& r : o.obstacles) obstacles.push_back({r.x0, r.y0, r.x1, r.y1});
   const double advancing = static_cast<double>(std::max<std::size_t>(stats_.advancing, 1));
@@ -347,6 +381,7 @@ nlohmann::json CritterWorld::truth() const {
           {"world", name()},
           {"senses", senses},
           {"actions", actions},
+          {"motion", motion},
           {"parameters",
            {{"size", o.size},
             {"obstacles", obstacles},
@@ -359,7 +394,8 @@ nlohmann::json CritterWorld::truth() const {
             {"body_radius", o.body_radius},
             {"max_turn_deg", o.max_turn_deg},
             {"max_advance", o.max_advance},
-            {"wall_contact", wall_contact_name(o.wall_contact)}}},
+            {"wall_contact", wall_contact_name(o.wall_contact)},
+            {"motor", o.motor == Motor::tank ? "tank" : "turn_and_advance"}}},
           {"statistics",
            {{"steps", stats_.steps},
             {"advancing_steps", stats_.advancing},

@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <numeric>
 #include <tuple>
 
@@ -114,6 +116,12 @@ std::vector<SweepInterval> threshold_sweep(const std::vector<double>& d, std::si
 ThresholdChoice choose_threshold(const std::vector<SweepInterval>& sweep, std::size_t n,
                                  std::size_t min_group) {
   if (sweep.empty()) throw InputError("--threshold auto: the threshold sweep is empty");
+  // Widths are measured on a log scale, log(to / from): distances are ratios, and an interval
+  // from 0.35 to 0.65 holds together as much as one from 0.9 to 1.7. An interval from 0 is
+  // infinitely wide; it holds only single sensors, which min_group leaves out.
+  const auto width = [](const SweepInterval& s) {
+    return s.from > 0.0 ? std::log(s.to / s.from) : std::numeric_limits<double>::infinity();
+  };
   // The widest interval whose largest group has at least `smallest` members, optionally not
   // counting the one group of all sensors.
   const auto pick = [&](std::size_t smallest, bool allow_everything) {
@@ -122,7 +130,7 @@ ThresholdChoice choose_threshold(const std::vector<SweepInterval>& sweep, std::s
       const auto& s = sweep[k];
       if (s.largest < smallest) continue;
       if (!allow_everything && s.largest == n && n > 1) continue;
-      if (best == sweep.size() || s.to - s.from > sweep[best].to - sweep[best].from) best = k;
+      if (best == sweep.size() || width(s) > width(sweep[best])) best = k;
     }
     return best;
   };

@@ -9,11 +9,16 @@
 namespace critter {
 
 std::vector<std::string> world_names() {
-  return {"critter"};
+  return {"critter", "tank"};
 }
 
 std::unique_ptr<World> make_world(std::string_view name) {
   if (name == "critter") return std::make_unique<CritterWorld>();
+  if (name == "tank") {
+    CritterWorldOptions options;
+    options.motor = Motor::tank;
+    return std::make_unique<CritterWorld>(options);
+  }
   throw InputError(
       fmt::format("unknown world '{}'; the worlds are: {}", name, fmt::join(world_names(), ", ")));
 }

@@ -55,7 +55,7 @@ TEST(Cli, HelpExitsZero) {
 TEST(Cli, BadUsageExitsTwoWithOneLine) {
   TempDir dir;
   for (const char* arguments : {"", "simulate", "simulate -o x.csv --steps many", "frobnicate",
-                                "simulate -o x.csv --world tank"}) {
+                                "simulate -o x.csv --world moon"}) {
     const Outcome r = run(dir, arguments);
     EXPECT_EQ(r.code, 2) << arguments;
     EXPECT_EQ(lines(r.err), 1) << arguments << ": " << r.err;

@@ -250,6 +250,32 @@ TEST(CritterWorld, SlidesAlongAnObstacleFace) {
   EXPECT_FALSE(world.blocked_at(world.state()[0], world.state()[1]));
 }
 
+TEST(CritterWorld, TankTracksDriveStraightTurnInPlaceOrDriveArcs) {
+  CritterWorldOptions o = empty_room();
+  o.motor = Motor::tank;
+  CritterWorld tank(o);
+  EXPECT_EQ(tank.name(), "tank");
+  EXPECT_EQ(tank.header().actions, (std::vector<std::string>{"a_left", "a_right"}));
+  // Equal speeds: straight ahead, or back.
+  tank.place(50, 50, 0);
+  act(tank, 1.0, 1.0);
+  EXPECT_NEAR(tank.state()[0], 55.0, kTol);
+  EXPECT_NEAR(tank.state()[2], 0.0, kTol);
+  act(tank, -0.5, -0.5);
+  EXPECT_NEAR(tank.state()[0], 52.5, kTol);
+  // Opposite speeds: a turn in place, counterclockwise when the right track is faster.
+  act(tank, -1.0, 1.0);
+  EXPECT_NEAR(tank.state()[0], 52.5, kTol);
+  EXPECT_NEAR(tank.state()[2], 22.5 * kDeg, kTol);
+  // Anything else: an arc, half the turn before the advance and half after.
+  tank.place(50, 50, 0);
+  act(tank, 0.0, 1.0);  // turn 11.25 degrees, advance 2.5 cells
+  EXPECT_NEAR(tank.state()[2], 11.25 * kDeg, kTol);
+  EXPECT_NEAR(tank.state()[0], 50 + 2.5 * std::cos(5.625 * kDeg), kTol);
+  EXPECT_NEAR(tank.state()[1], 50 + 2.5 * std::sin(5.625 * kDeg), kTol);
+  EXPECT_EQ(tank.truth()["motion"]["advance_forward_only"], false);
+}
+
 TEST(CritterWorld, NeverInsideAnObstacleOverAMillionRandomSteps) {
   for (WallContact mode : {WallContact::align, WallContact::slide, WallContact::stop}) {
     CritterWorldOptions o;

@@ -52,6 +52,7 @@ TEST(Grouping, SweepListsTheStableIntervals) {
 }
 
 TEST(Grouping, AutoThresholdTakesTheWidestIntervalWithABigEnoughGroup) {
+  // Log widths: [0.1, 0.2) 0.69, [0.2, 0.9) 1.50, [0.9, 1.5) 0.51.
   const auto sweep = threshold_sweep(chain_and_pair(), 5, 0.0, 1.5);
   const ThresholdChoice choice = choose_threshold(sweep, 5, 3);
   EXPECT_EQ(choice.interval, 2u);
@@ -60,9 +61,10 @@ TEST(Grouping, AutoThresholdTakesTheWidestIntervalWithABigEnoughGroup) {
   const ThresholdChoice all = choose_threshold(sweep, 5, 4);
   EXPECT_EQ(all.interval, 3u);
   EXPECT_NE(all.reason.find("one group of all sensors"), std::string::npos) << all.reason;
-  // No group can reach 6: the widest interval of all, [0.2, 0.9), and the reason says so.
+  // No group can reach 6: the widest interval of all, which is the one of single sensors from
+  // 0 (infinitely wide on the log scale), and the reason says so.
   const ThresholdChoice none = choose_threshold(sweep, 5, 6);
-  EXPECT_EQ(none.interval, 2u);
+  EXPECT_EQ(none.interval, 0u);
   EXPECT_NE(none.reason.find("no threshold gives a group of min_group = 6"), std::string::npos);
 }
 

@@ -43,7 +43,18 @@ std::string wall_contact_name(WallContact contact);
 // The WallContact named "slide", "stop" or "align"; InputError otherwise.
 WallContact parse_wall_contact(std::string_view name);
 
+// The motor apparatus: the paper's turn-and-advance, or tank-style drive (§6 of the paper).
+//   turn_and_advance  (a0, a1): turn a0 * max_turn_deg counterclockwise, then advance
+//                     a1 * max_advance cells, none when a1 <= 0.
+//   tank              (left, right) track speeds: turn (right - left) / 2 * max_turn_deg and
+//                     advance (left + right) / 2 * max_advance cells (backwards when negative),
+//                     half the turn before the advance and half after: equal speeds drive
+//                     straight, opposite speeds turn in place, anything else drives an arc.
+enum class Motor { turn_and_advance, tank };
+
 struct CritterWorldOptions {
+  // The motor apparatus.
+  Motor motor = Motor::turn_and_advance;
   // Side of the square world, cells.
   double size = 100.0;
   // Obstacles, inside the world. The default layout leaves corridors of at least 15 cells.
@@ -103,7 +114,8 @@ class CritterWorld final : public World {
   // the world or over the food centre).
   explicit CritterWorld(CritterWorldOptions options = {});
 
-  std::string name() const override { return "critter"; }
+  // "critter", or "tank" for the tank-style motor.
+  std::string name() const override { return options_.motor == Motor::tank ? "tank" : "critter"; }
   const HistoryHeader& header() const override { return header_; }
   void reset(std::uint64_t seed) override;
   void sense(std::span<double> out) const override;

@@ -41,7 +41,8 @@ struct ThresholdChoice {
   std::string reason;
 };
 
-// The automatic threshold: the middle of the widest interval of the sweep whose largest group
+// The automatic threshold: the middle of the widest interval of the sweep (width measured as
+// log(to / from), since distances are ratios) whose largest group
 // has at least min_group members and which does not put every sensor into one group; failing
 // that, the one group of all sensors; failing that (no group can reach min_group), the widest
 // interval of all, which gives no sensorium. The reason says which.
