@@ -402,6 +402,9 @@ struct LearnCommand {
     sub->add_option(flag("noise_factor"), a.noise_factor,
                     "A component is significant above noise_factor x the noise singular value")
         ->capture_default_str();
+    sub->add_option(flag("min_relative_singular_value"), a.min_relative_singular_value,
+                    "And at least this fraction of the largest singular value")
+        ->capture_default_str();
     sub->add_option(flag("min_share"), a.min_share,
                     "A primitive's share of its field along its component")
         ->capture_default_str();

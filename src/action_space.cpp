@@ -91,10 +91,15 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
   mean_variance /= static_cast<double>(used.size());
   out.noise_singular_value = std::sqrt(mean_variance) * (std::sqrt(static_cast<double>(rows)) +
                                                          std::sqrt(static_cast<double>(cols)));
+  // Significant: above the noise, and at least min_relative_singular_value of the largest
+  // singular value (weaker components stand for the curvature of the amvf in the action, such
+  // as a fast turn's field being more than twice a slow one's, not for motions of their own).
   std::size_t significant = 0;
   while (significant < out.components.size() &&
          out.components[significant].singular_value >=
-             options.noise_factor * out.noise_singular_value) {
+             options.noise_factor * out.noise_singular_value &&
+         out.components[significant].singular_value >=
+             options.min_relative_singular_value * out.components[0].singular_value) {
     ++significant;
   }
   out.significant = significant;

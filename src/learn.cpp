@@ -110,6 +110,7 @@ nlohmann::json parameters_json(const LearnOptions& options) {
           {"min_count", options.action.min_count},
           {"max_components", options.action.max_components},
           {"noise_factor", options.action.noise_factor},
+          {"min_relative_singular_value", options.action.min_relative_singular_value},
           {"min_share", options.action.min_share},
           {"min_strength", options.action.min_strength},
           {"significance", options.action.significance}};

@@ -183,3 +183,49 @@ TEST(Diagnosis, ASmallCircleIsNotATurn) {
 
 }  // namespace
 }  // namespace critter
+
+namespace critter {
+namespace {
+
+TEST(Diagnosis, TheTankLearnedWithTheSameLearnerOverThreeSeeds) {
+  // Tank-style drive, the learner unchanged: one sonar group; PC1 rotation with the turns in
+  // place (-+0.91, +-0.91), PC2 translation with forward and backward travel (+-0.91, +-0.91);
+  // the turns are diagnosed as turns of 360 / 20.45 steps, the travels as travels.
+  test::TempDir dir;
+  const double e = 10.0 / 11.0;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    CritterWorldOptions o;
+    o.motor = Motor::tank;
+    CritterWorld tank(o);
+    SimulateOptions run;
+    run.steps = 20000;
+    run.seed = seed;
+    run.figure_steps = 0;
+    simulate_to_files(tank, run, dir / "h.csv", HistoryFormat::csv, std::nullopt);
+    const Model model = learn(dir / "h.csv", {});
+    ASSERT_EQ(model.sensoria.size(), 1u) << "seed " << seed;
+    EXPECT_EQ(model.sensoria[0].formation.sensors.size(), 16u) << "seed " << seed;
+    EXPECT_EQ(model.sensoria[0].formation.sensors.front(), 1u);
+    EXPECT_EQ(model.sensoria[0].action_space->dof, 2u) << "seed " << seed;
+    const nlohmann::json d = diagnose_model(tank, model_json(model), {});
+    std::vector<std::vector<double>> turns, travels;
+    for (const auto& p : d["primitives"]) {
+      const auto action = p["action"].get<std::vector<double>>();
+      if (p["component"] == 0) {
+        turns.push_back(action);
+        EXPECT_EQ(p["verdict"], "turn") << "seed " << seed;
+        EXPECT_NEAR(p["period"].get<double>(), true_period(e), 0.02 * true_period(e));
+      } else {
+        travels.push_back(action);
+        EXPECT_EQ(p["verdict"], "travel") << "seed " << seed;
+      }
+    }
+    std::sort(turns.begin(), turns.end());
+    std::sort(travels.begin(), travels.end());
+    EXPECT_EQ(turns, (std::vector<std::vector<double>>{{-e, e}, {e, -e}})) << "seed " << seed;
+    EXPECT_EQ(travels, (std::vector<std::vector<double>>{{-e, -e}, {e, e}})) << "seed " << seed;
+  }
+}
+
+}  // namespace
+}  // namespace critter

@@ -39,6 +39,10 @@ struct ActionSpaceOptions {
   // largest singular value expected of noise alone, sigma (sqrt(rows) + sqrt(columns)), with
   // sigma the boxes' root mean square standard error. Others get no primitive and no share.
   double noise_factor = 1.5;
+  // And at least this fraction of the largest singular value. Measured: the critter's
+  // translation component is 0.22 of its rotation, the tank's 0.36, while the next, which no
+  // action produces, are 0.08 (critter) and 0.13 (tank).
+  double min_relative_singular_value = 0.15;
   // A primitive's share of its field along its component, among the significant components.
   double min_share = 0.8;
   // A primitive's strength along its component, relative to the strongest box's.
