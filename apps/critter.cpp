@@ -277,12 +277,16 @@ struct DiagnoseCommand {
 
 struct DemoCommand {
   fs::path output = "critter-demo";
+  std::string world_name = "critter";
   SimulateOptions simulate;
 
   void add_to(CLI::App& app) {
     auto* sub = app.add_subcommand(
-        "demo", "Run the whole method on the built-in critter world and write the results");
+        "demo", "Run the whole method on a built-in world and write the results and report");
     sub->add_option("-o,--output", output, "Folder for the results")->capture_default_str();
+    sub->add_option("--world", world_name, "Built-in world")
+        ->check(CLI::IsMember(world_names()))
+        ->capture_default_str();
     sub->add_option("--steps", simulate.steps, "Steps to simulate")->capture_default_str();
     sub->add_option("--seed", simulate.seed, "Seed of the simulation")->capture_default_str();
     sub->callback([this] { run(); });
@@ -296,13 +300,14 @@ struct DemoCommand {
           fmt::format("cannot create the folder {}: {}", output.string(), error.message()));
     }
     // Simulate.
-    CritterWorld world;
+    const std::unique_ptr<World> made = make_world(world_name);
+    World& world = *made;
     const fs::path history = output / "history.csv";
     const fs::path figure = output / "world.svg";
     const SimulateResult result =
         simulate_to_files(world, simulate, history, HistoryFormat::csv, figure);
-    fmt::print("critter demo: simulated {} steps of the critter world (seed {})\n", result.steps,
-               simulate.seed);
+    fmt::print("critter demo: simulated {} steps of the {} world (seed {})\n", result.steps,
+               world_name, simulate.seed);
     fmt::print("  history:  {}\n", history.string());
     fmt::print("  truth:    {}\n", truth_path_for(history).string());
     fmt::print("  figure 1: {}\n", figure.string());

@@ -8,7 +8,9 @@
 #include <fstream>
 #include <map>
 #include <numbers>
+#include <optional>
 
+#include "critter/amvf.hpp"
 #include "critter/atomic_file.hpp"
 #include "critter/error.hpp"
 #include "critter/motion.hpp"
@@ -47,12 +49,69 @@ double comb2(double n) {
   return n * (n - 1) / 2;
 }
 
-// The index of the action component of the given kind in the truth file, or -1.
-int action_of_kind(const nlohmann::json& truth, const std::string& kind) {
-  for (const auto& a : truth["actions"]) {
-    if (a.value("kind", "") == kind) return a["index"].get<int>();
+// The motion of an action from a truth file's "motion" block: turn (degrees) and advance
+// (cells) per step as linear functions of the action, the advance cut at 0 when the motor only
+// moves forward. Turns and advances within 1e-9 of 0 are 0.
+struct TrueMotion {
+  std::vector<double> turn_coefficients, advance_coefficients;
+  bool forward_only = false;
+  static double clean(double v) { return std::abs(v) < 1e-9 ? 0.0 : v; }
+  double turn(const std::vector<double>& a) const {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < a.size(); ++k) sum += turn_coefficients[k] * a[k];
+    return clean(sum);
   }
-  return -1;
+  double advance(const std::vector<double>& a) const {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < a.size(); ++k) sum += advance_coefficients[k] * a[k];
+    return clean(forward_only ? std::max(0.0, sum) : sum);
+  }
+};
+
+std::optional<TrueMotion> true_motion(const nlohmann::json& truth, std::size_t actions) {
+  if (!truth.contains("motion")) return std::nullopt;
+  const auto& m = truth["motion"];
+  TrueMotion out{m["turn_deg"].get<std::vector<double>>(), m["advance"].get<std::vector<double>>(),
+                 m.value("advance_forward_only", false)};
+  if (out.turn_coefficients.size() != actions || out.advance_coefficients.size() != actions) {
+    return std::nullopt;
+  }
+  return out;
+}
+
+// The box centres that turn fastest without moving (one per direction), and those that move
+// farthest without turning; among equals, the most extreme action, as the learner picks.
+std::pair<std::vector<std::vector<double>>, std::vector<std::vector<double>>> pure_actions(
+    const TrueMotion& motion, const ActionBoxes& boxes) {
+  const auto extent = [](const std::vector<double>& a) {
+    double sum = 0.0;
+    for (double v : a) sum += std::abs(v);
+    return sum;
+  };
+  std::vector<std::vector<double>> turns, travels;
+  for (int sign : {-1, 1}) {
+    std::vector<double> best_turn, best_travel;
+    double turn_rate = 0.0, travel_rate = 0.0;
+    for (std::size_t b = 0; b < boxes.count(); ++b) {
+      const auto c = boxes.center(b);
+      const double t = sign * motion.turn(c), v = sign * motion.advance(c);
+      if (motion.advance(c) == 0.0 && t > 0.0 &&
+          (t > turn_rate + 1e-9 || (t > turn_rate - 1e-9 && extent(c) > extent(best_turn)))) {
+        turn_rate = std::max(turn_rate, t);
+        best_turn = c;
+      }
+      if (motion.turn(c) == 0.0 && v > 0.0 &&
+          (v > travel_rate + 1e-9 || (v > travel_rate - 1e-9 && extent(c) > extent(best_travel)))) {
+        travel_rate = std::max(travel_rate, v);
+        best_travel = c;
+      }
+    }
+    if (!best_turn.empty()) turns.push_back(best_turn);
+    if (!best_travel.empty()) travels.push_back(best_travel);
+  }
+  std::sort(turns.begin(), turns.end());
+  std::sort(travels.begin(), travels.end());
+  return {turns, travels};
 }
 
 void add_layout_measures(std::vector<QualityMeasure>& out, const Formation& f,
@@ -170,51 +229,38 @@ std::vector<QualityMeasure> quality_measures(const Model& model,
                    fmt::format("{:.3f}", rotation), ">= 0.9", rotation >= 0.9, true});
     out.push_back({"action space", "PC2 cosine with the ideal translation field",
                    fmt::format("{:.3f}", translation), ">= 0.8", translation >= 0.8, true});
-    // The paper's primitives, for a turn-and-advance motor.
-    const int turn = action_of_kind(*truth, "turn");
-    const int advance = action_of_kind(*truth, "advance");
-    if (turn >= 0 && advance >= 0 && model.header.action_count() == 2) {
-      const double e = 1.0 - 1.0 / static_cast<double>(s.action_space->boxes_per_component);
+    // The pure turns and pure travels, from the truth's motion coefficients.
+    if (const auto motion = true_motion(*truth, model.header.action_count())) {
+      const ActionBoxes boxes(model.header.action_count(), s.action_space->boxes_per_component);
+      const auto [turns, travels] = pure_actions(*motion, boxes);
       std::vector<std::vector<double>> pc1, pc2;
       for (const auto& p : s.action_space->primitives) {
         if (p.component == 0) pc1.push_back(p.action);
         if (p.component == 1) pc2.push_back(p.action);
       }
       std::sort(pc1.begin(), pc1.end());
-      std::vector<double> minus(2), plus(2), forward(2);
-      minus[static_cast<std::size_t>(turn)] = -e;
-      plus[static_cast<std::size_t>(turn)] = e;
-      minus[static_cast<std::size_t>(advance)] = plus[static_cast<std::size_t>(advance)] = -e;
-      forward[static_cast<std::size_t>(advance)] = e;
-      std::vector<std::vector<double>> want1 = {minus, plus};
-      std::sort(want1.begin(), want1.end());
-      const bool paper = pc1 == want1 && pc2 == std::vector<std::vector<double>>{forward};
-      std::vector<std::string> shown;
-      for (const auto& p : s.action_space->primitives) {
-        shown.push_back(fmt::format("PC{} {}", p.component + 1, format_action(p.action)));
-      }
-      out.push_back({"action space", "primitives are the paper's",
-                     fmt::format("{}", fmt::join(shown, "; ")),
-                     fmt::format("PC1 {} and {}; PC2 {}", format_action(minus), format_action(plus),
-                                 format_action(forward)),
-                     paper, true});
+      std::sort(pc2.begin(), pc2.end());
+      const auto list = [](const std::vector<std::vector<double>>& actions) {
+        std::vector<std::string> parts;
+        for (const auto& a : actions) parts.push_back(format_action(a));
+        return fmt::format("{}", fmt::join(parts, " and "));
+      };
+      out.push_back({"action space", "primitives: PC1 the pure turns, PC2 the pure travels",
+                     fmt::format("PC1 {}; PC2 {}", list(pc1), list(pc2)),
+                     fmt::format("PC1 {}; PC2 {}", list(turns), list(travels)),
+                     pc1 == turns && pc2 == travels, true});
     }
   }
 
   // The diagnosis against the true turn per step.
-  const int turn = action_of_kind(*truth, "turn");
-  if (diagnosis && turn >= 0) {
-    double scale = 0.0;
-    for (const auto& a : (*truth)["actions"]) {
-      if (a["index"] == turn) scale = a.value("scale", 0.0);
-    }
-    const int advance = action_of_kind(*truth, "advance");
+  const auto motion = true_motion(*truth, model.header.action_count());
+  if (diagnosis && motion) {
     for (const auto& p : (*diagnosis)["primitives"]) {
       const auto action = p["action"].get<std::vector<double>>();
-      const double degrees = action[static_cast<std::size_t>(turn)] * scale;
-      const bool moves = advance >= 0 && action[static_cast<std::size_t>(advance)] > 0.0;
+      const double degrees = motion->turn(action);
+      const bool moves = motion->advance(action) != 0.0;
       const std::string verdict = p["verdict"].get<std::string>();
-      if (std::abs(degrees) > 1e-9 && !moves) {
+      if (degrees != 0.0 && !moves) {
         const double period = 360.0 / std::abs(degrees);
         const double measured = p["period"].get<double>();
         const bool met = verdict == "turn" && std::abs(measured - period) <= 0.02 * period;
@@ -223,7 +269,7 @@ std::vector<QualityMeasure> quality_measures(const Model& model,
              fmt::format("{}: turn, period vs 360 / turn per step", format_action(action)),
              fmt::format("{}, {:.3f} steps", verdict, measured),
              fmt::format("turn, {:.3f} steps within 2%", period), met, true});
-      } else if (std::abs(degrees) <= 1e-9) {
+      } else if (degrees == 0.0 && moves) {
         out.push_back({"diagnosis", fmt::format("{}: travel", format_action(action)), verdict,
                        "travel", verdict == "travel", true});
       }

@@ -64,7 +64,7 @@ TEST(Report, IsSelfContainedAndShowsOnlyTruthFreeMeasuresWithoutTruth) {
   const std::string html = report_html(run.model, with);
   EXPECT_TRUE(html.starts_with("<!DOCTYPE html>"));
   EXPECT_NE(html.find("Figure 4"), std::string::npos);
-  EXPECT_NE(html.find("primitives are the paper"), std::string::npos);
+  EXPECT_NE(html.find("primitives: PC1 the pure turns"), std::string::npos);
   // Nothing to fetch: no scripts, stylesheets or images from elsewhere.
   for (const char* outside : {"<script", "<link", "<img", "src=", "https://"}) {
     EXPECT_EQ(html.find(outside), std::string::npos) << outside;
