@@ -50,7 +50,8 @@ add_library(critter
   src/action_space.cpp
   src/action_figures.cpp
   src/diagnosis.cpp
-  src/report.cpp)
+  src/report.cpp
+  src/import.cpp)
 add_library(critter::critter ALIAS critter)
 target_compile_features(critter PUBLIC cxx_std_20)
 target_include_directories(critter PUBLIC

@@ -350,6 +350,10 @@ struct LearnCommand {
     auto& s = options.statistics;
     auto& g = options.grouping;
     auto& f = options.formation;
+    sub->add_option(flag("normalize"), options.normalize,
+                    "Scale senses to [-1, 1] first: auto (if any lies outside), minmax or none")
+        ->check(CLI::IsMember({"auto", "minmax", "none"}))
+        ->capture_default_str();
     sub->add_option(flag("bins"), s.bins, "Bins of each distribution (nb)")->capture_default_str();
     sub->add_option(flag("value_low"), s.value_low, "Low edge of the value histograms")
         ->capture_default_str();
@@ -446,6 +450,9 @@ struct LearnCommand {
       const Formation& f = model.sensoria[k].formation;
       fmt::print("  sensorium {}: {} senses, formation stress {:.4f} ({} neighbours)\n", k,
                  f.sensors.size(), f.stress, f.neighbours);
+      if (!model.sensoria[k].action_note.empty()) {
+        fmt::print("    {}\n", model.sensoria[k].action_note);
+      }
       if (!model.sensoria[k].action_space) continue;
       const ActionSpace& space = *model.sensoria[k].action_space;
       fmt::print("    action space: {} degrees of freedom; variance fractions", space.dof);
@@ -473,6 +480,32 @@ struct LearnCommand {
     }
     write_report(output, model, input, result, "");
     print_report_summary(output);
+  }
+};
+
+struct ImportCommand {
+  fs::path log;
+  fs::path output;
+
+  void add_to(CLI::App& app) {
+    auto* sub = app.add_subcommand("import", "Turn a real robot log into a history");
+    auto* dpslam = sub->add_subcommand("dpslam", "A DP-SLAM log (Odometry and Laser lines)");
+    dpslam->add_option("log", log, "The log file")->required();
+    dpslam->add_option("-o,--output", output, "History to write: FILE.csv or an NPY folder")
+        ->required();
+    dpslam->callback([this] { run(); });
+    sub->require_subcommand(1);
+  }
+
+  void run() {
+    const ImportResult result = import_dpslam(log, output);
+    fmt::print("critter import: {} scans of {} beams from {}\n", result.steps, result.beams,
+               log.string());
+    fmt::print(
+        "  history:  {}\n  metadata: {} (action scales: turn {:.4g} rad, advance {:.4g} m)\n",
+        output.string(), import_metadata_path_for(output).string(),
+        result.metadata["actions"][0]["scale"].get<double>(),
+        result.metadata["actions"][1]["scale"].get<double>());
   }
 };
 
@@ -525,7 +558,9 @@ int main(int argc, char** argv) {
   InfoCommand info;
   LearnCommand learn;
   DiagnoseCommand diagnose;
+  ImportCommand import;
   simulate.add_to(app);
+  import.add_to(app);
   learn.add_to(app);
   diagnose.add_to(app);
   demo.add_to(app);

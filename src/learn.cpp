@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "critter/atomic_file.hpp"
 #include "critter/error.hpp"
@@ -45,16 +46,64 @@ Model learn_structure(const HistoryHeader& header, const SenseStatistics& statis
   return model;
 }
 
+namespace {
+
+// Maps every sense of a chunk to [-1, 1] with the model's scaling, if it has one.
+void normalize_chunk(const Model& model, HistoryChunk& chunk) {
+  if (model.normalize_low.empty()) return;
+  const std::size_t ns = chunk.sense_count;
+  for (std::size_t r = 0; r < chunk.steps; ++r) {
+    for (std::size_t c = 0; c < ns; ++c) {
+      double& v = chunk.senses[r * ns + c];
+      const double span = model.normalize_high[c] - model.normalize_low[c];
+      v = span > 0.0 ? 2.0 * (v - model.normalize_low[c]) / span - 1.0 : 0.0;
+    }
+  }
+}
+
+}  // namespace
+
 Model learn_structure(const std::filesystem::path& history, const LearnOptions& options,
                       const Progress& progress) {
+  if (options.normalize != "auto" && options.normalize != "none" && options.normalize != "minmax") {
+    throw InputError(
+        fmt::format("normalize '{}' is not one of: auto, none, minmax", options.normalize));
+  }
+  // Pass 0, when scaling may be needed: every sensor's range.
+  std::vector<double> low, high;
+  HistoryChunk chunk;
+  if (options.normalize != "none") {
+    auto reader = open_history(history);
+    const std::size_t ns = reader->header().sense_count();
+    low.assign(ns, std::numeric_limits<double>::infinity());
+    high.assign(ns, -std::numeric_limits<double>::infinity());
+    while (reader->read(chunk)) {
+      for (std::size_t r = 0; r < chunk.steps; ++r) {
+        for (std::size_t c = 0; c < ns; ++c) {
+          low[c] = std::min(low[c], chunk.senses[r * ns + c]);
+          high[c] = std::max(high[c], chunk.senses[r * ns + c]);
+        }
+      }
+      if (progress) progress("ranges", reader->steps_read(), 0);
+    }
+    const bool outside = std::any_of(low.begin(), low.end(), [](double v) { return v < -1.0; }) ||
+                         std::any_of(high.begin(), high.end(), [](double v) { return v > 1.0; });
+    if (options.normalize == "auto" && !outside) low.clear(), high.clear();
+  }
+  Model scaling;
+  scaling.normalize_low = low;
+  scaling.normalize_high = high;
   auto reader = open_history(history);
   SenseStatistics statistics(reader->header().sense_count(), options.statistics);
-  HistoryChunk chunk;
   while (reader->read(chunk)) {
+    normalize_chunk(scaling, chunk);
     statistics.add(chunk);
     if (progress) progress("pass 1", reader->steps_read(), 0);
   }
-  return learn_structure(reader->header(), statistics, options);
+  Model model = learn_structure(reader->header(), statistics, options);
+  model.normalize_low = std::move(low);
+  model.normalize_high = std::move(high);
+  return model;
 }
 
 void learn_actions(Model& model, HistoryReader& history, const Progress& progress) {
@@ -67,12 +116,26 @@ void learn_actions(Model& model, HistoryReader& history, const Progress& progres
   }
   HistoryChunk chunk;
   while (history.read(chunk)) {
+    normalize_chunk(model, chunk);
     for (auto& accumulator : accumulators) accumulator.add(chunk);
     if (progress) progress("pass 2", history.steps_read(), model.steps);
   }
   for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
-    model.sensoria[k].isolated_units = detectors[k].isolated();
-    model.sensoria[k].action_space = action_space(accumulators[k], model.options.action);
+    Sensorium& s = model.sensoria[k];
+    s.isolated_units = detectors[k].isolated();
+    std::size_t filled = 0;
+    for (const auto& [id, box] : accumulators[k].sums()) {
+      filled += box.count >= model.options.action.min_count ? 1 : 0;
+    }
+    if (filled < 2) {
+      // Not an error: the senses are learned, only the actions are too uniform to compare.
+      s.action_note = fmt::format(
+          "no action space: only {} action boxes have min_count = {} steps (the actions vary "
+          "too little for {} boxes per component)",
+          filled, model.options.action.min_count, model.options.amvf.boxes_per_component);
+      continue;
+    }
+    s.action_space = action_space(accumulators[k], model.options.action);
   }
 }
 
@@ -90,7 +153,8 @@ nlohmann::json parameters_json(const LearnOptions& options) {
   const auto& f = options.formation;
   nlohmann::json threshold = "auto";
   if (g.threshold) threshold = *g.threshold;
-  return {{"bins", s.bins},
+  return {{"normalize", options.normalize},
+          {"bins", s.bins},
           {"value_low", s.value_low},
           {"value_high", s.value_high},
           {"threshold", threshold},
@@ -192,6 +256,7 @@ nlohmann::json model_json(const Model& model) {
                         {"iterations", f.iterations},
                         {"isolated_units", s.isolated_units}});
     if (s.action_space) sensoria.back()["action_space"] = action_space_json(*s.action_space);
+    if (!s.action_note.empty()) sensoria.back()["action_space_note"] = s.action_note;
   }
   return {{"format", "critter-model"},
           {"version", 1},
@@ -209,7 +274,12 @@ nlohmann::json model_json(const Model& model) {
           {"mcrt", model.mcrt},
           {"groups", model.groups},
           {"sensoria", sensoria},
-          {"out_of_range", model.out_of_range}};
+          {"out_of_range", model.out_of_range},
+          {"normalization", model.normalize_low.empty()
+                                ? nlohmann::json{{"method", "none"}}
+                                : nlohmann::json{{"method", "minmax"},
+                                                 {"low", model.normalize_low},
+                                                 {"high", model.normalize_high}}}};
 }
 
 namespace {

@@ -15,6 +15,7 @@ set(CRITTER_TESTS
   amvf_test
   diagnosis_test
   report_test
+  import_test
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
   add_executable(${name} ${name}.cpp)

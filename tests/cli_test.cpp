@@ -210,3 +210,43 @@ TEST(Cli, DiagnoseWritesBesideTheModelAndRefusesAMismatch) {
 
 }  // namespace
 }  // namespace critter
+
+namespace critter {
+namespace {
+
+TEST(Cli, ImportDpslamThenLearnWithoutFlags) {
+  TempDir dir;
+  // A robot driving straight at a constant speed: the senses are learned, the actions are
+  // all one box, so there is no action space, and that is said, not an error.
+  std::string log;
+  char field[64];
+  for (int scan = 0; scan < 40; ++scan) {
+    std::snprintf(field, sizeof field, "Odometry %g 0 %g\nLaser 12", 0.1 * scan, 0.01 * scan);
+    log += field;
+    for (int beam = 0; beam < 12; ++beam) {
+      std::snprintf(field, sizeof field, " %g",
+                    1.0 + 0.1 * beam + 0.05 * ((scan * 7 + beam * 3) % 11));
+      log += field;
+    }
+    log += '\n';
+  }
+  write_file(dir / "log", log);
+  const Outcome r =
+      run(dir, "import dpslam " + (dir / "log").string() + " -o " + (dir / "h.csv").string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "h.import.json"));
+  const Outcome learned =
+      run(dir, "learn " + (dir / "h.csv").string() + " -o " + (dir / "out").string());
+  EXPECT_EQ(learned.code, 0) << learned.err;
+  EXPECT_NE(learned.out.find("no action space: only 1 action boxes"), std::string::npos)
+      << learned.out;
+  write_file(dir / "bad", "Odometry 0 0 0\nLaser 3 1 2\n");
+  const Outcome bad =
+      run(dir, "import dpslam " + (dir / "bad").string() + " -o " + (dir / "b.csv").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_EQ(bad.err, "critter: " + (dir / "bad").string() +
+                         ":2: the Laser line announces 3 ranges but holds 2 (truncated?)\n");
+}
+
+}  // namespace
+}  // namespace critter

@@ -39,6 +39,13 @@ struct GroupingOptions {
 };
 
 struct LearnOptions {
+  // How senses are scaled before pass 1: "none" (as they are), "minmax" (each sensor mapped
+  // from its own [min, max] over the history to [-1, 1], a constant sensor to 0), or "auto"
+  // (the default: minmax when any value lies outside [-1, 1], as physical units do, none
+  // otherwise). minmax and auto cost one more pass over the history. A sentinel such as a
+  // laser's "no return" at its maximum range becomes 1.0, the same saturation a sonar shows
+  // beyond its range.
+  std::string normalize = "auto";
   SenseStatisticsOptions statistics;
   GroupingOptions grouping;
   FormationOptions formation;
@@ -53,6 +60,8 @@ struct Sensorium {
   Formation formation;
   std::optional<ActionSpace> action_space;
   std::size_t isolated_units = 0;  // units with no neighbour within the motion radius
+  // Why there is no action space although the history has actions (too few filled boxes).
+  std::string action_note;
 };
 
 struct Model {
@@ -67,6 +76,9 @@ struct Model {
   Groups groups;
   std::vector<Sensorium> sensoria;
   std::vector<std::uint64_t> out_of_range;  // per sense: values outside the histogram range
+  // The scaling applied to the senses before pass 1 (and pass 2): empty when none, else
+  // value -> 2 (value - low) / (high - low) - 1 per sense.
+  std::vector<double> normalize_low, normalize_high;
 };
 
 // Told how far a pass has come: the stage ("pass 1", "pass 2"), the steps read so far and, when
