@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 #include "critter/atomic_file.hpp"
 #include "critter/error.hpp"
@@ -69,14 +70,17 @@ Model learn_structure(const std::filesystem::path& history, const LearnOptions& 
     throw InputError(
         fmt::format("normalize '{}' is not one of: auto, none, minmax", options.normalize));
   }
-  // Pass 0, when scaling may be needed: every sensor's range.
+  // Pass 1, keeping every sensor's range. With "auto" it runs on the values as they are and is
+  // repeated on scaled values only if some value turned out to lie outside [-1, 1]; with
+  // "minmax" a first pass finds the ranges.
   std::vector<double> low, high;
   HistoryChunk chunk;
-  if (options.normalize != "none") {
+  const auto pass = [&](const Model& scaling, const char* stage) {
     auto reader = open_history(history);
     const std::size_t ns = reader->header().sense_count();
     low.assign(ns, std::numeric_limits<double>::infinity());
     high.assign(ns, -std::numeric_limits<double>::infinity());
+    SenseStatistics statistics(ns, options.statistics);
     while (reader->read(chunk)) {
       for (std::size_t r = 0; r < chunk.steps; ++r) {
         for (std::size_t c = 0; c < ns; ++c) {
@@ -84,25 +88,24 @@ Model learn_structure(const std::filesystem::path& history, const LearnOptions& 
           high[c] = std::max(high[c], chunk.senses[r * ns + c]);
         }
       }
-      if (progress) progress("ranges", reader->steps_read(), 0);
+      normalize_chunk(scaling, chunk);
+      statistics.add(chunk);
+      if (progress) progress(stage, reader->steps_read(), 0);
     }
-    const bool outside = std::any_of(low.begin(), low.end(), [](double v) { return v < -1.0; }) ||
-                         std::any_of(high.begin(), high.end(), [](double v) { return v > 1.0; });
-    if (options.normalize == "auto" && !outside) low.clear(), high.clear();
-  }
+    return std::make_pair(reader->header(), std::move(statistics));
+  };
   Model scaling;
-  scaling.normalize_low = low;
-  scaling.normalize_high = high;
-  auto reader = open_history(history);
-  SenseStatistics statistics(reader->header().sense_count(), options.statistics);
-  while (reader->read(chunk)) {
-    normalize_chunk(scaling, chunk);
-    statistics.add(chunk);
-    if (progress) progress("pass 1", reader->steps_read(), 0);
+  auto [header, statistics] = pass(scaling, options.normalize == "minmax" ? "ranges" : "pass 1");
+  const bool outside = std::any_of(low.begin(), low.end(), [](double v) { return v < -1.0; }) ||
+                       std::any_of(high.begin(), high.end(), [](double v) { return v > 1.0; });
+  if (options.normalize == "minmax" || (options.normalize == "auto" && outside)) {
+    scaling.normalize_low = low;
+    scaling.normalize_high = high;
+    std::tie(header, statistics) = pass(scaling, "pass 1");
   }
-  Model model = learn_structure(reader->header(), statistics, options);
-  model.normalize_low = std::move(low);
-  model.normalize_high = std::move(high);
+  Model model = learn_structure(header, statistics, options);
+  model.normalize_low = std::move(scaling.normalize_low);
+  model.normalize_high = std::move(scaling.normalize_high);
   return model;
 }
 

@@ -42,7 +42,8 @@ struct LearnOptions {
   // How senses are scaled before pass 1: "none" (as they are), "minmax" (each sensor mapped
   // from its own [min, max] over the history to [-1, 1], a constant sensor to 0), or "auto"
   // (the default: minmax when any value lies outside [-1, 1], as physical units do, none
-  // otherwise). minmax and auto cost one more pass over the history. A sentinel such as a
+  // otherwise). minmax costs one more pass over the history, and so does auto when it scales
+  // (pass 1 finds out, and is repeated on the scaled values). A sentinel such as a
   // laser's "no return" at its maximum range becomes 1.0, the same saturation a sonar shows
   // beyond its range.
   std::string normalize = "auto";
