@@ -261,10 +261,8 @@ struct DiagnoseCommand {
 
   static void print_diagnosis(const nlohmann::json& result) {
     for (const auto& p : result["primitives"]) {
-      const auto action = p["action"].get<std::vector<double>>();
-      std::vector<std::string> parts;
-      for (double v : action) parts.push_back(fmt::format("{:.2f}", v));
-      fmt::print("  primitive ({}) of PC{}: {}", fmt::join(parts, ", "),
+      fmt::print("  primitive {} of PC{}: {}",
+                 format_action(p["action"].get<std::vector<double>>()),
                  p["component"].get<int>() + 1, p["verdict"].get<std::string>());
       if (p["verdict"] == "turn") {
         fmt::print(", period {:.3f} steps (spread {:.2f}%)", p["period"].get<double>(),

@@ -49,12 +49,6 @@ void draw_field(Svg& svg, const Formation& f, const std::vector<double>& field, 
   }
 }
 
-std::string format_action(const std::vector<double>& action) {
-  std::vector<std::string> parts;
-  for (double v : action) parts.push_back(fmt::format("{:.2f}", v));
-  return fmt::format("({})", fmt::join(parts, ", "));
-}
-
 // A colour from blue (-1) through white (0) to red (+1).
 std::string diverging(double value) {
   const double v = std::clamp(value, -1.0, 1.0);
@@ -66,6 +60,12 @@ std::string diverging(double value) {
 }
 
 }  // namespace
+
+std::string format_action(const std::vector<double>& action) {
+  std::vector<std::string> parts;
+  for (double v : action) parts.push_back(fmt::format("{:.2f}", v));
+  return fmt::format("({})", fmt::join(parts, ", "));
+}
 
 std::string amvf_figure(const Model& model, std::size_t sensorium) {
   const Sensorium& s = model.sensoria.at(sensorium);

@@ -22,12 +22,6 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-std::string format_action(const std::vector<double>& action) {
-  std::vector<std::string> parts;
-  for (double v : action) parts.push_back(fmt::format("{:.2f}", v));
-  return fmt::format("({})", fmt::join(parts, ", "));
-}
-
 Groups sorted_groups(Groups groups) {
   for (auto& g : groups) std::sort(g.begin(), g.end());
   std::sort(groups.begin(), groups.end());

@@ -113,6 +113,9 @@ std::string sweep_figure(const Model& model);
 // with its sense index.
 std::string formation_figure(const Model& model, std::size_t sensorium);
 
+// An action as figures and reports show it: "(0.91, -0.91)".
+std::string format_action(const std::vector<double>& action);
+
 // Figures of a sensorium's action space (it must have one): Figure 4 of the paper (the amvf of
 // six boxes, or of the primitives' boxes when the motor does not have two components), Figure 6
 // (the first three principal fields), the singular value spectrum, and every box's coefficients
