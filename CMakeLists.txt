@@ -37,6 +37,7 @@ add_library(critter
   src/svg.cpp
   src/world.cpp
   src/critter_world.cpp
+  src/eye_world.cpp
   src/simulate.cpp
   src/sense_statistics.cpp
   src/metric.cpp

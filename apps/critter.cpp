@@ -84,11 +84,87 @@ void print_report_summary(const fs::path& output) {
   fmt::print("  report:   {}\n", (output / "report.html").string());
 }
 
-struct SimulateCommand {
-  std::string world = "critter";
-  SimulateOptions simulate;
+// The built-in world to run, with the options of each kind of world.
+struct WorldChoice {
+  std::string name = "critter";
   CritterWorldOptions critter;
   std::string wall_contact = wall_contact_name(CritterWorldOptions{}.wall_contact);
+  EyeWorldOptions eye;
+  std::optional<double> max_turn_deg;
+
+  // Adds the world option (`option`, e.g. "--world") and every world's options to a command.
+  CLI::Option* add_to(CLI::App& sub, const std::string& option, const std::string& what) {
+    CLI::Option* chosen = sub.add_option(option, name, what)->check(CLI::IsMember(world_names()));
+    const char* group = "Critter and tank worlds";
+    auto& o = critter;
+    sub.add_option(flag("sonar_range"), o.sonar_range, "Sonar range, cells")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("smell_falloff"), o.smell_falloff, "Smell falloff distance, cells")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("body_radius"), o.body_radius, "Critter body radius, cells")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("max_turn_deg"), max_turn_deg,
+                   fmt::format("Largest turn per step, degrees (critter and tank: {}; eye: {})",
+                               o.max_turn_deg, eye.max_turn_deg))
+        ->group(group);
+    sub.add_option(flag("max_advance"), o.max_advance, "Largest advance per step, cells")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("wall_contact"), wall_contact,
+                   "At a wall or obstacle: stop, slide (keep heading) or align (slide and turn "
+                   "along it)")
+        ->group(group)
+        ->check(CLI::IsMember({"slide", "stop", "align"}))
+        ->capture_default_str();
+    group = "Eye world";
+    auto& e = eye;
+    sub.add_option(flag("retina"), e.retina, "Receptors per side of the square retina (2 to 64)")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("field_of_view"), e.field_of_view, "Side of the retina, surface units")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("texture_scale"), e.texture_scale,
+                   "Lattice spacing of the coarsest texture layer, surface units")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("octaves"), e.octaves, "Texture layers (1 to 8)")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("contrast"), e.contrast, "Brightness gain before the tanh")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("texture_seed"), e.texture_seed, "Seed of the texture")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("max_shift"), e.max_shift,
+                   "Largest translation per step along each eye axis, surface units")
+        ->group(group)
+        ->capture_default_str();
+    return chosen;
+  }
+
+  std::unique_ptr<World> make() const {
+    if (name == "eye") {
+      EyeWorldOptions options = eye;
+      if (max_turn_deg) options.max_turn_deg = *max_turn_deg;
+      return std::make_unique<EyeWorld>(options);
+    }
+    CritterWorldOptions options = critter;
+    if (max_turn_deg) options.max_turn_deg = *max_turn_deg;
+    options.wall_contact = parse_wall_contact(wall_contact);
+    if (name == "tank") options.motor = Motor::tank;
+    if (name != "critter" && name != "tank") return make_world(name);
+    return std::make_unique<CritterWorld>(options);
+  }
+};
+
+struct SimulateCommand {
+  WorldChoice world;
+  SimulateOptions simulate;
   fs::path output;
   std::string format = "auto";
   std::optional<fs::path> figure;
@@ -98,9 +174,7 @@ struct SimulateCommand {
     auto* sub = app.add_subcommand("simulate",
                                    "Run a built-in world with random actions and "
                                    "write its history and truth file");
-    sub->add_option("--world", world, "World to simulate")
-        ->check(CLI::IsMember(world_names()))
-        ->capture_default_str();
+    world.add_to(*sub, "--world", "World to simulate")->capture_default_str();
     sub->add_option("--steps", simulate.steps, "Steps to simulate (at least 2)")
         ->capture_default_str();
     sub->add_option("--seed", simulate.seed, "Seed of the start state and the actions")
@@ -115,39 +189,11 @@ struct SimulateCommand {
     sub->add_flag("-q,--quiet", quiet, "No progress on stderr");
     sub->add_option(flag("figure_steps"), simulate.figure_steps, "Steps of path in the figure")
         ->capture_default_str();
-    add_critter_options(*sub, critter, wall_contact);
     sub->callback([this] { run(); });
   }
 
-  static void add_critter_options(CLI::App& sub, CritterWorldOptions& o, std::string& wall) {
-    const char* group = "Critter world";
-    sub.add_option(flag("sonar_range"), o.sonar_range, "Sonar range, cells")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("smell_falloff"), o.smell_falloff, "Smell falloff distance, cells")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("body_radius"), o.body_radius, "Critter body radius, cells")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("max_turn_deg"), o.max_turn_deg, "Largest turn per step, degrees")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("max_advance"), o.max_advance, "Largest advance per step, cells")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("wall_contact"), wall,
-                   "At a wall or obstacle: stop, slide (keep heading) or align (slide and turn "
-                   "along it)")
-        ->group(group)
-        ->check(CLI::IsMember({"slide", "stop", "align"}))
-        ->capture_default_str();
-  }
-
   void run() {
-    critter.wall_contact = parse_wall_contact(wall_contact);
-    if (world == "tank") critter.motor = Motor::tank;
-    CritterWorld critter_world(critter);
+    const std::unique_ptr<World> made = world.make();
     const HistoryFormat history_format = parse_format(format, output);
     ProgressLine line(quiet);
     const Progress report = line.callback();
@@ -155,14 +201,16 @@ struct SimulateCommand {
     if (report)
       progress = [&](std::size_t done, std::size_t total) { report("simulate", done, total); };
     const SimulateResult result =
-        simulate_to_files(critter_world, simulate, output, history_format, figure, progress);
+        simulate_to_files(*made, simulate, output, history_format, figure, progress);
     line.finish();
-    const auto& stats = result.truth["statistics"];
     fmt::print(stderr, "wrote {} steps to {} and the truth to {}{}\n", result.steps,
                output.string(), truth_path_for(output).string(),
                figure ? fmt::format(" and the figure to {}", figure->string()) : "");
-    fmt::print(stderr, "blocked: {:.1f}% of advancing steps moved less than half their command\n",
-               100.0 * stats["blocked_fraction_of_advancing"].get<double>());
+    if (result.truth.contains("statistics")) {
+      const auto& stats = result.truth["statistics"];
+      fmt::print(stderr, "blocked: {:.1f}% of advancing steps moved less than half their command\n",
+                 100.0 * stats["blocked_fraction_of_advancing"].get<double>());
+    }
   }
 };
 
@@ -197,7 +245,7 @@ struct ConvertCommand {
 };
 
 struct DiagnoseCommand {
-  std::string world = "critter";
+  WorldChoice world;
   fs::path model;
   std::optional<fs::path> output;
   DiagnosisOptions options;
@@ -206,8 +254,7 @@ struct DiagnoseCommand {
     auto* sub = app.add_subcommand(
         "diagnose",
         "Repeat every primitive of a model in a world: turn (with its period) or travel");
-    sub->add_option("--world", world, "World to act in")
-        ->check(CLI::IsMember(world_names()))
+    world.add_to(*sub, "--world", "World to act in (with the options of the history's)")
         ->capture_default_str();
     sub->add_option("--model", model, "model.json written by critter learn")->required();
     sub->add_option("-o,--output", output,
@@ -251,7 +298,7 @@ struct DiagnoseCommand {
     } catch (const nlohmann::json::exception& error) {
       throw InputError(fmt::format("{}: not valid JSON: {}", model.string(), error.what()));
     }
-    auto w = make_world(world);
+    const auto w = world.make();
     const nlohmann::json result = diagnose_model(*w, json, options);
     const fs::path where = output ? *output : model.parent_path() / "diagnosis.json";
     write_file_atomically(where, result.dump(1) + "\n");
@@ -275,16 +322,14 @@ struct DiagnoseCommand {
 
 struct DemoCommand {
   fs::path output = "critter-demo";
-  std::string world_name = "critter";
+  WorldChoice world_choice;
   SimulateOptions simulate;
 
   void add_to(CLI::App& app) {
     auto* sub = app.add_subcommand(
         "demo", "Run the whole method on a built-in world and write the results and report");
     sub->add_option("-o,--output", output, "Folder for the results")->capture_default_str();
-    sub->add_option("--world", world_name, "Built-in world")
-        ->check(CLI::IsMember(world_names()))
-        ->capture_default_str();
+    world_choice.add_to(*sub, "--world", "Built-in world")->capture_default_str();
     sub->add_option("--steps", simulate.steps, "Steps to simulate")->capture_default_str();
     sub->add_option("--seed", simulate.seed, "Seed of the simulation")->capture_default_str();
     sub->callback([this] { run(); });
@@ -298,14 +343,14 @@ struct DemoCommand {
           fmt::format("cannot create the folder {}: {}", output.string(), error.message()));
     }
     // Simulate.
-    const std::unique_ptr<World> made = make_world(world_name);
+    const std::unique_ptr<World> made = world_choice.make();
     World& world = *made;
     const fs::path history = output / "history.csv";
     const fs::path figure = output / "world.svg";
     const SimulateResult result =
         simulate_to_files(world, simulate, history, HistoryFormat::csv, figure);
     fmt::print("critter demo: simulated {} steps of the {} world (seed {})\n", result.steps,
-               world_name, simulate.seed);
+               world_choice.name, simulate.seed);
     fmt::print("  history:  {}\n", history.string());
     fmt::print("  truth:    {}\n", truth_path_for(history).string());
     fmt::print("  figure 1: {}\n", figure.string());
@@ -336,7 +381,8 @@ struct LearnCommand {
   fs::path output;
   LearnOptions options;
   std::string threshold = "auto";
-  std::optional<std::string> diagnose_world;
+  WorldChoice diagnose_world;
+  CLI::Option* diagnose_given = nullptr;
   DiagnosisOptions diagnosis;
   bool quiet = false;
 
@@ -358,6 +404,11 @@ struct LearnCommand {
     sub->add_option(flag("value_high"), s.value_high, "High edge of the value histograms")
         ->capture_default_str();
     sub->add_option(flag("threads"), s.threads, "Threads for pass 1 (0: all cores)")
+        ->capture_default_str();
+    sub->add_option(
+           flag("histogram_scale"), options.metric.histogram_scale,
+           "d2 and d3: relative (the paper's: largest pair 1) or absolute (total variation)")
+        ->check(CLI::IsMember({"absolute", "relative"}))
         ->capture_default_str();
     sub->add_option(flag("threshold"), threshold,
                     "mcrt threshold on d, or auto (middle of the widest stable interval)")
@@ -384,9 +435,8 @@ struct LearnCommand {
     sub->add_option(flag("seed"), f.seed, "Seed of the random initial formation")
         ->capture_default_str();
     sub->add_flag("-q,--quiet", quiet, "No progress on stderr");
-    sub->add_option("--diagnose", diagnose_world,
-                    "Then diagnose the primitives in this built-in world (the history's)")
-        ->check(CLI::IsMember(world_names()));
+    diagnose_given = diagnose_world.add_to(
+        *sub, "--diagnose", "Then diagnose the primitives in this built-in world (the history's)");
     DiagnoseCommand::add_options(*sub, diagnosis);
     auto& m = options.motion;
     auto& a = options.action;
@@ -411,6 +461,10 @@ struct LearnCommand {
         ->capture_default_str();
     sub->add_option(flag("min_relative_singular_value"), a.min_relative_singular_value,
                     "And at least this fraction of the largest singular value")
+        ->capture_default_str();
+    sub->add_option(flag("degenerate_ratio"), a.degenerate_ratio,
+                    "Significant components this close in singular value are turned to their "
+                    "sparsest action axes (1: never)")
         ->capture_default_str();
     sub->add_option(flag("min_share"), a.min_share,
                     "A primitive's share of its field along its component")
@@ -469,8 +523,8 @@ struct LearnCommand {
     }
     fmt::print("  wrote {}\n", (output / "model.json").string());
     std::optional<nlohmann::json> result;
-    if (diagnose_world) {
-      auto w = make_world(*diagnose_world);
+    if (diagnose_given->count() > 0) {
+      const auto w = diagnose_world.make();
       result = diagnose_model(*w, model_json(model), diagnosis);
       write_file_atomically(output / "diagnosis.json", result->dump(1) + "\n");
       DiagnoseCommand::print_diagnosis(*result);

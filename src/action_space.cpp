@@ -5,6 +5,8 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <complex>
+#include <map>
 #include <numeric>
 
 #include "critter/error.hpp"
@@ -20,6 +22,137 @@ double action_extent(const std::vector<double>& center) {
   double sum = 0.0;
   for (double v : center) sum += std::abs(v);
   return sum;
+}
+
+// The rotation R (m x m) that makes the components' action loadings sparsest. The loadings
+// come from fitting every box's coefficients linearly in its centre (with an intercept),
+// L = m x na; quartimax over planar (Jacobi) rotations maximizes the sum of L^4. For one pair
+// of rows (x, y) the rotated rows are the real and imaginary parts of z e^{-i t}, z = x + iy,
+// and x'^4 + y'^4 = |z|^4 (3 + cos 4(arg z - t)) / 4, so the best angle is arg(sum z^4) / 4.
+Eigen::MatrixXd sparsest_loadings(const std::vector<std::vector<double>>& centers,
+                                  const Eigen::MatrixXd& coefficients) {
+  const auto rows = static_cast<Eigen::Index>(centers.size());
+  const auto na = static_cast<Eigen::Index>(centers.front().size());
+  const Eigen::Index m = coefficients.cols();
+  Eigen::MatrixXd x(rows, na + 1);
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    x(r, 0) = 1.0;
+    for (Eigen::Index j = 0; j < na; ++j) {
+      x(r, j + 1) = centers[static_cast<std::size_t>(r)][static_cast<std::size_t>(j)];
+    }
+  }
+  const Eigen::MatrixXd fit = x.colPivHouseholderQr().solve(coefficients);
+  Eigen::MatrixXd loadings = fit.bottomRows(na).transpose();  // m x na
+  Eigen::MatrixXd rotation = Eigen::MatrixXd::Identity(m, m);
+  for (int sweep = 0; sweep < 100; ++sweep) {
+    double largest = 0.0;
+    for (Eigen::Index p = 0; p < m; ++p) {
+      for (Eigen::Index q = p + 1; q < m; ++q) {
+        std::complex<double> sum = 0.0;
+        for (Eigen::Index j = 0; j < na; ++j) {
+          const std::complex<double> z(loadings(p, j), loadings(q, j));
+          sum += z * z * z * z;
+        }
+        if (std::abs(sum) == 0.0) continue;
+        const double t = 0.25 * std::arg(sum);
+        largest = std::max(largest, std::abs(t));
+        const double c = std::cos(t), s = std::sin(t);
+        const Eigen::RowVectorXd lp = loadings.row(p), lq = loadings.row(q);
+        loadings.row(p) = c * lp + s * lq;
+        loadings.row(q) = -s * lp + c * lq;
+        const Eigen::VectorXd rp = rotation.col(p), rq = rotation.col(q);
+        rotation.col(p) = c * rp + s * rq;
+        rotation.col(q) = -s * rp + c * rq;
+      }
+    }
+    if (largest < 1e-12) break;
+  }
+  return rotation;
+}
+
+// The 99% point of the chi-square distribution with `degrees` degrees of freedom (1 to 6, the
+// most significant components a model keeps; beyond, a normal approximation).
+double chi_square_99(std::size_t degrees) {
+  static constexpr double kTable[] = {6.635, 9.210, 11.345, 13.277, 15.086, 16.812};
+  if (degrees >= 1 && degrees <= 6) return kTable[degrees - 1];
+  const double k = static_cast<double>(degrees);
+  return k + 2.326 * std::sqrt(2.0 * k);
+}
+
+// Replaces every used box's projections by a local linear fit over the used boxes within one
+// box of it along every action component (itself included), weighted by 1 / standard error^2,
+// evaluated at its centre; and its error by the fit's standard error there. inert[b][c] tells
+// whether action component c has no effect near box b: the fitted slopes along c are 0 within
+// noise (chi-square test at 1%). A box whose neighbourhood cannot support the fit keeps its own
+// values and counts no component as inert.
+void smooth_over_neighbours(const std::vector<BoxField>& amvf, const std::vector<std::size_t>& used,
+                            const ActionBoxes& boxes, std::vector<std::vector<double>>& projection,
+                            std::vector<double>& error, std::vector<std::vector<bool>>& inert) {
+  const std::size_t na = boxes.action_count();
+  const std::size_t per = boxes.per_component();
+  std::map<std::size_t, std::size_t> by_box;  // box id -> index into amvf
+  for (std::size_t b : used) by_box[amvf[b].box] = b;
+  const auto index = [&](std::size_t box) {
+    std::vector<std::size_t> k(na);
+    for (std::size_t c = na; c-- > 0;) {
+      k[c] = box % per;
+      box /= per;
+    }
+    return k;
+  };
+  const std::vector<std::vector<double>> original = projection;
+  const std::vector<double> original_error = error;
+  std::size_t offsets = 1;
+  for (std::size_t c = 0; c < na; ++c) offsets *= 3;
+  const auto p = static_cast<Eigen::Index>(na + 1);
+  const std::size_t m = original[used.front()].size();
+  for (std::size_t b : used) {
+    const auto home = index(amvf[b].box);
+    Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(p, p);
+    Eigen::MatrixXd right = Eigen::MatrixXd::Zero(p, static_cast<Eigen::Index>(m));
+    std::size_t neighbours = 0;
+    for (std::size_t o = 0; o < offsets; ++o) {
+      std::size_t id = 0, code = o;
+      bool inside = true;
+      Eigen::VectorXd x(p);
+      x(0) = 1.0;
+      for (std::size_t c = 0; c < na; ++c) {
+        const long step = static_cast<long>(code % 3) - 1;
+        code /= 3;
+        const long at = static_cast<long>(home[c]) + step;
+        inside = inside && at >= 0 && at < static_cast<long>(per);
+        id = id * per + static_cast<std::size_t>(std::max(at, 0L));
+        x(static_cast<Eigen::Index>(c + 1)) = static_cast<double>(step);
+      }
+      if (!inside) continue;
+      const auto found = by_box.find(id);
+      if (found == by_box.end()) continue;
+      const std::size_t n = found->second;
+      const double e = original_error[n];
+      const double weight = e > 0.0 ? 1.0 / (e * e) : static_cast<double>(amvf[n].count);
+      normal += weight * x * x.transpose();
+      for (std::size_t j = 0; j < m; ++j) {
+        right.col(static_cast<Eigen::Index>(j)) += weight * original[n][j] * x;
+      }
+      ++neighbours;
+    }
+    inert[b].assign(na, false);
+    if (neighbours < na + 2) continue;
+    const Eigen::LDLT<Eigen::MatrixXd> solve(normal);
+    if (solve.info() != Eigen::Success || solve.rcond() < 1e-9) continue;
+    const Eigen::MatrixXd fit = solve.solve(right);
+    const Eigen::MatrixXd inverse = solve.solve(Eigen::MatrixXd::Identity(p, p));
+    for (std::size_t j = 0; j < m; ++j) projection[b][j] = fit(0, static_cast<Eigen::Index>(j));
+    error[b] = std::sqrt(std::max(0.0, inverse(0, 0)));
+    for (std::size_t c = 0; c < na; ++c) {
+      const auto row = static_cast<Eigen::Index>(c + 1);
+      double squares = 0.0;
+      for (std::size_t j = 0; j < m; ++j) {
+        squares += fit(row, static_cast<Eigen::Index>(j)) * fit(row, static_cast<Eigen::Index>(j));
+      }
+      inert[b][c] = squares <= chi_square_99(m) * std::max(0.0, inverse(row, row));
+    }
+  }
 }
 
 }  // namespace
@@ -69,22 +202,12 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
   const double total = w.squaredNorm();
   const auto kept =
       std::min<Eigen::Index>(static_cast<Eigen::Index>(options.max_components), w.size());
-  std::vector<double> flips;  // +-1: the sign given to each component's field
-  for (Eigen::Index k = 0; k < kept; ++k) {
-    PrincipalComponent pc;
-    pc.singular_value = w(k);
-    pc.variance_fraction = total > 0.0 ? w(k) * w(k) / total : 0.0;
-    Eigen::VectorXd v = svd.matrixV().col(k);
-    // A fixed sign: the entry largest in magnitude is positive.
-    Eigen::Index at = 0;
-    v.cwiseAbs().maxCoeff(&at);
-    flips.push_back(v(at) < 0 ? -1.0 : 1.0);
-    v *= flips.back();
-    pc.field.assign(v.data(), v.data() + width);
-    out.components.push_back(std::move(pc));
-  }
+  // The principal fields (columns of V) and every used box's coefficients on them (U W).
+  Eigen::MatrixXd fields = svd.matrixV().leftCols(kept);
+  Eigen::MatrixXd coefficients = svd.matrixU().leftCols(kept) * w.head(kept).asDiagonal();
+  std::vector<double> singular(w.data(), w.data() + kept);
 
-  // The significant components, and every used box's projections on them.
+  // The significant components.
   double mean_variance = 0.0;
   for (std::size_t b : used)
     mean_variance += out.amvf[b].standard_error * out.amvf[b].standard_error;
@@ -95,22 +218,89 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
   // singular value (weaker components stand for the curvature of the amvf in the action, such
   // as a fast turn's field being more than twice a slow one's, not for motions of their own).
   std::size_t significant = 0;
-  while (significant < out.components.size() &&
-         out.components[significant].singular_value >=
-             options.noise_factor * out.noise_singular_value &&
-         out.components[significant].singular_value >=
-             options.min_relative_singular_value * out.components[0].singular_value) {
+  while (significant < singular.size() &&
+         singular[significant] >= options.noise_factor * out.noise_singular_value &&
+         singular[significant] >= options.min_relative_singular_value * singular[0]) {
     ++significant;
   }
   out.significant = significant;
-  std::vector<std::vector<double>> projection(out.amvf.size());
-  for (std::size_t b : used) {
-    for (std::size_t k = 0; k < significant; ++k) {
-      projection[b].push_back(dot(out.amvf[b].field, out.components[k].field));
+
+  // Runs of significant components with nearly equal singular values span a subspace in which
+  // the SVD's axes are arbitrary; each run is turned to the axes driven by fewest action
+  // components.
+  std::vector<std::vector<double>> centers;
+  for (std::size_t b : used) centers.push_back(out.amvf[b].center);
+  for (std::size_t first = 0; first < significant;) {
+    std::size_t last = first + 1;
+    while (last < significant && singular[last] >= options.degenerate_ratio * singular[last - 1]) {
+      ++last;
     }
+    if (last - first >= 2) {
+      const auto count = static_cast<Eigen::Index>(last - first);
+      const auto from = static_cast<Eigen::Index>(first);
+      Eigen::MatrixXd turn = sparsest_loadings(centers, coefficients.middleCols(from, count));
+      fields.middleCols(from, count) = fields.middleCols(from, count) * turn;
+      coefficients.middleCols(from, count) = coefficients.middleCols(from, count) * turn;
+      // Ordered by the table's energy along each new axis.
+      std::vector<Eigen::Index> order(static_cast<std::size_t>(count));
+      std::iota(order.begin(), order.end(), from);
+      std::stable_sort(order.begin(), order.end(), [&](Eigen::Index x, Eigen::Index y) {
+        return coefficients.col(x).squaredNorm() > coefficients.col(y).squaredNorm();
+      });
+      const Eigen::MatrixXd f = fields, c = coefficients;
+      for (Eigen::Index k = 0; k < count; ++k) {
+        fields.col(from + k) = f.col(order[static_cast<std::size_t>(k)]);
+        coefficients.col(from + k) = c.col(order[static_cast<std::size_t>(k)]);
+        singular[first + static_cast<std::size_t>(k)] = coefficients.col(from + k).norm();
+      }
+      out.rotated.push_back({first, last});
+    }
+    first = last;
   }
 
+  std::vector<double> flips;  // +-1: the sign given to each component's field
+  for (Eigen::Index k = 0; k < kept; ++k) {
+    PrincipalComponent pc;
+    pc.singular_value = singular[static_cast<std::size_t>(k)];
+    pc.variance_fraction = total > 0.0 ? pc.singular_value * pc.singular_value / total : 0.0;
+    Eigen::VectorXd v = fields.col(k);
+    // A fixed sign: the entry largest in magnitude is positive.
+    Eigen::Index at = 0;
+    v.cwiseAbs().maxCoeff(&at);
+    flips.push_back(v(at) < 0 ? -1.0 : 1.0);
+    v *= flips.back();
+    pc.field.assign(v.data(), v.data() + width);
+    out.components.push_back(std::move(pc));
+  }
+
+  // Every used box's projections on the significant components, raw and smoothed over its
+  // neighbouring boxes, with the standard error of each.
+  std::vector<std::vector<double>> raw(out.amvf.size());
+  for (std::size_t b : used) {
+    for (std::size_t k = 0; k < significant; ++k) {
+      raw[b].push_back(dot(out.amvf[b].field, out.components[k].field));
+    }
+  }
+  std::vector<std::vector<double>> projection = raw;
+  std::vector<double> error(out.amvf.size(), 0.0);
+  for (std::size_t b : used) error[b] = out.amvf[b].standard_error;
+  // Without smoothing every action component counts as inert: boxes are compared by their
+  // projections alone.
+  std::vector<std::vector<bool>> inert(out.amvf.size(),
+                                       std::vector<bool>(accumulator.boxes().action_count(), true));
+  if (options.smooth && significant > 0) {
+    smooth_over_neighbours(out.amvf, used, accumulator.boxes(), projection, error, inert);
+  }
+  const auto share_of = [&](std::size_t b, std::size_t k) {
+    double energy = 0.0;
+    for (double v : projection[b]) energy += v * v;
+    return energy > 0.0 ? projection[b][k] * projection[b][k] / energy : 0.0;
+  };
+
   // Primitives for each significant component and sign.
+  const std::size_t per = accumulator.boxes().per_component();
+  std::map<std::size_t, std::size_t> index_of;  // box id -> index into amvf, used boxes
+  for (std::size_t b : used) index_of[out.amvf[b].box] = b;
   std::vector<bool> has_primitive(out.components.size(), false);
   for (std::size_t k = 0; k < significant; ++k) {
     double strongest = 0.0;
@@ -118,59 +308,118 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
     for (int sign : {1, -1}) {
       std::vector<std::size_t> candidates;
       for (std::size_t b : used) {
-        const auto& c = projection[b];
-        const double strength = sign * c[k];
-        double energy = 0.0;
-        for (double v : c) energy += v * v;
-        const double share = energy > 0.0 ? c[k] * c[k] / energy : 0.0;
-        if (strength > 0.0 && share >= options.min_share &&
+        const double strength = sign * projection[b][k];
+        if (strength > 0.0 && share_of(b, k) >= options.min_share &&
             strength >= options.min_strength * strongest &&
-            strength >= options.significance * out.amvf[b].standard_error) {
+            strength >= options.significance * error[b]) {
           candidates.push_back(b);
         }
       }
       if (candidates.empty()) continue;
-      // The purest boxes (share within 0.05 of the purest), then the strongest of those and
-      // every one within two standard errors of it: they do the same. Of these the most
-      // extreme action is taken (then the lowest box id).
-      const auto share_of = [&](std::size_t b) {
-        double energy = 0.0;
-        for (double v : projection[b]) energy += v * v;
-        return projection[b][k] * projection[b][k] / energy;
-      };
+      // The purest boxes (share within 0.05 of the purest); of those, the strongest and every
+      // one within two standard errors or 5% of it; of these, the purest is the reference. A pure
+      // box does the same as the reference when its projections on all significant components lie
+      // within two standard errors of the reference's and every action component in which they
+      // differ is inert near it; of these the most extreme action is taken (then the lowest box
+      // id).
       double purest = 0.0;
-      for (std::size_t b : candidates) purest = std::max(purest, share_of(b));
+      for (std::size_t b : candidates) purest = std::max(purest, share_of(b, k));
       std::vector<std::size_t> pure;
       for (std::size_t b : candidates) {
-        if (share_of(b) >= purest - 0.05) pure.push_back(b);
+        if (share_of(b, k) >= purest - 0.05) pure.push_back(b);
       }
-      std::size_t best = pure.front();
+      std::size_t strong = pure.front();
       for (std::size_t b : pure) {
-        if (sign * projection[b][k] > sign * projection[best][k]) best = b;
+        if (sign * projection[b][k] > sign * projection[strong][k]) strong = b;
+      }
+      std::size_t best = strong;
+      for (std::size_t b : pure) {
+        const double gap = sign * (projection[strong][k] - projection[b][k]);
+        const double close = std::max(2.0 * std::hypot(error[strong], error[b]),
+                                      0.05 * sign * projection[strong][k]);
+        if (gap <= close && share_of(b, k) > share_of(best, k)) {
+          best = b;
+        }
+      }
+      // Simpler when no worse: a kept box that is the reference with one action component that
+      // is not inert near the reference set to 0, at least 90% as strong, and whose other
+      // projections are no larger beyond noise, becomes the reference. (The roving eye's shift with
+      // a small turn added has a few percent more strength along the shift than the pure shift, and
+      // about as much purity.)
+      for (bool simpler = true; simpler;) {
+        simpler = false;
+        for (std::size_t b : pure) {
+          const auto& center = out.amvf[b].center;
+          const auto& reference = out.amvf[best].center;
+          std::size_t zeroed = 0, differ = 0;
+          for (std::size_t c = 0; c < center.size(); ++c) {
+            if (center[c] == reference[c]) continue;
+            ++differ;
+            zeroed += std::abs(center[c]) < 1e-12 && !inert[best][c] ? 1 : 0;
+          }
+          if (differ != 1 || zeroed != 1) continue;
+          const double noise = 2.0 * std::hypot(error[best], error[b]);
+          bool cleaner = sign * projection[b][k] >= 0.9 * sign * projection[best][k];
+          for (std::size_t j = 0; j < significant; ++j) {
+            if (j == k) continue;
+            cleaner =
+                cleaner && std::abs(projection[b][j]) <= std::abs(projection[best][j]) + noise;
+          }
+          if (cleaner) {
+            best = b;
+            simpler = true;
+            break;
+          }
+        }
       }
       std::size_t chosen = best;
+      const auto& reference = out.amvf[best].center;
       for (std::size_t b : pure) {
-        const double gap = sign * (projection[best][k] - projection[b][k]);
-        const double noise =
-            2.0 * std::hypot(out.amvf[best].standard_error, out.amvf[b].standard_error);
-        if (gap <= noise &&
-            action_extent(out.amvf[b].center) > action_extent(out.amvf[chosen].center)) {
+        const auto& center = out.amvf[b].center;
+        const double noise = 2.0 * std::hypot(error[best], error[b]);
+        // Not weaker along the component than the reference, beyond noise.
+        if (sign * (projection[best][k] - projection[b][k]) > noise) continue;
+        // More of the reference's own action: the centre is a multiple of it.
+        bool scaled = dot(center, reference) > 0.0;
+        for (std::size_t i = 0; i < center.size(); ++i) {
+          for (std::size_t j = i + 1; j < center.size(); ++j) {
+            scaled = scaled && std::abs(center[i] * reference[j] - center[j] * reference[i]) < 1e-9;
+          }
+        }
+        // Or the same field: equal mean projections on every significant component, within
+        // noise. The boxes' own means, not the smoothed ones: a local linear fit is biased where
+        // an action component starts to act (the critter's advance at 0), next to the boxes
+        // that do the same.
+        const double variance = out.amvf[best].standard_error * out.amvf[best].standard_error +
+                                out.amvf[b].standard_error * out.amvf[b].standard_error;
+        double squares = 0.0;
+        for (std::size_t j = 0; j < significant; ++j) {
+          squares += (raw[best][j] - raw[b][j]) * (raw[best][j] - raw[b][j]);
+        }
+        bool same = squares <= chi_square_99(significant) * variance;
+        // And every action component in which they differ is inert near one of them, or near
+        // the box one step from b towards the reference (a corner box's own fit is poor).
+        for (std::size_t c = 0; c < center.size(); ++c) {
+          if (center[c] == reference[c] || inert[best][c] || inert[b][c]) continue;
+          std::vector<double> back = center;
+          back[c] += (reference[c] > center[c] ? 2.0 : -2.0) / static_cast<double>(per);
+          const auto found = index_of.find(accumulator.boxes().box_of(back));
+          same = same && found != index_of.end() && inert[found->second][c];
+        }
+        if ((scaled || same) && action_extent(center) > action_extent(out.amvf[chosen].center)) {
           chosen = b;
         }
       }
       const BoxField& box = out.amvf[chosen];
-      const auto& c = projection[chosen];
-      double energy = 0.0;
-      for (double v : c) energy += v * v;
       Primitive p;
       p.component = k;
       p.box = box.box;
       p.action = box.center;
       p.sign = sign;
-      p.strength = sign * c[k];
-      p.share = c[k] * c[k] / energy;
+      p.strength = sign * projection[chosen][k];
+      p.share = share_of(chosen, k);
       const double norm = std::sqrt(dot(box.field, box.field));
-      p.cosine = norm > 0.0 ? p.strength / norm : 0.0;
+      p.cosine = norm > 0.0 ? sign * raw[chosen][k] / norm : 0.0;
       out.primitives.push_back(std::move(p));
       has_primitive[k] = true;
     }
@@ -185,8 +434,7 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
     double energy = a.row(row).squaredNorm();
     double explained = 0.0;
     for (std::size_t k = 0; k < out.components.size(); ++k) {
-      const double coefficient =
-          svd.matrixU()(row, static_cast<Eigen::Index>(k)) * w(static_cast<Eigen::Index>(k));
+      const double coefficient = coefficients(row, static_cast<Eigen::Index>(k));
       b.coefficients.push_back(flips[k] * coefficient);
       if (k < explaining) explained += coefficient * coefficient;
     }

@@ -114,41 +114,39 @@ std::vector<SweepInterval> threshold_sweep(const std::vector<double>& d, std::si
 }
 
 ThresholdChoice choose_threshold(const std::vector<SweepInterval>& sweep, std::size_t n,
-                                 std::size_t min_group) {
+                                 std::size_t min_group, double diameter) {
   if (sweep.empty()) throw InputError("--threshold auto: the threshold sweep is empty");
   // Widths are measured on a log scale, log(to / from): distances are ratios, and an interval
   // from 0.35 to 0.65 holds together as much as one from 0.9 to 1.7. An interval from 0 is
-  // infinitely wide; it holds only single sensors, which min_group leaves out.
-  const auto width = [](const SweepInterval& s) {
-    return s.from > 0.0 ? std::log(s.to / s.from) : std::numeric_limits<double>::infinity();
+  // infinitely wide; it holds only single sensors, which min_group leaves out. The one group of
+  // all sensors never ends; it counts up to the diameter, the largest distance of all.
+  const auto everything = [&](const SweepInterval& s) { return s.largest == n && n > 1; };
+  const auto width = [&](const SweepInterval& s) {
+    if (s.from <= 0.0) return std::numeric_limits<double>::infinity();
+    if (everything(s)) return diameter > s.from ? std::log(diameter / s.from) : 0.0;
+    return std::log(s.to / s.from);
   };
-  // The widest interval whose largest group has at least `smallest` members, optionally not
-  // counting the one group of all sensors.
-  const auto pick = [&](std::size_t smallest, bool allow_everything) {
+  // The widest interval whose largest group has at least `smallest` members.
+  const auto pick = [&](std::size_t smallest) {
     std::size_t best = sweep.size();
     for (std::size_t k = 0; k < sweep.size(); ++k) {
-      const auto& s = sweep[k];
-      if (s.largest < smallest) continue;
-      if (!allow_everything && s.largest == n && n > 1) continue;
-      if (best == sweep.size() || width(s) > width(sweep[best])) best = k;
+      if (sweep[k].largest < smallest) continue;
+      if (best == sweep.size() || width(sweep[k]) > width(sweep[best])) best = k;
     }
     return best;
   };
   std::string why;
-  std::size_t best = pick(min_group, false);
+  std::size_t best = pick(min_group);
   if (best != sweep.size()) {
-    why = fmt::format(
-        "the widest stable interval short of one group of all sensors whose "
-        "largest group has at least {} members",
-        min_group);
-  } else if ((best = pick(min_group, true)) != sweep.size()) {
-    why = fmt::format(
-        "the only stable interval with a group of at least {} members: one group "
-        "of all sensors",
-        min_group);
+    why = fmt::format("the widest stable interval whose largest group has at least {} members",
+                      min_group);
+    if (everything(sweep[best])) {
+      why += fmt::format(
+          ": one group of all sensors, from the last merge up to the largest distance, {:.4f}",
+          diameter);
+    }
   } else {
-    best = pick(0, false);
-    if (best == sweep.size()) best = pick(0, true);
+    best = pick(0);
     why = fmt::format(
         "no threshold gives a group of min_group = {} members, so no sensorium; "
         "the widest stable interval",
@@ -157,9 +155,11 @@ ThresholdChoice choose_threshold(const std::vector<SweepInterval>& sweep, std::s
   const auto& s = sweep[best];
   ThresholdChoice choice;
   choice.interval = best;
-  choice.threshold = 0.5 * (s.from + s.to);
+  // The one group of all sensors ends at the diameter when that lies inside the sweep.
+  const double to = everything(s) && diameter > s.from && diameter < s.to ? diameter : s.to;
+  choice.threshold = 0.5 * (s.from + to);
   choice.reason = fmt::format("middle of [{:.4f}, {:.4f}), {} ({} groups, the largest of {})",
-                              s.from, s.to, why, s.groups.size(), s.largest);
+                              s.from, to, why, s.groups.size(), s.largest);
   return choice;
 }
 

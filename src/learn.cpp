@@ -23,14 +23,17 @@ Model learn_structure(const HistoryHeader& header, const SenseStatistics& statis
   for (std::size_t c = 0; c < n; ++c) model.out_of_range.push_back(statistics.out_of_range(c));
 
   // §4.2 the metrics, §4.3 the groups.
-  model.distances = sensor_distances(statistics);
+  model.distances = sensor_distances(statistics, options.metric);
   const auto& g = options.grouping;
   model.sweep = threshold_sweep(model.distances.d, n, g.sweep_low, g.sweep_high);
   if (g.threshold) {
     model.threshold = *g.threshold;
     model.threshold_reason = "given";
   } else {
-    const ThresholdChoice choice = choose_threshold(model.sweep, n, g.min_group);
+    const double diameter = model.distances.d.empty() ? 0.0
+                                                      : *std::max_element(model.distances.d.begin(),
+                                                                          model.distances.d.end());
+    const ThresholdChoice choice = choose_threshold(model.sweep, n, g.min_group, diameter);
     model.threshold = choice.threshold;
     model.threshold_reason = choice.reason;
   }
@@ -160,6 +163,7 @@ nlohmann::json parameters_json(const LearnOptions& options) {
           {"bins", s.bins},
           {"value_low", s.value_low},
           {"value_high", s.value_high},
+          {"histogram_scale", options.metric.histogram_scale},
           {"threshold", threshold},
           {"min_group", g.min_group},
           {"sweep_low", g.sweep_low},
@@ -180,7 +184,8 @@ nlohmann::json parameters_json(const LearnOptions& options) {
           {"min_relative_singular_value", options.action.min_relative_singular_value},
           {"min_share", options.action.min_share},
           {"min_strength", options.action.min_strength},
-          {"significance", options.action.significance}};
+          {"significance", options.action.significance},
+          {"degenerate_ratio", options.action.degenerate_ratio}};
 }
 
 namespace {
@@ -237,6 +242,7 @@ nlohmann::json action_space_json(const ActionSpace& space) {
           {"primitives", primitives},
           {"noise_singular_value", space.noise_singular_value},
           {"significant_components", space.significant},
+          {"rotated_components", space.rotated},
           {"dof", space.dof}};
 }
 

@@ -1,23 +1,35 @@
 #include "critter/metric.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
+
+#include "critter/error.hpp"
 
 namespace critter {
 namespace {
 
-// sum_x |p(x) - q(x)| for every pair of the histograms that `histogram(c)` returns.
+// sum_x |p(x) - q(x)| for every pair of the histograms that `histogram(c)` returns, each
+// divided by its total when `probabilities`.
 template <typename Histogram>
-std::vector<double> histogram_distances(std::size_t n, Histogram histogram) {
+std::vector<double> histogram_distances(std::size_t n, Histogram histogram, bool probabilities) {
+  // Every histogram once, as doubles.
+  std::vector<std::vector<double>> h(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto counts = histogram(i);
+    h[i].assign(counts.begin(), counts.end());
+    double total = 0.0;
+    for (double v : h[i]) total += v;
+    if (probabilities && total > 0.0) {
+      for (double& v : h[i]) v /= total;
+    }
+  }
   std::vector<double> out(n * n, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
-    const auto p = histogram(i);
     for (std::size_t j = i + 1; j < n; ++j) {
-      const auto q = histogram(j);
       double sum = 0.0;
-      for (std::size_t x = 0; x < p.size(); ++x) {
-        sum += std::abs(static_cast<double>(p[x]) - static_cast<double>(q[x]));
-      }
+      for (std::size_t x = 0; x < h[i].size(); ++x) sum += std::abs(h[i][x] - h[j][x]);
       out[i * n + j] = out[j * n + i] = sum;
     }
   }
@@ -33,17 +45,29 @@ void normalize_to_unit_max(std::vector<double>& matrix) {
   }
 }
 
-SensorDistances sensor_distances(const SenseStatistics& statistics) {
+SensorDistances sensor_distances(const SenseStatistics& statistics, const MetricOptions& options) {
+  const bool relative = options.histogram_scale == "relative";
+  if (!relative && options.histogram_scale != "absolute") {
+    throw InputError(fmt::format("histogram_scale '{}' is not one of: absolute, relative",
+                                 options.histogram_scale));
+  }
   SensorDistances out;
   const std::size_t n = statistics.sense_count();
   out.n = n;
   out.d1 = statistics.pair_sums();
   for (std::size_t i = 0; i < n; ++i) out.d1[i * n + i] = 0.0;
-  out.d2 = histogram_distances(n, [&](std::size_t c) { return statistics.value_histogram(c); });
-  out.d3 = histogram_distances(n, [&](std::size_t c) { return statistics.delta_histogram(c); });
+  out.d2 = histogram_distances(
+      n, [&](std::size_t c) { return statistics.value_histogram(c); }, !relative);
+  out.d3 = histogram_distances(
+      n, [&](std::size_t c) { return statistics.delta_histogram(c); }, !relative);
   normalize_to_unit_max(out.d1);
-  normalize_to_unit_max(out.d2);
-  normalize_to_unit_max(out.d3);
+  if (relative) {
+    normalize_to_unit_max(out.d2);
+    normalize_to_unit_max(out.d3);
+  } else {
+    for (double& v : out.d2) v *= 0.5;
+    for (double& v : out.d3) v *= 0.5;
+  }
   out.d.resize(n * n);
   for (std::size_t k = 0; k < n * n; ++k) {
     out.d[k] = std::sqrt(out.d1[k] * out.d1[k] + out.d2[k] * out.d2[k] + out.d3[k] * out.d3[k]);

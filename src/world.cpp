@@ -5,11 +5,12 @@
 
 #include "critter/critter_world.hpp"
 #include "critter/error.hpp"
+#include "critter/eye_world.hpp"
 
 namespace critter {
 
 std::vector<std::string> world_names() {
-  return {"critter", "tank"};
+  return {"critter", "tank", "eye"};
 }
 
 std::unique_ptr<World> make_world(std::string_view name) {
@@ -19,6 +20,7 @@ std::unique_ptr<World> make_world(std::string_view name) {
     options.motor = Motor::tank;
     return std::make_unique<CritterWorld>(options);
   }
+  if (name == "eye") return std::make_unique<EyeWorld>();
   throw InputError(
       fmt::format("unknown world '{}'; the worlds are: {}", name, fmt::join(world_names(), ", ")));
 }

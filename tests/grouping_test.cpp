@@ -52,20 +52,45 @@ TEST(Grouping, SweepListsTheStableIntervals) {
 }
 
 TEST(Grouping, AutoThresholdTakesTheWidestIntervalWithABigEnoughGroup) {
-  // Log widths: [0.1, 0.2) 0.69, [0.2, 0.9) 1.50, [0.9, 1.5) 0.51.
+  // Log widths: [0.1, 0.2) 0.69, [0.2, 0.9) 1.50, and the one group of all from 0.9 up to the
+  // diameter 0.9: 0.
   const auto sweep = threshold_sweep(chain_and_pair(), 5, 0.0, 1.5);
-  const ThresholdChoice choice = choose_threshold(sweep, 5, 3);
+  const ThresholdChoice choice = choose_threshold(sweep, 5, 3, 0.9);
   EXPECT_EQ(choice.interval, 2u);
   EXPECT_DOUBLE_EQ(choice.threshold, 0.55);
-  // Only the all-in-one interval has a group of 4 or more: it is taken, and said so.
-  const ThresholdChoice all = choose_threshold(sweep, 5, 4);
+  // Only the all-in-one interval has a group of 4 or more: it is taken, and said so. Its
+  // threshold lies inside it, above the last merge.
+  const ThresholdChoice all = choose_threshold(sweep, 5, 4, 0.9);
   EXPECT_EQ(all.interval, 3u);
+  EXPECT_GT(all.threshold, 0.9);
+  EXPECT_EQ(closure(mcrt(chain_and_pair(), 5, all.threshold)).size(), 1u);
   EXPECT_NE(all.reason.find("one group of all sensors"), std::string::npos) << all.reason;
   // No group can reach 6: the widest interval of all, which is the one of single sensors from
   // 0 (infinitely wide on the log scale), and the reason says so.
-  const ThresholdChoice none = choose_threshold(sweep, 5, 6);
+  const ThresholdChoice none = choose_threshold(sweep, 5, 6, 0.9);
   EXPECT_EQ(none.interval, 0u);
   EXPECT_NE(none.reason.find("no threshold gives a group of min_group = 6"), std::string::npos);
+}
+
+TEST(Grouping, SensorsThatChainFarBelowTheirDiameterAreOneGroup) {
+  // 12 sensors on a line, d = |i - j| / 11: every merge happens at 1/11, far below the
+  // diameter 1, as in a retina or a laser fan. Noise makes the merges 1/11 +- 0.004, so that
+  // partial chains have short stable intervals of their own.
+  const std::size_t n = 12;
+  std::vector<double> d(n * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const double gap = std::abs(double(i) - double(j));
+      const double wobble = gap == 1.0 ? 0.004 * std::sin(3.0 * double(i + j)) : 0.0;
+      d[i * n + j] = gap / 11.0 + wobble;
+    }
+  }
+  const auto sweep = threshold_sweep(d, n, 0.0, 1.5);
+  const ThresholdChoice choice = choose_threshold(sweep, n, 10, 1.0);
+  EXPECT_EQ(sweep[choice.interval].largest, n);
+  EXPECT_EQ(closure(mcrt(d, n, choice.threshold)).size(), 1u);
+  EXPECT_NE(choice.reason.find("up to the largest distance, 1.0000"), std::string::npos)
+      << choice.reason;
 }
 
 TEST(Metric, NormalizationAndDegenerateMatrices) {
@@ -95,6 +120,29 @@ TEST(Metric, IdenticalAndConstantSensors) {
   // Over whole periods sin takes each value and its negation equally often: 0 and its
   // negation have the same value distribution, up to values on bin edges.
   EXPECT_LT(d(d.d2, 0, 3), 0.05);
+}
+
+TEST(Metric, AbsoluteHistogramScaleIsTotalVariation) {
+  // Sensor 0 is 0.25 half the time and 0.75 the other half; sensor 1 is 0.25 always; sensor 2
+  // is sensor 0 shifted by half a period, so it has sensor 0's distributions exactly.
+  SenseStatistics s(3);
+  for (int t = 0; t < 400; ++t) {
+    const double a = (t / 4) % 2 == 0 ? 0.25 : 0.75;
+    const double b = (t / 4) % 2 == 0 ? 0.75 : 0.25;
+    const double step[3] = {a, 0.25, b};
+    s.add(std::span(step, 3));
+  }
+  const SensorDistances relative = sensor_distances(s);
+  const SensorDistances absolute = sensor_distances(s, MetricOptions{"absolute"});
+  // Value distributions: {1/2, 1/2} against {1}: total variation 1/2. Relative scaling makes
+  // the largest pair 1.
+  EXPECT_DOUBLE_EQ(absolute(absolute.d2, 0, 1), 0.5);
+  EXPECT_DOUBLE_EQ(relative(relative.d2, 0, 1), 1.0);
+  EXPECT_EQ(absolute(absolute.d2, 0, 2), 0.0);
+  // d1 is scaled the same either way.
+  EXPECT_EQ(absolute.d1, relative.d1);
+  EXPECT_EQ(test::input_error_of([&] { sensor_distances(s, MetricOptions{"loud"}); }),
+            "histogram_scale 'loud' is not one of: absolute, relative");
 }
 
 }  // namespace

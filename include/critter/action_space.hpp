@@ -7,23 +7,47 @@
 // its mean row is removed and A = U W V'. The rows of V' are the principal fields, W the
 // singular values, w_k^2 / sum w^2 the variance fractions.
 //
+// Sparsest axes. When two or more significant singular values nearly coincide (a square
+// retina translated along either axis), any rotation of their fields is an equally good SVD, and
+// the one returned mixes the motions. Their axes are then chosen so that each component's box
+// coefficients, fitted linearly in the action, depend on as few action components as possible
+// (quartimax on those loadings): the robot's own motor channels break the tie. Components that
+// stand apart are left as the SVD gives them.
+//
 // Primitives. Two traps lie in the way. (a) Rotation dominates every turning field, so the box
 // whose field is most parallel to the rotation component is often a turn-and-advance box. Each
 // box is therefore judged by its share along one component: c_k^2 / sum_j c_j^2 over the
 // significant components j (those standing out of the noise, see noise_factor), where c_j is the
-// projection of the box's raw amvf on principal field j. A primitive for component k (sign s)
-// is a box with share >= min_share, with s c_k at least min_strength times the largest |c_k| of
-// any box, and at least `significance` standard errors from 0. (b) Many boxes are the same
-// action (the critter: every negative advance is no advance), and boxes whose field is nearly
-// zero have random angles. The strength rule keeps the near-zero boxes out. Of the candidates,
-// those whose share is within 0.05 of the purest are kept; of these, the strongest and every one
-// within two standard errors of it do the same, and the most extreme action (largest sum of
-// |centre|) among them is taken, as the paper's (+-0.91, -0.91). A component with no
-// such box has no primitive: "no action corresponds well". dof counts the components that have
-// at least one primitive.
+// projection of the box's amvf on principal field j. (b) Many boxes are the same action (the
+// critter: every negative advance is no advance), and boxes whose field is nearly zero have
+// random angles.
+//
+// A box's own mean is noisy when the boxes are many (11^3 for a roving eye), so by default
+// (smooth) each box's projections are a local linear fit, in the action, over the boxes within
+// one box of it along every component, evaluated at its centre; the fit also tells which action
+// components are inert near the box (fitted slopes 0 within noise, chi-square test at 1%).
+//
+// A primitive for component k (sign s) is a box with share >= min_share, with s c_k at least
+// min_strength times the largest |c_k| of any box (which keeps the near-zero boxes out), and at
+// least `significance` standard errors from 0. Of these candidates, those whose share is within
+// 0.05 of the purest are kept; of these, the purest of the strongest (within two standard
+// errors or 5% of the strongest) is the reference. While a kept box is the reference with one
+// action component that is not inert near the reference set to 0, at least 90% as strong and
+// with no larger projections on the other components (beyond noise), it becomes the reference:
+// the roving eye's shift with a small turn added has a few percent more strength along the
+// shift than the pure shift. A kept box then does the same as the reference when it is not
+// weaker along the component beyond two standard errors and either its action is a multiple of
+// the reference's (more of the same action: the tank's backward travel at full speed, no
+// stronger than at 0.73 because it meets walls more) or its own mean projections on the
+// significant components equal the reference's within noise (chi-square test at 1%) and every
+// action component in which they differ is inert near one of them (the critter's negative
+// advances). Of those the most extreme action (largest sum of |centre|) is taken, as the
+// paper's (+-0.91, -0.91). A component with no candidate has no primitive: "no action
+// corresponds well". dof counts the components that have at least one primitive.
 #pragma once
 
 #include <cstddef>
+#include <utility>
 #include <vector>
 
 #include "critter/amvf.hpp"
@@ -43,6 +67,16 @@ struct ActionSpaceOptions {
   // translation component is 0.22 of its rotation, the tank's 0.36, while the next, which no
   // action produces, are 0.08 (critter) and 0.13 (tank).
   double min_relative_singular_value = 0.15;
+  // Consecutive significant components whose singular values are within this ratio (the
+  // smaller at least degenerate_ratio times the larger) span a subspace whose SVD axes are
+  // arbitrary, such as a roving eye's two translations; they are turned to the axes whose
+  // box coefficients depend on fewest action components (see sparsest axes above). Measured:
+  // the eye's two translations 0.97, its rotation 0.82 of them; the critter's and tank's
+  // translations 0.22 and 0.36 of their rotations. 1 turns nothing.
+  double degenerate_ratio = 0.9;
+  // Judge boxes for primitives by their projections smoothed over the neighbouring boxes (see
+  // above) rather than by their own noisy means.
+  bool smooth = true;
   // A primitive's share of its field along its component, among the significant components.
   double min_share = 0.8;
   // A primitive's strength along its component, relative to the strongest box's.
@@ -90,6 +124,8 @@ struct ActionSpace {
   // noise_factor times it.
   double noise_singular_value = 0.0;
   std::size_t significant = 0;
+  // The runs [first, last) of components turned to their sparsest axes.
+  std::vector<std::pair<std::size_t, std::size_t>> rotated;
   std::vector<Primitive> primitives;
   std::size_t dof = 0;
 };

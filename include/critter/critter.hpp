@@ -8,6 +8,7 @@
 #include "critter/critter_world.hpp"     // §3 the critter world
 #include "critter/diagnosis.hpp"         // §4.8 turn or travel
 #include "critter/error.hpp"             // InputError
+#include "critter/eye_world.hpp"         // §6 the roving eye
 #include "critter/formation.hpp"         // §4.4 formation
 #include "critter/grouping.hpp"          // §4.3 mcrt, closure, threshold sweep
 #include "critter/history.hpp"           // §4.1 histories: CSV and NPY files, streaming readers
@@ -18,7 +19,7 @@
 #include "critter/report.hpp"            // the HTML report and the quality table
 #include "critter/scoring.hpp"           // measures against the truth
 #include "critter/sense_statistics.hpp"  // §4.1-4.2 pass 1
-#include "critter/simulate.hpp"
-#include "critter/svg.hpp"  // figures
-#include "critter/synthetic.hpp"  // sensor arrays of known geometry       // random wander -> history + truth
-#include "critter/world.hpp"  // the World interface
+#include "critter/simulate.hpp"          // random wander -> history + truth
+#include "critter/svg.hpp"               // figures
+#include "critter/synthetic.hpp"         // sensor arrays of known geometry
+#include "critter/world.hpp"             // the World interface

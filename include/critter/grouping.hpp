@@ -42,11 +42,15 @@ struct ThresholdChoice {
 };
 
 // The automatic threshold: the middle of the widest interval of the sweep (width measured as
-// log(to / from), since distances are ratios) whose largest group
-// has at least min_group members and which does not put every sensor into one group; failing
-// that, the one group of all sensors; failing that (no group can reach min_group), the widest
-// interval of all, which gives no sensorium. The reason says which.
+// log(to / from), since distances are ratios) whose largest group has at least min_group
+// members. The interval of one group of all sensors has no end; it is measured up to
+// `diameter`, the largest distance between two sensors. So a set of sensors that chain
+// together at distances far below its diameter (a retina, a laser fan: every sensor is close to
+// its neighbours, far from the other end) is one group, while sensors of several modalities,
+// whose last merge comes near the largest distance (the critter: 1.05 against 1.44), are not.
+// When no group can reach min_group, the widest interval of all, which gives no sensorium. The
+// reason says which.
 ThresholdChoice choose_threshold(const std::vector<SweepInterval>& sweep, std::size_t n,
-                                 std::size_t min_group);
+                                 std::size_t min_group, double diameter);
 
 }  // namespace critter

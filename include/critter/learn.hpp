@@ -48,6 +48,7 @@ struct LearnOptions {
   // beyond its range.
   std::string normalize = "auto";
   SenseStatisticsOptions statistics;
+  MetricOptions metric;
   GroupingOptions grouping;
   FormationOptions formation;
   MotionOptions motion;

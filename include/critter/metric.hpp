@@ -5,13 +5,22 @@
 //   d3(i,j) = k3 sum_x |D_i{dt h}(x) - D_j{dt h}(x)|     alike distributions of change
 //   d       = sqrt(d1^2 + d2^2 + d3^2)
 //
-// Each k normalizes its metric so that the largest value over all pairs is 1, so the scale of
-// every metric depends on which other sensors exist. Degenerate cases: a metric whose every pair
+// Each k normalizes its metric so that the largest value over all pairs is 1 (the paper's
+// scaling, histogram_scale "relative"), so the scale of every metric depends on which other
+// sensors exist: when all sensors have the same distributions (a retina, a laser), the largest
+// d2 and d3 are sampling noise scaled up to 1. histogram_scale "absolute" instead takes
+// k2 = k3 = 1/2 on distributions divided by their totals: total-variation distances, 0 for equal
+// and 1 for disjoint distributions, whatever the other sensors. It is not the default, because
+// on the tank it joins the smell to the sonar ring (at 20 000 steps, seed 1: smell's d to its
+// nearest sonar is 0.50 absolute, 0.55 relative, against 0.34 within the ring; d3 is scaled by
+// 1.34 under "relative"), while the one-group rule of choose_threshold already keeps a
+// retina's noise from splitting it. Degenerate cases: a metric whose every pair
 // is 0 (identical sensors, or a single sensor) stays 0 rather than dividing by 0; a constant
 // sensor is an ordinary sensor whose distributions have one occupied bin.
 #pragma once
 
 #include <cstddef>
+#include <string>
 #include <vector>
 
 #include "critter/sense_statistics.hpp"
@@ -28,7 +37,15 @@ struct SensorDistances {
   }
 };
 
-SensorDistances sensor_distances(const SenseStatistics& statistics);
+struct MetricOptions {
+  // How d2 and d3 are scaled: "relative" (the paper's: the largest pair is 1) or "absolute"
+  // (total variation).
+  std::string histogram_scale = "relative";
+};
+
+// Throws InputError for an unknown histogram_scale.
+SensorDistances sensor_distances(const SenseStatistics& statistics,
+                                 const MetricOptions& options = {});
 
 // Scales a non-negative matrix so that its largest entry is 1; an all-zero matrix stays zero.
 void normalize_to_unit_max(std::vector<double>& matrix);
