@@ -324,13 +324,16 @@ struct DemoCommand {
   fs::path output = "critter-demo";
   WorldChoice world_choice;
   SimulateOptions simulate;
+  std::optional<std::size_t> steps;
 
   void add_to(CLI::App& app) {
     auto* sub = app.add_subcommand(
         "demo", "Run the whole method on a built-in world and write the results and report");
     sub->add_option("-o,--output", output, "Folder for the results")->capture_default_str();
     world_choice.add_to(*sub, "--world", "Built-in world")->capture_default_str();
-    sub->add_option("--steps", simulate.steps, "Steps to simulate")->capture_default_str();
+    sub->add_option("--steps", steps,
+                    "Steps to simulate (default: 20000; 80000 for the eye, whose 1331 action "
+                    "boxes need more)");
     sub->add_option("--seed", simulate.seed, "Seed of the simulation")->capture_default_str();
     sub->callback([this] { run(); });
   }
@@ -344,6 +347,7 @@ struct DemoCommand {
     }
     // Simulate.
     const std::unique_ptr<World> made = world_choice.make();
+    simulate.steps = steps ? *steps : world_choice.name == "eye" ? 80000 : 20000;
     World& world = *made;
     const fs::path history = output / "history.csv";
     const fs::path figure = output / "world.svg";

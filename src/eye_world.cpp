@@ -265,7 +265,7 @@ std::string EyeWorld::figure_svg(std::span<const std::vector<double>> path) cons
   std::vector<std::pair<double, double>> points;
   for (const auto& state : path) points.emplace_back(px(state[0]), py(state[1]));
   if (!points.empty()) {
-    svg.polyline(points, "fill:none;stroke:#2a5db0;stroke-width:1.5;stroke-opacity:0.8");
+    svg.polyline(points, "fill:none;stroke:#1f7fff;stroke-width:2");
     svg.circle(points.front().first, points.front().second, 5,
                "fill:none;stroke:#ffd000;stroke-width:2");
   }
@@ -281,8 +281,7 @@ std::string EyeWorld::figure_svg(std::span<const std::vector<double>> path) cons
   svg.polyline(outline, "fill:none;stroke:#c0392b;stroke-width:2.5");
   svg.line(px(ex), py(ey), px(ex - s * h), py(ey + c * h), "stroke:#c0392b;stroke-width:2.5");
   svg.text(kMargin, kPixels + 2 * kMargin + 16,
-           "grey: the textured surface; blue: path of the eye's centre from the yellow ring; red: "
-           "the retina at the end, tick towards its top row",
+           "blue: the eye's path from the yellow ring; red: the retina at the end (tick: its top)",
            "font-size:12px;font-family:sans-serif;fill:#444");
   return svg.str();
 }

@@ -308,9 +308,14 @@ std::string shade(double value) {
 
 std::string distance_figure(const Model& model) {
   const std::size_t n = model.distances.n;
+  // At most 120 cells a side: larger matrices are shown as means over blocks of senses, so
+  // that the figure of a 32 x 32 retina stays small (4 x 1024^2 cells would be 380 MB of SVG).
+  constexpr std::size_t kMostCells = 120;
+  const std::size_t block = (n + kMostCells - 1) / std::max<std::size_t>(kMostCells, 1);
+  const std::size_t cells = block > 0 ? (n + block - 1) / block : 0;
   const double cell =
-      std::max(2.0, std::min(14.0, 240.0 / static_cast<double>(std::max<std::size_t>(n, 1))));
-  const double side = cell * static_cast<double>(n);
+      std::max(2.0, std::min(14.0, 240.0 / static_cast<double>(std::max<std::size_t>(cells, 1))));
+  const double side = cell * static_cast<double>(cells);
   const double gap = 40.0;
   Svg svg(4 * (side + gap) + gap, side + 90);
   svg.text(gap, 18, "Intersensor distances (white 0, dark 1; d scaled by 1/sqrt 3)", kFont);
@@ -322,13 +327,21 @@ std::string distance_figure(const Model& model) {
   for (const auto& [name, matrix] : panels) {
     const double scale = std::string(name) == "d" ? 1.0 / std::sqrt(3.0) : 1.0;
     svg.text(left, 40, name, "font-family:sans-serif;font-size:13px;font-weight:bold");
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t j = 0; j < n; ++j) {
-        svg.rect(left + cell * static_cast<double>(j), 50 + cell * static_cast<double>(i), cell,
-                 cell, "stroke:none;fill:" + shade((*matrix)[i * n + j] * scale));
+    for (std::size_t a = 0; a < cells; ++a) {
+      for (std::size_t b = 0; b < cells; ++b) {
+        double sum = 0.0;
+        std::size_t count = 0;
+        for (std::size_t i = a * block; i < std::min(n, (a + 1) * block); ++i) {
+          for (std::size_t j = b * block; j < std::min(n, (b + 1) * block); ++j) {
+            sum += (*matrix)[i * n + j];
+            ++count;
+          }
+        }
+        svg.rect(left + cell * static_cast<double>(b), 50 + cell * static_cast<double>(a), cell,
+                 cell, "stroke:none;fill:" + shade(sum / static_cast<double>(count) * scale));
       }
     }
-    if (cell >= 8) {
+    if (cell >= 8 && block == 1) {
       for (std::size_t i = 0; i < n; ++i) {
         svg.text(left - 14, 50 + cell * (static_cast<double>(i) + 0.8), std::to_string(i),
                  "font-family:sans-serif;font-size:7px");
@@ -336,7 +349,12 @@ std::string distance_figure(const Model& model) {
     }
     left += side + gap;
   }
-  svg.text(gap, side + 75, fmt::format("{} senses; row and column k are sense k", n), kFont);
+  svg.text(gap, side + 75,
+           block == 1 ? fmt::format("{} senses; row and column k are sense k", n)
+                      : fmt::format("{} senses; each cell is the mean over {} x {} senses (cell k: "
+                                    "senses {} k to {} k + {})",
+                                    n, block, block, block, block, block - 1),
+           kFont);
   return svg.str();
 }
 

@@ -48,7 +48,19 @@ double comb2(double n) {
 // moves forward. Turns and advances within 1e-9 of 0 are 0.
 struct TrueMotion {
   std::vector<double> turn_coefficients, advance_coefficients;
+  // Sideways translation (to the robot's left), when the motor has it (the roving eye).
+  std::vector<double> lateral_coefficients;
   bool forward_only = false;
+  bool lateral() const { return !lateral_coefficients.empty(); }
+  double sideways(const std::vector<double>& a) const {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < lateral_coefficients.size(); ++k) {
+      sum += lateral_coefficients[k] * a[k];
+    }
+    return clean(sum);
+  }
+  // Whether the action translates the robot at all.
+  bool moves(const std::vector<double>& a) const { return advance(a) != 0.0 || sideways(a) != 0.0; }
   static double clean(double v) { return std::abs(v) < 1e-9 ? 0.0 : v; }
   double turn(const std::vector<double>& a) const {
     double sum = 0.0;
@@ -65,9 +77,13 @@ struct TrueMotion {
 std::optional<TrueMotion> true_motion(const nlohmann::json& truth, std::size_t actions) {
   if (!truth.contains("motion")) return std::nullopt;
   const auto& m = truth["motion"];
-  TrueMotion out{m["turn_deg"].get<std::vector<double>>(), m["advance"].get<std::vector<double>>(),
-                 m.value("advance_forward_only", false)};
-  if (out.turn_coefficients.size() != actions || out.advance_coefficients.size() != actions) {
+  TrueMotion out;
+  out.turn_coefficients = m["turn_deg"].get<std::vector<double>>();
+  out.advance_coefficients = m["advance"].get<std::vector<double>>();
+  out.forward_only = m.value("advance_forward_only", false);
+  if (m.contains("lateral")) out.lateral_coefficients = m["lateral"].get<std::vector<double>>();
+  if (out.turn_coefficients.size() != actions || out.advance_coefficients.size() != actions ||
+      (out.lateral() && out.lateral_coefficients.size() != actions)) {
     return std::nullopt;
   }
   return out;
@@ -108,8 +124,47 @@ std::pair<std::vector<std::vector<double>>, std::vector<std::vector<double>>> pu
   return {turns, travels};
 }
 
+// The layout of sensors with true positions (a retina): whether each inner sensor's four
+// nearest are its grid neighbours, distances in rank order, and the Procrustes disparity.
+void add_position_measures(std::vector<QualityMeasure>& out, const Formation& f,
+                           const nlohmann::json& truth) {
+  std::vector<Point> true_points;
+  std::vector<bool> inner;
+  for (std::size_t s : f.sensors) {
+    const auto& sense = truth["senses"][s];
+    const auto p = sense["position"].get<std::vector<double>>();
+    true_points.push_back({p.at(0), p.at(1)});
+  }
+  // Inner: not on the bounding box of the true positions.
+  double x0 = true_points[0][0], x1 = x0, y0 = true_points[0][1], y1 = y0;
+  for (const Point& p : true_points) {
+    x0 = std::min(x0, p[0]);
+    x1 = std::max(x1, p[0]);
+    y0 = std::min(y0, p[1]);
+    y1 = std::max(y1, p[1]);
+  }
+  const double tiny = 1e-9 * std::max(x1 - x0, y1 - y0);
+  for (const Point& p : true_points) {
+    inner.push_back(p[0] > x0 + tiny && p[0] < x1 - tiny && p[1] > y0 + tiny && p[1] < y1 - tiny);
+  }
+  const double nn = neighbour_score(f.positions, true_points, 4, inner);
+  out.push_back({"layout", "inner sensors whose four nearest are their grid neighbours",
+                 fmt::format("{:.3f}", nn), ">= 0.9", nn >= 0.9, true});
+  const double rho = spearman(pairwise_distances(f.positions), pairwise_distances(true_points));
+  out.push_back({"layout", "Spearman: learned distance vs true distance",
+                 fmt::format("{:.3f}", rho), ">= 0.9", rho >= 0.9, true});
+  const double disparity = procrustes_disparity(f.positions, true_points);
+  out.push_back({"layout", "Procrustes disparity against the true positions",
+                 fmt::format("{:.4f}", disparity), "<= 0.1", disparity <= 0.1, true});
+}
+
 void add_layout_measures(std::vector<QualityMeasure>& out, const Formation& f,
                          const nlohmann::json& truth) {
+  if (std::all_of(f.sensors.begin(), f.sensors.end(),
+                  [&](std::size_t s) { return truth["senses"][s].contains("position"); })) {
+    add_position_measures(out, f, truth);
+    return;
+  }
   std::vector<double> directions;
   for (std::size_t s : f.sensors) {
     const auto& sense = truth["senses"][s];
@@ -143,6 +198,69 @@ void add_layout_measures(std::vector<QualityMeasure>& out, const Formation& f,
   const double disparity = procrustes_disparity(f.positions, true_points);
   out.push_back({"layout", "Procrustes disparity against the true directions",
                  fmt::format("{:.4f}", disparity), "<= 0.1", disparity <= 0.1, true});
+}
+
+// A motor that also translates sideways (the roving eye: two translations and a rotation):
+// one of the significant components is the rotation, the others translations, and the
+// primitives are the single motor components at their extremes, each a pure turn or a pure
+// travel by the truth.
+void add_translating_measures(std::vector<QualityMeasure>& out, const Model& model,
+                              const Sensorium& s, const TrueMotion& motion) {
+  const ActionSpace& space = *s.action_space;
+  const MotionDetectors detectors(s.formation, model.options.motion);
+  const std::size_t count =
+      std::max<std::size_t>(std::min(space.significant, space.components.size()), 1);
+  std::size_t rotation = 0;
+  double best = -1.0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const double c = rotation_cosine(detectors, s.formation, space.components[k].field);
+    if (c > best) {
+      best = c;
+      rotation = k;
+    }
+  }
+  out.push_back({"action space",
+                 fmt::format("PC{}: cosine with the ideal rotation field", rotation + 1),
+                 fmt::format("{:.3f}", best), ">= 0.9", best >= 0.9, true});
+  std::vector<std::string> cosines;
+  double worst = count > 1 ? 1.0 : 0.0;
+  for (std::size_t k = 0; k < count; ++k) {
+    if (k == rotation) continue;
+    const double c = translation_cosine(detectors, space.components[k].field);
+    worst = std::min(worst, c);
+    cosines.push_back(fmt::format("PC{} {:.3f}", k + 1, c));
+  }
+  out.push_back({"action space",
+                 "the other significant components: cosine with a translation field",
+                 cosines.empty() ? "none" : fmt::format("{}", fmt::join(cosines, ", ")),
+                 ">= 0.8 each", worst >= 0.8, true});
+  // The expected primitives: every box that moves one motor component only, at its extreme,
+  // and is a pure turn or a pure travel.
+  const ActionBoxes boxes(model.header.action_count(), space.boxes_per_component);
+  std::vector<std::vector<double>> expected, learned;
+  const double extreme = boxes.center(boxes.count() - 1)[0];
+  for (std::size_t b = 0; b < boxes.count(); ++b) {
+    const auto c = boxes.center(b);
+    std::size_t active = 0;
+    bool at_extreme = true;
+    for (double v : c) {
+      if (std::abs(v) < 1e-12) continue;
+      ++active;
+      at_extreme = at_extreme && std::abs(std::abs(v) - extreme) < 1e-12;
+    }
+    const bool turns = motion.turn(c) != 0.0, moves = motion.moves(c);
+    if (active == 1 && at_extreme && turns != moves) expected.push_back(c);
+  }
+  for (const auto& p : space.primitives) learned.push_back(p.action);
+  std::sort(expected.begin(), expected.end());
+  std::sort(learned.begin(), learned.end());
+  const auto list = [](const std::vector<std::vector<double>>& actions) {
+    std::vector<std::string> parts;
+    for (const auto& a : actions) parts.push_back(format_action(a));
+    return fmt::format("{}", fmt::join(parts, " "));
+  };
+  out.push_back({"action space", "primitives: each motor component alone, at its extreme",
+                 list(learned), list(expected), learned == expected, true});
 }
 
 }  // namespace
@@ -214,6 +332,11 @@ std::vector<QualityMeasure> quality_measures(const Model& model,
     const auto& s = model.sensoria[k];
     add_layout_measures(out, s.formation, *truth);
     if (!s.action_space || s.action_space->components.size() < 2) continue;
+    const auto motion = true_motion(*truth, model.header.action_count());
+    if (motion && motion->lateral()) {
+      add_translating_measures(out, model, s, *motion);
+      continue;
+    }
     // The action space against the ideal fields of the learned layout.
     const MotionDetectors detectors(s.formation, model.options.motion);
     const auto& c = s.action_space->components;
@@ -224,7 +347,7 @@ std::vector<QualityMeasure> quality_measures(const Model& model,
     out.push_back({"action space", "PC2 cosine with the ideal translation field",
                    fmt::format("{:.3f}", translation), ">= 0.8", translation >= 0.8, true});
     // The pure turns and pure travels, from the truth's motion coefficients.
-    if (const auto motion = true_motion(*truth, model.header.action_count())) {
+    if (motion) {
       const ActionBoxes boxes(model.header.action_count(), s.action_space->boxes_per_component);
       const auto [turns, travels] = pure_actions(*motion, boxes);
       std::vector<std::vector<double>> pc1, pc2;
@@ -252,7 +375,7 @@ std::vector<QualityMeasure> quality_measures(const Model& model,
     for (const auto& p : (*diagnosis)["primitives"]) {
       const auto action = p["action"].get<std::vector<double>>();
       const double degrees = motion->turn(action);
-      const bool moves = motion->advance(action) != 0.0;
+      const bool moves = motion->moves(action);
       const std::string verdict = p["verdict"].get<std::string>();
       if (degrees != 0.0 && !moves) {
         const double period = 360.0 / std::abs(degrees);
@@ -308,7 +431,7 @@ std::string report_html(const Model& model, const ReportInputs& inputs) {
 
   if (!inputs.world_svg.empty()) {
     section("The world (Figure 1)");
-    figure(inputs.world_svg, "Walls, obstacles, food and the path of the first steps.");
+    figure(inputs.world_svg, "The world and the robot's path over the first steps.");
   }
   section("Groups (§4.3)");
   body += fmt::format("<p>Threshold {:.4f}: {}.</p>\n<p>Groups:", model.threshold,

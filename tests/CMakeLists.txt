@@ -6,6 +6,7 @@ set(CRITTER_TESTS
   history_csv_test
   history_npy_test
   critter_world_test
+  eye_world_test
   simulate_test
   sense_statistics_test
   grouping_test
