@@ -8,3 +8,5 @@ endforeach()
 # Plain programs that print figures.
 add_executable(critter_wander critter_wander.cpp)
 target_link_libraries(critter_wander PRIVATE critter::critter critter_warnings)
+add_executable(critter_stages critter_stages.cpp)
+target_link_libraries(critter_stages PRIVATE critter::critter fmt::fmt critter_warnings)

@@ -190,6 +190,33 @@ TEST(Cli, DemoRunsEveryStageAndDiagnoses) {
   EXPECT_NE(r.out.find("primitive (0.00, 0.91) of PC2: travel"), std::string::npos) << r.out;
 }
 
+TEST(Cli, TheEyeWithItsRetinaOptionThroughSimulateLearnAndDiagnose) {
+  TempDir dir;
+  const auto history = (dir / "eye.csv").string();
+  Outcome r = run(dir, "simulate --world eye --retina 4 --steps 500 --seed 2 -o " + history);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string csv = read_file(dir / "eye.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "s_r0_c0,s_r0_c1,s_r0_c2,s_r0_c3,s_r1_c0,s_r1_c1,s_r1_c2,s_r1_c3,s_r2_c0,s_r2_c1,"
+            "s_r2_c2,s_r2_c3,s_r3_c0,s_r3_c1,s_r3_c2,s_r3_c3,a_dx,a_dy,a_turn");
+  EXPECT_NE(read_file(dir / "eye.truth.json").find("\"retina\": 4"), std::string::npos);
+  // The world's own options reach it: a retina of 1 is refused by the eye.
+  r = run(dir, "simulate --world eye --retina 1 --steps 10 -o " + (dir / "x.csv").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err, "critter: eye world option retina must be 2 to 64, got 1\n");
+  // And diagnose takes the same options: a turn of 90 degrees a step has a period of 4.
+  write_file(dir / "model.json",
+             "{\"format\": \"critter-model\", \"actions\": [\"a_dx\", \"a_dy\", \"a_turn\"], "
+             "\"sensoria\": [{\"action_space\": {\"primitives\": [{\"component\": 0, "
+             "\"sign\": 1, \"action\": [0, 0, 1]}]}}]}");
+  r = run(dir, "diagnose --world eye --retina 4 --max_turn_deg 90 --starts 3 --model " +
+                   (dir / "model.json").string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("primitive (0.00, 0.00, 1.00) of PC1: turn, period 4.000"),
+            std::string::npos)
+      << r.out;
+}
+
 TEST(Cli, DiagnoseWritesBesideTheModelAndRefusesAMismatch) {
   TempDir dir;
   ASSERT_EQ(run(dir, "demo --steps 15000 -o " + (dir / "demo").string()).code, 0);

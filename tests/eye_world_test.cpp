@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <set>
 
 #include "critter/diagnosis.hpp"
 #include "critter/learn.hpp"
@@ -227,6 +228,102 @@ TEST(EyeWorld, TheLearnerFindsTheGridTheThreeMotionsAndTheirPrimitives) {
       EXPECT_TRUE(m.met) << "seed " << seed << ": " << m.name << " = " << m.value;
     }
   }
+}
+
+}  // namespace
+}  // namespace critter
+
+namespace critter {
+namespace {
+
+// The eye driven through a motor whose component k is the eye's channel map[k] (0 dx, 1 dy,
+// 2 turn), or moves nothing when map[k] is -1.
+class Remapped final : public World {
+ public:
+  explicit Remapped(std::vector<int> map) : map_(std::move(map)) {
+    header_ = eye_.header();
+    header_.actions.clear();
+    for (std::size_t k = 0; k < map_.size(); ++k)
+      header_.actions.push_back("a_" + std::to_string(k));
+  }
+  std::string name() const override { return "remapped eye"; }
+  const HistoryHeader& header() const override { return header_; }
+  void reset(std::uint64_t seed) override { eye_.reset(seed); }
+  void sense(std::span<double> out) const override { eye_.sense(out); }
+  void act(std::span<const double> action) override {
+    double a[3] = {0.0, 0.0, 0.0};
+    for (std::size_t k = 0; k < map_.size(); ++k) {
+      if (map_[k] >= 0) a[map_[k]] = action[k];
+    }
+    eye_.act(a);
+  }
+  std::vector<double> state() const override { return eye_.state(); }
+  nlohmann::json truth() const override { return eye_.truth(); }
+  std::string figure_svg(std::span<const std::vector<double>> path) const override {
+    return eye_.figure_svg(path);
+  }
+
+ private:
+  EyeWorld eye_;
+  std::vector<int> map_;
+  HistoryHeader header_;
+};
+
+Model learn_remapped(Remapped& world, std::size_t steps, std::size_t boxes,
+                     const test::TempDir& dir) {
+  SimulateOptions run;
+  run.steps = steps;
+  run.figure_steps = 0;
+  simulate_to_files(world, run, dir / "h.csv", HistoryFormat::csv, std::nullopt);
+  LearnOptions options;
+  options.amvf.boxes_per_component = boxes;
+  return learn(dir / "h.csv", options);
+}
+
+TEST(EyeWorld, OneActionComponentGivesOneRotation) {
+  // A motor that only turns: one component, the rotation, with its two primitives.
+  test::TempDir dir;
+  Remapped world({2});
+  const Model model = learn_remapped(world, 5000, 11, dir);
+  ASSERT_EQ(model.sensoria.size(), 1u);
+  const Sensorium& s = *model.sensoria.begin();
+  ASSERT_TRUE(s.action_space);
+  EXPECT_EQ(s.action_space->significant, 1u);
+  EXPECT_EQ(s.action_space->dof, 1u);
+  const MotionDetectors detectors(s.formation, model.options.motion);
+  EXPECT_GE(rotation_cosine(detectors, s.formation, s.action_space->components[0].field), 0.95);
+  std::vector<std::vector<double>> primitives;
+  for (const auto& p : s.action_space->primitives) primitives.push_back(p.action);
+  std::sort(primitives.begin(), primitives.end());
+  EXPECT_EQ(primitives, (std::vector<std::vector<double>>{{-10.0 / 11}, {10.0 / 11}}));
+}
+
+TEST(EyeWorld, SixActionComponentsOfWhichThreeMove) {
+  // Six motor components, three of which move the eye (turn, dy, dx as components 1, 3 and 4),
+  // 3 boxes per component (729 boxes): three components, and every primitive moves exactly one
+  // of the eye's channels. (The inert components take their extreme values, as the critter's
+  // negative advance does: the most extreme of the actions that do the same.)
+  test::TempDir dir;
+  Remapped world({-1, 2, -1, 1, 0, -1});
+  const Model model = learn_remapped(world, 60000, 3, dir);
+  ASSERT_EQ(model.sensoria.size(), 1u);
+  const Sensorium& s = *model.sensoria.begin();
+  ASSERT_TRUE(s.action_space);
+  EXPECT_EQ(s.action_space->significant, 3u);
+  EXPECT_EQ(s.action_space->dof, 3u);
+  std::set<std::size_t> moved;
+  for (const auto& p : s.action_space->primitives) {
+    std::size_t acting = 0;
+    for (std::size_t k : {1, 3, 4}) {
+      if (p.action[k] != 0.0) {
+        ++acting;
+        moved.insert(k);
+      }
+    }
+    EXPECT_EQ(acting, 1u) << format_action(p.action);
+  }
+  EXPECT_EQ(moved, (std::set<std::size_t>{1, 3, 4}));
+  EXPECT_EQ(s.action_space->primitives.size(), 6u);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "critter/metric.hpp"
+#include "critter/rng.hpp"
 #include "critter/scoring.hpp"
 #include "critter/sense_statistics.hpp"
 #include "critter/synthetic.hpp"
@@ -97,6 +98,23 @@ TEST(Formation, SimulatedGridKeepsItsNeighbours) {
   }
   EXPECT_GE(neighbour_score(f.positions, truth, 4, inner), 0.9);
   EXPECT_LT(procrustes_disparity(f.positions, truth), 0.05);
+}
+
+TEST(Formation, SimulatedIrregularArrayKeepsItsShape) {
+  // 80 sensors scattered uniformly over a disc of radius 0.5 (no ring, arc or grid), over a
+  // field with a correlation length of 0.2.
+  Rng rng(5, 0);
+  std::vector<Point> truth;
+  while (truth.size() < 80) {
+    const double x = rng.uniform(-0.5, 0.5), y = rng.uniform(-0.5, 0.5);
+    if (x * x + y * y <= 0.25) truth.push_back({x, y});
+  }
+  const History h = random_field_history(truth, 10000, 0.2, 13);
+  const Formation f = formation(measured_d1(h), truth.size(), all(truth.size()));
+  EXPECT_GE(spearman(pairwise_distances(f.positions), pairwise_distances(truth)), 0.95);
+  EXPECT_LT(procrustes_disparity(f.positions, truth), 0.05);
+  // Most sensors keep their nearest neighbour.
+  EXPECT_GE(neighbour_score(f.positions, truth, 1), 0.8);
 }
 
 TEST(Formation, IsDeterministicAndRandomInitIsSeeded) {

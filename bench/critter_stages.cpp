@@ -1,0 +1,153 @@
+// Times every stage of the learner on a simulated history held in memory, so that file reading
+// does not blur the figures, and prints one table row per stage (markdown).
+//   critter_stages WORLD STEPS [retina] [threads]
+// WORLD is critter, tank or eye; retina is the eye's side (default 8); threads drives pass 1
+// (default 0: all cores).
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <string>
+
+#include "critter/action_space.hpp"
+#include "critter/amvf.hpp"
+#include "critter/critter_world.hpp"
+#include "critter/eye_world.hpp"
+#include "critter/formation.hpp"
+#include "critter/grouping.hpp"
+#include "critter/learn.hpp"
+#include "critter/metric.hpp"
+#include "critter/motion.hpp"
+#include "critter/rng.hpp"
+#include "critter/sense_statistics.hpp"
+
+namespace {
+
+using namespace critter;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+void row(const std::string& stage, double seconds, const std::string& detail) {
+  fmt::print("| {} | {:.3f} | {} |\n", stage, seconds, detail);
+}
+
+// The chunks of an in-memory history, as a reader would hand them out.
+template <typename F>
+void for_each_chunk(const History& h, F&& f) {
+  HistoryChunk chunk;
+  chunk.sense_count = h.header.sense_count();
+  chunk.action_count = h.header.action_count();
+  for (std::size_t first = 0; first < h.steps; first += kDefaultChunkSteps) {
+    const std::size_t steps = std::min(kDefaultChunkSteps, h.steps - first);
+    chunk.first = first;
+    chunk.steps = steps;
+    const auto ns = static_cast<long>(chunk.sense_count),
+               na = static_cast<long>(chunk.action_count);
+    chunk.senses.assign(h.senses.begin() + static_cast<long>(first) * ns,
+                        h.senses.begin() + static_cast<long>(first + steps) * ns);
+    chunk.actions.assign(h.actions.begin() + static_cast<long>(first) * na,
+                         h.actions.begin() + static_cast<long>(first + steps) * na);
+    f(chunk);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 3) {
+    fmt::print(stderr, "usage: critter_stages WORLD STEPS [retina] [threads]\n");
+    return 2;
+  }
+  const std::string name = argv[1];
+  const std::size_t steps = std::strtoull(argv[2], nullptr, 10);
+  LearnOptions options;
+  options.statistics.threads = argc > 4 ? std::strtoull(argv[4], nullptr, 10) : 0;
+  std::unique_ptr<World> world;
+  if (name == "eye") {
+    EyeWorldOptions o;
+    o.retina = argc > 3 ? std::strtoull(argv[3], nullptr, 10) : 8;
+    world = std::make_unique<EyeWorld>(o);
+  } else {
+    world = make_world(name);
+  }
+  fmt::print("{} world, {} senses, {} action components, {} steps\n\n", name, world->sense_count(),
+             world->action_count(), steps);
+  fmt::print("| stage | seconds | detail |\n|---|---|---|\n");
+
+  // Simulate: the random wander of simulate(), into memory.
+  History h;
+  h.header = world->header();
+  h.steps = steps;
+  const std::size_t ns = world->sense_count(), na = world->action_count();
+  h.senses.resize(steps * ns);
+  h.actions.resize(steps * na);
+  auto start = Clock::now();
+  world->reset(1);
+  Rng actions(1, 2);
+  for (std::size_t t = 0; t < steps; ++t) {
+    world->sense(std::span(h.senses.data() + t * ns, ns));
+    double* a = h.actions.data() + t * na;
+    for (std::size_t k = 0; k < na; ++k) a[k] = actions.uniform(-1.0, 1.0);
+    world->act(std::span<const double>(a, na));
+  }
+  double s = seconds_since(start);
+  row("simulate", s, fmt::format("{:.2f} M steps/s", static_cast<double>(steps) / s / 1e6));
+
+  // Pass 1: pair sums and histograms.
+  start = Clock::now();
+  SenseStatistics statistics(ns, options.statistics);
+  for_each_chunk(h, [&](const HistoryChunk& chunk) { statistics.add(chunk); });
+  s = seconds_since(start);
+  const double pairs = static_cast<double>(ns) * static_cast<double>(ns - 1) / 2.0;
+  row("pass 1 (pair sums, histograms)", s,
+      fmt::format("{:.2f} G pair-steps/s, threads {}", pairs * static_cast<double>(steps) / s / 1e9,
+                  options.statistics.threads));
+
+  // Metrics and groups.
+  start = Clock::now();
+  const SensorDistances distances = sensor_distances(statistics, options.metric);
+  const auto sweep =
+      threshold_sweep(distances.d, ns, options.grouping.sweep_low, options.grouping.sweep_high);
+  const double diameter = *std::max_element(distances.d.begin(), distances.d.end());
+  const ThresholdChoice choice = choose_threshold(sweep, ns, options.grouping.min_group, diameter);
+  const Groups groups = closure(mcrt(distances.d, ns, choice.threshold));
+  s = seconds_since(start);
+  row("metrics d1 d2 d3, sweep, groups", s, fmt::format("{} groups", groups.size()));
+
+  // Formation of every big group.
+  start = Clock::now();
+  std::vector<Formation> formations;
+  for (const auto& g : groups) {
+    if (g.size() >= options.grouping.min_group) {
+      formations.push_back(formation(distances.d1, ns, g, options.formation));
+    }
+  }
+  s = seconds_since(start);
+  std::string sizes;
+  for (const auto& f : formations)
+    sizes += fmt::format(" {} (stress {:.4f})", f.sensors.size(), f.stress);
+  row("formation", s, fmt::format("sensoria of{}", sizes));
+  if (formations.empty() || na == 0) return 0;
+
+  // Pass 2: motion detectors and amvf of the largest sensorium.
+  start = Clock::now();
+  const MotionDetectors detectors(formations.front(), options.motion);
+  AmvfAccumulator amvf(detectors, na, options.amvf);
+  for_each_chunk(h, [&](const HistoryChunk& chunk) { amvf.add(chunk); });
+  s = seconds_since(start);
+  row("pass 2 (motion detectors, amvf)", s,
+      fmt::format("{:.2f} M steps/s, {} boxes hit", static_cast<double>(steps) / s / 1e6,
+                  amvf.sums().size()));
+
+  // The SVD and the primitives.
+  start = Clock::now();
+  const ActionSpace space = action_space(amvf, options.action);
+  s = seconds_since(start);
+  row("SVD and primitives", s,
+      fmt::format("{} x {} table, {} components, dof {}", space.amvf.size(), 2 * detectors.size(),
+                  space.significant, space.dof));
+  return 0;
+}
