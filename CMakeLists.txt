@@ -16,6 +16,7 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(ZLIB REQUIRED)
 
 # Warnings and sanitizers apply to critter's own targets only, never to its consumers.
 add_library(critter_warnings INTERFACE)
@@ -38,6 +39,7 @@ add_library(critter
   src/world.cpp
   src/critter_world.cpp
   src/eye_world.cpp
+  src/laser_world.cpp
   src/simulate.cpp
   src/sense_statistics.cpp
   src/metric.cpp
@@ -60,7 +62,7 @@ target_include_directories(critter PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(critter
   PUBLIC nlohmann_json::nlohmann_json
-  PRIVATE fmt::fmt Eigen3::Eigen $<BUILD_INTERFACE:critter_warnings>)
+  PRIVATE fmt::fmt Eigen3::Eigen ZLIB::ZLIB $<BUILD_INTERFACE:critter_warnings>)
 
 add_executable(critter_cli apps/critter.cpp)
 set_target_properties(critter_cli PROPERTIES OUTPUT_NAME critter)

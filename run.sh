@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
 
 packages=(cmake g++ ninja-build libeigen3-dev libcli11-dev nlohmann-json3-dev libfmt-dev
-          libgtest-dev libbenchmark-dev clang-format)
+          libgtest-dev libbenchmark-dev clang-format zlib1g-dev)
 # The test command also opens the report in a browser.
 test_packages=(chromium)
 jobs=$(nproc 2>/dev/null || echo 2)

@@ -90,6 +90,7 @@ struct WorldChoice {
   CritterWorldOptions critter;
   std::string wall_contact = wall_contact_name(CritterWorldOptions{}.wall_contact);
   EyeWorldOptions eye;
+  LaserWorldOptions laser;
   std::optional<double> max_turn_deg;
 
   // Adds the world option (`option`, e.g. "--world") and every world's options to a command.
@@ -144,6 +145,17 @@ struct WorldChoice {
                    "Largest translation per step along each eye axis, surface units")
         ->group(group)
         ->capture_default_str();
+    group = "Laser world (the critter and tank flags set its body)";
+    sub.add_option(flag("beams"), laser.beams, "Beams in the laser fan")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("fov_deg"), laser.fov_deg, "Angle the fan spans, degrees")
+        ->group(group)
+        ->capture_default_str();
+    sub.add_option(flag("max_range"), laser.max_range,
+                   "Range beyond which a beam reads this sentinel, cells")
+        ->group(group)
+        ->capture_default_str();
     return chosen;
   }
 
@@ -155,6 +167,12 @@ struct WorldChoice {
     }
     CritterWorldOptions options = critter;
     if (max_turn_deg) options.max_turn_deg = *max_turn_deg;
+    if (name == "laser") {
+      options.wall_contact = parse_wall_contact(wall_contact);
+      LaserWorldOptions l = laser;
+      l.body = options;
+      return std::make_unique<LaserWorld>(l);
+    }
     options.wall_contact = parse_wall_contact(wall_contact);
     if (name == "tank") options.motor = Motor::tank;
     if (name != "critter" && name != "tank") return make_world(name);
@@ -188,6 +206,10 @@ struct SimulateCommand {
     sub->add_option("--figure", figure, "Also write the world figure (Figure 1) as SVG here");
     sub->add_flag("-q,--quiet", quiet, "No progress on stderr");
     sub->add_option(flag("figure_steps"), simulate.figure_steps, "Steps of path in the figure")
+        ->capture_default_str();
+    sub->add_option(flag("policy"), simulate.policy,
+                    "Actions: uniform (random wander) or forward (mostly forward, small turns)")
+        ->check(CLI::IsMember({"uniform", "forward"}))
         ->capture_default_str();
     sub->callback([this] { run(); });
   }
@@ -325,12 +347,16 @@ struct DemoCommand {
   WorldChoice world_choice;
   SimulateOptions simulate;
   std::optional<std::size_t> steps;
+  std::optional<std::string> policy;
 
   void add_to(CLI::App& app) {
     auto* sub = app.add_subcommand(
         "demo", "Run the whole method on a built-in world and write the results and report");
     sub->add_option("-o,--output", output, "Folder for the results")->capture_default_str();
     world_choice.add_to(*sub, "--world", "Built-in world")->capture_default_str();
+    sub->add_option(flag("policy"), policy,
+                    "Actions: uniform or forward (default: forward for the laser, else uniform)")
+        ->check(CLI::IsMember({"uniform", "forward"}));
     sub->add_option("--steps", steps,
                     "Steps to simulate (default: 20000; 80000 for the eye, whose 1331 action "
                     "boxes need more)");
@@ -348,6 +374,7 @@ struct DemoCommand {
     // Simulate.
     const std::unique_ptr<World> made = world_choice.make();
     simulate.steps = steps ? *steps : world_choice.name == "eye" ? 80000 : 20000;
+    simulate.policy = policy ? *policy : world_choice.name == "laser" ? "forward" : "uniform";
     World& world = *made;
     const fs::path history = output / "history.csv";
     const fs::path figure = output / "world.svg";
@@ -470,6 +497,16 @@ struct LearnCommand {
                     "Significant components this close in singular value are turned to their "
                     "sparsest action axes (1: never)")
         ->capture_default_str();
+    sub->add_option(flag("min_primitive_fraction"), a.min_primitive_fraction,
+                    "A primitive's box has at least this fraction of the median box count")
+        ->capture_default_str();
+    sub->add_option(flag("weighting"), a.weighting,
+                    "SVD rows: count (each box by its count) or none (all alike, the paper's)")
+        ->check(CLI::IsMember({"count", "none"}))
+        ->capture_default_str();
+    sub->add_option(flag("smooth"), a.smooth,
+                    "Judge boxes on projections smoothed over neighbouring boxes (true/false)")
+        ->capture_default_str();
     sub->add_option(flag("min_share"), a.min_share,
                     "A primitive's share of its field along its component")
         ->capture_default_str();
@@ -542,19 +579,32 @@ struct LearnCommand {
 struct ImportCommand {
   fs::path log;
   fs::path output;
+  CarmenImportOptions carmen;
 
   void add_to(CLI::App& app) {
     auto* sub = app.add_subcommand("import", "Turn a real robot log into a history");
     auto* dpslam = sub->add_subcommand("dpslam", "A DP-SLAM log (Odometry and Laser lines)");
-    dpslam->add_option("log", log, "The log file")->required();
-    dpslam->add_option("-o,--output", output, "History to write: FILE.csv or an NPY folder")
-        ->required();
-    dpslam->callback([this] { run(); });
+    add_files(*dpslam);
+    dpslam->callback([this] { report(import_dpslam(log, output)); });
+    auto* carmen_log =
+        sub->add_subcommand("carmen", "A CARMEN log (FLASER or ROBOTLASER1 scans, ODOM lines)");
+    add_files(*carmen_log);
+    carmen_log
+        ->add_option(flag("pose"), carmen.pose,
+                     "A scan's pose: scan (its own line's odometry) or odom (the last ODOM line)")
+        ->check(CLI::IsMember({"scan", "odom"}))
+        ->capture_default_str();
+    carmen_log->callback([this] { report(import_carmen(log, output, carmen)); });
     sub->require_subcommand(1);
   }
 
-  void run() {
-    const ImportResult result = import_dpslam(log, output);
+  void add_files(CLI::App& sub) {
+    sub.add_option("log", log, "The log file (gzip-compressed or not)")->required();
+    sub.add_option("-o,--output", output, "History to write: FILE.csv or an NPY folder")
+        ->required();
+  }
+
+  void report(const ImportResult& result) const {
     fmt::print("critter import: {} scans of {} beams from {}\n", result.steps, result.beams,
                log.string());
     fmt::print(
@@ -562,6 +612,12 @@ struct ImportCommand {
         output.string(), import_metadata_path_for(output).string(),
         result.metadata["actions"][0]["scale"].get<double>(),
         result.metadata["actions"][1]["scale"].get<double>());
+    if (result.metadata.contains("time")) {
+      const auto& time = result.metadata["time"];
+      fmt::print("  time: median step {:.4g} s, {} of {} steps irregular\n",
+                 time["median_step"].get<double>(), time["irregular_steps"].get<std::size_t>(),
+                 result.steps - 1);
+    }
   }
 };
 

@@ -194,23 +194,44 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
     const auto& f = out.amvf[used[static_cast<std::size_t>(r)]].field;
     for (Eigen::Index c = 0; c < cols; ++c) a(r, c) = f[static_cast<std::size_t>(c)];
   }
-  const Eigen::RowVectorXd mean = a.colwise().mean();
+  // Row weights: 1, or each box's count over the mean count (its precision), so that boxes
+  // the robot seldom used, whose means are noisy, count for less.
+  if (options.weighting != "count" && options.weighting != "none") {
+    throw InputError(fmt::format("weighting '{}' is not one of: count, none", options.weighting));
+  }
+  Eigen::VectorXd weight = Eigen::VectorXd::Ones(rows);
+  if (options.weighting == "count") {
+    double mean_count = 0.0;
+    for (std::size_t b : used) mean_count += static_cast<double>(out.amvf[b].count);
+    mean_count /= static_cast<double>(used.size());
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      weight(r) =
+          static_cast<double>(out.amvf[used[static_cast<std::size_t>(r)]].count) / mean_count;
+    }
+  }
+  const Eigen::RowVectorXd mean = (weight.transpose() * a) / weight.sum();
   out.mean_field.assign(mean.data(), mean.data() + width);
   a.rowwise() -= mean;
-  const Eigen::BDCSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::MatrixXd weighted = weight.cwiseSqrt().asDiagonal() * a;
+  const Eigen::BDCSVD<Eigen::MatrixXd> svd(weighted, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const Eigen::VectorXd& w = svd.singularValues();
   const double total = w.squaredNorm();
   const auto kept =
       std::min<Eigen::Index>(static_cast<Eigen::Index>(options.max_components), w.size());
   // The principal fields (columns of V) and every used box's coefficients on them (U W).
   Eigen::MatrixXd fields = svd.matrixV().leftCols(kept);
-  Eigen::MatrixXd coefficients = svd.matrixU().leftCols(kept) * w.head(kept).asDiagonal();
+  // Every used box's coefficients on them, (f - mean) . v: weighted, the table's energy along
+  // each field; and unweighted, the box's own.
+  Eigen::MatrixXd energy = svd.matrixU().leftCols(kept) * w.head(kept).asDiagonal();
+  Eigen::MatrixXd coefficients = a * fields;
   std::vector<double> singular(w.data(), w.data() + kept);
 
   // The significant components.
   double mean_variance = 0.0;
-  for (std::size_t b : used)
-    mean_variance += out.amvf[b].standard_error * out.amvf[b].standard_error;
+  for (std::size_t r = 0; r < used.size(); ++r) {
+    const double e = out.amvf[used[r]].standard_error;
+    mean_variance += e * e * weight(static_cast<Eigen::Index>(r));
+  }
   mean_variance /= static_cast<double>(used.size());
   out.noise_singular_value = std::sqrt(mean_variance) * (std::sqrt(static_cast<double>(rows)) +
                                                          std::sqrt(static_cast<double>(cols)));
@@ -241,17 +262,20 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
       Eigen::MatrixXd turn = sparsest_loadings(centers, coefficients.middleCols(from, count));
       fields.middleCols(from, count) = fields.middleCols(from, count) * turn;
       coefficients.middleCols(from, count) = coefficients.middleCols(from, count) * turn;
+      energy.middleCols(from, count) = energy.middleCols(from, count) * turn;
       // Ordered by the table's energy along each new axis.
       std::vector<Eigen::Index> order(static_cast<std::size_t>(count));
       std::iota(order.begin(), order.end(), from);
       std::stable_sort(order.begin(), order.end(), [&](Eigen::Index x, Eigen::Index y) {
-        return coefficients.col(x).squaredNorm() > coefficients.col(y).squaredNorm();
+        return energy.col(x).squaredNorm() > energy.col(y).squaredNorm();
       });
-      const Eigen::MatrixXd f = fields, c = coefficients;
+      const Eigen::MatrixXd f = fields, c = coefficients, e = energy;
       for (Eigen::Index k = 0; k < count; ++k) {
-        fields.col(from + k) = f.col(order[static_cast<std::size_t>(k)]);
-        coefficients.col(from + k) = c.col(order[static_cast<std::size_t>(k)]);
-        singular[first + static_cast<std::size_t>(k)] = coefficients.col(from + k).norm();
+        const Eigen::Index from_k = order[static_cast<std::size_t>(k)];
+        fields.col(from + k) = f.col(from_k);
+        coefficients.col(from + k) = c.col(from_k);
+        energy.col(from + k) = e.col(from_k);
+        singular[first + static_cast<std::size_t>(k)] = energy.col(from + k).norm();
       }
       out.rotated.push_back({first, last});
     }
@@ -297,7 +321,13 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
     return energy > 0.0 ? projection[b][k] * projection[b][k] / energy : 0.0;
   };
 
-  // Primitives for each significant component and sign.
+  // Primitives for each significant component and sign, from boxes used often enough.
+  std::vector<std::size_t> counts;
+  for (std::size_t b : used) counts.push_back(out.amvf[b].count);
+  std::nth_element(counts.begin(), counts.begin() + static_cast<long>(counts.size() / 2),
+                   counts.end());
+  const double enough =
+      options.min_primitive_fraction * static_cast<double>(counts[counts.size() / 2]);
   const std::size_t per = accumulator.boxes().per_component();
   std::map<std::size_t, std::size_t> index_of;  // box id -> index into amvf, used boxes
   for (std::size_t b : used) index_of[out.amvf[b].box] = b;
@@ -309,8 +339,8 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
       std::vector<std::size_t> candidates;
       for (std::size_t b : used) {
         const double strength = sign * projection[b][k];
-        if (strength > 0.0 && share_of(b, k) >= options.min_share &&
-            strength >= options.min_strength * strongest &&
+        if (strength > 0.0 && static_cast<double>(out.amvf[b].count) >= enough &&
+            share_of(b, k) >= options.min_share && strength >= options.min_strength * strongest &&
             strength >= options.significance * error[b]) {
           candidates.push_back(b);
         }

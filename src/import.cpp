@@ -2,10 +2,16 @@
 
 #include <fmt/format.h>
 
+#include <zlib.h>
+
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <map>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -45,51 +51,190 @@ struct Pose {
   double x, y, theta;
 };
 
-// Walks a DP-SLAM log, calling scan(pose, ranges, line) for every Laser line.
-template <typename Scan>
-void walk(const std::filesystem::path& log, Scan&& scan) {
-  std::ifstream in(log);
-  if (!in) throw InputError(fmt::format("cannot open the log {}", log.string()));
+// The lines of a text file, gzip-compressed or not (zlib reads plain files as they are).
+class LineSource {
+ public:
+  explicit LineSource(const std::filesystem::path& path) : path_(path) {
+    file_ = gzopen(path.c_str(), "rb");
+    if (file_ == nullptr) throw InputError(fmt::format("cannot open the log {}", path.string()));
+    gzbuffer(file_, 1 << 18);
+  }
+  ~LineSource() { gzclose(file_); }
+  LineSource(const LineSource&) = delete;
+  LineSource& operator=(const LineSource&) = delete;
+
+  // The next line without its end of line; false at the end of the file.
+  bool next(std::string& line) {
+    line.clear();
+    char buffer[1 << 16];
+    while (gzgets(file_, buffer, sizeof buffer) != nullptr) {
+      line += buffer;
+      if (!line.empty() && line.back() == '\n') {
+        line.pop_back();
+        ++number_;
+        return true;
+      }
+    }
+    int error = Z_OK;
+    const char* message = gzerror(file_, &error);
+    if (error != Z_OK && error != Z_STREAM_END) {
+      throw InputError(path_, number_ + 1, 0, fmt::format("cannot read the log: {}", message));
+    }
+    if (line.empty()) return false;
+    ++number_;  // a last line without an end of line
+    return true;
+  }
+  std::size_t number() const { return number_; }
+
+ private:
+  std::filesystem::path path_;
+  gzFile file_ = nullptr;
+  std::size_t number_ = 0;
+};
+
+// One laser scan of a log: the robot's pose by its own odometry, the ranges, and the time
+// (NaN when the log has none).
+struct Scan {
+  Pose pose;
+  const std::vector<double>* ranges;
+  double time;
+  std::size_t line;
+};
+
+// Walks a DP-SLAM log, calling scan(Scan) for every Laser line.
+template <typename F>
+void walk_dpslam(const std::filesystem::path& log, F&& scan) {
+  LineSource in(log);
   std::string text;
-  std::size_t number_of_line = 0;
   bool have_pose = false;
   Pose pose{0, 0, 0};
   std::vector<double> ranges;
-  while (std::getline(in, text)) {
-    ++number_of_line;
+  while (in.next(text)) {
+    const std::size_t line = in.number();
     const auto f = fields(text);
     if (f.empty()) continue;
     if (f[0] == "Odometry") {
       if (f.size() != 4) {
         throw InputError(
-            log, number_of_line, 0,
+            log, line, 0,
             fmt::format("an Odometry line needs x, y and theta, got {} fields", f.size() - 1));
       }
-      pose = {number(f[1], log, number_of_line, 2), number(f[2], log, number_of_line, 3),
-              number(f[3], log, number_of_line, 4)};
+      pose = {number(f[1], log, line, 2), number(f[2], log, line, 3), number(f[3], log, line, 4)};
       have_pose = true;
     } else if (f[0] == "Laser") {
       if (!have_pose) {
-        throw InputError(log, number_of_line, 0, "a Laser line without an Odometry line before it");
+        throw InputError(log, line, 0, "a Laser line without an Odometry line before it");
       }
-      if (f.size() < 2) throw InputError(log, number_of_line, 0, "a Laser line without a count");
-      const double count = number(f[1], log, number_of_line, 2);
+      if (f.size() < 2) throw InputError(log, line, 0, "a Laser line without a count");
+      const double count = number(f[1], log, line, 2);
       if (count < 1 || count != std::floor(count) ||
           f.size() - 2 != static_cast<std::size_t>(count)) {
-        throw InputError(log, number_of_line, 0,
+        throw InputError(log, line, 0,
                          fmt::format("the Laser line announces {} ranges but holds {} (truncated?)",
                                      f[1], f.size() - 2));
       }
       ranges.clear();
-      for (std::size_t k = 2; k < f.size(); ++k)
-        ranges.push_back(number(f[k], log, number_of_line, k + 1));
-      scan(pose, ranges, number_of_line);
+      for (std::size_t k = 2; k < f.size(); ++k) ranges.push_back(number(f[k], log, line, k + 1));
+      scan(Scan{pose, &ranges, std::numeric_limits<double>::quiet_NaN(), line});
       have_pose = false;
     } else {
       throw InputError(
-          log, number_of_line, 1,
+          log, line, 1,
           fmt::format("'{}' is neither Odometry nor Laser; is this a DP-SLAM log?", f[0]));
     }
+  }
+}
+
+// A count field: a whole number from 1 to 100 000.
+std::size_t count_of(std::string_view field, const std::filesystem::path& log, std::size_t line,
+                     std::size_t column, const char* what) {
+  const double v = number(field, log, line, column);
+  if (v < 0 || v > 100000 || v != std::floor(v)) {
+    throw InputError(log, line, column, fmt::format("{} '{}' is not a count", what, field));
+  }
+  return static_cast<std::size_t>(v);
+}
+
+// Walks a CARMEN log, calling scan(Scan) for every laser line of the first kind it meets
+// (FLASER or ROBOTLASER1), with the pose from the line itself (pose_from "scan") or from the
+// last ODOM line before it ("odom"). Comments, PARAM, SYNC and other messages are skipped and
+// counted in `skipped`, by name.
+template <typename F>
+void walk_carmen(const std::filesystem::path& log, const std::string& pose_from,
+                 std::map<std::string, std::size_t>& skipped, std::string& kind, F&& scan) {
+  LineSource in(log);
+  std::string text;
+  std::vector<double> ranges;
+  std::optional<Pose> odom;
+  kind.clear();
+  const auto need = [&](const std::vector<std::string_view>& f, std::size_t size, std::size_t line,
+                        const std::string& what) {
+    if (f.size() < size) {
+      throw InputError(log, line, 0,
+                       fmt::format("the {} line has {} fields, fewer than the {} it needs{} "
+                                   "(truncated?)",
+                                   f[0], f.size(), size, what));
+    }
+  };
+  while (in.next(text)) {
+    const std::size_t line = in.number();
+    const auto f = fields(text);
+    if (f.empty() || f[0].front() == '#') continue;
+    const auto num = [&](std::size_t k) { return number(f[k], log, line, k + 1); };
+    const auto time_at = [&](std::size_t k) {
+      return k < f.size() ? num(k) : std::numeric_limits<double>::quiet_NaN();
+    };
+    if (f[0] == "ODOM") {
+      need(f, 7, line, " (x y theta tv rv accel)");
+      odom = Pose{num(1), num(2), num(3)};
+      continue;
+    }
+    if (f[0] != "FLASER" && f[0] != "ROBOTLASER1") {
+      ++skipped[std::string(f[0])];
+      continue;
+    }
+    if (kind.empty()) kind = f[0];
+    if (f[0] != kind) {
+      ++skipped[std::string(f[0])];
+      continue;
+    }
+    Pose pose{0, 0, 0};
+    double time = 0;
+    ranges.clear();
+    if (kind == "FLASER") {
+      // FLASER n r_1 .. r_n x y theta odom_x odom_y odom_theta [ipc_timestamp host logger_time]
+      need(f, 2, line, "");
+      const std::size_t n = count_of(f[1], log, line, 2, "the number of readings");
+      need(f, 2 + n + 6, line,
+           fmt::format(" ({} ranges, then x y theta odom_x odom_y odom_theta)", n));
+      for (std::size_t k = 0; k < n; ++k) ranges.push_back(num(2 + k));
+      pose = {num(2 + n + 3), num(2 + n + 4), num(2 + n + 5)};
+      time = time_at(2 + n + 6);
+    } else {
+      // ROBOTLASER1 type start fov resolution max_range accuracy remission_mode n r_1 .. r_n
+      // m e_1 .. e_m laser_x laser_y laser_theta robot_x robot_y robot_theta tv rv
+      // forward_safety side_safety turn_axis [timestamp host logger_time]
+      need(f, 9, line, " (laser parameters and the number of readings)");
+      const std::size_t n = count_of(f[8], log, line, 9, "the number of readings");
+      need(f, 9 + n + 1, line, fmt::format(" ({} ranges and the number of remissions)", n));
+      const std::size_t m = count_of(f[9 + n], log, line, 10 + n, "the number of remissions");
+      const std::size_t after = 9 + n + 1 + m;
+      need(f, after + 11, line,
+           fmt::format(" ({} ranges, {} remissions, then laser pose, robot pose, tv rv and the "
+                       "safety fields)",
+                       n, m));
+      for (std::size_t k = 0; k < n; ++k) ranges.push_back(num(9 + k));
+      pose = {num(after + 3), num(after + 4), num(after + 5)};
+      time = time_at(after + 11);
+    }
+    if (ranges.empty())
+      throw InputError(log, line, 0, fmt::format("the {} line holds no range", kind));
+    if (pose_from == "odom") {
+      if (!odom)
+        throw InputError(log, line, 0, fmt::format("a {} line before any ODOM line", kind));
+      pose = *odom;
+    }
+    scan(Scan{pose, &ranges, time, line});
   }
 }
 
@@ -108,18 +253,25 @@ std::filesystem::path import_metadata_path_for(const std::filesystem::path& hist
   return history / "import.json";
 }
 
-ImportResult import_dpslam(const std::filesystem::path& log, const std::filesystem::path& history) {
-  // First pass: the poses, and one beam count for every scan.
+namespace {
+
+// Imports the scans a walker hands out: pass 1 takes the poses and times, pass 2 writes the
+// history. `metadata` gets the scans, beams, action scales and times added.
+template <typename Walk>
+ImportResult import_scans(const std::filesystem::path& log, const std::filesystem::path& history,
+                          Walk&& walk, nlohmann::json metadata) {
   std::vector<Pose> poses;
+  std::vector<double> times;
   std::size_t beams = 0;
-  walk(log, [&](const Pose& pose, const std::vector<double>& ranges, std::size_t line) {
-    if (beams == 0) beams = ranges.size();
-    if (ranges.size() != beams) {
+  walk([&](const Scan& scan) {
+    if (beams == 0) beams = scan.ranges->size();
+    if (scan.ranges->size() != beams) {
       throw InputError(
-          log, line, 0,
-          fmt::format("this scan has {} beams but the first had {}", ranges.size(), beams));
+          log, scan.line, 0,
+          fmt::format("this scan has {} beams but the first had {}", scan.ranges->size(), beams));
     }
-    poses.push_back(pose);
+    poses.push_back(scan.pose);
+    times.push_back(scan.time);
   });
   if (poses.size() < 2) {
     throw InputError(log, 0, 0,
@@ -136,7 +288,6 @@ ImportResult import_dpslam(const std::filesystem::path& log, const std::filesyst
     turn_scale = std::max(turn_scale, std::abs(turn[t]));
     advance_scale = std::max(advance_scale, std::abs(advance[t]));
   }
-  // Second pass: the history.
   HistoryHeader header;
   for (std::size_t k = 0; k < beams; ++k) header.senses.push_back(fmt::format("s_beam_{}", k));
   header.actions = {"a_turn", "a_advance"};
@@ -144,34 +295,86 @@ ImportResult import_dpslam(const std::filesystem::path& log, const std::filesyst
       history.extension() == ".csv" ? HistoryFormat::csv : HistoryFormat::npy;
   auto writer = create_history_writer(history, header, format);
   std::size_t t = 0;
-  walk(log, [&](const Pose&, const std::vector<double>& ranges, std::size_t) {
+  walk([&](const Scan& scan) {
     const double action[2] = {turn_scale > 0 ? turn[t] / turn_scale : 0.0,
                               advance_scale > 0 ? advance[t] / advance_scale : 0.0};
-    writer->write(ranges, action);
+    writer->write(*scan.ranges, action);
     ++t;
   });
   ImportResult result;
   result.steps = poses.size();
   result.beams = beams;
-  result.metadata = {
-      {"format", "critter-import"},
-      {"version", 1},
-      {"source", log.filename().string()},
-      {"log_format", "dpslam"},
-      {"scans", poses.size()},
-      {"beams", beams},
-      {"senses", "laser ranges in metres, in scanner order"},
-      {"actions",
-       {{{"name", "a_turn"}, {"unit", "radians counterclockwise"}, {"scale", turn_scale}},
-        {{"name", "a_advance"}, {"unit", "metres forward"}, {"scale", advance_scale}}}},
-      {"note",
-       "action = motion to the next scan in the robot's frame, divided by scale; the "
-       "last step's action is 0. DP-SLAM logs have no timestamps."}};
-  AtomicFile metadata(import_metadata_path_for(history));
-  metadata.write(result.metadata.dump(1) + "\n");
+  metadata["format"] = "critter-import";
+  metadata["version"] = 1;
+  metadata["source"] = log.filename().string();
+  metadata["scans"] = poses.size();
+  metadata["beams"] = beams;
+  metadata["actions"] = {
+      {{"name", "a_turn"}, {"unit", "radians counterclockwise"}, {"scale", turn_scale}},
+      {{"name", "a_advance"}, {"unit", "metres forward"}, {"scale", advance_scale}}};
+  // Irregular time steps are kept (a step is a scan) and described.
+  if (std::none_of(times.begin(), times.end(), [](double v) { return std::isnan(v); })) {
+    std::vector<double> steps;
+    for (std::size_t k = 0; k + 1 < times.size(); ++k) steps.push_back(times[k + 1] - times[k]);
+    std::vector<double> sorted = steps;
+    std::sort(sorted.begin(), sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    std::size_t irregular = 0;
+    for (double v : steps) irregular += std::abs(v - median) > 0.5 * std::abs(median) ? 1 : 0;
+    metadata["time"] = {{"first", times.front()},
+                        {"last", times.back()},
+                        {"median_step", median},
+                        {"shortest_step", sorted.front()},
+                        {"longest_step", sorted.back()},
+                        {"irregular_steps", irregular},
+                        {"note",
+                         "one step per scan, whatever the time between scans; irregular steps "
+                         "differ from the median by more than half of it"}};
+    metadata["timestamps"] = times;
+  }
+  result.metadata = metadata;
+  AtomicFile file(import_metadata_path_for(history));
+  file.write(metadata.dump(1) + "\n");
   writer->close();
-  metadata.commit();
+  file.commit();
   return result;
+}
+
+}  // namespace
+
+ImportResult import_dpslam(const std::filesystem::path& log, const std::filesystem::path& history) {
+  return import_scans(
+      log, history, [&](auto&& scan) { walk_dpslam(log, scan); },
+      {{"log_format", "dpslam"},
+       {"senses", "laser ranges in metres, in scanner order"},
+       {"note",
+        "action = motion to the next scan in the robot's frame, divided by scale; the "
+        "last step's action is 0. DP-SLAM logs have no timestamps."}});
+}
+
+ImportResult import_carmen(const std::filesystem::path& log, const std::filesystem::path& history,
+                           const CarmenImportOptions& options) {
+  if (options.pose != "scan" && options.pose != "odom") {
+    throw InputError(fmt::format("pose '{}' is not one of: scan, odom", options.pose));
+  }
+  std::map<std::string, std::size_t> skipped;
+  std::string kind;
+  const auto walk = [&](auto&& scan) { walk_carmen(log, options.pose, skipped, kind, scan); };
+  // A first walk finds the kind of scan line, so that the metadata can say it.
+  walk([](const Scan&) {});
+  nlohmann::json metadata = {
+      {"log_format", "carmen"},
+      {"scan_lines", kind},
+      {"pose", options.pose == "odom" ? "the last ODOM line before each scan"
+                                      : (kind == "FLASER" ? "the FLASER line's odom_x odom_y "
+                                                            "odom_theta"
+                                                          : "the ROBOTLASER1 line's robot pose")},
+      {"skipped_lines", skipped},
+      {"senses", "laser ranges in metres, in scanner order"},
+      {"note",
+       "action = motion to the next scan in the robot's frame, divided by scale; the last "
+       "step's action is 0."}};
+  return import_scans(log, history, walk, metadata);
 }
 
 }  // namespace critter

@@ -185,7 +185,10 @@ nlohmann::json parameters_json(const LearnOptions& options) {
           {"min_share", options.action.min_share},
           {"min_strength", options.action.min_strength},
           {"significance", options.action.significance},
-          {"degenerate_ratio", options.action.degenerate_ratio}};
+          {"degenerate_ratio", options.action.degenerate_ratio},
+          {"weighting", options.action.weighting},
+          {"min_primitive_fraction", options.action.min_primitive_fraction},
+          {"smooth", options.action.smooth}};
 }
 
 namespace {

@@ -158,6 +158,19 @@ void add_position_measures(std::vector<QualityMeasure>& out, const Formation& f,
                  fmt::format("{:.4f}", disparity), "<= 0.1", disparity <= 0.1, true});
 }
 
+// Whether a formation's sensors have true directions that go all the way round (a ring), not
+// an arc.
+bool is_ring(const Formation& f, const nlohmann::json& truth) {
+  std::vector<double> directions;
+  for (std::size_t s : f.sensors) {
+    const auto& sense = truth["senses"][s];
+    if (!sense.contains("direction_deg")) return false;
+    directions.push_back(sense["direction_deg"].get<double>());
+  }
+  const auto [low, high] = std::minmax_element(directions.begin(), directions.end());
+  return *high - *low >= 359.0 - 360.0 / static_cast<double>(directions.size());
+}
+
 void add_layout_measures(std::vector<QualityMeasure>& out, const Formation& f,
                          const nlohmann::json& truth) {
   if (std::all_of(f.sensors.begin(), f.sensors.end(),
@@ -195,9 +208,60 @@ void add_layout_measures(std::vector<QualityMeasure>& out, const Formation& f,
   const double rho = spearman(pairwise_distances(f.positions), separation);
   out.push_back({"layout", "Spearman: learned distance vs true angular separation",
                  fmt::format("{:.3f}", rho), ">= 0.9", rho >= 0.9, true});
+  // An arc's learned layout may bend less than the true one and still keep its order, so the
+  // shape is compared only for rings.
+  if (!ring) return;
   const double disparity = procrustes_disparity(f.positions, true_points);
   out.push_back({"layout", "Procrustes disparity against the true directions",
                  fmt::format("{:.4f}", disparity), "<= 0.1", disparity <= 0.1, true});
+}
+
+// When the robot did not take every action (a forward-biased controller, a real log), the
+// primitives are judged among the boxes it used: each primitive is a pure turn or a pure travel
+// by the truth, at the fastest rate of its kind and direction among the used boxes, and there
+// are turns both ways and a forward travel when the used boxes hold them.
+void add_visited_primitive_measure(std::vector<QualityMeasure>& out, const ActionSpace& space,
+                                   const TrueMotion& motion) {
+  double turn_left = 0.0, turn_right = 0.0, forward = 0.0, backward = 0.0;
+  for (const auto& b : space.amvf) {
+    if (!b.used) continue;
+    const double t = motion.turn(b.center), v = motion.advance(b.center);
+    if (v == 0.0) {
+      turn_left = std::max(turn_left, t);
+      turn_right = std::max(turn_right, -t);
+    }
+    if (t == 0.0) {
+      forward = std::max(forward, v);
+      backward = std::max(backward, -v);
+    }
+  }
+  bool met = true, left = false, right = false, ahead = false;
+  std::vector<std::string> parts;
+  for (const auto& p : space.primitives) {
+    const double t = motion.turn(p.action), v = motion.advance(p.action);
+    std::string kind = "neither";
+    if (v == 0.0 && t != 0.0) {
+      const bool fastest = std::abs(t - (t > 0 ? turn_left : -turn_right)) < 1e-9;
+      kind = fastest ? "fastest turn" : "slower turn";
+      met = met && fastest;
+      (t > 0 ? left : right) = true;
+    } else if (t == 0.0 && v != 0.0) {
+      const bool farthest = std::abs(v - (v > 0 ? forward : -backward)) < 1e-9;
+      kind = farthest ? "farthest travel" : "shorter travel";
+      met = met && farthest;
+      ahead = ahead || v > 0;
+    } else {
+      met = false;
+    }
+    parts.push_back(fmt::format("PC{} {} {}", p.component + 1, format_action(p.action), kind));
+  }
+  met = met && (left || turn_left == 0.0) && (right || turn_right == 0.0) &&
+        (ahead || forward == 0.0);
+  out.push_back({"action space", "primitives: the fastest pure turns and travels of the boxes used",
+                 parts.empty() ? "none" : fmt::format("{}", fmt::join(parts, "; ")),
+                 fmt::format("turns of {:.3g} and {:.3g} deg/step, travel of {:.3g}", turn_left,
+                             turn_right, forward),
+                 met, true});
 }
 
 // A motor that also translates sideways (the roving eye: two translations and a rotation):
@@ -337,17 +401,27 @@ std::vector<QualityMeasure> quality_measures(const Model& model,
       add_translating_measures(out, model, s, *motion);
       continue;
     }
-    // The action space against the ideal fields of the learned layout.
-    const MotionDetectors detectors(s.formation, model.options.motion);
-    const auto& c = s.action_space->components;
-    const double rotation = rotation_cosine(detectors, s.formation, c[0].field);
-    const double translation = translation_cosine(detectors, c[1].field);
-    out.push_back({"action space", "PC1 cosine with the ideal rotation field",
-                   fmt::format("{:.3f}", rotation), ">= 0.9", rotation >= 0.9, true});
-    out.push_back({"action space", "PC2 cosine with the ideal translation field",
-                   fmt::format("{:.3f}", translation), ">= 0.8", translation >= 0.8, true});
-    // The pure turns and pure travels, from the truth's motion coefficients.
-    if (motion) {
+    // The action space against the ideal fields of the learned layout, which are those of a
+    // ring (an arc's turn moves the pattern along the arc, not about the layout's centre).
+    if (is_ring(s.formation, *truth)) {
+      const MotionDetectors detectors(s.formation, model.options.motion);
+      const auto& c = s.action_space->components;
+      const double rotation = rotation_cosine(detectors, s.formation, c[0].field);
+      const double translation = translation_cosine(detectors, c[1].field);
+      out.push_back({"action space", "PC1 cosine with the ideal rotation field",
+                     fmt::format("{:.3f}", rotation), ">= 0.9", rotation >= 0.9, true});
+      out.push_back({"action space", "PC2 cosine with the ideal translation field",
+                     fmt::format("{:.3f}", translation), ">= 0.8", translation >= 0.8, true});
+    }
+    const bool every_box =
+        std::all_of(s.action_space->amvf.begin(), s.action_space->amvf.end(),
+                    [](const BoxField& b) { return b.used; }) &&
+        s.action_space->amvf.size() ==
+            ActionBoxes(model.header.action_count(), s.action_space->boxes_per_component).count();
+    if (motion && !every_box) {
+      add_visited_primitive_measure(out, *s.action_space, *motion);
+    } else if (motion) {
+      // The pure turns and pure travels, from the truth's motion coefficients.
       const ActionBoxes boxes(model.header.action_count(), s.action_space->boxes_per_component);
       const auto [turns, travels] = pure_actions(*motion, boxes);
       std::vector<std::vector<double>> pc1, pc2;

@@ -2,16 +2,51 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
 #include "critter/atomic_file.hpp"
 #include "critter/error.hpp"
 #include "critter/rng.hpp"
 
 namespace critter {
+namespace {
+
+// A normal deviate by Box-Muller (one of the pair), the same on every machine.
+double normal(Rng& rng) {
+  const double u = 1.0 - rng.uniform();  // in (0, 1]
+  return std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * std::numbers::pi * rng.uniform());
+}
+
+// The forward policy's turn and advance (see SimulateOptions::policy).
+void draw_forward(Rng& rng, std::vector<double>& action) {
+  if (rng.uniform() < 0.1) {
+    const double size = rng.uniform(0.5, 1.0);
+    action[0] = rng.uniform() < 0.5 ? -size : size;
+    action[1] = rng.uniform(-1.0, 0.0);
+    return;
+  }
+  action[0] = std::clamp(0.25 * normal(rng), -1.0, 1.0);
+  action[1] = std::clamp(0.6 + 0.25 * normal(rng), -1.0, 1.0);
+}
+
+}  // namespace
 
 SimulateResult simulate(World& world, const SimulateOptions& options, HistoryWriter* writer,
                         const SimulateProgress& progress) {
   if (options.steps < 2) {
     throw InputError(fmt::format("steps must be at least 2, got {}", options.steps));
+  }
+  const bool forward = options.policy == "forward";
+  if (!forward && options.policy != "uniform") {
+    throw InputError(fmt::format("policy '{}' is not one of: uniform, forward", options.policy));
+  }
+  if (forward && world.action_count() < 2) {
+    throw InputError(
+        fmt::format("policy forward needs a turn and an advance component; world "
+                    "'{}' has {} action components",
+                    world.name(), world.action_count()));
   }
   world.reset(options.seed);
   Rng rng(options.seed, 2);
@@ -22,6 +57,7 @@ SimulateResult simulate(World& world, const SimulateOptions& options, HistoryWri
     if (t < options.figure_steps) result.path.push_back(world.state());
     world.sense(senses);
     for (double& a : action) a = rng.uniform(-1.0, 1.0);
+    if (forward) draw_forward(rng, action);
     if (writer != nullptr) writer->write(senses, action);
     world.act(action);
     if (progress && (t + 1) % 4096 == 0) progress(t + 1, options.steps);
@@ -30,7 +66,9 @@ SimulateResult simulate(World& world, const SimulateOptions& options, HistoryWri
   result.truth = world.truth();
   result.truth["seed"] = options.seed;
   result.truth["steps"] = options.steps;
-  result.truth["policy"] = "uniform random actions in [-1, 1] per component";
+  result.truth["policy"] =
+      forward ? "forward: mostly forward with small turns, a turn in place on 1 step in 10"
+              : "uniform random actions in [-1, 1] per component";
   return result;
 }
 

@@ -6,11 +6,12 @@
 #include "critter/critter_world.hpp"
 #include "critter/error.hpp"
 #include "critter/eye_world.hpp"
+#include "critter/laser_world.hpp"
 
 namespace critter {
 
 std::vector<std::string> world_names() {
-  return {"critter", "tank", "eye"};
+  return {"critter", "tank", "eye", "laser"};
 }
 
 std::unique_ptr<World> make_world(std::string_view name) {
@@ -21,6 +22,7 @@ std::unique_ptr<World> make_world(std::string_view name) {
     return std::make_unique<CritterWorld>(options);
   }
   if (name == "eye") return std::make_unique<EyeWorld>();
+  if (name == "laser") return std::make_unique<LaserWorld>();
   throw InputError(
       fmt::format("unknown world '{}'; the worlds are: {}", name, fmt::join(world_names(), ", ")));
 }

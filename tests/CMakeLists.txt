@@ -7,6 +7,7 @@ set(CRITTER_TESTS
   history_npy_test
   critter_world_test
   eye_world_test
+  laser_world_test
   simulate_test
   sense_statistics_test
   grouping_test

@@ -4,10 +4,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <numbers>
 
 #include "critter/history.hpp"
 #include "critter/learn.hpp"
+#include "critter/scoring.hpp"
+#include "critter/synthetic.hpp"
 #include "test_util.hpp"
 
 namespace critter {
@@ -117,11 +120,139 @@ TEST(ImportDpslam, TheDukeLogImportsAndLearnsWithDefaultFlags) {
   EXPECT_EQ(result.beams, 181u);
   const Model m = learn(dir / "duke.csv", {});
   EXPECT_FALSE(m.normalize_low.empty());
-  // The beams make up the sensoria; nothing else is there to group.
-  ASSERT_FALSE(m.sensoria.empty());
-  std::size_t grouped = 0;
-  for (const auto& s : m.sensoria) grouped += s.formation.sensors.size();
-  EXPECT_GE(grouped, 170u);
+  // One group of all 181 beams, laid out in beam order (measured: nearest-neighbour order 0.961,
+  // Spearman 0.948).
+  ASSERT_EQ(m.groups.size(), 1u);
+  ASSERT_EQ(m.sensoria.size(), 1u);
+  const Sensorium& s = m.sensoria[0];
+  ASSERT_EQ(s.formation.sensors.size(), 181u);
+  std::vector<bool> inner(181, true);
+  inner.front() = inner.back() = false;
+  const auto fan = arc_positions(181, 180.0);
+  EXPECT_GE(neighbour_score(s.formation.positions, fan, 2, inner), 0.9);
+  std::vector<double> index_gap;
+  for (std::size_t i = 0; i < 181; ++i) {
+    for (std::size_t j = i + 1; j < 181; ++j) index_gap.push_back(static_cast<double>(j - i));
+  }
+  EXPECT_GE(spearman(pairwise_distances(s.formation.positions), index_gap), 0.9);
+  // A turning primitive and an advancing one.
+  ASSERT_TRUE(s.action_space);
+  bool turns = false, advances = false;
+  for (const auto& p : s.action_space->primitives) {
+    turns = turns || (p.action[0] != 0.0 && p.action[1] == 0.0);
+    advances = advances || (p.action[0] == 0.0 && p.action[1] > 0.0);
+  }
+  EXPECT_TRUE(turns);
+  EXPECT_TRUE(advances);
+}
+
+// A CARMEN log by hand: the same three scans and motions as the DP-SLAM one, as FLASER lines
+// with timestamps, among comments and other messages.
+std::string carmen_flaser_log() {
+  const double h1 = 0.1;
+  char third[256];
+  std::snprintf(third, sizeof third,
+                "FLASER 3 0.7 1.3 2.0 9 9 9 %.17g %.17g 0.05 100.35 host 100.35\n",
+                1.2 + 0.1 * std::cos(h1), 2.0 + 0.1 * std::sin(h1));
+  return std::string(
+             "# CARMEN Logfile\n"
+             "PARAM robot_length 0.5 nohost 0.0\n"
+             "ODOM 5 5 5 0 0 0 100.0 host 100.0\n"
+             "FLASER 3 0.5 1.5 8.183001 9 9 9 1.0 2.0 0.0 100.10 host 100.10\n"
+             "SYNC tag\n"
+             "FLASER 3 0.6 1.4 8.183001 9 9 9 1.2 2.0 0.1 100.30 host 100.30\n") +
+         third;
+}
+
+TEST(ImportCarmen, FlaserLinesGiveExactlyTheExpectedHistory) {
+  TempDir dir;
+  write_file(dir / "log", carmen_flaser_log());
+  const ImportResult result = import_carmen(dir / "log", dir / "h.csv");
+  EXPECT_EQ(result.steps, 3u);
+  EXPECT_EQ(result.beams, 3u);
+  const History h = read_history(dir / "h.csv");
+  EXPECT_EQ(h.header.senses, (std::vector<std::string>{"s_beam_0", "s_beam_1", "s_beam_2"}));
+  EXPECT_EQ(h.senses, (std::vector<double>{0.5, 1.5, 8.183001, 0.6, 1.4, 8.183001, 0.7, 1.3, 2.0}));
+  ASSERT_EQ(h.actions.size(), 6u);
+  EXPECT_NEAR(h.actions[0], 1.0, 1e-12);
+  EXPECT_NEAR(h.actions[1], 1.0, 1e-12);
+  EXPECT_NEAR(h.actions[2], -0.5, 1e-9);
+  EXPECT_NEAR(h.actions[3], 0.5, 1e-9);
+  const auto meta = nlohmann::json::parse(test::read_file(dir / "h.import.json"));
+  EXPECT_EQ(meta["log_format"], "carmen");
+  EXPECT_EQ(meta["scan_lines"], "FLASER");
+  EXPECT_EQ(meta["skipped_lines"]["PARAM"], 1);
+  EXPECT_EQ(meta["skipped_lines"]["SYNC"], 1);
+  // Steps of 0.2 s and 0.05 s: the median is 0.2, and the short one is irregular.
+  EXPECT_NEAR(meta["time"]["median_step"].get<double>(), 0.2, 1e-9);
+  EXPECT_EQ(meta["time"]["irregular_steps"], 1);
+  EXPECT_EQ(meta["timestamps"].size(), 3u);
+}
+
+TEST(ImportCarmen, GzipAndOdomPosesAndRobotlaserLines) {
+  TempDir dir;
+  write_file(dir / "log", carmen_flaser_log());
+  ASSERT_EQ(std::system(("gzip -k " + (dir / "log").string()).c_str()), 0);
+  import_carmen(dir / "log", dir / "plain.csv");
+  import_carmen(dir / "log.gz", dir / "packed.csv");
+  EXPECT_EQ(test::read_file(dir / "plain.csv"), test::read_file(dir / "packed.csv"));
+  // Poses from ODOM lines: the robot advances 1 m and turns -0.2 rad between the two scans.
+  write_file(dir / "odom.log",
+             "ODOM 0 0 0 0 0 0 1.0 host 1.0\n"
+             "FLASER 2 1 2 7 7 7 7 7 7 1.1 host 1.1\n"
+             "ODOM 1 0 -0.2 0 0 0 1.2 host 1.2\n"
+             "FLASER 2 3 4 7 7 7 7 7 7 1.3 host 1.3\n");
+  CarmenImportOptions odom;
+  odom.pose = "odom";
+  import_carmen(dir / "odom.log", dir / "odom.csv", odom);
+  const History o = read_history(dir / "odom.csv");
+  EXPECT_EQ(o.actions, (std::vector<double>{-1.0, 1.0, 0.0, 0.0}));
+  // ROBOTLASER1: the robot pose follows the laser parameters, ranges, remissions and laser pose.
+  write_file(dir / "robot.log",
+             "ROBOTLASER1 0 -1.57 3.14 1.57 8.0 0.01 0 2 1.5 2.5 1 0.3 0 0 0 0 0 0.5 0 0 0 0 0 "
+             "2.0 host 2.0\n"
+             "ROBOTLASER1 0 -1.57 3.14 1.57 8.0 0.01 0 2 1.6 2.4 1 0.3 0 0 0 0.4 0 0.5 0 0 0 0 0 "
+             "2.1 host 2.1\n"
+             "FLASER 2 1 2 7 7 7 7 7 7 2.2 host 2.2\n");
+  import_carmen(dir / "robot.log", dir / "robot.csv");
+  const History r = read_history(dir / "robot.csv");
+  EXPECT_EQ(r.senses, (std::vector<double>{1.5, 2.5, 1.6, 2.4}));
+  // Heading 0.5 rad, a move of (0.4, 0): forward 0.4 cos 0.5, no turn.
+  EXPECT_EQ(r.actions, (std::vector<double>{0.0, 1.0, 0.0, 0.0}));
+  const auto meta = nlohmann::json::parse(test::read_file(dir / "robot.import.json"));
+  EXPECT_EQ(meta["scan_lines"], "ROBOTLASER1");
+  EXPECT_EQ(meta["skipped_lines"]["FLASER"], 1);
+  EXPECT_NEAR(meta["actions"][1]["scale"].get<double>(), 0.4 * std::cos(0.5), 1e-12);
+}
+
+TEST(ImportCarmen, BadLinesNameTheirLine) {
+  TempDir dir;
+  const auto error = [&](const std::string& text, const std::string& pose = "scan") {
+    write_file(dir / "log", text);
+    CarmenImportOptions o;
+    o.pose = pose;
+    return input_error_of([&] { import_carmen(dir / "log", dir / "h.csv", o); });
+  };
+  const std::string log = (dir / "log").string();
+  EXPECT_EQ(error("# c\nFLASER 3 1 2\n"),
+            log +
+                ":2: the FLASER line has 4 fields, fewer than the 11 it needs (3 ranges, then x y "
+                "theta odom_x odom_y odom_theta) (truncated?)");
+  EXPECT_EQ(error("FLASER 2 1 x 0 0 0 0 0 0\n"), log + ":1:4: field 4 'x' is not a finite number");
+  EXPECT_EQ(error("FLASER 2.5 1 2 0 0 0 0 0 0\n"),
+            log + ":1:2: the number of readings '2.5' is not a count");
+  EXPECT_EQ(error("ODOM 1 2 3\n"),
+            log +
+                ":1: the ODOM line has 4 fields, fewer than the 7 it needs (x y theta tv rv accel) "
+                "(truncated?)");
+  EXPECT_EQ(error("FLASER 1 1 0 0 0 0 0 0\n", "odom"),
+            log + ":1: a FLASER line before any ODOM line");
+  EXPECT_EQ(error("FLASER 1 1 0 0 0 0 0 0\nFLASER 2 1 1 0 0 0 0 0 0\n"),
+            log + ":2: this scan has 2 beams but the first had 1");
+  EXPECT_EQ(error("PARAM a b\n"), log + ": the log holds 0 scans; a history needs 2");
+  EXPECT_EQ(input_error_of([&] { import_carmen(dir / "missing", dir / "h.csv"); }),
+            "cannot open the log " + (dir / "missing").string());
+  EXPECT_FALSE(std::filesystem::exists(dir / "h.csv"));
 }
 
 }  // namespace

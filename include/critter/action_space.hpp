@@ -4,8 +4,8 @@
 // principal fields.
 //
 // The amvf table A has one row per box with at least min_count steps and 2 columns per unit;
-// its mean row is removed and A = U W V'. The rows of V' are the principal fields, W the
-// singular values, w_k^2 / sum w^2 the variance fractions.
+// its mean row is removed, rows are weighted (see weighting) and A = U W V'. The rows of V' are the
+// principal fields, W the singular values, w_k^2 / sum w^2 the variance fractions.
 //
 // Sparsest axes. When two or more significant singular values nearly coincide (a square
 // retina translated along either axis), any rotation of their fields is an equally good SVD, and
@@ -27,7 +27,8 @@
 // one box of it along every component, evaluated at its centre; the fit also tells which action
 // components are inert near the box (fitted slopes 0 within noise, chi-square test at 1%).
 //
-// A primitive for component k (sign s) is a box with share >= min_share, with s c_k at least
+// A primitive for component k (sign s) is a box used at least min_primitive_fraction times the
+// median count, with share >= min_share, with s c_k at least
 // min_strength times the largest |c_k| of any box (which keeps the near-zero boxes out), and at
 // least `significance` standard errors from 0. Of these candidates, those whose share is within
 // 0.05 of the purest are kept; of these, the purest of the strongest (within two standard
@@ -47,6 +48,7 @@
 #pragma once
 
 #include <cstddef>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -57,6 +59,10 @@ namespace critter {
 struct ActionSpaceOptions {
   // Boxes with fewer steps are listed but left out of the SVD and the primitives.
   std::size_t min_count = 5;
+  // Rows of the SVD: "count" weights each box by its count over the mean count (its
+  // precision), so that a robot's seldom-used actions, whose means are noisy, count for less;
+  // "none" weights all boxes alike, as the paper does. The mean removed is weighted the same.
+  std::string weighting = "count";
   // Principal components kept in the model.
   std::size_t max_components = 6;
   // A component is significant when its singular value is at least noise_factor times the
@@ -83,6 +89,11 @@ struct ActionSpaceOptions {
   double min_strength = 0.25;
   // A primitive's strength in standard errors of its box's mean field.
   double significance = 3.0;
+  // A primitive's box has at least this fraction of the median count of the boxes in the SVD:
+  // a box the robot took a handful of times (a forward-driving robot's fast turn while
+  // advancing: 5 steps, against a median of 30) has a mean, and a standard error, too noisy to
+  // stand for an action.
+  double min_primitive_fraction = 0.25;
 };
 
 struct BoxField {

@@ -13,6 +13,7 @@
 #include "critter/grouping.hpp"          // §4.3 mcrt, closure, threshold sweep
 #include "critter/history.hpp"           // §4.1 histories: CSV and NPY files, streaming readers
 #include "critter/import.hpp"            // real robot logs -> histories
+#include "critter/laser_world.hpp"       // a laser fan in physical units
 #include "critter/learn.hpp"             // the learner over a history file
 #include "critter/metric.hpp"            // §4.2 d1, d2, d3, d
 #include "critter/motion.hpp"            // §4.5 local motion detectors

@@ -8,10 +8,24 @@
 // (metres), each divided by the largest magnitude it takes in the log so that it lies in
 // [-1, 1]. The last step's action is 0 (it is not used). The scales go to a metadata file beside
 // the history ("run.csv" -> "run.import.json").
+//
+// CARMEN (Montemerlo, Roy and Thrun): one message per line, "NAME fields... ipc_timestamp
+// ipc_hostname logger_timestamp". The scans are the FLASER lines ("FLASER n r_1..r_n x y theta
+// odom_x odom_y odom_theta ...") or the ROBOTLASER1 lines ("ROBOTLASER1 type start_angle
+// field_of_view resolution maximum_range accuracy remission_mode n r_1..r_n m e_1..e_m laser_x
+// laser_y laser_theta robot_x robot_y robot_theta tv rv forward_safety side_safety turn_axis
+// ..."), whichever comes first in the log (lines of the other kind are skipped and counted).
+// The pose of a scan is the robot's own odometry: FLASER's odom fields, ROBOTLASER1's robot
+// pose, or with pose "odom" the last "ODOM x y theta tv rv accel ..." line before it. Comments
+// (#) and other messages (PARAM, SYNC, TRUEPOS, ...) are skipped and counted by name in the
+// metadata. A step is a scan whatever the time between scans; the metadata gives the
+// timestamps and how irregular their steps are. Logs may be gzip-compressed (".gz"), for both
+// importers.
 #pragma once
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <string>
 
 namespace critter {
 
@@ -25,6 +39,15 @@ struct ImportResult {
 // history_format_of) and its metadata file. Bad or truncated lines raise InputError naming the
 // line.
 ImportResult import_dpslam(const std::filesystem::path& log, const std::filesystem::path& history);
+
+struct CarmenImportOptions {
+  // Where a scan's pose comes from: "scan" (its own line) or "odom" (the last ODOM line).
+  std::string pose = "scan";
+};
+
+// Reads a CARMEN log (FLASER or ROBOTLASER1 scans, ODOM lines) the same way.
+ImportResult import_carmen(const std::filesystem::path& log, const std::filesystem::path& history,
+                           const CarmenImportOptions& options = {});
 
 // "run.csv" -> "run.import.json"; an NPY folder "run" -> "run/import.json".
 std::filesystem::path import_metadata_path_for(const std::filesystem::path& history);

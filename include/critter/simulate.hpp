@@ -23,6 +23,13 @@ struct SimulateOptions {
   std::uint64_t seed = 1;
   // Steps of the path drawn in the world figure.
   std::size_t figure_steps = 2000;
+  // How actions are drawn: "uniform" (the paper's random wander: every component uniform in
+  // [-1, 1]) or "forward", a robot that mostly drives forward with small turns, as real robots
+  // do: component 0 (the turn) N(0, 0.25) and component 1 (the advance) 0.6 + N(0, 0.25), both
+  // clipped to [-1, 1], except on 1 step in 10, a turn in place (component 0 uniform in
+  // +-[0.5, 1], component 1 uniform in [-1, 0]); further components uniform. For turn-and-
+  // advance motors; the policy knows nothing about the senses.
+  std::string policy = "uniform";
 };
 
 struct SimulateResult {

@@ -1,0 +1,162 @@
+#include "critter/laser_world.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "critter/diagnosis.hpp"
+#include "critter/learn.hpp"
+#include "critter/report.hpp"
+#include "critter/scoring.hpp"
+#include "critter/simulate.hpp"
+#include "critter/synthetic.hpp"
+#include "test_util.hpp"
+
+namespace critter {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+TEST(LaserWorld, BeamsFanFromTheRightAndReadCellsUpToTheSentinel) {
+  LaserWorldOptions o;
+  o.beams = 5;
+  o.fov_deg = 180.0;
+  o.max_range = 40.0;
+  o.body.obstacles.clear();
+  o.body.food_x = 2.0;
+  o.body.food_y = 98.0;
+  LaserWorld laser(o);
+  EXPECT_EQ(laser.header().senses.front(), "s_beam_0");
+  EXPECT_EQ(laser.header().actions, (std::vector<std::string>{"a_turn", "a_advance"}));
+  EXPECT_DOUBLE_EQ(laser.beam_deg(0), -90.0);
+  EXPECT_DOUBLE_EQ(laser.beam_deg(2), 0.0);
+  EXPECT_DOUBLE_EQ(laser.beam_deg(4), 90.0);
+  // Facing east at (70, 50) of the empty room: right (south) 50 -> the sentinel 40, ahead 30,
+  // left (north) 50 -> 40; the diagonals 30 sqrt 2 = 42.4 -> 40.
+  laser.body().place(70.0, 50.0, 0.0);
+  std::vector<double> s(5);
+  laser.sense(s);
+  EXPECT_EQ(s[0], 40.0);
+  EXPECT_EQ(s[1], 40.0);
+  EXPECT_NEAR(s[2], 30.0, 1e-9);
+  EXPECT_EQ(s[4], 40.0);
+  laser.body().place(90.0, 50.0, 0.0);
+  laser.sense(s);
+  EXPECT_NEAR(s[2], 10.0, 1e-9);
+  EXPECT_NEAR(s[1], 10.0 * std::sqrt(2.0), 1e-9);
+  const auto truth = laser.truth();
+  EXPECT_EQ(truth["world"], "laser");
+  EXPECT_EQ(truth["senses"][4]["direction_deg"], 90.0);
+  EXPECT_EQ(truth["senses"][4]["modality"], "laser");
+  EXPECT_EQ(truth["parameters"]["max_range"], 40.0);
+  // A full circle of 4 beams does not repeat its first beam.
+  o.fov_deg = 360.0;
+  o.beams = 4;
+  const LaserWorld ring(o);
+  EXPECT_DOUBLE_EQ(ring.beam_deg(3), 90.0);
+  (void)kPi;
+}
+
+TEST(LaserWorld, BadOptionsAndThePolicyAreInputErrors) {
+  LaserWorldOptions o;
+  o.beams = 1;
+  EXPECT_EQ(test::input_error_of([&] { LaserWorld{o}; }),
+            "laser world option beams must be 2 to 4096, got 1");
+  o = {};
+  o.fov_deg = 400;
+  EXPECT_EQ(test::input_error_of([&] { LaserWorld{o}; }),
+            "laser world option fov_deg must be in (0, 360], got 400");
+  LaserWorld laser;
+  SimulateOptions run;
+  run.policy = "greedy";
+  EXPECT_EQ(test::input_error_of([&] { simulate(laser, run, nullptr); }),
+            "policy 'greedy' is not one of: uniform, forward");
+}
+
+TEST(LaserWorld, TheForwardPolicyMostlyDrivesForwardWithSmallTurns) {
+  LaserWorld laser;
+  SimulateOptions run;
+  run.steps = 20000;
+  run.policy = "forward";
+  History h;
+  struct Keep final : HistoryWriter {
+    History* h;
+    explicit Keep(History* to) : h(to) {}
+    void write(std::span<const double> s, std::span<const double> a) override {
+      h->senses.insert(h->senses.end(), s.begin(), s.end());
+      h->actions.insert(h->actions.end(), a.begin(), a.end());
+      ++steps_written_;
+    }
+    void close() override {}
+  } keep(&h);
+  const auto result = simulate(laser, run, &keep);
+  std::size_t forward = 0, small_turn = 0;
+  for (std::size_t t = 0; t < run.steps; ++t) {
+    forward += h.actions[2 * t + 1] > 0.0 ? 1 : 0;
+    small_turn += std::abs(h.actions[2 * t]) < 0.5 ? 1 : 0;
+  }
+  EXPECT_GT(forward, run.steps * 8 / 10);
+  EXPECT_GT(small_turn, run.steps * 8 / 10);
+  EXPECT_NE(result.truth["policy"].get<std::string>().find("forward"), std::string::npos);
+  // Beams are in cells: values far outside [-1, 1].
+  EXPECT_GT(*std::max_element(h.senses.begin(), h.senses.end()), 10.0);
+}
+
+// Issue 7's simulated laser: 180-degree fans of 90 and 360 beams in cells with the sentinel,
+// driven by the forward policy, learned with default options, over seeds 1 to 3 for 90 beams
+// and seed 1 for 360 (measured over seeds 1 to 3 for both at 20 000 steps: neighbour order
+// 0.994 to 1.0, Spearman 0.992 to 0.994): one group, the fan's order,
+// PC1 turning both ways with pure turns diagnosed as turns, and the pure advance (0, 0.91)
+// diagnosed as a travel.
+TEST(LaserWorld, TheLearnerFindsTheFanItsOrderAndTheTurnsAndAdvance) {
+  test::TempDir dir;
+  const double e = 10.0 / 11.0;
+  for (std::size_t beams : {90u, 360u}) {
+    for (std::uint64_t seed = 1; seed <= (beams == 90 ? 3u : 1u); ++seed) {
+      LaserWorldOptions o;
+      o.beams = beams;
+      LaserWorld laser(o);
+      SimulateOptions run;
+      run.steps = 20000;
+      run.seed = seed;
+      run.policy = "forward";
+      run.figure_steps = 0;
+      simulate_to_files(laser, run, dir / "laser.csv", HistoryFormat::csv, std::nullopt);
+      const Model model = learn(dir / "laser.csv", {});
+      const std::string where = std::to_string(beams) + " beams, seed " + std::to_string(seed);
+      ASSERT_EQ(model.groups.size(), 1u) << where;
+      ASSERT_EQ(model.sensoria.size(), 1u) << where;
+      const Sensorium& s = model.sensoria[0];
+      std::vector<bool> inner(beams, true);
+      inner.front() = inner.back() = false;
+      const auto fan = arc_positions(beams, 180.0);
+      EXPECT_GE(neighbour_score(s.formation.positions, fan, 2, inner), 0.9) << where;
+      EXPECT_GE(spearman(pairwise_distances(s.formation.positions), pairwise_distances(fan)), 0.9)
+          << where;
+      ASSERT_TRUE(s.action_space) << where;
+      bool left = false, right = false, advance = false;
+      for (const auto& p : s.action_space->primitives) {
+        if (p.component == 0) {
+          // A pure turn: the turn-and-advance motor does not move for advances <= 0.
+          EXPECT_LE(p.action[1], 0.0) << where;
+          (p.action[0] > 0 ? left : right) = true;
+        }
+        advance = advance || (p.action == std::vector<double>{0.0, e});
+      }
+      EXPECT_TRUE(left && right) << where;
+      EXPECT_TRUE(advance) << where;
+      const nlohmann::json d = diagnose_model(laser, model_json(model), {});
+      for (const auto& p : d["primitives"]) {
+        const auto action = p["action"].get<std::vector<double>>();
+        if (p["component"] == 0 && std::abs(action[0]) == e) {
+          EXPECT_EQ(p["verdict"], "turn") << where;
+        }
+        if (action == std::vector<double>{0.0, e}) EXPECT_EQ(p["verdict"], "travel") << where;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace critter
