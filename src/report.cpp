@@ -194,9 +194,12 @@ void add_layout_measures(std::vector<QualityMeasure>& out, const Formation& f,
     inner[static_cast<std::size_t>(low - directions.begin())] = false;
     inner[static_cast<std::size_t>(high - directions.begin())] = false;
   }
+  // A ring's order must be exact (the paper's sonar ring); an arc's, such as a laser fan of
+  // hundreds of beams, to 90%.
   const double nn = neighbour_score(f.positions, true_points, 2, inner);
+  const double needed = ring ? 1.0 : 0.9;
   out.push_back({"layout", "sensors whose two nearest are their true neighbours",
-                 fmt::format("{:.3f}", nn), "1.000", nn >= 1.0, true});
+                 fmt::format("{:.3f}", nn), ring ? "1.000" : ">= 0.9", nn >= needed, true});
   std::vector<double> separation;
   for (std::size_t i = 0; i < directions.size(); ++i) {
     for (std::size_t j = i + 1; j < directions.size(); ++j) {
@@ -381,7 +384,30 @@ std::vector<QualityMeasure> quality_measures(const Model& model,
     out.push_back({"action space", fmt::format("sensorium {}: degrees of freedom", k),
                    std::to_string(a.dof), ">= 1", a.dof >= 1, false});
   }
-  if (!truth) return out;
+  if (!truth) {
+    // Without a truth file, a laser's (or any fan's) layout can still be checked against the
+    // column order, which is the scanner's order.
+    for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
+      const Formation& f = model.sensoria[k].formation;
+      if (f.sensors.size() < 3) continue;
+      std::vector<Point> order;
+      std::vector<bool> inner;
+      for (std::size_t i = 0; i < f.sensors.size(); ++i) {
+        order.push_back({static_cast<double>(f.sensors[i]), 0.0});
+        inner.push_back(i > 0 && i + 1 < f.sensors.size());
+      }
+      const double nn = neighbour_score(f.positions, order, 2, inner);
+      const double rho = spearman(pairwise_distances(f.positions), pairwise_distances(order));
+      out.push_back({"layout",
+                     fmt::format("sensorium {}: layout against column order (two nearest are the "
+                                 "adjacent columns; Spearman against column distance)",
+                                 k),
+                     fmt::format("{:.3f}; {:.3f}", nn, rho),
+                     ">= 0.9; >= 0.9 when the columns are in scanner order", nn >= 0.9 && rho >= 0.9,
+                     false});
+    }
+    return out;
+  }
 
   // Grouping against the true modalities.
   const Groups expected = true_modalities(*truth);

@@ -277,3 +277,36 @@ TEST(Cli, ImportDpslamThenLearnWithoutFlags) {
 
 }  // namespace
 }  // namespace critter
+
+namespace critter {
+namespace {
+
+TEST(Cli, ImportCarmenFromGzipSaysHowRegularTheStepsAre) {
+  TempDir dir;
+  std::string log = "# CARMEN Logfile\n";
+  char line[256];
+  for (int scan = 0; scan < 30; ++scan) {
+    // Scans every 0.1 s, but for one late scan.
+    const double time = 0.1 * scan + (scan == 20 ? 0.3 : 0.0);
+    std::snprintf(line, sizeof line, "FLASER 3 %g %g %g 0 0 0 %g 0 %g %.3f host %.3f\n",
+                  1.0 + 0.01 * scan, 2.0, 3.0 - 0.01 * scan, 0.05 * scan, 0.02 * (scan % 3), time,
+                  time);
+    log += line;
+  }
+  write_file(dir / "run.log", log);
+  ASSERT_EQ(std::system(("gzip " + (dir / "run.log").string()).c_str()), 0);
+  const Outcome r = run(
+      dir, "import carmen " + (dir / "run.log.gz").string() + " -o " + (dir / "run.csv").string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("critter import: 30 scans of 3 beams"), std::string::npos) << r.out;
+  // The late scan makes two irregular steps of 29: 0.4 s before it and -0.2 s after it.
+  EXPECT_NE(r.out.find("time: median step 0.1 s, 2 of 29 steps irregular"), std::string::npos)
+      << r.out;
+  const Outcome bad =
+      run(dir, "import carmen " + (dir / "none.log").string() + " -o " + (dir / "x.csv").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_EQ(bad.err, "critter: cannot open the log " + (dir / "none.log").string() + "\n");
+}
+
+}  // namespace
+}  // namespace critter
