@@ -403,8 +403,8 @@ std::vector<QualityMeasure> quality_measures(const Model& model,
                                  "adjacent columns; Spearman against column distance)",
                                  k),
                      fmt::format("{:.3f}; {:.3f}", nn, rho),
-                     ">= 0.9; >= 0.9 when the columns are in scanner order", nn >= 0.9 && rho >= 0.9,
-                     false});
+                     ">= 0.9; >= 0.9 when the columns are in scanner order",
+                     nn >= 0.9 && rho >= 0.9, false});
     }
     return out;
   }
