@@ -429,6 +429,9 @@ struct LearnCommand {
                     "Scale senses to [-1, 1] first: auto (if any lies outside), minmax or none")
         ->check(CLI::IsMember({"auto", "minmax", "none"}))
         ->capture_default_str();
+    sub->add_option(flag("spill"), options.spill,
+                    "Parse a CSV history once, keeping it in a temporary binary file for pass 2")
+        ->capture_default_str();
     sub->add_option(flag("bins"), s.bins, "Bins of each distribution (nb)")->capture_default_str();
     sub->add_option(flag("value_low"), s.value_low, "Low edge of the value histograms")
         ->capture_default_str();

@@ -2,7 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdio>
+#include <stdexcept>
 #include <cmath>
 #include <limits>
 #include <tuple>
@@ -65,10 +69,118 @@ void normalize_chunk(const Model& model, HistoryChunk& chunk) {
   }
 }
 
+// A history parsed once and kept in a binary file, each step's senses then its actions as
+// doubles, so that later passes need not parse text again. The file lives in the temporary
+// directory and is removed with the object.
+class Spill {
+ public:
+  // An unusable spill (no writable temporary directory) leaves ok() false.
+  Spill() {
+    std::error_code error;
+    const auto folder = std::filesystem::temp_directory_path(error);
+    if (error) return;
+    std::string name = (folder / "critter-spill-XXXXXX").string();
+    const int fd = ::mkstemp(name.data());
+    if (fd < 0) return;
+    file_ = ::fdopen(fd, "w+b");
+    if (file_ == nullptr) {
+      ::close(fd);
+      std::filesystem::remove(name, error);
+      return;
+    }
+    path_ = name;
+    std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
+  }
+  ~Spill() {
+    if (file_ != nullptr) std::fclose(file_);
+    std::error_code error;
+    if (!path_.empty()) std::filesystem::remove(path_, error);
+  }
+  Spill(const Spill&) = delete;
+  Spill& operator=(const Spill&) = delete;
+
+  bool ok() const { return file_ != nullptr && !failed_; }
+  void write(const HistoryChunk& chunk) {
+    if (!ok()) return;
+    row_.resize(chunk.sense_count + chunk.action_count);
+    for (std::size_t r = 0; r < chunk.steps; ++r) {
+      const auto s = chunk.sense(r);
+      const auto a = chunk.action(r);
+      std::copy(s.begin(), s.end(), row_.begin());
+      std::copy(a.begin(), a.end(), row_.begin() + static_cast<long>(s.size()));
+      failed_ = failed_ || std::fwrite(row_.data(), sizeof(double), row_.size(), file_) != row_.size();
+    }
+    steps_ += chunk.steps;
+  }
+  // Whether the whole history went in.
+  bool finish() {
+    failed_ = failed_ || !ok() || std::fflush(file_) != 0;
+    return ok();
+  }
+  std::size_t steps() const { return steps_; }
+  std::FILE* file() const { return file_; }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::FILE* file_ = nullptr;
+  std::filesystem::path path_;
+  std::vector<double> row_;
+  std::size_t steps_ = 0;
+  bool failed_ = false;
+};
+
+class SpillReader final : public HistoryReader {
+ public:
+  SpillReader(const Spill& spill, const HistoryHeader& header, const std::filesystem::path& source)
+      : HistoryReader(source), spill_(spill) {
+    header_ = header;
+    std::fseek(spill_.file(), 0, SEEK_SET);
+  }
+  bool read(HistoryChunk& chunk, std::size_t max_steps) override {
+    const std::size_t ns = header_.sense_count(), na = header_.action_count();
+    const std::size_t steps = std::min(max_steps, spill_.steps() - steps_read_);
+    chunk.first = steps_read_;
+    chunk.steps = steps;
+    chunk.sense_count = ns;
+    chunk.action_count = na;
+    chunk.senses.resize(steps * ns);
+    chunk.actions.resize(steps * na);
+    if (steps == 0) return false;
+    buffer_.resize(steps * (ns + na));
+    if (std::fread(buffer_.data(), sizeof(double), buffer_.size(), spill_.file()) !=
+        buffer_.size()) {
+      throw std::runtime_error("the spill file of " + path_.string() + " could not be read back");
+    }
+    for (std::size_t r = 0; r < steps; ++r) {
+      const double* row = buffer_.data() + r * (ns + na);
+      std::copy(row, row + ns, chunk.senses.begin() + static_cast<long>(r * ns));
+      std::copy(row + ns, row + ns + na, chunk.actions.begin() + static_cast<long>(r * na));
+    }
+    steps_read_ += steps;
+    return true;
+  }
+
+ private:
+  const Spill& spill_;
+  std::vector<double> buffer_;
+};
+
+// Pass 1 over a history file (see learn_structure); with a spill, the file is parsed once and
+// every later pass reads the spill.
+Model learn_structure_from(const std::filesystem::path& history, const LearnOptions& options,
+                           const Progress& progress, Spill* spill);
+
 }  // namespace
 
 Model learn_structure(const std::filesystem::path& history, const LearnOptions& options,
                       const Progress& progress) {
+  return learn_structure_from(history, options, progress, nullptr);
+}
+
+namespace {
+
+Model learn_structure_from(const std::filesystem::path& history, const LearnOptions& options,
+                           const Progress& progress, Spill* spill) {
   if (options.normalize != "auto" && options.normalize != "none" && options.normalize != "minmax") {
     throw InputError(
         fmt::format("normalize '{}' is not one of: auto, none, minmax", options.normalize));
@@ -78,8 +190,16 @@ Model learn_structure(const std::filesystem::path& history, const LearnOptions& 
   // "minmax" a first pass finds the ranges.
   std::vector<double> low, high;
   HistoryChunk chunk;
+  HistoryHeader read_header;
   const auto pass = [&](const Model& scaling, const char* stage) {
-    auto reader = open_history(history);
+    const bool again = spill != nullptr && spill->steps() > 0;
+    std::unique_ptr<HistoryReader> reader;
+    if (again) {
+      reader = std::make_unique<SpillReader>(*spill, read_header, history);
+    } else {
+      reader = open_history(history);
+    }
+    read_header = reader->header();
     const std::size_t ns = reader->header().sense_count();
     low.assign(ns, std::numeric_limits<double>::infinity());
     high.assign(ns, -std::numeric_limits<double>::infinity());
@@ -91,10 +211,13 @@ Model learn_structure(const std::filesystem::path& history, const LearnOptions& 
           high[c] = std::max(high[c], chunk.senses[r * ns + c]);
         }
       }
+      if (spill != nullptr && !again) spill->write(chunk);
       normalize_chunk(scaling, chunk);
       statistics.add(chunk);
       if (progress) progress(stage, reader->steps_read(), 0);
     }
+    // A spill that failed (a full disk) is dropped: later passes parse the file again.
+    if (spill != nullptr && !again && !spill->finish()) spill = nullptr;
     return std::make_pair(reader->header(), std::move(statistics));
   };
   Model scaling;
@@ -111,6 +234,8 @@ Model learn_structure(const std::filesystem::path& history, const LearnOptions& 
   model.normalize_high = std::move(scaling.normalize_high);
   return model;
 }
+
+}  // namespace
 
 void learn_actions(Model& model, HistoryReader& history, const Progress& progress) {
   if (model.header.action_count() == 0 || model.sensoria.empty()) return;
@@ -147,8 +272,17 @@ void learn_actions(Model& model, HistoryReader& history, const Progress& progres
 
 Model learn(const std::filesystem::path& history, const LearnOptions& options,
             const Progress& progress) {
-  Model model = learn_structure(history, options, progress);
-  auto second = open_history(history);
+  // A CSV history is parsed once: pass 1 keeps the values in a binary spill for pass 2.
+  std::optional<Spill> spill;
+  if (options.spill && history_format_of(history) == HistoryFormat::csv) spill.emplace();
+  Spill* kept = spill && spill->ok() ? &*spill : nullptr;
+  Model model = learn_structure_from(history, options, progress, kept);
+  std::unique_ptr<HistoryReader> second;
+  if (kept != nullptr && kept->ok() && kept->steps() == model.steps) {
+    second = std::make_unique<SpillReader>(*kept, model.header, history);
+  } else {
+    second = open_history(history);
+  }
   learn_actions(model, *second, progress);
   return model;
 }

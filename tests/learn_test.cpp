@@ -354,3 +354,33 @@ TEST(Learn, WritesModelAndFiguresOrNothing) {
 
 }  // namespace
 }  // namespace critter
+
+namespace critter {
+namespace {
+
+TEST(Learn, TheSpillChangesNothingInTheModel) {
+  // Parsed once and kept in a binary spill, or parsed every pass: the same model, also when the
+  // senses need scaling (the scaled pass 1 then reads the spill too).
+  test::TempDir dir;
+  History h = critter_history(3000, 4);
+  write_history(dir / "h.csv", h, HistoryFormat::csv);
+  for (double& v : h.senses) v *= 7.0;  // physical units: minmax scaling
+  write_history(dir / "units.csv", h, HistoryFormat::csv);
+  for (const char* name : {"h.csv", "units.csv"}) {
+    LearnOptions spilled, parsed;
+    parsed.spill = false;
+    const auto a = model_json(learn(dir / name, spilled));
+    const auto b = model_json(learn(dir / name, parsed));
+    EXPECT_EQ(a, b) << name;
+    EXPECT_FALSE(a["sensoria"].empty()) << name;
+  }
+  // No spill file is left in the temporary directory.
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::filesystem::temp_directory_path())) {
+    EXPECT_EQ(entry.path().filename().string().rfind("critter-spill-", 0), std::string::npos)
+        << entry.path();
+  }
+}
+
+}  // namespace
+}  // namespace critter

@@ -47,6 +47,11 @@ struct LearnOptions {
   // laser's "no return" at its maximum range becomes 1.0, the same saturation a sonar shows
   // beyond its range.
   std::string normalize = "auto";
+  // learn() on a CSV history parses it once: pass 1 also writes the values, as doubles, to a
+  // file in the temporary directory, which the later passes read and which is removed at the
+  // end (8 bytes per value: 184 MB for 10^6 critter steps). false parses the CSV every pass.
+  // Nothing in the model depends on it.
+  bool spill = true;
   SenseStatisticsOptions statistics;
   MetricOptions metric;
   GroupingOptions grouping;
