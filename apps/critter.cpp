@@ -414,6 +414,7 @@ struct LearnCommand {
   std::string threshold = "auto";
   WorldChoice diagnose_world;
   CLI::Option* diagnose_given = nullptr;
+  std::size_t threads = 0;
   DiagnosisOptions diagnosis;
   bool quiet = false;
 
@@ -437,7 +438,9 @@ struct LearnCommand {
         ->capture_default_str();
     sub->add_option(flag("value_high"), s.value_high, "High edge of the value histograms")
         ->capture_default_str();
-    sub->add_option(flag("threads"), s.threads, "Threads for pass 1 (0: all cores)")
+    sub->add_option(flag("threads"), threads,
+                    "Threads for pass 1 and the formation (0: all cores); the model is the same "
+                    "for any count")
         ->capture_default_str();
     sub->add_option(
            flag("histogram_scale"), options.metric.histogram_scale,
@@ -523,6 +526,8 @@ struct LearnCommand {
   }
 
   void run() {
+    options.statistics.threads = threads;
+    options.formation.threads = threads;
     if (threshold != "auto") {
       double value = 0.0;
       const auto [end, error] =

@@ -2,7 +2,7 @@
 // does not blur the figures, and prints one table row per stage (markdown).
 //   critter_stages WORLD STEPS [retina] [threads]
 // WORLD is critter, tank or eye; retina is the eye's side (default 8); threads drives pass 1
-// (default 0: all cores).
+// and the formation (default 0: all cores).
 #include <fmt/format.h>
 
 #include <chrono>
@@ -65,6 +65,7 @@ int main(int argc, char** argv) {
   const std::size_t steps = std::strtoull(argv[2], nullptr, 10);
   LearnOptions options;
   options.statistics.threads = argc > 4 ? std::strtoull(argv[4], nullptr, 10) : 0;
+  options.formation.threads = options.statistics.threads;
   std::unique_ptr<World> world;
   if (name == "eye") {
     EyeWorldOptions o;

@@ -4,11 +4,13 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <numeric>
 #include <queue>
+#include <thread>
 
 #include "critter/error.hpp"
 #include "critter/rng.hpp"
@@ -248,9 +250,23 @@ Formation formation(const std::vector<double>& d1, std::size_t n,
     }
     if (candidates.empty()) candidates.push_back(m - 1);
   }
+  // The candidates are independent: they run on up to `threads` threads, and the choice among
+  // them is made in candidate order afterwards, so the result is the same for any count.
+  std::vector<Formation> trials(candidates.size());
+  std::size_t threads = options.threads > 0 ? options.threads : std::thread::hardware_concurrency();
+  threads = std::clamp<std::size_t>(threads, 1, candidates.size());
+  std::atomic<std::size_t> next{0};
+  const auto work = [&] {
+    for (std::size_t c; (c = next.fetch_add(1)) < candidates.size();) {
+      trials[c] = layout(local, m, candidates[c], options);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (auto& thread : pool) thread.join();
   bool found = false;
-  for (std::size_t k : candidates) {
-    Formation trial = layout(local, m, k, options);
+  for (Formation& trial : trials) {
     if (!std::isfinite(trial.stress)) continue;  // the graph was not connected
     if (!found || trial.stress < out.stress) {
       trial.sensors = out.sensors;

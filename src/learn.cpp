@@ -5,10 +5,10 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdio>
-#include <stdexcept>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <stdexcept>
 #include <tuple>
 
 #include "critter/atomic_file.hpp"
@@ -108,7 +108,8 @@ class Spill {
       const auto a = chunk.action(r);
       std::copy(s.begin(), s.end(), row_.begin());
       std::copy(a.begin(), a.end(), row_.begin() + static_cast<long>(s.size()));
-      failed_ = failed_ || std::fwrite(row_.data(), sizeof(double), row_.size(), file_) != row_.size();
+      failed_ =
+          failed_ || std::fwrite(row_.data(), sizeof(double), row_.size(), file_) != row_.size();
     }
     steps_ += chunk.steps;
   }

@@ -117,6 +117,20 @@ TEST(Formation, SimulatedIrregularArrayKeepsItsShape) {
   EXPECT_GE(neighbour_score(f.positions, truth, 1), 0.8);
 }
 
+TEST(Formation, TheSameLayoutForAnyThreadCount) {
+  const auto truth = grid_positions(8, 8);
+  const History h = random_field_history(truth, 3000, 2.0, 14);
+  const auto d1 = measured_d1(h);
+  FormationOptions one, many;
+  one.threads = 1;
+  many.threads = 4;
+  const Formation a = formation(d1, truth.size(), all(truth.size()), one);
+  const Formation b = formation(d1, truth.size(), all(truth.size()), many);
+  EXPECT_EQ(a.positions, b.positions);
+  EXPECT_EQ(a.neighbours, b.neighbours);
+  EXPECT_EQ(a.stress, b.stress);
+}
+
 TEST(Formation, IsDeterministicAndRandomInitIsSeeded) {
   const auto truth = ring_positions(20);
   const History h = random_field_history(truth, 1500, 0.3, 13);

@@ -44,6 +44,9 @@ struct FormationOptions {
   double tolerance = 1e-7;
   // Seed of the random initial layout.
   std::uint64_t seed = 1;
+  // Threads for the candidate neighbourhood sizes (0: all cores). The layout is the same for
+  // any count.
+  std::size_t threads = 0;
 };
 
 using Point = std::array<double, 2>;
