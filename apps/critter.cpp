@@ -415,6 +415,7 @@ struct LearnCommand {
   WorldChoice diagnose_world;
   CLI::Option* diagnose_given = nullptr;
   std::size_t threads = 0;
+  bool timings = false;
   DiagnosisOptions diagnosis;
   bool quiet = false;
 
@@ -472,6 +473,7 @@ struct LearnCommand {
     sub->add_option(flag("seed"), f.seed, "Seed of the random initial formation")
         ->capture_default_str();
     sub->add_flag("-q,--quiet", quiet, "No progress on stderr");
+    sub->add_flag("--timings", timings, "Print the seconds of every stage");
     diagnose_given = diagnose_world.add_to(
         *sub, "--diagnose", "Then diagnose the primitives in this built-in world (the history's)");
     DiagnoseCommand::add_options(*sub, diagnosis);
@@ -571,6 +573,11 @@ struct LearnCommand {
                  options.grouping.min_group);
     }
     fmt::print("  wrote {}\n", (output / "model.json").string());
+    if (timings) {
+      for (const auto& [stage, seconds] : model.timings) {
+        fmt::print("  time {}: {:.3f} s\n", stage, seconds);
+      }
+    }
     std::optional<nlohmann::json> result;
     if (diagnose_given->count() > 0) {
       const auto w = diagnose_world.make();

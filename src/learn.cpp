@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -16,6 +17,13 @@
 #include "critter/svg.hpp"
 
 namespace critter {
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
 
 Model learn_structure(const HistoryHeader& header, const SenseStatistics& statistics,
                       const LearnOptions& options) {
@@ -27,6 +35,7 @@ Model learn_structure(const HistoryHeader& header, const SenseStatistics& statis
   for (std::size_t c = 0; c < n; ++c) model.out_of_range.push_back(statistics.out_of_range(c));
 
   // §4.2 the metrics, §4.3 the groups.
+  auto start = std::chrono::steady_clock::now();
   model.distances = sensor_distances(statistics, options.metric);
   const auto& g = options.grouping;
   model.sweep = threshold_sweep(model.distances.d, n, g.sweep_low, g.sweep_high);
@@ -44,6 +53,8 @@ Model learn_structure(const HistoryHeader& header, const SenseStatistics& statis
   model.mcrt = mcrt(model.distances.d, n, model.threshold);
   model.groups = closure(model.mcrt);
 
+  model.timings.emplace_back("metrics and groups", seconds_since(start));
+  start = std::chrono::steady_clock::now();
   // §4.4 a formation for every group big enough.
   for (const auto& group : model.groups) {
     if (group.size() < g.min_group) continue;
@@ -51,6 +62,7 @@ Model learn_structure(const HistoryHeader& header, const SenseStatistics& statis
     sensorium.formation = formation(model.distances.d1, n, group, options.formation);
     model.sensoria.push_back(std::move(sensorium));
   }
+  model.timings.emplace_back("formation", seconds_since(start));
   return model;
 }
 
@@ -222,6 +234,7 @@ Model learn_structure_from(const std::filesystem::path& history, const LearnOpti
     return std::make_pair(reader->header(), std::move(statistics));
   };
   Model scaling;
+  const auto pass_start = std::chrono::steady_clock::now();
   auto [header, statistics] = pass(scaling, options.normalize == "minmax" ? "ranges" : "pass 1");
   const bool outside = std::any_of(low.begin(), low.end(), [](double v) { return v < -1.0; }) ||
                        std::any_of(high.begin(), high.end(), [](double v) { return v > 1.0; });
@@ -230,7 +243,9 @@ Model learn_structure_from(const std::filesystem::path& history, const LearnOpti
     scaling.normalize_high = high;
     std::tie(header, statistics) = pass(scaling, "pass 1");
   }
+  const double pass_seconds = seconds_since(pass_start);
   Model model = learn_structure(header, statistics, options);
+  model.timings.insert(model.timings.begin(), {"pass 1", pass_seconds});
   model.normalize_low = std::move(scaling.normalize_low);
   model.normalize_high = std::move(scaling.normalize_high);
   return model;
@@ -246,12 +261,15 @@ void learn_actions(Model& model, HistoryReader& history, const Progress& progres
   for (const auto& d : detectors) {
     accumulators.emplace_back(d, model.header.action_count(), model.options.amvf);
   }
+  auto start = std::chrono::steady_clock::now();
   HistoryChunk chunk;
   while (history.read(chunk)) {
     normalize_chunk(model, chunk);
     for (auto& accumulator : accumulators) accumulator.add(chunk);
     if (progress) progress("pass 2", history.steps_read(), model.steps);
   }
+  model.timings.emplace_back("pass 2", seconds_since(start));
+  start = std::chrono::steady_clock::now();
   for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
     Sensorium& s = model.sensoria[k];
     s.isolated_units = detectors[k].isolated();
@@ -269,6 +287,7 @@ void learn_actions(Model& model, HistoryReader& history, const Progress& progres
     }
     s.action_space = action_space(accumulators[k], model.options.action);
   }
+  model.timings.emplace_back("action space", seconds_since(start));
 }
 
 Model learn(const std::filesystem::path& history, const LearnOptions& options,

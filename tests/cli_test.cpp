@@ -156,6 +156,18 @@ TEST(Cli, LearnWritesTheModelAndSaysWhatItFound) {
                                      (dir / "out2").string() + " --threshold 0.6 --min-group 16");
   EXPECT_EQ(fixed.code, 0) << fixed.err;
   EXPECT_NE(fixed.out.find("threshold 0.6000 (given)"), std::string::npos) << fixed.out;
+  EXPECT_EQ(fixed.out.find("time pass 1:"), std::string::npos);
+  // --timings lists every stage; --threads 1 and --spill false change nothing in the model.
+  const Outcome timed =
+      run(dir, "learn " + (dir / "h.csv").string() + " -o " + (dir / "out3").string() +
+                   " --timings --threads 1 --spill false");
+  EXPECT_EQ(timed.code, 0) << timed.err;
+  for (const char* stage :
+       {"pass 1", "metrics and groups", "formation", "pass 2", "action space"}) {
+    EXPECT_NE(timed.out.find(std::string("  time ") + stage + ": "), std::string::npos)
+        << timed.out;
+  }
+  EXPECT_EQ(read_file(dir / "out3" / "model.json"), read_file(dir / "out" / "model.json"));
 }
 
 TEST(Cli, LearnOnBadInputExitsTwoAndWritesNothing) {

@@ -13,6 +13,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "critter/action_space.hpp"
@@ -86,6 +87,10 @@ struct Model {
   // The scaling applied to the senses before pass 1 (and pass 2): empty when none, else
   // value -> 2 (value - low) / (high - low) - 1 per sense.
   std::vector<double> normalize_low, normalize_high;
+  // Wall-clock seconds of each stage as it ran ("pass 1" with reading, "metrics and groups",
+  // "formation", "pass 2" with reading, "action space"). Not part of model.json, which must
+  // be the same on every run.
+  std::vector<std::pair<std::string, double>> timings;
 };
 
 // Told how far a pass has come: the stage ("pass 1", "pass 2"), the steps read so far and, when
