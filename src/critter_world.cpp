@@ -7,6 +7,7 @@
 #include <limits>
 #include <numbers>
 
+#include "critter/angle.hpp"
 #include "critter/error.hpp"
 #include "critter/svg.hpp"
 
@@ -17,12 +18,6 @@ constexpr double kPi = std::numbers::pi;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // How far short of a surface a blocked move stops, cells. Keeps the centre strictly outside.
 constexpr double kContactGap = 1e-9;
-
-// Wraps an angle into (-pi, pi].
-double wrap_angle(double angle) {
-  angle = std::remainder(angle, 2.0 * kPi);
-  return angle <= -kPi ? angle + 2.0 * kPi : angle;
-}
 
 // A direction component that is never exactly zero, so that its reciprocal is finite and slab
 // tests never compute 0 * inf.

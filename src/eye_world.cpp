@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "critter/angle.hpp"
 #include "critter/error.hpp"
 #include "critter/rng.hpp"
 #include "critter/svg.hpp"
@@ -14,11 +15,6 @@ namespace critter {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-
-double wrap_angle(double angle) {
-  angle = std::remainder(angle, 2.0 * kPi);
-  return angle <= -kPi ? angle + 2.0 * kPi : angle;
-}
 
 std::uint64_t mix(std::uint64_t z) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;

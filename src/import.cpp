@@ -16,6 +16,7 @@
 #include <string_view>
 #include <vector>
 
+#include "critter/angle.hpp"
 #include "critter/atomic_file.hpp"
 #include "critter/error.hpp"
 #include "critter/history.hpp"
@@ -238,11 +239,6 @@ void walk_carmen(const std::filesystem::path& log, const std::string& pose_from,
   }
 }
 
-double wrap(double angle) {
-  angle = std::remainder(angle, 2.0 * std::numbers::pi);
-  return angle <= -std::numbers::pi ? angle + 2.0 * std::numbers::pi : angle;
-}
-
 }  // namespace
 
 std::filesystem::path import_metadata_path_for(const std::filesystem::path& history) {
@@ -283,7 +279,7 @@ ImportResult import_scans(const std::filesystem::path& log, const std::filesyste
   for (std::size_t t = 0; t + 1 < poses.size(); ++t) {
     const Pose& a = poses[t];
     const Pose& b = poses[t + 1];
-    turn[t] = wrap(b.theta - a.theta);
+    turn[t] = wrap_angle(b.theta - a.theta);
     advance[t] = (b.x - a.x) * std::cos(a.theta) + (b.y - a.y) * std::sin(a.theta);
     turn_scale = std::max(turn_scale, std::abs(turn[t]));
     advance_scale = std::max(advance_scale, std::abs(advance[t]));

@@ -27,6 +27,20 @@ std::string fmt_pose(double x, double y, double theta) {
   return line;
 }
 
+// The history of the hand-written logs below: three scans of 3 beams; from scan 0 to 1 the
+// robot advances 0.2 m and turns +0.1 rad, from 1 to 2 it advances 0.1 m and turns -0.05 rad.
+// Scales: the largest turn is 0.1 rad and the largest advance 0.2 m.
+void expect_three_scans(const History& h) {
+  EXPECT_EQ(h.senses, (std::vector<double>{0.5, 1.5, 8.183001, 0.6, 1.4, 8.183001, 0.7, 1.3, 2.0}));
+  ASSERT_EQ(h.actions.size(), 6u);
+  EXPECT_NEAR(h.actions[0], 1.0, 1e-12);
+  EXPECT_NEAR(h.actions[1], 1.0, 1e-12);
+  EXPECT_NEAR(h.actions[2], -0.5, 1e-9);
+  EXPECT_NEAR(h.actions[3], 0.5, 1e-9);
+  EXPECT_EQ(h.actions[4], 0.0);
+  EXPECT_EQ(h.actions[5], 0.0);
+}
+
 TEST(ImportDpslam, AHandWrittenLogGivesExactlyTheExpectedHistory) {
   TempDir dir;
   // Three scans of 3 beams. From scan 0 to 1 the robot, heading east, advances 0.2 m and turns
@@ -45,15 +59,7 @@ TEST(ImportDpslam, AHandWrittenLogGivesExactlyTheExpectedHistory) {
   const History h = read_history(dir / "h.csv");
   EXPECT_EQ(h.header.senses, (std::vector<std::string>{"s_beam_0", "s_beam_1", "s_beam_2"}));
   EXPECT_EQ(h.header.actions, (std::vector<std::string>{"a_turn", "a_advance"}));
-  EXPECT_EQ(h.senses, (std::vector<double>{0.5, 1.5, 8.183001, 0.6, 1.4, 8.183001, 0.7, 1.3, 2.0}));
-  // Scales: the largest turn is 0.1 rad and the largest advance 0.2 m.
-  ASSERT_EQ(h.actions.size(), 6u);
-  EXPECT_NEAR(h.actions[0], 1.0, 1e-12);
-  EXPECT_NEAR(h.actions[1], 1.0, 1e-12);
-  EXPECT_NEAR(h.actions[2], -0.5, 1e-9);
-  EXPECT_NEAR(h.actions[3], 0.5, 1e-9);
-  EXPECT_EQ(h.actions[4], 0.0);
-  EXPECT_EQ(h.actions[5], 0.0);
+  expect_three_scans(h);
   const auto meta = nlohmann::json::parse(test::read_file(dir / "h.import.json"));
   EXPECT_NEAR(meta["actions"][0]["scale"].get<double>(), 0.1, 1e-12);
   EXPECT_NEAR(meta["actions"][1]["scale"].get<double>(), 0.2, 1e-12);
@@ -172,12 +178,7 @@ TEST(ImportCarmen, FlaserLinesGiveExactlyTheExpectedHistory) {
   EXPECT_EQ(result.beams, 3u);
   const History h = read_history(dir / "h.csv");
   EXPECT_EQ(h.header.senses, (std::vector<std::string>{"s_beam_0", "s_beam_1", "s_beam_2"}));
-  EXPECT_EQ(h.senses, (std::vector<double>{0.5, 1.5, 8.183001, 0.6, 1.4, 8.183001, 0.7, 1.3, 2.0}));
-  ASSERT_EQ(h.actions.size(), 6u);
-  EXPECT_NEAR(h.actions[0], 1.0, 1e-12);
-  EXPECT_NEAR(h.actions[1], 1.0, 1e-12);
-  EXPECT_NEAR(h.actions[2], -0.5, 1e-9);
-  EXPECT_NEAR(h.actions[3], 0.5, 1e-9);
+  expect_three_scans(h);
   const auto meta = nlohmann::json::parse(test::read_file(dir / "h.import.json"));
   EXPECT_EQ(meta["log_format"], "carmen");
   EXPECT_EQ(meta["scan_lines"], "FLASER");
