@@ -222,7 +222,7 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
   Eigen::MatrixXd fields = svd.matrixV().leftCols(kept);
   // Every used box's coefficients on them, (f - mean) . v: weighted, the table's energy along
   // each field; and unweighted, the box's own.
-  Eigen::MatrixXd energy = svd.matrixU().leftCols(kept) * w.head(kept).asDiagonal();
+  Eigen::MatrixXd along = svd.matrixU().leftCols(kept) * w.head(kept).asDiagonal();
   Eigen::MatrixXd coefficients = a * fields;
   std::vector<double> singular(w.data(), w.data() + kept);
 
@@ -262,20 +262,20 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
       Eigen::MatrixXd turn = sparsest_loadings(centers, coefficients.middleCols(from, count));
       fields.middleCols(from, count) = fields.middleCols(from, count) * turn;
       coefficients.middleCols(from, count) = coefficients.middleCols(from, count) * turn;
-      energy.middleCols(from, count) = energy.middleCols(from, count) * turn;
+      along.middleCols(from, count) = along.middleCols(from, count) * turn;
       // Ordered by the table's energy along each new axis.
       std::vector<Eigen::Index> order(static_cast<std::size_t>(count));
       std::iota(order.begin(), order.end(), from);
       std::stable_sort(order.begin(), order.end(), [&](Eigen::Index x, Eigen::Index y) {
-        return energy.col(x).squaredNorm() > energy.col(y).squaredNorm();
+        return along.col(x).squaredNorm() > along.col(y).squaredNorm();
       });
-      const Eigen::MatrixXd f = fields, c = coefficients, e = energy;
+      const Eigen::MatrixXd f = fields, c = coefficients, e = along;
       for (Eigen::Index k = 0; k < count; ++k) {
         const Eigen::Index from_k = order[static_cast<std::size_t>(k)];
         fields.col(from + k) = f.col(from_k);
         coefficients.col(from + k) = c.col(from_k);
-        energy.col(from + k) = e.col(from_k);
-        singular[first + static_cast<std::size_t>(k)] = energy.col(from + k).norm();
+        along.col(from + k) = e.col(from_k);
+        singular[first + static_cast<std::size_t>(k)] = along.col(from + k).norm();
       }
       out.rotated.push_back({first, last});
     }

@@ -152,7 +152,9 @@ TEST(LaserWorld, TheLearnerFindsTheFanItsOrderAndTheTurnsAndAdvance) {
         if (p["component"] == 0 && std::abs(action[0]) == e) {
           EXPECT_EQ(p["verdict"], "turn") << where;
         }
-        if (action == std::vector<double>{0.0, e}) EXPECT_EQ(p["verdict"], "travel") << where;
+        if (action == std::vector<double>{0.0, e}) {
+          EXPECT_EQ(p["verdict"], "travel") << where;
+        }
       }
     }
   }
