@@ -168,6 +168,7 @@ void walk_carmen(const std::filesystem::path& log, const std::string& pose_from,
   std::vector<double> ranges;
   std::optional<Pose> odom;
   kind.clear();
+  skipped.clear();
   const auto need = [&](const std::vector<std::string_view>& f, std::size_t size, std::size_t line,
                         const std::string& what) {
     if (f.size() < size) {
@@ -252,10 +253,11 @@ std::filesystem::path import_metadata_path_for(const std::filesystem::path& hist
 namespace {
 
 // Imports the scans a walker hands out: pass 1 takes the poses and times, pass 2 writes the
-// history. `metadata` gets the scans, beams, action scales and times added.
-template <typename Walk>
+// history. The metadata is what describe() returns after pass 1, with the scans, beams, action
+// scales and times added.
+template <typename Walk, typename Describe>
 ImportResult import_scans(const std::filesystem::path& log, const std::filesystem::path& history,
-                          Walk&& walk, nlohmann::json metadata) {
+                          Walk&& walk, Describe&& describe) {
   std::vector<Pose> poses;
   std::vector<double> times;
   std::size_t beams = 0;
@@ -273,6 +275,7 @@ ImportResult import_scans(const std::filesystem::path& log, const std::filesyste
     throw InputError(log, 0, 0,
                      fmt::format("the log holds {} scans; a history needs 2", poses.size()));
   }
+  nlohmann::json metadata = describe();
   // The motion between scans, in the robot's frame at the earlier scan.
   std::vector<double> turn(poses.size(), 0.0), advance(poses.size(), 0.0);
   double turn_scale = 0.0, advance_scale = 0.0;
@@ -341,11 +344,14 @@ ImportResult import_scans(const std::filesystem::path& log, const std::filesyste
 ImportResult import_dpslam(const std::filesystem::path& log, const std::filesystem::path& history) {
   return import_scans(
       log, history, [&](auto&& scan) { walk_dpslam(log, scan); },
-      {{"log_format", "dpslam"},
-       {"senses", "laser ranges in metres, in scanner order"},
-       {"note",
-        "action = motion to the next scan in the robot's frame, divided by scale; the "
-        "last step's action is 0. DP-SLAM logs have no timestamps."}});
+      [] {
+        return nlohmann::json{
+            {"log_format", "dpslam"},
+            {"senses", "laser ranges in metres, in scanner order"},
+            {"note",
+             "action = motion to the next scan in the robot's frame, divided by scale; the "
+             "last step's action is 0. DP-SLAM logs have no timestamps."}};
+      });
 }
 
 ImportResult import_carmen(const std::filesystem::path& log, const std::filesystem::path& history,
@@ -356,21 +362,22 @@ ImportResult import_carmen(const std::filesystem::path& log, const std::filesyst
   std::map<std::string, std::size_t> skipped;
   std::string kind;
   const auto walk = [&](auto&& scan) { walk_carmen(log, options.pose, skipped, kind, scan); };
-  // A first walk finds the kind of scan line, so that the metadata can say it.
-  walk([](const Scan&) {});
-  nlohmann::json metadata = {
-      {"log_format", "carmen"},
-      {"scan_lines", kind},
-      {"pose", options.pose == "odom" ? "the last ODOM line before each scan"
-                                      : (kind == "FLASER" ? "the FLASER line's odom_x odom_y "
-                                                            "odom_theta"
-                                                          : "the ROBOTLASER1 line's robot pose")},
-      {"skipped_lines", skipped},
-      {"senses", "laser ranges in metres, in scanner order"},
-      {"note",
-       "action = motion to the next scan in the robot's frame, divided by scale; the last "
-       "step's action is 0."}};
-  return import_scans(log, history, walk, metadata);
+  // Described after the first walk, which finds the kind of scan line and the skipped lines.
+  const auto describe = [&] {
+    return nlohmann::json{
+        {"log_format", "carmen"},
+        {"scan_lines", kind},
+        {"pose", options.pose == "odom" ? "the last ODOM line before each scan"
+                                        : (kind == "FLASER" ? "the FLASER line's odom_x odom_y "
+                                                              "odom_theta"
+                                                            : "the ROBOTLASER1 line's robot pose")},
+        {"skipped_lines", skipped},
+        {"senses", "laser ranges in metres, in scanner order"},
+        {"note",
+         "action = motion to the next scan in the robot's frame, divided by scale; the last "
+         "step's action is 0."}};
+  };
+  return import_scans(log, history, walk, describe);
 }
 
 }  // namespace critter

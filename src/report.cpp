@@ -158,8 +158,13 @@ void add_position_measures(std::vector<QualityMeasure>& out, const Formation& f,
                  fmt::format("{:.4f}", disparity), "<= 0.1", disparity <= 0.1, true});
 }
 
-// Whether a formation's sensors have true directions that go all the way round (a ring), not
-// an arc.
+// Whether sensor directions (degrees) go all the way round (a ring), not an arc.
+bool spans_circle(const std::vector<double>& directions) {
+  const auto [low, high] = std::minmax_element(directions.begin(), directions.end());
+  return *high - *low >= 359.0 - 360.0 / static_cast<double>(directions.size());
+}
+
+// Whether a formation's sensors all have true directions that make a ring.
 bool is_ring(const Formation& f, const nlohmann::json& truth) {
   std::vector<double> directions;
   for (std::size_t s : f.sensors) {
@@ -167,8 +172,7 @@ bool is_ring(const Formation& f, const nlohmann::json& truth) {
     if (!sense.contains("direction_deg")) return false;
     directions.push_back(sense["direction_deg"].get<double>());
   }
-  const auto [low, high] = std::minmax_element(directions.begin(), directions.end());
-  return *high - *low >= 359.0 - 360.0 / static_cast<double>(directions.size());
+  return spans_circle(directions);
 }
 
 void add_layout_measures(std::vector<QualityMeasure>& out, const Formation& f,
@@ -188,7 +192,7 @@ void add_layout_measures(std::vector<QualityMeasure>& out, const Formation& f,
   for (double d : directions)
     true_points.push_back({std::cos(d * kPi / 180), std::sin(d * kPi / 180)});
   const auto [low, high] = std::minmax_element(directions.begin(), directions.end());
-  const bool ring = *high - *low >= 359.0 - 360.0 / static_cast<double>(directions.size());
+  const bool ring = spans_circle(directions);
   std::vector<bool> inner(directions.size(), true);
   if (!ring) {
     inner[static_cast<std::size_t>(low - directions.begin())] = false;
