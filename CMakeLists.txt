@@ -42,6 +42,7 @@ add_library(critter
   src/laser_world.cpp
   src/simulate.cpp
   src/sense_statistics.cpp
+  src/pair_sums.cpp
   src/metric.cpp
   src/grouping.cpp
   src/formation.cpp

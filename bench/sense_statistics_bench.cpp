@@ -1,5 +1,8 @@
 // Pass 1 (SenseStatistics) throughput, and the machine's peak for the kernel it is built on.
-//   BM_AbsDifferencePeak  sum |a - b| over two arrays that stay in L1: the ceiling for pair sums
+//   BM_AbsDifferencePeak  sum |a - b| over two arrays that stay in L1, latency hidden: the
+//                         machine's peak for a vectorized |a - b| accumulate
+//   BM_AbsDifferenceOneChain  the same in one chain of 8 lanes (bound by addition latency)
+//   BM_PairKernel         the pass 1 kernel alone on one block of 1024 senses x 512 steps
 //   BM_Pass1Critter       10^6 critter-world steps (21 senses, 210 pairs)
 //   BM_Pass1Wide          1024 senses x 10^5 steps (523 776 pairs), all cores
 // items_per_second counts pair-steps: one |h(t,i) - h(t,j)| accumulated.
@@ -11,33 +14,58 @@
 #include "critter/critter_world.hpp"
 #include "critter/rng.hpp"
 #include "critter/sense_statistics.hpp"
+#include "pair_sums.hpp"
 
 namespace {
 
-// The same loop shape and instruction-set clones as the pass 1 kernel.
-__attribute__((target_clones("avx512f", "avx2", "default"), noinline)) double abs_difference_sum(
-    const double* a, const double* b, std::size_t steps) {
-  double lane[8] = {};
-  for (std::size_t t = 0; t + 8 <= steps; t += 8) {
-    for (std::size_t k = 0; k < 8; ++k) lane[k] += std::abs(a[t + k] - b[t + k]);
+// sum |a - b| in `Lanes` independent lanes, with the pass 1 kernel's instruction-set clones.
+// With 8 lanes one vector register carries the sum, so each addition waits for the one before;
+// with 32 lanes four registers do, which hides that latency: the loop is then bound by its two
+// loads and three arithmetic operations per element.
+template <std::size_t Lanes>
+__attribute__((always_inline)) inline double lanes_sum(const double* a, const double* b,
+                                                       std::size_t steps) {
+  double lane[Lanes] = {};
+  for (std::size_t t = 0; t + Lanes <= steps; t += Lanes) {
+    for (std::size_t k = 0; k < Lanes; ++k) lane[k] += std::abs(a[t + k] - b[t + k]);
   }
   double sum = 0.0;
   for (double v : lane) sum += v;
   return sum;
 }
+__attribute__((target_clones("avx512f", "avx2", "default"), noinline)) double one_chain_sum(
+    const double* a, const double* b, std::size_t steps) {
+  return lanes_sum<8>(a, b, steps);
+}
+__attribute__((target_clones("avx512f", "avx2", "default"), noinline)) double four_chain_sum(
+    const double* a, const double* b, std::size_t steps) {
+  return lanes_sum<32>(a, b, steps);
+}
 
-void BM_AbsDifferencePeak(benchmark::State& state) {
-  // 512 steps per pair, as in a pass 1 block; 2 x 4 KiB stays in L1.
-  std::vector<double> a(512), b(512);
+template <double (*Sum)(const double*, const double*, std::size_t)>
+void BM_AbsDifference(benchmark::State& state) {
+  // 2 x 16 KiB stays in L1, and is long enough that the final sum of the lanes costs little.
+  // Aligned to cache lines, so no load straddles two.
+  constexpr std::size_t kSteps = 2048;
+  alignas(64) static double a[kSteps], b[kSteps];
   critter::Rng rng(1);
-  for (std::size_t k = 0; k < a.size(); ++k) a[k] = rng.uniform(-1, 1), b[k] = rng.uniform(-1, 1);
+  for (std::size_t k = 0; k < kSteps; ++k) a[k] = rng.uniform(-1, 1), b[k] = rng.uniform(-1, 1);
   for (auto _ : state) {
-    benchmark::DoNotOptimize(abs_difference_sum(a.data(), b.data(), a.size()));
+    benchmark::DoNotOptimize(Sum(a, b, kSteps));
     benchmark::ClobberMemory();
   }
-  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(a.size()));
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kSteps));
+}
+// The machine's peak for a vectorized |a - b| accumulate.
+void BM_AbsDifferencePeak(benchmark::State& state) {
+  BM_AbsDifference<four_chain_sum>(state);
 }
 BENCHMARK(BM_AbsDifferencePeak);
+// The same with one 8-lane chain: the kernel of session 2, and its peak as then measured.
+void BM_AbsDifferenceOneChain(benchmark::State& state) {
+  BM_AbsDifference<one_chain_sum>(state);
+}
+BENCHMARK(BM_AbsDifferenceOneChain);
 
 // A chunk of steps from the critter world.
 critter::HistoryChunk critter_chunk(std::size_t steps) {
@@ -93,5 +121,23 @@ void BM_Pass1Wide(benchmark::State& state) {
                           static_cast<std::int64_t>(kSenses * (kSenses - 1) / 2 * kSteps));
 }
 BENCHMARK(BM_Pass1Wide)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+
+// The pair-sum kernel alone on one full block of 1024 senses x 512 steps (4 MiB), as pass 1 calls
+// it; the argument is the thread count.
+void BM_PairKernel(benchmark::State& state) {
+  constexpr std::size_t kSenses = 1024, kSteps = critter::SenseStatistics::kBlockSteps;
+  std::vector<double> block(kSenses * kSteps);
+  critter::Rng rng(3);
+  for (double& v : block) v = rng.uniform(-1, 1);
+  std::vector<double> pairs(kSenses * kSenses, 0.0);
+  const auto threads = static_cast<std::size_t>(state.range(0));
+  for (auto _ : state) {
+    critter::detail::add_pair_sums(block.data(), kSteps, kSteps, kSenses, pairs.data(), threads);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() *
+                          static_cast<std::int64_t>(kSenses * (kSenses - 1) / 2 * kSteps));
+}
+BENCHMARK(BM_PairKernel)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -7,27 +7,10 @@
 #include <thread>
 
 #include "critter/error.hpp"
+#include "pair_sums.hpp"
 
 namespace critter {
 namespace {
-
-constexpr std::size_t kLanes = 8;
-
-// Sum over t < steps of |a[t] - b[t]|, in kLanes independent lanes added in a fixed order, so
-// the compiler vectorizes it and every instruction set gives the same bits (no FMA: a
-// subtraction, an absolute value and an addition, each exactly rounded).
-__attribute__((target_clones("avx512f", "avx2", "default"))) double abs_difference_sum(
-    const double* a, const double* b, std::size_t steps) {
-  double lane[kLanes] = {};
-  std::size_t t = 0;
-  for (; t + kLanes <= steps; t += kLanes) {
-    for (std::size_t k = 0; k < kLanes; ++k) lane[k] += std::abs(a[t + k] - b[t + k]);
-  }
-  for (std::size_t k = 0; t < steps; ++t, ++k) lane[k] += std::abs(a[t] - b[t]);
-  double sum = 0.0;
-  for (std::size_t k = 0; k < kLanes; ++k) sum += lane[k];
-  return sum;
-}
 
 std::size_t thread_count(std::size_t requested) {
   if (requested > 0) return requested;
@@ -35,29 +18,12 @@ std::size_t thread_count(std::size_t requested) {
 }
 
 // Adds the pair sums of a block (sense-major, row c at block + c * stride, `steps` values) to
-// the upper triangle of pairs. Rows i are dealt to threads round-robin; each pair is summed by
-// one thread in one order, so the thread count does not change the result.
+// the upper triangle of pairs, with threads only when the block holds enough work.
 void accumulate_block(const double* block, std::size_t stride, std::size_t steps, std::size_t ns,
                       double* pairs, std::size_t threads) {
-  auto rows = [&](std::size_t first, std::size_t step) {
-    for (std::size_t i = first; i < ns; i += step) {
-      const double* a = block + i * stride;
-      for (std::size_t j = i + 1; j < ns; ++j) {
-        pairs[i * ns + j] += abs_difference_sum(a, block + j * stride, steps);
-      }
-    }
-  };
-  // Threads pay off only when a block holds enough work.
   const std::size_t work = ns * ns * steps / 2;
   threads = std::min(threads, std::max<std::size_t>(1, work / (1u << 20)));
-  if (threads <= 1) {
-    rows(0, 1);
-    return;
-  }
-  std::vector<std::thread> workers;
-  for (std::size_t w = 1; w < threads; ++w) workers.emplace_back(rows, w, threads);
-  rows(0, threads);
-  for (auto& worker : workers) worker.join();
+  detail::add_pair_sums(block, stride, steps, ns, pairs, threads);
 }
 
 }  // namespace
@@ -73,31 +39,85 @@ SenseStatistics::SenseStatistics(std::size_t sense_count, SenseStatisticsOptions
   values_.assign(sense_count * options_.bins, 0);
   deltas_.assign(sense_count * options_.bins, 0);
   out_of_range_.assign(sense_count, 0);
+  buffer_.assign(sense_count * kBlockSteps, 0.0);
   block_.assign(sense_count * kBlockSteps, 0.0);
 }
 
+namespace {
+
 // The bin of a position measured in bins from the low edge; the top edge belongs to the last
 // bin. Anything outside goes to an end bin and is counted in outside.
-std::size_t SenseStatistics::bin_of(double position, std::uint64_t& outside) const {
-  const auto nb = static_cast<double>(options_.bins);
+std::size_t bin_of(double position, std::size_t bins, std::uint64_t& outside) {
+  const auto nb = static_cast<double>(bins);
   if (position >= 0.0 && position < nb) return static_cast<std::size_t>(position);
   if (!(position == nb)) ++outside;
-  return position < 0.0 ? 0 : options_.bins - 1;
+  return position < 0.0 ? 0 : bins - 1;
 }
 
-void SenseStatistics::bin_delta(std::size_t c, double delta) {
-  const double width = options_.value_high - options_.value_low;
-  const double position = (delta + width) * static_cast<double>(options_.bins) / (2.0 * width);
-  ++deltas_[c * options_.bins + bin_of(position, out_of_range_[c])];
+// Derivatives are binned over [-width, width], width = value_high - value_low.
+void bin_delta(const SenseStatisticsOptions& o, double delta, std::uint64_t* deltas,
+               std::uint64_t& outside) {
+  const double width = o.value_high - o.value_low;
+  const double position = (delta + width) * static_cast<double>(o.bins) / (2.0 * width);
+  ++deltas[bin_of(position, o.bins, outside)];
 }
 
-void SenseStatistics::bin_step(const double* senses) {
-  const double scale =
-      static_cast<double>(options_.bins) / (options_.value_high - options_.value_low);
-  for (std::size_t c = 0; c < sense_count_; ++c) {
-    const double position = (senses[c] - options_.value_low) * scale;
-    ++values_[c * options_.bins + bin_of(position, out_of_range_[c])];
-    if (steps_ > 0) bin_delta(c, senses[c] - last_[c]);
+// Bins the n values x[t * stride] of one component, and their derivatives, the first one taken
+// from previous when there is one.
+void bin_series(const SenseStatisticsOptions& o, const double* x, std::size_t n, std::size_t stride,
+                const double* previous, std::uint64_t* values, std::uint64_t* deltas,
+                std::uint64_t& outside) {
+  const double scale = static_cast<double>(o.bins) / (o.value_high - o.value_low);
+  for (std::size_t t = 0; t < n; ++t) {
+    const double v = x[t * stride];
+    ++values[bin_of((v - o.value_low) * scale, o.bins, outside)];
+    const double* before = t > 0 ? x + (t - 1) * stride : previous;
+    if (before != nullptr) bin_delta(o, v - *before, deltas, outside);
+  }
+}
+
+// Runs work(first, last) over [0, n) split into `parts` contiguous ranges, one thread each.
+template <typename Work>
+void split(std::size_t n, std::size_t parts, const Work& work) {
+  parts = std::max<std::size_t>(1, std::min(parts, n));
+  if (parts == 1) {
+    work(std::size_t{0}, n);
+    return;
+  }
+  std::vector<std::thread> workers;
+  for (std::size_t p = 1; p < parts; ++p)
+    workers.emplace_back(work, n * p / parts, n * (p + 1) / parts);
+  work(std::size_t{0}, n / parts);
+  for (auto& worker : workers) worker.join();
+}
+
+}  // namespace
+
+void SenseStatistics::bin_buffered(std::size_t first, std::size_t last, std::uint64_t* values,
+                                   std::uint64_t* deltas, std::uint64_t* outside) const {
+  const std::size_t nb = options_.bins;
+  const bool has_previous = steps_ > block_steps_;
+  for (std::size_t c = first; c < last; ++c) {
+    const std::size_t row = c - first;
+    bin_series(options_, buffer_.data() + c, block_steps_, sense_count_,
+               has_previous ? &last_[c] : nullptr, values + row * nb, deltas + row * nb,
+               outside[row]);
+  }
+}
+
+void SenseStatistics::transpose_buffer(std::size_t first, std::size_t last, double* out,
+                                       std::size_t stride) const {
+  // In 32 x 32 tiles, so that neither side touches more than 32 pages at once.
+  constexpr std::size_t kTile = 32;
+  for (std::size_t c0 = first; c0 < last; c0 += kTile) {
+    const std::size_t c1 = std::min(last, c0 + kTile);
+    for (std::size_t t0 = 0; t0 < block_steps_; t0 += kTile) {
+      const std::size_t t1 = std::min(block_steps_, t0 + kTile);
+      for (std::size_t c = c0; c < c1; ++c) {
+        double* row = out + (c - first) * stride;
+        for (std::size_t t = t0; t < t1; ++t) row[t] = buffer_[t * sense_count_ + c];
+      }
+    }
   }
 }
 
@@ -106,10 +126,8 @@ void SenseStatistics::add(std::span<const double> senses) {
     throw InputError(fmt::format("a step has {} senses; these statistics are for {}", senses.size(),
                                  sense_count_));
   }
-  bin_step(senses.data());
   if (steps_ == 0) first_.assign(senses.begin(), senses.end());
-  last_.assign(senses.begin(), senses.end());
-  for (std::size_t c = 0; c < sense_count_; ++c) block_[c * kBlockSteps + block_steps_] = senses[c];
+  std::copy(senses.begin(), senses.end(), buffer_.begin() + block_steps_ * sense_count_);
   ++steps_;
   if (++block_steps_ == kBlockSteps) flush_block();
 }
@@ -120,8 +138,19 @@ void SenseStatistics::add(const HistoryChunk& chunk) {
 
 void SenseStatistics::flush_block() {
   if (block_steps_ == 0) return;
-  accumulate_block(block_.data(), kBlockSteps, block_steps_, sense_count_, pairs_.data(),
-                   thread_count(options_.threads));
+  const std::size_t ns = sense_count_, nb = options_.bins, threads = thread_count(options_.threads);
+  // Components are dealt to threads in ranges: each turns its rows sense-major and bins them.
+  const bool has_previous = steps_ > block_steps_;
+  split(ns, std::min(threads, ns / 64), [&](std::size_t first, std::size_t last) {
+    transpose_buffer(first, last, block_.data() + first * kBlockSteps, kBlockSteps);
+    for (std::size_t c = first; c < last; ++c) {
+      bin_series(options_, block_.data() + c * kBlockSteps, block_steps_, 1,
+                 has_previous ? &last_[c] : nullptr, values_.data() + c * nb,
+                 deltas_.data() + c * nb, out_of_range_[c]);
+    }
+  });
+  accumulate_block(block_.data(), kBlockSteps, block_steps_, ns, pairs_.data(), threads);
+  last_.assign(buffer_.begin() + (block_steps_ - 1) * ns, buffer_.begin() + block_steps_ * ns);
   block_steps_ = 0;
 }
 
@@ -137,21 +166,35 @@ void SenseStatistics::merge(const SenseStatistics& next) {
     return;
   }
   flush_block();
+  const std::size_t ns = sense_count_;
   for (std::size_t k = 0; k < pairs_.size(); ++k) pairs_[k] += next.pairs_[k];
-  accumulate_block(next.block_.data(), kBlockSteps, next.block_steps_, sense_count_, pairs_.data(),
+  std::vector<double> rest(ns * next.block_steps_);
+  next.transpose_buffer(0, ns, rest.data(), next.block_steps_);
+  accumulate_block(rest.data(), next.block_steps_, next.block_steps_, ns, pairs_.data(),
                    thread_count(options_.threads));
   for (std::size_t k = 0; k < values_.size(); ++k) values_[k] += next.values_[k];
   for (std::size_t k = 0; k < deltas_.size(); ++k) deltas_[k] += next.deltas_[k];
-  for (std::size_t c = 0; c < sense_count_; ++c) out_of_range_[c] += next.out_of_range_[c];
+  for (std::size_t c = 0; c < ns; ++c) out_of_range_[c] += next.out_of_range_[c];
+  next.bin_buffered(0, ns, values_.data(), deltas_.data(), out_of_range_.data());
   // The derivative across the boundary: next's first step minus this one's last.
-  for (std::size_t c = 0; c < sense_count_; ++c) bin_delta(c, next.first_[c] - last_[c]);
+  for (std::size_t c = 0; c < ns; ++c) {
+    bin_delta(options_, next.first_[c] - last_[c], deltas_.data() + c * options_.bins,
+              out_of_range_[c]);
+  }
   steps_ += next.steps_;
-  last_ = next.last_;
+  if (next.block_steps_ > 0) {
+    last_.assign(next.buffer_.begin() + (next.block_steps_ - 1) * ns,
+                 next.buffer_.begin() + next.block_steps_ * ns);
+  } else {
+    last_ = next.last_;
+  }
 }
 
 std::vector<double> SenseStatistics::pair_sums() const {
   std::vector<double> sums = pairs_;
-  accumulate_block(block_.data(), kBlockSteps, block_steps_, sense_count_, sums.data(),
+  std::vector<double> rest(sense_count_ * block_steps_);
+  transpose_buffer(0, sense_count_, rest.data(), block_steps_);
+  accumulate_block(rest.data(), block_steps_, block_steps_, sense_count_, sums.data(),
                    thread_count(options_.threads));
   for (std::size_t i = 0; i < sense_count_; ++i) {
     for (std::size_t j = 0; j < i; ++j) sums[i * sense_count_ + j] = sums[j * sense_count_ + i];
@@ -159,12 +202,29 @@ std::vector<double> SenseStatistics::pair_sums() const {
   return sums;
 }
 
-std::span<const std::uint64_t> SenseStatistics::value_histogram(std::size_t c) const {
-  return {values_.data() + c * options_.bins, options_.bins};
+std::vector<std::uint64_t> SenseStatistics::value_histogram(std::size_t c) const {
+  const std::size_t nb = options_.bins;
+  std::vector<std::uint64_t> values(values_.begin() + c * nb, values_.begin() + (c + 1) * nb);
+  std::vector<std::uint64_t> deltas(nb, 0);
+  std::uint64_t outside = 0;
+  bin_buffered(c, c + 1, values.data(), deltas.data(), &outside);
+  return values;
 }
 
-std::span<const std::uint64_t> SenseStatistics::delta_histogram(std::size_t c) const {
-  return {deltas_.data() + c * options_.bins, options_.bins};
+std::vector<std::uint64_t> SenseStatistics::delta_histogram(std::size_t c) const {
+  const std::size_t nb = options_.bins;
+  std::vector<std::uint64_t> values(nb, 0);
+  std::vector<std::uint64_t> deltas(deltas_.begin() + c * nb, deltas_.begin() + (c + 1) * nb);
+  std::uint64_t outside = 0;
+  bin_buffered(c, c + 1, values.data(), deltas.data(), &outside);
+  return deltas;
+}
+
+std::uint64_t SenseStatistics::out_of_range(std::size_t c) const {
+  std::vector<std::uint64_t> values(options_.bins, 0), deltas(options_.bins, 0);
+  std::uint64_t outside = out_of_range_[c];
+  bin_buffered(c, c + 1, values.data(), deltas.data(), &outside);
+  return outside;
 }
 
 std::vector<double> naive_pair_sums(const History& history) {

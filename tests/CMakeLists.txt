@@ -10,6 +10,7 @@ set(CRITTER_TESTS
   laser_world_test
   simulate_test
   sense_statistics_test
+  pair_sums_test
   grouping_test
   formation_test
   learn_test
@@ -28,6 +29,8 @@ foreach(name IN LISTS CRITTER_TESTS)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
 add_dependencies(cli_test critter_cli)
+# The kernel test reaches the internal header.
+target_include_directories(pair_sums_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
 # The formatting check: every C++ file must be as clang-format writes it.
 find_program(CLANG_FORMAT clang-format)

@@ -120,6 +120,34 @@ TEST(SenseStatistics, HistogramsBinValuesAndDerivatives) {
   EXPECT_EQ(s.steps(), 6u);
 }
 
+TEST(SenseStatistics, HistogramsMatchADirectCountWhateverIsStillBuffered) {
+  // 130 sensors: blocks are binned by two threads; the accessors count what is still buffered.
+  SenseStatisticsOptions o;
+  o.bins = 10;
+  o.threads = 2;
+  for (std::size_t steps : {1u, 511u, 512u, 513u, 1300u}) {
+    History h = random_history(steps, 130, steps);
+    h.senses[5] = 1.5;  // outside the value range
+    const SenseStatistics s = accumulate(h, 0, steps, o);
+    for (std::size_t c : {0u, 5u, 64u, 65u, 129u}) {
+      std::vector<std::uint64_t> values(10, 0), deltas(10, 0);
+      std::uint64_t outside = 0;
+      for (std::size_t t = 0; t < steps; ++t) {
+        const double v = h.senses[t * 130 + c];
+        const auto bin = [&](double position) {
+          if (position < 0.0 || position > 10.0) ++outside;
+          return std::min<std::size_t>(9, static_cast<std::size_t>(std::max(0.0, position)));
+        };
+        ++values[bin((v + 1.0) * 5.0)];
+        if (t > 0) ++deltas[bin((v - h.senses[(t - 1) * 130 + c] + 2.0) * 2.5)];
+      }
+      EXPECT_EQ(s.value_histogram(c), values) << steps << " steps, sensor " << c;
+      EXPECT_EQ(s.delta_histogram(c), deltas) << steps << " steps, sensor " << c;
+      EXPECT_EQ(s.out_of_range(c), outside) << steps << " steps, sensor " << c;
+    }
+  }
+}
+
 TEST(SenseStatistics, BadOptionsAreInputErrors) {
   SenseStatisticsOptions o;
   o.bins = 0;

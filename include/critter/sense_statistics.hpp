@@ -15,7 +15,9 @@
 //
 // Determinism. Steps are processed in blocks of a fixed size whatever the chunks handed to
 // add(), and each pair's sum is computed by one thread in one order, so the result depends only
-// on the sequence of steps: not on chunking, nor on the thread count. merge() of the statistics
+// on the sequence of steps: not on chunking, nor on the thread count. A full block is binned and
+// summed at once, its components and pairs dealt to the threads; the accessors count the steps
+// still buffered without changing the blocks. merge() of the statistics
 // of consecutive parts gives the statistics of the whole up to floating-point rounding of the
 // pair sums (histograms and counts are exact).
 #pragma once
@@ -62,15 +64,19 @@ class SenseStatistics {
   // Sum over t of |h(t,i) - h(t,j)|, a symmetric sense_count x sense_count matrix, row-major.
   std::vector<double> pair_sums() const;
   // Counts of D_c{h} and D_c{dt h}, bins values each.
-  std::span<const std::uint64_t> value_histogram(std::size_t c) const;
-  std::span<const std::uint64_t> delta_histogram(std::size_t c) const;
+  std::vector<std::uint64_t> value_histogram(std::size_t c) const;
+  std::vector<std::uint64_t> delta_histogram(std::size_t c) const;
   // Values and derivatives of component c that lay outside their histogram range.
-  std::uint64_t out_of_range(std::size_t c) const { return out_of_range_[c]; }
+  std::uint64_t out_of_range(std::size_t c) const;
 
  private:
-  std::size_t bin_of(double position, std::uint64_t& outside) const;
-  void bin_delta(std::size_t c, double delta);
-  void bin_step(const double* senses);
+  // Adds the counts of the buffered steps of components [first, last) to values, deltas and
+  // outside, which hold those components' rows (component c at row c - first).
+  void bin_buffered(std::size_t first, std::size_t last, std::uint64_t* values,
+                    std::uint64_t* deltas, std::uint64_t* outside) const;
+  // The buffered steps of components [first, last) turned sense-major, row c at
+  // out + (c - first) * stride.
+  void transpose_buffer(std::size_t first, std::size_t last, double* out, std::size_t stride) const;
   void flush_block();
 
   std::size_t sense_count_;
@@ -80,10 +86,11 @@ class SenseStatistics {
   std::vector<std::uint64_t> values_;
   std::vector<std::uint64_t> deltas_;
   std::vector<std::uint64_t> out_of_range_;
-  std::vector<double> first_;  // the first step's senses, for merge
-  std::vector<double> last_;   // the last step's senses, for the next derivative
-  std::vector<double> block_;  // buffered steps, sense-major: block_[c * kBlockSteps + t]
+  std::vector<double> first_;   // the first step's senses, for merge
+  std::vector<double> last_;    // the last step before the buffer, for the next derivative
+  std::vector<double> buffer_;  // buffered steps as they came: buffer_[t * sense_count + c]
   std::size_t block_steps_ = 0;
+  std::vector<double> block_;  // a full buffer turned sense-major: block_[c * kBlockSteps + t]
 };
 
 // The sum over t of |h(t,i) - h(t,j)| for every pair computed directly from a whole history,
