@@ -440,8 +440,8 @@ struct LearnCommand {
     sub->add_option(flag("value_high"), s.value_high, "High edge of the value histograms")
         ->capture_default_str();
     sub->add_option(flag("threads"), threads,
-                    "Threads for pass 1 and the formation (0: all cores); the model is the same "
-                    "for any count")
+                    "Threads for passes 1 and 2 and the formation (0: all cores); the model is "
+                    "the same for any count")
         ->capture_default_str();
     sub->add_option(
            flag("histogram_scale"), options.metric.histogram_scale,
@@ -530,6 +530,7 @@ struct LearnCommand {
   void run() {
     options.statistics.threads = threads;
     options.formation.threads = threads;
+    options.amvf.threads = threads;
     if (threshold != "auto") {
       double value = 0.0;
       const auto [end, error] =

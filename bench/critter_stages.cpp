@@ -34,24 +34,21 @@ void row(const std::string& stage, double seconds, const std::string& detail) {
   fmt::print("| {} | {:.3f} | {} |\n", stage, seconds, detail);
 }
 
-// The chunks of an in-memory history, as a reader would hand them out.
-template <typename F>
-void for_each_chunk(const History& h, F&& f) {
-  HistoryChunk chunk;
+// The next chunk of an in-memory history from step next on, as a reader would hand it out;
+// false at the end.
+bool read_chunk(const History& h, std::size_t& next, HistoryChunk& chunk,
+                std::size_t max_steps = kDefaultChunkSteps) {
+  if (next >= h.steps) return false;
   chunk.sense_count = h.header.sense_count();
   chunk.action_count = h.header.action_count();
-  for (std::size_t first = 0; first < h.steps; first += kDefaultChunkSteps) {
-    const std::size_t steps = std::min(kDefaultChunkSteps, h.steps - first);
-    chunk.first = first;
-    chunk.steps = steps;
-    const auto ns = static_cast<long>(chunk.sense_count),
-               na = static_cast<long>(chunk.action_count);
-    chunk.senses.assign(h.senses.begin() + static_cast<long>(first) * ns,
-                        h.senses.begin() + static_cast<long>(first + steps) * ns);
-    chunk.actions.assign(h.actions.begin() + static_cast<long>(first) * na,
-                         h.actions.begin() + static_cast<long>(first + steps) * na);
-    f(chunk);
-  }
+  chunk.first = next;
+  chunk.steps = std::min(max_steps, h.steps - next);
+  const auto ns = static_cast<long>(chunk.sense_count), na = static_cast<long>(chunk.action_count);
+  const auto first = static_cast<long>(next), last = static_cast<long>(next + chunk.steps);
+  chunk.senses.assign(h.senses.begin() + first * ns, h.senses.begin() + last * ns);
+  chunk.actions.assign(h.actions.begin() + first * na, h.actions.begin() + last * na);
+  next += chunk.steps;
+  return true;
 }
 
 }  // namespace
@@ -100,7 +97,8 @@ int main(int argc, char** argv) {
   // Pass 1: pair sums and histograms.
   start = Clock::now();
   SenseStatistics statistics(ns, options.statistics);
-  for_each_chunk(h, [&](const HistoryChunk& chunk) { statistics.add(chunk); });
+  HistoryChunk chunk;
+  for (std::size_t next = 0; read_chunk(h, next, chunk);) statistics.add(chunk);
   s = seconds_since(start);
   const double pairs = static_cast<double>(ns) * static_cast<double>(ns - 1) / 2.0;
   row("pass 1 (pair sums, histograms)", s,
@@ -136,8 +134,12 @@ int main(int argc, char** argv) {
   // Pass 2: motion detectors and amvf of the largest sensorium.
   start = Clock::now();
   const MotionDetectors detectors(formations.front(), options.motion);
-  AmvfAccumulator amvf(detectors, na, options.amvf);
-  for_each_chunk(h, [&](const HistoryChunk& chunk) { amvf.add(chunk); });
+  options.amvf.threads = options.statistics.threads;
+  std::size_t next = 0;
+  const auto amvfs = accumulate_amvf(
+      std::span(&detectors, 1), ns, na, options.amvf,
+      [&](HistoryChunk& c, std::size_t max_steps) { return read_chunk(h, next, c, max_steps); });
+  const AmvfAccumulator& amvf = amvfs.front();
   s = seconds_since(start);
   row("pass 2 (motion detectors, amvf)", s,
       fmt::format("{:.2f} M steps/s, {} boxes hit", static_cast<double>(steps) / s / 1e6,

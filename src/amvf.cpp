@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <thread>
 
 #include "critter/error.hpp"
 
@@ -116,6 +118,68 @@ std::vector<double> AmvfAccumulator::mean_field(std::size_t box) const {
   const double scale = 1.0 / static_cast<double>(it->second.count);
   for (std::size_t k = 0; k < out.size(); ++k) out[k] = it->second.sum[k] * scale;
   return out;
+}
+
+std::vector<AmvfAccumulator> accumulate_amvf(
+    std::span<const MotionDetectors> detectors, std::size_t sense_count, std::size_t action_count,
+    const AmvfOptions& options, const std::function<bool(HistoryChunk&, std::size_t)>& read) {
+  std::vector<AmvfAccumulator> whole;
+  for (const auto& d : detectors) whole.emplace_back(d, action_count, options);
+  if (detectors.empty()) return whole;
+  const std::size_t ns = sense_count;
+  // The segment length depends on the history's width alone, never on the threads.
+  const std::size_t segment_steps =
+      std::max<std::size_t>(256, (std::size_t{1} << 19) / (ns + action_count));
+  const std::size_t threads =
+      options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+  std::vector<HistoryChunk> segments(threads);
+  // Fills a segment with the next segment_steps steps (fewer at the end of the history); a read
+  // that returns them all at once goes straight into the segment.
+  HistoryChunk more;
+  auto fill = [&](HistoryChunk& segment) {
+    segment.steps = 0;
+    while (segment.steps < segment_steps) {
+      HistoryChunk& into = segment.steps == 0 ? segment : more;
+      if (!read(into, segment_steps - segment.steps)) break;
+      if (into.sense_count != ns || into.action_count != action_count) {
+        throw InputError(fmt::format(
+            "a chunk has {} senses and {} action components; the detectors are for {} and {}",
+            into.sense_count, into.action_count, ns, action_count));
+      }
+      if (&into == &more) {
+        segment.senses.insert(segment.senses.end(), more.senses.begin(),
+                              more.senses.begin() + static_cast<long>(more.steps * ns));
+        segment.actions.insert(segment.actions.end(), more.actions.begin(),
+                               more.actions.begin() + static_cast<long>(more.steps * action_count));
+        segment.steps += more.steps;
+      }
+    }
+    return segment.steps;
+  };
+  std::vector<std::vector<AmvfAccumulator>> parts(threads);
+  auto credit = [&](std::size_t k) {
+    parts[k].clear();
+    for (const auto& d : detectors) {
+      parts[k].emplace_back(d, action_count, options);
+      parts[k].back().add(segments[k]);
+    }
+  };
+  for (bool more_to_read = true; more_to_read;) {
+    std::size_t used = 0;  // segments of this batch
+    while (more_to_read && used < threads) {
+      const std::size_t steps = fill(segments[used]);
+      if (steps > 0) ++used;
+      more_to_read = steps == segment_steps;
+    }
+    std::vector<std::thread> workers;
+    for (std::size_t k = 1; k < used; ++k) workers.emplace_back(credit, k);
+    if (used > 0) credit(0);
+    for (auto& worker : workers) worker.join();
+    for (std::size_t k = 0; k < used; ++k) {
+      for (std::size_t a = 0; a < whole.size(); ++a) whole[a].merge(parts[k][a]);
+    }
+  }
+  return whole;
 }
 
 }  // namespace critter

@@ -257,17 +257,15 @@ void learn_actions(Model& model, HistoryReader& history, const Progress& progres
   if (model.header.action_count() == 0 || model.sensoria.empty()) return;
   std::vector<MotionDetectors> detectors;
   for (const auto& s : model.sensoria) detectors.emplace_back(s.formation, model.options.motion);
-  std::vector<AmvfAccumulator> accumulators;
-  for (const auto& d : detectors) {
-    accumulators.emplace_back(d, model.header.action_count(), model.options.amvf);
-  }
   auto start = std::chrono::steady_clock::now();
-  HistoryChunk chunk;
-  while (history.read(chunk)) {
+  auto read = [&](HistoryChunk& chunk, std::size_t max_steps) {
+    if (!history.read(chunk, max_steps)) return false;
     normalize_chunk(model, chunk);
-    for (auto& accumulator : accumulators) accumulator.add(chunk);
     if (progress) progress("pass 2", history.steps_read(), model.steps);
-  }
+    return true;
+  };
+  const auto accumulators = accumulate_amvf(detectors, model.header.sense_count(),
+                                            model.header.action_count(), model.options.amvf, read);
   model.timings.emplace_back("pass 2", seconds_since(start));
   start = std::chrono::steady_clock::now();
   for (std::size_t k = 0; k < model.sensoria.size(); ++k) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 #include "critter/action_space.hpp"
 #include "critter/rng.hpp"
@@ -106,6 +107,66 @@ TEST(Amvf, MergeOfTwoPartsEqualsTheWhole) {
       EXPECT_NEAR(merged.sum[k], box.sum[k], 1e-9 * (1.0 + std::abs(box.sum[k])));
     }
   }
+}
+
+TEST(Amvf, SegmentedPassTwoEqualsOneAccumulatorForAnyThreadCount) {
+  // 100 000 steps of 13 values make three segments of 2^19 / 13 = 40 329 steps; reads of at most
+  // 3 000 steps fill each segment in several parts.
+  LineWorld world;
+  const auto h = world.history(100000, 4);
+  AmvfAccumulator whole(world.detectors, 2);
+  for (const auto& [senses, action] : h) whole.add(senses, action);
+  const std::vector<MotionDetectors> sets = {world.detectors, world.detectors};
+  std::vector<std::map<std::size_t, AmvfAccumulator::Box>> results;
+  for (std::size_t threads : {1u, 2u, 3u}) {
+    AmvfOptions o;
+    o.threads = threads;
+    std::size_t next = 0;
+    const auto amvfs = accumulate_amvf(sets, 11, 2, o, [&](HistoryChunk& chunk, std::size_t most) {
+      if (next == h.size()) return false;
+      chunk = {next, std::min<std::size_t>({3000, most, h.size() - next}), 11, 2, {}, {}};
+      for (std::size_t t = next; t < next + chunk.steps; ++t) {
+        chunk.senses.insert(chunk.senses.end(), h[t].first.begin(), h[t].first.end());
+        chunk.actions.insert(chunk.actions.end(), h[t].second.begin(), h[t].second.end());
+      }
+      next += chunk.steps;
+      return true;
+    });
+    ASSERT_EQ(amvfs.size(), 2u);
+    for (const auto& amvf : amvfs) {
+      EXPECT_EQ(amvf.transitions(), whole.transitions());
+      ASSERT_EQ(amvf.sums().size(), whole.sums().size());
+      for (const auto& [id, box] : whole.sums()) {
+        const auto& part = amvf.sums().at(id);
+        EXPECT_EQ(part.count, box.count);
+        for (std::size_t k = 0; k < box.sum.size(); ++k) {
+          EXPECT_NEAR(part.sum[k], box.sum[k], 1e-9 * (1.0 + std::abs(box.sum[k])));
+        }
+      }
+    }
+    results.push_back(amvfs[0].sums());
+  }
+  // Bit for bit the same for every thread count.
+  for (std::size_t r = 1; r < results.size(); ++r) {
+    for (const auto& [id, box] : results[0]) {
+      EXPECT_EQ(results[r].at(id).sum, box.sum);
+      EXPECT_EQ(results[r].at(id).squared_norms, box.squared_norms);
+    }
+  }
+}
+
+TEST(Amvf, SegmentedPassTwoRejectsAChunkOfAnotherWidth) {
+  LineWorld world;
+  const std::vector<MotionDetectors> sets = {world.detectors};
+  bool given = false;
+  EXPECT_EQ(test::input_error_of([&] {
+              accumulate_amvf(sets, 11, 2, {}, [&](HistoryChunk& chunk, std::size_t) {
+                if (given) return false;
+                chunk = {0, 1, 12, 2, std::vector<double>(12, 0.0), {0.0, 0.0}};
+                return given = true;
+              });
+            }),
+            "a chunk has 12 senses and 2 action components; the detectors are for 11 and 2");
 }
 
 TEST(ActionSpace, OneDegreeOfFreedomWithItsTwoPrimitives) {

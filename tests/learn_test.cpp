@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <numeric>
 
 #include "critter/critter_world.hpp"
@@ -222,11 +224,20 @@ TEST(Learn, StreamingFromAFileEqualsLearningInMemory) {
 }
 
 TEST(Learn, ThreadCountDoesNotChangeTheModel) {
-  const History h = critter_history(4000, 5);
-  LearnOptions one, two;
-  one.statistics.threads = 1;
-  two.statistics.threads = 2;
-  EXPECT_EQ(model_json(learn(h, one)).dump(), model_json(learn(h, two)).dump());
+  // 50 000 critter steps make three pass 2 segments (2^19 / 23 values = 22 795 steps each), so
+  // two or three threads credit them at once.
+  const History h = critter_history(50000, 5);
+  std::string first;
+  for (std::size_t threads : {1u, 2u, 3u}) {
+    LearnOptions o;
+    o.statistics.threads = o.formation.threads = o.amvf.threads = threads;
+    const Model model = learn(h, o);
+    ASSERT_FALSE(model.sensoria.empty());
+    ASSERT_TRUE(model.sensoria[0].action_space.has_value());
+    const std::string json = model_json(model).dump();
+    if (first.empty()) first = json;
+    EXPECT_EQ(json, first) << threads << " threads";
+  }
 }
 
 TEST(Learn, ModelJsonHasTheContractFields) {
@@ -362,6 +373,13 @@ TEST(Learn, TheSpillChangesNothingInTheModel) {
   // Parsed once and kept in a binary spill, or parsed every pass: the same model, also when the
   // senses need scaling (the scaled pass 1 then reads the spill too).
   test::TempDir dir;
+  // The spill goes to TMPDIR; a folder of this test's own, so that another test's spill running
+  // at the same time is not taken for one left behind.
+  const std::filesystem::path spills = dir / "tmp";
+  std::filesystem::create_directory(spills);
+  const char* before = std::getenv("TMPDIR");
+  const std::string saved = before != nullptr ? before : "";
+  ::setenv("TMPDIR", spills.c_str(), 1);
   History h = critter_history(3000, 4);
   write_history(dir / "h.csv", h, HistoryFormat::csv);
   for (double& v : h.senses) v *= 7.0;  // physical units: minmax scaling
@@ -374,11 +392,13 @@ TEST(Learn, TheSpillChangesNothingInTheModel) {
     EXPECT_EQ(a, b) << name;
     EXPECT_FALSE(a["sensoria"].empty()) << name;
   }
-  // No spill file is left in the temporary directory.
-  for (const auto& entry :
-       std::filesystem::directory_iterator(std::filesystem::temp_directory_path())) {
-    EXPECT_EQ(entry.path().filename().string().rfind("critter-spill-", 0), std::string::npos)
-        << entry.path();
+  // The spills were made there, and none is left.
+  EXPECT_EQ(std::filesystem::temp_directory_path(), spills);
+  EXPECT_TRUE(std::filesystem::is_empty(spills));
+  if (before != nullptr) {
+    ::setenv("TMPDIR", saved.c_str(), 1);
+  } else {
+    ::unsetenv("TMPDIR");
   }
 }
 

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <map>
 #include <span>
 #include <vector>
@@ -23,6 +24,9 @@ namespace critter {
 struct AmvfOptions {
   // Intervals per action component.
   std::size_t boxes_per_component = 11;
+  // Worker threads for accumulate_amvf (pass 2); 0 means all cores. The result does not depend
+  // on it.
+  std::size_t threads = 0;
 };
 
 // The boxes of [-1, 1]^na: box ids are in lexicographic order of their centres, component 0
@@ -85,5 +89,16 @@ class AmvfAccumulator {
   std::vector<double> last_action_;
   std::vector<double> scratch_;
 };
+
+// Pass 2 over a whole history of sense_count senses, one accumulator per set of detectors.
+// read(chunk, max_steps) replaces chunk with the next steps, at most max_steps of them, and returns
+// false at the end, as HistoryReader::read does. The history is cut into
+// segments whose length depends only on its width; each segment is credited by accumulators of
+// its own, options.threads segments at once, and they are merged in history order, so the
+// result is the same for any thread count. Throws InputError when a chunk's width differs from
+// the detectors'.
+std::vector<AmvfAccumulator> accumulate_amvf(
+    std::span<const MotionDetectors> detectors, std::size_t sense_count, std::size_t action_count,
+    const AmvfOptions& options, const std::function<bool(HistoryChunk&, std::size_t)>& read);
 
 }  // namespace critter
