@@ -89,6 +89,19 @@ TEST(Amvf, EachChangeIsCreditedToTheActionThatProducedIt) {
   EXPECT_LT(std::abs(r_off), 0.2 * r);
 }
 
+// The same boxes and counts, and sums equal up to rounding.
+void expect_same_sums(const AmvfAccumulator& a, const AmvfAccumulator& whole) {
+  EXPECT_EQ(a.transitions(), whole.transitions());
+  ASSERT_EQ(a.sums().size(), whole.sums().size());
+  for (const auto& [id, box] : whole.sums()) {
+    const auto& part = a.sums().at(id);
+    EXPECT_EQ(part.count, box.count);
+    for (std::size_t k = 0; k < box.sum.size(); ++k) {
+      EXPECT_NEAR(part.sum[k], box.sum[k], 1e-9 * (1.0 + std::abs(box.sum[k])));
+    }
+  }
+}
+
 TEST(Amvf, MergeOfTwoPartsEqualsTheWhole) {
   LineWorld world;
   const auto h = world.history(3000, 2);
@@ -98,15 +111,7 @@ TEST(Amvf, MergeOfTwoPartsEqualsTheWhole) {
     (t < 1234 ? first : second).add(h[t].first, h[t].second);
   }
   first.merge(second);
-  EXPECT_EQ(first.transitions(), whole.transitions());
-  ASSERT_EQ(first.sums().size(), whole.sums().size());
-  for (const auto& [id, box] : whole.sums()) {
-    const auto& merged = first.sums().at(id);
-    EXPECT_EQ(merged.count, box.count);
-    for (std::size_t k = 0; k < box.sum.size(); ++k) {
-      EXPECT_NEAR(merged.sum[k], box.sum[k], 1e-9 * (1.0 + std::abs(box.sum[k])));
-    }
-  }
+  expect_same_sums(first, whole);
 }
 
 TEST(Amvf, SegmentedPassTwoEqualsOneAccumulatorForAnyThreadCount) {
@@ -133,17 +138,7 @@ TEST(Amvf, SegmentedPassTwoEqualsOneAccumulatorForAnyThreadCount) {
       return true;
     });
     ASSERT_EQ(amvfs.size(), 2u);
-    for (const auto& amvf : amvfs) {
-      EXPECT_EQ(amvf.transitions(), whole.transitions());
-      ASSERT_EQ(amvf.sums().size(), whole.sums().size());
-      for (const auto& [id, box] : whole.sums()) {
-        const auto& part = amvf.sums().at(id);
-        EXPECT_EQ(part.count, box.count);
-        for (std::size_t k = 0; k < box.sum.size(); ++k) {
-          EXPECT_NEAR(part.sum[k], box.sum[k], 1e-9 * (1.0 + std::abs(box.sum[k])));
-        }
-      }
-    }
+    for (const auto& amvf : amvfs) expect_same_sums(amvf, whole);
     results.push_back(amvfs[0].sums());
   }
   // Bit for bit the same for every thread count.
