@@ -1,5 +1,5 @@
 // CSV history reading throughput, MB/s, on a critter-world history of 200 000 steps (about
-// 75 MB) written once to the temporary folder.
+// 75 MB) written once to the temporary folder. BM_CsvRead's argument is the parsing threads.
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -29,13 +29,14 @@ void BM_CsvRead(benchmark::State& state) {
   critter::HistoryChunk chunk;
   for (auto _ : state) {
     auto reader = critter::open_history(path);
+    reader->set_threads(static_cast<std::size_t>(state.range(0)));
     double sum = 0;
     while (reader->read(chunk)) sum += chunk.senses[0];
     benchmark::DoNotOptimize(sum);
   }
   state.SetBytesProcessed(state.iterations() * bytes);
 }
-BENCHMARK(BM_CsvRead)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CsvRead)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_CsvWrite(benchmark::State& state) {
   const auto source = critter::read_history(history_file());

@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <thread>
 #include <unordered_map>
 
 #include "critter/error.hpp"
@@ -61,6 +63,10 @@ HistoryFormat history_format_of(const std::filesystem::path& path) {
   throw InputError(fmt::format(
       "{}: not a history: give a .csv file or a folder holding senses.npy and actions.npy",
       path.string()));
+}
+
+void HistoryReader::set_threads(std::size_t threads) {
+  threads_ = threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency());
 }
 
 std::unique_ptr<HistoryReader> open_history(const std::filesystem::path& path) {

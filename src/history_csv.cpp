@@ -8,7 +8,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <string_view>
+#include <thread>
 #include <unordered_map>
 
 #include "critter/atomic_file.hpp"
@@ -58,23 +60,40 @@ class CsvHistoryReader final : public HistoryReader {
     chunk.senses.resize(room * ns);
     chunk.actions.resize(room * na);
     std::size_t rows = 0;
-    std::string_view line;
-    while (rows < max_steps && next_line(line)) {
-      if (line.empty()) {
-        blank_lines_ = blank_lines_ == 0 ? line_ : blank_lines_;
-        continue;
+    // The lines that lie whole in the buffer are gathered, then parsed (by several threads when
+    // there are many), before the buffer is refilled.
+    while (rows < max_steps) {
+      pending_.clear();
+      std::size_t blank_error = 0;
+      std::string_view line;
+      while (rows + pending_.size() < max_steps && buffered_line(line)) {
+        if (line.empty()) {
+          blank_lines_ = blank_lines_ == 0 ? line_ : blank_lines_;
+          continue;
+        }
+        if (blank_lines_ != 0) {
+          blank_error = blank_lines_;  // reported after the rows before it, as they come first
+          break;
+        }
+        pending_.push_back({line, line_});
       }
-      if (blank_lines_ != 0) {
-        throw InputError(path_, blank_lines_, 0,
+      if (!pending_.empty()) {
+        if (rows + pending_.size() > room) {
+          room = std::min(max_steps, std::max(2 * room, rows + pending_.size()));
+          chunk.senses.resize(room * ns);
+          chunk.actions.resize(room * na);
+        }
+        parse_rows(chunk.senses.data() + rows * ns, chunk.actions.data() + rows * na);
+        rows += pending_.size();
+      }
+      if (blank_error != 0) {
+        throw InputError(path_, blank_error, 0,
                          "empty line inside the history; remove it (only the end may be blank)");
       }
-      if (rows == room) {
-        room = std::min(max_steps, 2 * room);
-        chunk.senses.resize(room * ns);
-        chunk.actions.resize(room * na);
+      if (pending_.empty()) {
+        if (eof_) break;
+        refill();
       }
-      parse_row(line, chunk.senses.data() + rows * ns, chunk.actions.data() + rows * na);
-      ++rows;
     }
     chunk.steps = rows;
     chunk.senses.resize(rows * ns);
@@ -85,27 +104,68 @@ class CsvHistoryReader final : public HistoryReader {
   }
 
  private:
-  // Sets line to the next line without its end-of-line characters. False at the end of the file.
-  bool next_line(std::string_view& line) {
-    for (;;) {
-      const char* start = buffer_.data() + begin_;
-      const void* newline = std::memchr(start, '\n', end_ - begin_);
-      if (newline != nullptr) {
-        const auto length = static_cast<std::size_t>(static_cast<const char*>(newline) - start);
-        line = std::string_view(start, length);
-        begin_ += length + 1;
-        break;
+  struct Line {
+    std::string_view text;
+    std::size_t number;  // 1-based
+  };
+
+  // Parses the pending lines into consecutive rows. With several threads, each parses a run of
+  // lines; the first error in file order is the one thrown, as a single thread would.
+  void parse_rows(double* senses, double* actions) const {
+    const std::size_t n = pending_.size(), ns = header_.sense_count(), na = header_.action_count();
+    auto parse = [&](std::size_t first, std::size_t last) {
+      for (std::size_t k = first; k < last; ++k) {
+        parse_row(pending_[k], senses + k * ns, actions + k * na);
       }
-      if (eof_) {
-        if (begin_ == end_) return false;
-        line = std::string_view(start, end_ - begin_);
-        begin_ = end_;
-        break;
+    };
+    const std::size_t parts = std::min(threads_, n / 256);
+    if (parts <= 1) {
+      parse(0, n);
+      return;
+    }
+    std::vector<std::exception_ptr> errors(parts);
+    auto part = [&](std::size_t p) {
+      try {
+        parse(n * p / parts, n * (p + 1) / parts);
+      } catch (...) {
+        errors[p] = std::current_exception();
       }
-      refill();
+    };
+    std::vector<std::thread> workers;
+    for (std::size_t p = 1; p < parts; ++p) workers.emplace_back(part, p);
+    part(0);
+    for (auto& worker : workers) worker.join();
+    for (const auto& error : errors) {
+      if (error) std::rethrow_exception(error);
+    }
+  }
+
+  // Sets line to the next line without its end-of-line characters, when it lies whole in the
+  // buffer (or ends the file). False when the buffer must be refilled first, or at the end.
+  bool buffered_line(std::string_view& line) {
+    const char* start = buffer_.data() + begin_;
+    const void* newline = std::memchr(start, '\n', end_ - begin_);
+    if (newline != nullptr) {
+      const auto length = static_cast<std::size_t>(static_cast<const char*>(newline) - start);
+      line = std::string_view(start, length);
+      begin_ += length + 1;
+    } else if (eof_ && begin_ < end_) {
+      line = std::string_view(start, end_ - begin_);
+      begin_ = end_;
+    } else {
+      return false;
     }
     ++line_;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    return true;
+  }
+
+  // The next line, refilling the buffer as needed. False at the end of the file.
+  bool next_line(std::string_view& line) {
+    while (!buffered_line(line)) {
+      if (eof_) return false;
+      refill();
+    }
     return true;
   }
 
@@ -163,18 +223,18 @@ class CsvHistoryReader final : public HistoryReader {
     }
   }
 
-  [[noreturn]] void ragged(std::string_view line) const {
+  [[noreturn]] void ragged(const Line& line) const {
     const std::size_t fields =
-        static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1;
-    throw InputError(path_, line_, 0,
+        static_cast<std::size_t>(std::count(line.text.begin(), line.text.end(), ',')) + 1;
+    throw InputError(path_, line.number, 0,
                      fmt::format("the row has {} fields but the header has {}; every row needs one "
                                  "value per column",
                                  fields, roles_.size()));
   }
 
-  void parse_row(std::string_view line, double* senses, double* actions) {
-    const char* cursor = line.data();
-    const char* const end = line.data() + line.size();
+  void parse_row(const Line& line, double* senses, double* actions) const {
+    const char* cursor = line.text.data();
+    const char* const end = line.text.data() + line.text.size();
     const std::size_t columns = roles_.size();
     for (std::size_t column = 0; column < columns; ++column) {
       const char* comma = static_cast<const char*>(
@@ -183,12 +243,13 @@ class CsvHistoryReader final : public HistoryReader {
       if (last != (comma == nullptr)) ragged(line);
       const char* field_end = last ? end : comma;
       if (roles_[column] != ColumnRole::ignored) {
-        const double value = parse_number(cursor, field_end, column);
+        const double value = parse_number(cursor, field_end, column, line.number);
         if (roles_[column] == ColumnRole::sense) {
           *senses++ = value;
         } else {
           if (!(value >= -1.0 && value <= 1.0)) {
-            throw InputError(path_, line_, column + 1, action_range_message(names_[column], value));
+            throw InputError(path_, line.number, column + 1,
+                             action_range_message(names_[column], value));
           }
           *actions++ = value;
         }
@@ -197,7 +258,8 @@ class CsvHistoryReader final : public HistoryReader {
     }
   }
 
-  double parse_number(const char* first, const char* last, std::size_t column) const {
+  double parse_number(const char* first, const char* last, std::size_t column,
+                      std::size_t number) const {
     const char* begin = first;
     while (begin < last && (*begin == ' ' || *begin == '\t')) ++begin;
     const char* end = last;
@@ -207,23 +269,23 @@ class CsvHistoryReader final : public HistoryReader {
     const auto [stop, error] = std::from_chars(begin, end, value);
     const std::string_view field(first, static_cast<std::size_t>(last - first));
     if (begin == end) {
-      throw InputError(path_, line_, column + 1,
+      throw InputError(path_, number, column + 1,
                        fmt::format("column '{}' is empty; every value must be a finite decimal",
                                    names_[column]));
     }
     if (error == std::errc::result_out_of_range) {
-      throw InputError(path_, line_, column + 1,
+      throw InputError(path_, number, column + 1,
                        fmt::format("column '{}': {} is out of the range of a double",
                                    names_[column], quoted(field)));
     }
     if (error != std::errc() || stop != end) {
-      throw InputError(path_, line_, column + 1,
+      throw InputError(path_, number, column + 1,
                        fmt::format("column '{}': {} is not a number; values must be finite "
                                    "decimals such as 0.25 or -1e-3",
                                    names_[column], quoted(trim(field))));
     }
     if (!std::isfinite(value)) {
-      throw InputError(path_, line_, column + 1,
+      throw InputError(path_, number, column + 1,
                        fmt::format("column '{}': {} is not finite; NaN and Inf are not allowed "
                                    "(drop or fill such steps first)",
                                    names_[column], quoted(trim(field))));
@@ -240,6 +302,7 @@ class CsvHistoryReader final : public HistoryReader {
   std::size_t blank_lines_ = 0;  // first blank line seen since the last row, 0 if none
   std::vector<ColumnRole> roles_;
   std::vector<std::string> names_;
+  std::vector<Line> pending_;  // lines gathered for parsing
 };
 
 class CsvHistoryWriter final : public HistoryWriter {

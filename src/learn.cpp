@@ -211,6 +211,7 @@ Model learn_structure_from(const std::filesystem::path& history, const LearnOpti
       reader = std::make_unique<SpillReader>(*spill, read_header, history);
     } else {
       reader = open_history(history);
+      reader->set_threads(options.statistics.threads);
     }
     read_header = reader->header();
     const std::size_t ns = reader->header().sense_count();
@@ -300,6 +301,7 @@ Model learn(const std::filesystem::path& history, const LearnOptions& options,
     second = std::make_unique<SpillReader>(*kept, model.header, history);
   } else {
     second = open_history(history);
+    second->set_threads(options.amvf.threads);
   }
   learn_actions(model, *second, progress);
   return model;

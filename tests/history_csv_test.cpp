@@ -1,6 +1,8 @@
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
 
 #include "critter/history.hpp"
 #include "test_util.hpp"
@@ -74,6 +76,57 @@ TEST(HistoryCsv, ChunkedReadingEqualsWholeReading) {
   EXPECT_EQ(firsts, (std::vector<std::size_t>{0, 3, 6, 9}));
   EXPECT_EQ(senses, read_history(dir / "h.csv").senses);
   EXPECT_EQ(reader->steps_read(), 10u);
+}
+
+// Every value of a file read with the given parsing threads, and the error if one is thrown.
+std::pair<std::vector<double>, std::string> read_with_threads(const std::filesystem::path& path,
+                                                              std::size_t threads) {
+  std::vector<double> values;
+  const std::string error = input_error_of([&] {
+    auto reader = open_history(path);
+    reader->set_threads(threads);
+    HistoryChunk chunk;
+    while (reader->read(chunk)) {
+      values.insert(values.end(), chunk.senses.begin(), chunk.senses.end());
+      values.insert(values.end(), chunk.actions.begin(), chunk.actions.end());
+    }
+  });
+  return {values, error};
+}
+
+TEST(HistoryCsv, ParsingThreadsReadTheSameValuesAndTheFirstError) {
+  // 20 000 rows: batches of thousands of lines, parsed in parts by 2 or 3 threads.
+  TempDir dir;
+  std::string text = "s_a,s_b,a_c\n";
+  for (int t = 0; t < 20000; ++t) {
+    text += fmt::format("{},{},{}\n", t * 0.001, std::sin(t), (t % 7) / 7.0);
+  }
+  write_file(dir / "h.csv", text);
+  const auto one = read_with_threads(dir / "h.csv", 1);
+  EXPECT_EQ(one.second, "<no exception>");
+  ASSERT_EQ(one.first.size(), 60000u);
+  for (std::size_t threads : {2u, 3u}) EXPECT_EQ(read_with_threads(dir / "h.csv", threads), one);
+  // Errors at lines 9 001 (not a number) and 11 000 (ragged), in one batch of 4 096 lines but in
+  // different threads' parts: the first one is thrown, and before a blank line further on.
+  std::string bad = "s_a,s_b,a_c\n";
+  for (std::size_t line = 2; line < 20000; ++line) {
+    if (line == 9001) {
+      bad += "1,x,0\n";
+    } else if (line == 11000) {
+      bad += "1,2,0,4\n";
+    } else if (line == 12000) {
+      bad += "\n";
+    } else {
+      bad += "0.5,0.25,0\n";
+    }
+  }
+  write_file(dir / "bad.csv", bad);
+  const std::string expected = (dir / "bad.csv").string() +
+                               ":9001:2: column 's_b': 'x' is not a number; values must be finite "
+                               "decimals such as 0.25 or -1e-3";
+  for (std::size_t threads : {1u, 2u, 3u}) {
+    EXPECT_EQ(read_with_threads(dir / "bad.csv", threads).second, expected) << threads;
+  }
 }
 
 TEST(HistoryCsv, LinesLongerThanTheReadBlockAreRead) {

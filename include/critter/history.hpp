@@ -71,6 +71,10 @@ class HistoryReader {
   // data, and at the end when the whole history held fewer than 2 steps.
   virtual bool read(HistoryChunk& chunk, std::size_t max_steps = kDefaultChunkSteps) = 0;
 
+  // Threads that read() may use to parse text (the CSV reader does); 0 means all cores, the
+  // default is 1. The values read do not depend on it.
+  void set_threads(std::size_t threads);
+
  protected:
   HistoryReader(std::filesystem::path path) : path_(std::move(path)) {}
   // Throws the "empty" or "single step" error once the end is reached with fewer than 2 steps.
@@ -79,6 +83,7 @@ class HistoryReader {
   std::filesystem::path path_;
   HistoryHeader header_;
   std::size_t steps_read_ = 0;
+  std::size_t threads_ = 1;
 };
 
 // The format a path names: a ".csv" file is CSV; a folder, or a file named "*.npy", is the NPY
