@@ -1,9 +1,13 @@
-// Pass 2 (motion detectors + amvf accumulation) and the action-space SVD.
+// Pass 2 (motion detectors + amvf accumulation, accumulate_amvf as learn runs it; the argument
+// is the thread count) and the action-space SVD.
 //   BM_Pass2Critter    10^6 critter-world steps, 16 sonars on a ring, 121 boxes
 //   BM_Pass2Wide       a 32 x 32 sensorium (1024 units) x 10^5 steps, 3 action components
 //                      (1331 boxes)
 //   BM_ActionSpaceWide the SVD and primitives of that 1331 x 2048 amvf table
 #include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <functional>
 
 #include "critter/action_space.hpp"
 #include "critter/amvf.hpp"
@@ -24,6 +28,28 @@ critter::Formation layout(const std::vector<critter::Point>& points, std::size_t
     f.positions.push_back({points[i][0] / largest, points[i][1] / largest});
   }
   return f;
+}
+
+// A reader over `steps` steps that hands out the rows of one chunk again and again.
+std::function<bool(critter::HistoryChunk&, std::size_t)> repeat(const critter::HistoryChunk& source,
+                                                                std::size_t steps) {
+  return [&source, steps, next = std::size_t{0}](critter::HistoryChunk& chunk,
+                                                 std::size_t max_steps) mutable {
+    if (next >= steps) return false;
+    const std::size_t row = next % source.steps;
+    const std::size_t rows = std::min({max_steps, steps - next, source.steps - row});
+    chunk.first = next;
+    chunk.steps = rows;
+    chunk.sense_count = source.sense_count;
+    chunk.action_count = source.action_count;
+    const auto ns = static_cast<long>(source.sense_count),
+               na = static_cast<long>(source.action_count);
+    const auto first = static_cast<long>(row), last = static_cast<long>(row + rows);
+    chunk.senses.assign(source.senses.begin() + first * ns, source.senses.begin() + last * ns);
+    chunk.actions.assign(source.actions.begin() + first * na, source.actions.begin() + last * na);
+    next += rows;
+    return true;
+  };
 }
 
 void BM_Pass2Critter(benchmark::State& state) {
@@ -50,15 +76,22 @@ void BM_Pass2Critter(benchmark::State& state) {
   // The sonars' ring, numbered clockwise like the critter's.
   auto ring = critter::ring_positions(16);
   for (auto& p : ring) p[1] = -p[1];
-  const critter::MotionDetectors detectors(layout(ring, 1));
+  const std::vector<critter::MotionDetectors> detectors = {
+      critter::MotionDetectors(layout(ring, 1))};
+  critter::AmvfOptions options;
+  options.threads = static_cast<std::size_t>(state.range(0));
   for (auto _ : state) {
-    critter::AmvfAccumulator amvf(detectors, 2);
-    amvf.add(chunk);
-    benchmark::DoNotOptimize(amvf.transitions());
+    const auto amvf = critter::accumulate_amvf(detectors, 21, 2, options, repeat(chunk, kSteps));
+    benchmark::DoNotOptimize(amvf.front().transitions());
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kSteps));
 }
-BENCHMARK(BM_Pass2Critter)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_Pass2Critter)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3)
+    ->UseRealTime();
 
 // A 1024-unit sensorium with 3 action components: random senses, the accumulator filled.
 struct Wide {
@@ -78,15 +111,18 @@ struct Wide {
 void BM_Pass2Wide(benchmark::State& state) {
   static const Wide wide;
   constexpr std::size_t kSteps = 100'000;
+  critter::AmvfOptions options;
+  options.threads = static_cast<std::size_t>(state.range(0));
+  const std::vector<critter::MotionDetectors> detectors = {wide.detectors};
   for (auto _ : state) {
-    critter::AmvfAccumulator amvf(wide.detectors, 3);
-    for (std::size_t done = 0; done < kSteps; done += wide.chunk.steps) amvf.add(wide.chunk);
-    benchmark::DoNotOptimize(amvf.transitions());
-    state.counters["boxes"] = static_cast<double>(amvf.sums().size());
+    const auto amvf =
+        critter::accumulate_amvf(detectors, 1024, 3, options, repeat(wide.chunk, kSteps));
+    benchmark::DoNotOptimize(amvf.front().transitions());
+    state.counters["boxes"] = static_cast<double>(amvf.front().sums().size());
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kSteps));
 }
-BENCHMARK(BM_Pass2Wide)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(BM_Pass2Wide)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 void BM_ActionSpaceWide(benchmark::State& state) {
   static const Wide wide;
