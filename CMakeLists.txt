@@ -46,6 +46,7 @@ add_library(critter
   src/metric.cpp
   src/grouping.cpp
   src/formation.cpp
+  src/top_eigen.cpp
   src/synthetic.cpp
   src/scoring.cpp
   src/learn.cpp

@@ -14,6 +14,7 @@
 
 #include "critter/error.hpp"
 #include "critter/rng.hpp"
+#include "top_eigen.hpp"
 
 namespace critter {
 namespace {
@@ -28,16 +29,22 @@ using Layout = Eigen::Matrix<double, Eigen::Dynamic, 2>;
 // magnitude, first on ties) is positive, which makes the result deterministic.
 Layout classical_mds(const Matrix& g) {
   const Eigen::Index m = g.rows();
+  // B = -1/2 J S J with J = I - 11'/m, in O(m^2): S's entries less their row and column means,
+  // plus the grand mean (S is symmetric, so row and column means agree).
   const Matrix squared = g.array().square().matrix();
-  const Matrix centring =
-      Matrix::Identity(m, m) - Matrix::Constant(m, m, 1.0 / static_cast<double>(m));
-  const Matrix b = -0.5 * centring * squared * centring;
-  Eigen::SelfAdjointEigenSolver<Matrix> eigen(b);
+  const Eigen::VectorXd mean = squared.rowwise().mean();
+  const double grand = mean.mean();
+  Matrix b(m, m);
+  for (Eigen::Index j = 0; j < m; ++j) {
+    for (Eigen::Index i = 0; i < m; ++i) {
+      b(i, j) = -0.5 * (squared(i, j) - mean(i) - mean(j) + grand);
+    }
+  }
+  const detail::TopEigenpairs eigen = detail::top_eigenpairs(b, 2);
   Layout x(m, 2);
   for (int axis = 0; axis < 2; ++axis) {
-    const Eigen::Index k = m - 1 - axis;  // eigenvalues come in increasing order
-    const double value = std::max(0.0, eigen.eigenvalues()(k));
-    Eigen::VectorXd v = eigen.eigenvectors().col(k);
+    const double value = std::max(0.0, eigen.values(axis));
+    Eigen::VectorXd v = eigen.vectors.col(axis);
     Eigen::Index at = 0;
     v.cwiseAbs().maxCoeff(&at);
     if (v(at) < 0) v = -v;
@@ -49,11 +56,40 @@ Layout classical_mds(const Matrix& g) {
 // Weighted stress sum w (g - |x_i - x_j|)^2 over i < j.
 double raw_stress(const Layout& x, const Matrix& g, const Matrix& w) {
   double stress = 0.0;
-  for (Eigen::Index i = 0; i < x.rows(); ++i) {
-    for (Eigen::Index j = i + 1; j < x.rows(); ++j) {
-      const double r = g(i, j) - (x.row(i) - x.row(j)).norm();
+  for (Eigen::Index j = 0; j < x.rows(); ++j) {
+    for (Eigen::Index i = 0; i < j; ++i) {
+      const double dx = x(i, 0) - x(j, 0), dy = x(i, 1) - x(j, 1);
+      const double r = g(i, j) - std::sqrt(dx * dx + dy * dy);
       stress += w(i, j) * r * r;
     }
+  }
+  return stress;
+}
+
+// One pass over the pairs of a layout: its weighted stress, and B(X) X of the majorization, where
+// B(X) has b_ij = -w_ij g_ij / |x_i - x_j| (0 for coincident points) off the diagonal and rows
+// that sum to 0. B is never formed: (B X)_i = sum_j b_ij (x_j - x_i).
+double stress_and_bx(const Layout& x, const Matrix& g, const Matrix& w, Layout& bx) {
+  const Eigen::Index m = x.rows();
+  bx.setZero(m, 2);
+  double stress = 0.0;
+  for (Eigen::Index j = 0; j < m; ++j) {
+    const double xj = x(j, 0), yj = x(j, 1);
+    double bxj = 0.0, byj = 0.0;
+    for (Eigen::Index i = 0; i < j; ++i) {
+      const double dx = x(i, 0) - xj, dy = x(i, 1) - yj;
+      const double distance = std::sqrt(dx * dx + dy * dy);
+      const double r = g(i, j) - distance;
+      stress += w(i, j) * r * r;
+      const double coefficient = distance > 0.0 ? -w(i, j) * g(i, j) / distance : 0.0;
+      // Row j gains b_ji (x_i - x_j), row i gains b_ij (x_j - x_i).
+      bxj += coefficient * dx;
+      byj += coefficient * dy;
+      bx(i, 0) -= coefficient * dx;
+      bx(i, 1) -= coefficient * dy;
+    }
+    bx(j, 0) += bxj;
+    bx(j, 1) += byj;
   }
   return stress;
 }
@@ -66,23 +102,13 @@ Layout smacof(Layout x, const Matrix& g, const Matrix& w, std::size_t iterations
   v.diagonal() = w.rowwise().sum() - w.diagonal();
   // V is singular (its rows sum to 0); V + 11'/m is not, and gives V+ B X because 1'B = 0.
   const Eigen::LLT<Matrix> solver(v + Matrix::Constant(m, m, 1.0 / static_cast<double>(m)));
-  double stress = raw_stress(x, g, w);
-  Matrix b(m, m);
+  Layout bx(m, 2);
+  double stress = stress_and_bx(x, g, w, bx);
   iterations_run = 0;
   for (std::size_t iteration = 0; iteration < iterations; ++iteration) {
-    for (Eigen::Index i = 0; i < m; ++i) {
-      double diagonal = 0.0;
-      for (Eigen::Index j = 0; j < m; ++j) {
-        if (i == j) continue;
-        const double distance = (x.row(i) - x.row(j)).norm();
-        b(i, j) = distance > 0.0 ? -w(i, j) * g(i, j) / distance : 0.0;
-        diagonal -= b(i, j);
-      }
-      b(i, i) = diagonal;
-    }
-    x = solver.solve(b * x);
+    x = solver.solve(bx);
     ++iterations_run;
-    const double next = raw_stress(x, g, w);
+    const double next = stress_and_bx(x, g, w, bx);
     const bool settled = stress - next <= tolerance * stress;
     stress = next;
     if (settled) break;

@@ -11,6 +11,7 @@ set(CRITTER_TESTS
   simulate_test
   sense_statistics_test
   pair_sums_test
+  top_eigen_test
   grouping_test
   formation_test
   learn_test
@@ -29,8 +30,9 @@ foreach(name IN LISTS CRITTER_TESTS)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
 add_dependencies(cli_test critter_cli)
-# The kernel test reaches the internal header.
+# The kernel and eigenpair tests reach internal headers.
 target_include_directories(pair_sums_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(top_eigen_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
 # The formatting check: every C++ file must be as clang-format writes it.
 find_program(CLANG_FORMAT clang-format)
@@ -45,3 +47,4 @@ add_test(NAME report_in_browser
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_browser_test.sh $<TARGET_FILE:critter_cli>
                  ${CMAKE_BINARY_DIR}/artifacts)
 set_tests_properties(report_in_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
+target_link_libraries(top_eigen_test PRIVATE Eigen3::Eigen)
