@@ -35,6 +35,7 @@ add_library(critter
   src/history.cpp
   src/history_csv.cpp
   src/history_npy.cpp
+  src/history_prefetch.cpp
   src/svg.cpp
   src/world.cpp
   src/critter_world.cpp

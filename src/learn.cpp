@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 #include <tuple>
 
 #include "critter/atomic_file.hpp"
@@ -178,6 +179,20 @@ class SpillReader final : public HistoryReader {
   std::vector<double> buffer_;
 };
 
+// Opens a history to read with `threads` threads (0: all cores). A CSV is parsed by that many,
+// and with more than one it is also read ahead on a thread of its own while the pass works on
+// the chunk before, in chunks of about 4 MB (2^19 values). Binary files need neither.
+std::unique_ptr<HistoryReader> read_ahead(const std::filesystem::path& history,
+                                          std::size_t threads) {
+  std::unique_ptr<HistoryReader> reader = open_history(history);
+  if (threads == 0) threads = std::thread::hardware_concurrency();
+  if (history_format_of(history) != HistoryFormat::csv || threads <= 1) return reader;
+  reader->set_threads(threads);
+  const std::size_t width = reader->header().sense_count() + reader->header().action_count();
+  return prefetch_history(std::move(reader),
+                          std::clamp<std::size_t>((1u << 19) / width, 16, kDefaultChunkSteps));
+}
+
 // Pass 1 over a history file (see learn_structure); with a spill, the file is parsed once and
 // every later pass reads the spill.
 Model learn_structure_from(const std::filesystem::path& history, const LearnOptions& options,
@@ -210,8 +225,7 @@ Model learn_structure_from(const std::filesystem::path& history, const LearnOpti
     if (again) {
       reader = std::make_unique<SpillReader>(*spill, read_header, history);
     } else {
-      reader = open_history(history);
-      reader->set_threads(options.statistics.threads);
+      reader = read_ahead(history, options.statistics.threads);
     }
     read_header = reader->header();
     const std::size_t ns = reader->header().sense_count();
@@ -300,8 +314,7 @@ Model learn(const std::filesystem::path& history, const LearnOptions& options,
   if (kept != nullptr && kept->ok() && kept->steps() == model.steps) {
     second = std::make_unique<SpillReader>(*kept, model.header, history);
   } else {
-    second = open_history(history);
-    second->set_threads(options.amvf.threads);
+    second = read_ahead(history, options.amvf.threads);
   }
   learn_actions(model, *second, progress);
   return model;

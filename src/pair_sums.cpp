@@ -67,13 +67,22 @@ __attribute__((always_inline)) inline void tile_sums(const double* a, const doub
   }
 }
 
-// A 4 x 4 tile, out[p * 4 + q], in each instruction set.
+// A 4 x 4 tile, out[p * 4 + q], and one pair, in each instruction set. Chosen at run time (not
+// by target_clones, whose resolvers run before a sanitizer's runtime is ready).
 using TileFunction = void (*)(const double*, const double*, std::size_t, std::size_t, double*);
+using PairFunction = double (*)(const double*, const double*, std::size_t);
 
 __attribute__((target("avx512f"))) void tile_avx512(const double* a, const double* b,
                                                     std::size_t stride, std::size_t steps,
                                                     double* out) {
   tile_sums<8, 4, 4>(a, b, stride, steps, out, kTile);
+}
+
+__attribute__((target("avx512f"))) double pair_avx512(const double* a, const double* b,
+                                                      std::size_t steps) {
+  double out = 0.0;
+  tile_sums<8, 1, 1>(a, b, 0, steps, &out, 1);
+  return out;
 }
 
 // Sixteen 4-lane accumulators would not fit AVX2's sixteen registers, so four 2 x 2 sub-tiles.
@@ -93,39 +102,49 @@ __attribute__((target("avx2"))) void tile_avx2(const double* a, const double* b,
   tile_by_quarters<4>(a, b, stride, steps, out);
 }
 
+__attribute__((target("avx2"))) double pair_avx2(const double* a, const double* b,
+                                                 std::size_t steps) {
+  double out = 0.0;
+  tile_sums<4, 1, 1>(a, b, 0, steps, &out, 1);
+  return out;
+}
+
 void tile_portable(const double* a, const double* b, std::size_t stride, std::size_t steps,
                    double* out) {
   tile_by_quarters<2>(a, b, stride, steps, out);
 }
 
-TileFunction tile_function(PairKernel kernel) {
+double pair_portable(const double* a, const double* b, std::size_t steps) {
+  double out = 0.0;
+  tile_sums<2, 1, 1>(a, b, 0, steps, &out, 1);
+  return out;
+}
+
+struct Kernel {
+  TileFunction tile;
+  PairFunction pair;
+};
+
+Kernel kernel_functions(PairKernel kernel) {
   if (kernel == PairKernel::automatic) kernel = automatic_pair_kernel();
   if (!pair_kernel_supported(kernel)) {
     throw std::logic_error("add_pair_sums: this processor lacks the kernel's instruction set");
   }
   switch (kernel) {
     case PairKernel::avx512:
-      return tile_avx512;
+      return {tile_avx512, pair_avx512};
     case PairKernel::avx2:
-      return tile_avx2;
+      return {tile_avx2, pair_avx2};
     default:
-      return tile_portable;
+      return {tile_portable, pair_portable};
   }
 }
 
 }  // namespace
 
-__attribute__((target_clones("avx512f", "avx2", "default"))) double abs_difference_sum(
-    const double* a, const double* b, std::size_t steps) {
-  double lane[kLanes] = {};
-  std::size_t t = 0;
-  for (; t + kLanes <= steps; t += kLanes) {
-    for (std::size_t k = 0; k < kLanes; ++k) lane[k] += std::abs(a[t + k] - b[t + k]);
-  }
-  for (std::size_t k = 0; t < steps; ++t, ++k) lane[k] += std::abs(a[t] - b[t]);
-  double sum = 0.0;
-  for (std::size_t k = 0; k < kLanes; ++k) sum += lane[k];
-  return sum;
+double abs_difference_sum(const double* a, const double* b, std::size_t steps) {
+  static const PairFunction pair = kernel_functions(PairKernel::automatic).pair;
+  return pair(a, b, steps);
 }
 
 bool pair_kernel_supported(PairKernel kernel) {
@@ -148,7 +167,7 @@ PairKernel automatic_pair_kernel() {
 
 void add_pair_sums(const double* block, std::size_t stride, std::size_t steps, std::size_t ns,
                    double* pairs, std::size_t threads, PairKernel kernel) {
-  const TileFunction tile = tile_function(kernel);
+  const Kernel functions = kernel_functions(kernel);
   const std::size_t quads = ns / kTile;
   const std::size_t band =
       std::max<std::size_t>(1, kBandBytes / (kTile * std::max<std::size_t>(steps, 1) * 8));
@@ -163,7 +182,7 @@ void add_pair_sums(const double* block, std::size_t stride, std::size_t steps, s
         if (unit++ % threads != w) continue;
         const double* a = block + qi * kTile * stride;
         for (std::size_t qj = std::max(first, qi + 1); qj < last; ++qj) {
-          tile(a, block + qj * kTile * stride, stride, steps, out);
+          functions.tile(a, block + qj * kTile * stride, stride, steps, out);
           for (std::size_t p = 0; p < kTile; ++p) {
             double* row = pairs + (qi * kTile + p) * ns + qj * kTile;
             for (std::size_t q = 0; q < kTile; ++q) row[q] += out[p * kTile + q];
@@ -175,7 +194,7 @@ void add_pair_sums(const double* block, std::size_t stride, std::size_t steps, s
       const std::size_t tiled_to = i < quads * kTile ? (i / kTile + 1) * kTile : ns;
       for (std::size_t j = i + 1; j < ns; ++j) {
         if (j >= tiled_to && j < quads * kTile) continue;
-        pairs[i * ns + j] += abs_difference_sum(block + i * stride, block + j * stride, steps);
+        pairs[i * ns + j] += functions.pair(block + i * stride, block + j * stride, steps);
       }
     }
   };

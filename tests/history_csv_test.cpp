@@ -129,6 +129,66 @@ TEST(HistoryCsv, ParsingThreadsReadTheSameValuesAndTheFirstError) {
   }
 }
 
+// Every value a reader hands out in reads of at most `most` steps, senses then actions of each
+// step, checking that the chunks follow one another and keep to `most`.
+std::vector<double> steps_of(HistoryReader& reader, std::size_t most) {
+  std::vector<double> out;
+  HistoryChunk chunk;
+  std::size_t next = 0;
+  while (reader.read(chunk, most)) {
+    EXPECT_EQ(chunk.first, next);
+    EXPECT_LE(chunk.steps, most);
+    next += chunk.steps;
+    for (std::size_t t = 0; t < chunk.steps; ++t) {
+      out.insert(out.end(), chunk.sense(t).begin(), chunk.sense(t).end());
+      out.insert(out.end(), chunk.action(t).begin(), chunk.action(t).end());
+    }
+  }
+  return out;
+}
+
+TEST(HistoryCsv, ReadingAheadHandsOutTheSameStepsAndErrors) {
+  TempDir dir;
+  std::string text = "s_a,s_b,a_c\n";
+  for (int t = 0; t < 5000; ++t) text += fmt::format("{},{},{}\n", t, -t, (t % 3) / 3.0);
+  write_file(dir / "h.csv", text);
+  // Reads of 1, 700, 1 000 and 4 096 steps from chunks read ahead in 1 000s: the same steps.
+  auto plain = open_history(dir / "h.csv");
+  const std::vector<double> expected = steps_of(*plain, 4096);
+  ASSERT_EQ(expected.size(), 15000u);
+  for (std::size_t most : {1u, 700u, 1000u, 4096u}) {
+    auto ahead = prefetch_history(open_history(dir / "h.csv"), 1000);
+    EXPECT_EQ(ahead->header().senses, plain->header().senses);
+    EXPECT_EQ(steps_of(*ahead, most), expected) << most;
+    EXPECT_EQ(ahead->steps_read(), 5000u);
+  }
+  // The same error, after the same steps: line 3 002 is not a number.
+  std::string bad = text;
+  bad.replace(bad.find("\n3000,"), 7, "\n3000x,");
+  write_file(dir / "bad.csv", bad);
+  std::size_t before = 0;
+  auto ahead = prefetch_history(open_history(dir / "bad.csv"), 1000);
+  const std::string error = input_error_of([&] {
+    HistoryChunk chunk;
+    while (ahead->read(chunk, 1000)) before += chunk.steps;
+  });
+  EXPECT_EQ(error, input_error_of([&] { read_history(dir / "bad.csv"); }));
+  EXPECT_EQ(error.rfind((dir / "bad.csv").string() + ":3002:1:", 0), 0u) << error;
+  EXPECT_EQ(before, 3000u);
+  // Too short a history: the reader's own error.
+  write_file(dir / "one.csv", "s_a\n1\n");
+  EXPECT_EQ(input_error_of([&] {
+              auto one = prefetch_history(open_history(dir / "one.csv"));
+              steps_of(*one, 10);
+            }),
+            input_error_of([&] { read_history(dir / "one.csv"); }));
+  // A reader dropped halfway stops its thread.
+  auto dropped = prefetch_history(open_history(dir / "h.csv"), 10);
+  HistoryChunk chunk;
+  EXPECT_TRUE(dropped->read(chunk, 10));
+  dropped.reset();
+}
+
 TEST(HistoryCsv, LinesLongerThanTheReadBlockAreRead) {
   TempDir dir;
   // 300 000 columns of 5 characters: each line is 1.8 MB, longer than the 1 MiB block.

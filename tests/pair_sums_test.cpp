@@ -1,5 +1,6 @@
-// The pass 1 kernel (src/pair_sums.hpp): every instruction set's tiles against the one-pair sum,
-// bit for bit, on shapes that leave partial tiles, partial lanes and several bands.
+// The pass 1 kernel (src/pair_sums.hpp): every instruction set's tiles and single pairs against
+// the documented summation order, bit for bit, on shapes that leave partial tiles, partial lanes
+// and several bands.
 #include "pair_sums.hpp"
 
 #include <gtest/gtest.h>
@@ -29,13 +30,25 @@ std::vector<double> random_block(std::size_t rows, std::size_t stride, std::uint
   return block;
 }
 
+// The documented order, written out: lane k sums the steps t with t % 8 == k in time order, and
+// the lanes are added in order 0..7.
+double reference_sum(const double* a, const double* b, std::size_t steps) {
+  double lane[8] = {};
+  for (std::size_t t = 0; t < steps; ++t) lane[t % 8] += std::abs(a[t] - b[t]);
+  double sum = 0.0;
+  for (double v : lane) sum += v;
+  return sum;
+}
+
 // The upper triangle, one pair at a time.
 std::vector<double> one_pair_at_a_time(const std::vector<double>& block, std::size_t stride,
                                        std::size_t steps, std::size_t ns) {
   std::vector<double> pairs(ns * ns, 0.0);
   for (std::size_t i = 0; i < ns; ++i) {
     for (std::size_t j = i + 1; j < ns; ++j) {
-      pairs[i * ns + j] = abs_difference_sum(&block[i * stride], &block[j * stride], steps);
+      pairs[i * ns + j] = reference_sum(&block[i * stride], &block[j * stride], steps);
+      EXPECT_EQ(abs_difference_sum(&block[i * stride], &block[j * stride], steps),
+                pairs[i * ns + j]);
     }
   }
   return pairs;
@@ -51,7 +64,7 @@ TEST(PairSums, OnePairIsTheSumOfAbsoluteDifferences) {
   EXPECT_EQ(abs_difference_sum(a.data(), b.data(), 0), 0.0);
 }
 
-TEST(PairSums, EveryKernelGivesTheBitsOfTheOnePairSum) {
+TEST(PairSums, EveryKernelGivesTheBitsOfTheDocumentedOrder) {
   // ns 1..23 crosses whole and partial quads; steps cross whole and partial lanes.
   for (std::size_t ns : {1, 2, 3, 4, 5, 8, 9, 21, 23}) {
     for (std::size_t steps : {0, 1, 7, 8, 13, 64, 509, 512}) {

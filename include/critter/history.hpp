@@ -93,6 +93,12 @@ HistoryFormat history_format_of(const std::filesystem::path& path);
 // Opens a history for streaming. The header is read and checked at once.
 std::unique_ptr<HistoryReader> open_history(const std::filesystem::path& path);
 
+// A reader that reads `reader` ahead on a thread of its own, in chunks of chunk_steps, holding
+// at most two chunks ready: while the caller works on one chunk the next is read and parsed. It
+// hands out the same steps, and throws the same errors after the same steps, as `reader`.
+std::unique_ptr<HistoryReader> prefetch_history(std::unique_ptr<HistoryReader> reader,
+                                                std::size_t chunk_steps = kDefaultChunkSteps);
+
 // The truth file that a simulator writes beside a history: "run.csv" -> "run.truth.json"; for the
 // NPY folder "run" -> "run/truth.json".
 std::filesystem::path truth_path_for(const std::filesystem::path& history_path);
