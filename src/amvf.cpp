@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "critter/error.hpp"
+#include "threads.hpp"
 
 namespace critter {
 
@@ -171,10 +172,7 @@ std::vector<AmvfAccumulator> accumulate_amvf(
       if (steps > 0) ++used;
       more_to_read = steps == segment_steps;
     }
-    std::vector<std::thread> workers;
-    for (std::size_t k = 1; k < used; ++k) workers.emplace_back(credit, k);
-    if (used > 0) credit(0);
-    for (auto& worker : workers) worker.join();
+    detail::run_on_threads(used, credit);
     for (std::size_t k = 0; k < used; ++k) {
       for (std::size_t a = 0; a < whole.size(); ++a) whole[a].merge(parts[k][a]);
     }

@@ -14,6 +14,7 @@
 
 #include "critter/error.hpp"
 #include "critter/rng.hpp"
+#include "threads.hpp"
 #include "top_eigen.hpp"
 
 namespace critter {
@@ -282,15 +283,11 @@ Formation formation(const std::vector<double>& d1, std::size_t n,
   std::size_t threads = options.threads > 0 ? options.threads : std::thread::hardware_concurrency();
   threads = std::clamp<std::size_t>(threads, 1, candidates.size());
   std::atomic<std::size_t> next{0};
-  const auto work = [&] {
+  detail::run_on_threads(threads, [&](std::size_t) {
     for (std::size_t c; (c = next.fetch_add(1)) < candidates.size();) {
       trials[c] = layout(local, m, candidates[c], options);
     }
-  };
-  std::vector<std::thread> pool;
-  for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& thread : pool) thread.join();
+  });
   bool found = false;
   for (Formation& trial : trials) {
     if (!std::isfinite(trial.stress)) continue;  // the graph was not connected

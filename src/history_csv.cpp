@@ -16,6 +16,7 @@
 #include "critter/atomic_file.hpp"
 #include "critter/error.hpp"
 #include "history_internal.hpp"
+#include "threads.hpp"
 
 namespace critter::detail {
 namespace {
@@ -131,10 +132,7 @@ class CsvHistoryReader final : public HistoryReader {
         errors[p] = std::current_exception();
       }
     };
-    std::vector<std::thread> workers;
-    for (std::size_t p = 1; p < parts; ++p) workers.emplace_back(part, p);
-    part(0);
-    for (auto& worker : workers) worker.join();
+    run_on_threads(parts, part);
     for (const auto& error : errors) {
       if (error) std::rethrow_exception(error);
     }

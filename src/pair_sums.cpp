@@ -4,8 +4,9 @@
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
-#include <thread>
 #include <vector>
+
+#include "threads.hpp"
 
 namespace critter::detail {
 namespace {
@@ -199,14 +200,7 @@ void add_pair_sums(const double* block, std::size_t stride, std::size_t steps, s
     }
   };
   threads = std::max<std::size_t>(threads, 1);
-  if (threads == 1) {
-    work(0);
-    return;
-  }
-  std::vector<std::thread> workers;
-  for (std::size_t w = 1; w < threads; ++w) workers.emplace_back(work, w);
-  work(0);
-  for (auto& worker : workers) worker.join();
+  run_on_threads(threads, work);
 }
 
 }  // namespace critter::detail

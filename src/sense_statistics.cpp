@@ -8,6 +8,7 @@
 
 #include "critter/error.hpp"
 #include "pair_sums.hpp"
+#include "threads.hpp"
 
 namespace critter {
 namespace {
@@ -80,15 +81,7 @@ void bin_series(const SenseStatisticsOptions& o, const double* x, std::size_t n,
 template <typename Work>
 void split(std::size_t n, std::size_t parts, const Work& work) {
   parts = std::max<std::size_t>(1, std::min(parts, n));
-  if (parts == 1) {
-    work(std::size_t{0}, n);
-    return;
-  }
-  std::vector<std::thread> workers;
-  for (std::size_t p = 1; p < parts; ++p)
-    workers.emplace_back(work, n * p / parts, n * (p + 1) / parts);
-  work(std::size_t{0}, n / parts);
-  for (auto& worker : workers) worker.join();
+  detail::run_on_threads(parts, [&](std::size_t p) { work(n * p / parts, n * (p + 1) / parts); });
 }
 
 }  // namespace
