@@ -30,39 +30,38 @@ if(CRITTER_SANITIZE)
 endif()
 
 add_library(critter
-  src/error.cpp
-  src/atomic_file.cpp
-  src/history.cpp
-  src/history_csv.cpp
-  src/history_npy.cpp
-  src/history_prefetch.cpp
-  src/svg.cpp
-  src/world.cpp
-  src/critter_world.cpp
-  src/eye_world.cpp
-  src/laser_world.cpp
-  src/simulate.cpp
-  src/sense_statistics.cpp
-  src/pair_sums.cpp
-  src/metric.cpp
-  src/grouping.cpp
-  src/formation.cpp
-  src/top_eigen.cpp
-  src/synthetic.cpp
-  src/scoring.cpp
-  src/learn.cpp
-  src/motion.cpp
-  src/amvf.cpp
-  src/action_space.cpp
-  src/action_figures.cpp
-  src/diagnosis.cpp
-  src/report.cpp
-  src/import.cpp)
+  src/util/error.cpp
+  src/util/atomic_file.cpp
+  src/util/svg.cpp
+  src/history/history.cpp
+  src/history/history_csv.cpp
+  src/history/history_npy.cpp
+  src/history/history_prefetch.cpp
+  src/history/import.cpp
+  src/worlds/world.cpp
+  src/worlds/critter_world.cpp
+  src/worlds/eye_world.cpp
+  src/worlds/laser_world.cpp
+  src/worlds/simulate.cpp
+  src/structure/sense_statistics.cpp
+  src/structure/pair_sums.cpp
+  src/structure/metric.cpp
+  src/structure/grouping.cpp
+  src/structure/formation.cpp
+  src/structure/top_eigen.cpp
+  src/actions/motion.cpp
+  src/actions/amvf.cpp
+  src/actions/action_space.cpp
+  src/actions/diagnosis.cpp
+  src/learn/learn.cpp
+  src/report/scoring.cpp
+  src/report/action_figures.cpp
+  src/report/report.cpp)
 add_library(critter::critter ALIAS critter)
 target_compile_features(critter PUBLIC cxx_std_20)
-target_include_directories(critter PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
+target_include_directories(critter
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(critter
   PUBLIC nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt Eigen3::Eigen ZLIB::ZLIB $<BUILD_INTERFACE:critter_warnings>)
@@ -70,6 +69,7 @@ target_link_libraries(critter
 add_executable(critter_cli apps/critter.cpp)
 set_target_properties(critter_cli PROPERTIES OUTPUT_NAME critter)
 target_link_libraries(critter_cli PRIVATE critter::critter fmt::fmt CLI11::CLI11 critter_warnings)
+target_include_directories(critter_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 
 include(GNUInstallDirs)
 install(TARGETS critter critter_cli EXPORT critterTargets
@@ -78,6 +78,15 @@ install(TARGETS critter critter_cli EXPORT critterTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/critter DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT critterTargets NAMESPACE critter:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/critter)
+
+# Code that the tests and benchmarks share: synthetic sensor arrays, naive references, and the
+# library's internal headers (scoring, kernels) that they test directly.
+if(CRITTER_BUILD_TESTS OR CRITTER_BUILD_BENCHMARKS)
+  add_library(critter_testing STATIC testing/synthetic.cpp testing/reference.cpp)
+  target_include_directories(critter_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                                                    ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(critter_testing PUBLIC critter::critter PRIVATE critter_warnings)
+endif()
 
 if(CRITTER_BUILD_TESTS)
   enable_testing()

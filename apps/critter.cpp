@@ -17,8 +17,8 @@
 #include <optional>
 #include <string>
 
-#include "critter/atomic_file.hpp"
 #include "critter/critter.hpp"
+#include "util/atomic_file.hpp"
 
 namespace fs = std::filesystem;
 using namespace critter;

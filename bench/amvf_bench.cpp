@@ -12,8 +12,8 @@
 #include "critter/action_space.hpp"
 #include "critter/amvf.hpp"
 #include "critter/critter_world.hpp"
-#include "critter/rng.hpp"
-#include "critter/synthetic.hpp"
+#include "testing/synthetic.hpp"
+#include "util/rng.hpp"
 
 namespace {
 

@@ -18,8 +18,8 @@
 #include "critter/learn.hpp"
 #include "critter/metric.hpp"
 #include "critter/motion.hpp"
-#include "critter/rng.hpp"
 #include "critter/sense_statistics.hpp"
+#include "util/rng.hpp"
 
 namespace {
 

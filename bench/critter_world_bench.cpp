@@ -2,7 +2,7 @@
 #include <benchmark/benchmark.h>
 
 #include "critter/critter_world.hpp"
-#include "critter/rng.hpp"
+#include "util/rng.hpp"
 
 namespace {
 

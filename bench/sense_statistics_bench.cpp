@@ -12,9 +12,9 @@
 #include <thread>
 
 #include "critter/critter_world.hpp"
-#include "critter/rng.hpp"
 #include "critter/sense_statistics.hpp"
-#include "pair_sums.hpp"
+#include "structure/pair_sums.hpp"
+#include "util/rng.hpp"
 
 namespace {
 

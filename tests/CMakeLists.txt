@@ -23,16 +23,13 @@ set(CRITTER_TESTS
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE critter::critter fmt::fmt GTest::gtest_main critter_warnings)
+  target_link_libraries(${name} PRIVATE critter_testing fmt::fmt GTest::gtest_main critter_warnings)
   target_compile_definitions(${name} PRIVATE
     CRITTER_EXE="$<TARGET_FILE:critter_cli>"
     CRITTER_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
 add_dependencies(cli_test critter_cli)
-# The kernel and eigenpair tests reach internal headers.
-target_include_directories(pair_sums_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_include_directories(top_eigen_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
 # The formatting check: every C++ file must be as clang-format writes it.
 find_program(CLANG_FORMAT clang-format)

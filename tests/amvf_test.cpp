@@ -6,8 +6,8 @@
 #include <map>
 
 #include "critter/action_space.hpp"
-#include "critter/rng.hpp"
 #include "test_util.hpp"
+#include "util/rng.hpp"
 
 namespace critter {
 namespace {

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <numbers>
 
-#include "critter/rng.hpp"
 #include "test_util.hpp"
+#include "util/rng.hpp"
 
 namespace critter {
 namespace {

@@ -10,8 +10,8 @@
 #include "critter/diagnosis.hpp"
 #include "critter/learn.hpp"
 #include "critter/report.hpp"
-#include "critter/scoring.hpp"
 #include "critter/simulate.hpp"
+#include "report/scoring.hpp"
 #include "test_util.hpp"
 
 namespace critter {

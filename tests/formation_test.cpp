@@ -6,11 +6,11 @@
 #include <numeric>
 
 #include "critter/metric.hpp"
-#include "critter/rng.hpp"
-#include "critter/scoring.hpp"
 #include "critter/sense_statistics.hpp"
-#include "critter/synthetic.hpp"
+#include "report/scoring.hpp"
 #include "test_util.hpp"
+#include "testing/synthetic.hpp"
+#include "util/rng.hpp"
 
 namespace critter {
 namespace {

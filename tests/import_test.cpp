@@ -9,9 +9,9 @@
 
 #include "critter/history.hpp"
 #include "critter/learn.hpp"
-#include "critter/scoring.hpp"
-#include "critter/synthetic.hpp"
+#include "report/scoring.hpp"
 #include "test_util.hpp"
+#include "testing/synthetic.hpp"
 
 namespace critter {
 namespace {

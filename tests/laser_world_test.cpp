@@ -8,10 +8,10 @@
 #include "critter/diagnosis.hpp"
 #include "critter/learn.hpp"
 #include "critter/report.hpp"
-#include "critter/scoring.hpp"
 #include "critter/simulate.hpp"
-#include "critter/synthetic.hpp"
+#include "report/scoring.hpp"
 #include "test_util.hpp"
+#include "testing/synthetic.hpp"
 
 namespace critter {
 namespace {

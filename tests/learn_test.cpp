@@ -9,10 +9,10 @@
 
 #include "critter/critter_world.hpp"
 #include "critter/motion.hpp"
-#include "critter/rng.hpp"
-#include "critter/scoring.hpp"
 #include "critter/simulate.hpp"
+#include "report/scoring.hpp"
 #include "test_util.hpp"
+#include "util/rng.hpp"
 
 namespace critter {
 namespace {

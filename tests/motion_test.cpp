@@ -5,8 +5,8 @@
 #include <cmath>
 #include <numbers>
 
-#include "critter/synthetic.hpp"
 #include "test_util.hpp"
+#include "testing/synthetic.hpp"
 
 namespace critter {
 namespace {

@@ -1,14 +1,14 @@
 // The pass 1 kernel (src/pair_sums.hpp): every instruction set's tiles and single pairs against
 // the documented summation order, bit for bit, on shapes that leave partial tiles, partial lanes
 // and several bands.
-#include "pair_sums.hpp"
+#include "structure/pair_sums.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <vector>
 
-#include "critter/rng.hpp"
+#include "util/rng.hpp"
 
 namespace critter::detail {
 namespace {

@@ -1,13 +1,14 @@
 #include "critter/sense_statistics.hpp"
+#include "testing/reference.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "critter/critter_world.hpp"
-#include "critter/rng.hpp"
 #include "critter/simulate.hpp"
 #include "test_util.hpp"
+#include "util/rng.hpp"
 
 namespace critter {
 namespace {

@@ -1,14 +1,14 @@
 // The few-eigenpair solver of classical MDS (src/top_eigen.hpp) against Eigen's full
 // decomposition.
-#include "top_eigen.hpp"
+#include "structure/top_eigen.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "critter/formation.hpp"
-#include "critter/rng.hpp"
-#include "critter/synthetic.hpp"
+#include "testing/synthetic.hpp"
+#include "util/rng.hpp"
 
 namespace critter::detail {
 namespace {

@@ -18,9 +18,6 @@
 #include "critter/metric.hpp"            // §4.2 d1, d2, d3, d
 #include "critter/motion.hpp"            // §4.5 local motion detectors
 #include "critter/report.hpp"            // the HTML report and the quality table
-#include "critter/scoring.hpp"           // measures against the truth
 #include "critter/sense_statistics.hpp"  // §4.1-4.2 pass 1
 #include "critter/simulate.hpp"          // random wander -> history + truth
-#include "critter/svg.hpp"               // figures
-#include "critter/synthetic.hpp"         // sensor arrays of known geometry
 #include "critter/world.hpp"             // the World interface

@@ -26,7 +26,6 @@
 #include <string_view>
 #include <vector>
 
-#include "critter/rng.hpp"
 #include "critter/world.hpp"
 
 namespace critter {

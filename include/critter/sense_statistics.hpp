@@ -93,8 +93,4 @@ class SenseStatistics {
   std::vector<double> block_;  // a full buffer turned sense-major: block_[c * kBlockSteps + t]
 };
 
-// The sum over t of |h(t,i) - h(t,j)| for every pair computed directly from a whole history,
-// the naive reference for tests.
-std::vector<double> naive_pair_sums(const History& history);
-
 }  // namespace critter

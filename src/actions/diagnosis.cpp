@@ -7,7 +7,7 @@
 #include <optional>
 
 #include "critter/error.hpp"
-#include "critter/rng.hpp"
+#include "util/rng.hpp"
 
 namespace critter {
 namespace {

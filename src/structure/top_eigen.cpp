@@ -1,9 +1,9 @@
-#include "top_eigen.hpp"
+#include "structure/top_eigen.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "critter/rng.hpp"
+#include "util/rng.hpp"
 
 namespace critter::detail {
 namespace {

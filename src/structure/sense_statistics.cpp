@@ -7,8 +7,8 @@
 #include <thread>
 
 #include "critter/error.hpp"
-#include "pair_sums.hpp"
-#include "threads.hpp"
+#include "structure/pair_sums.hpp"
+#include "util/threads.hpp"
 
 namespace critter {
 namespace {
@@ -218,18 +218,6 @@ std::uint64_t SenseStatistics::out_of_range(std::size_t c) const {
   std::uint64_t outside = out_of_range_[c];
   bin_buffered(c, c + 1, values.data(), deltas.data(), &outside);
   return outside;
-}
-
-std::vector<double> naive_pair_sums(const History& history) {
-  const std::size_t ns = history.header.sense_count();
-  std::vector<double> sums(ns * ns, 0.0);
-  for (std::size_t t = 0; t < history.steps; ++t) {
-    const double* s = history.senses.data() + t * ns;
-    for (std::size_t i = 0; i < ns; ++i) {
-      for (std::size_t j = 0; j < ns; ++j) sums[i * ns + j] += std::abs(s[i] - s[j]);
-    }
-  }
-  return sums;
 }
 
 }  // namespace critter

@@ -6,10 +6,10 @@
 #include <cmath>
 #include <numbers>
 
-#include "critter/angle.hpp"
 #include "critter/error.hpp"
-#include "critter/rng.hpp"
-#include "critter/svg.hpp"
+#include "util/angle.hpp"
+#include "util/rng.hpp"
+#include "util/svg.hpp"
 
 namespace critter {
 namespace {

@@ -7,7 +7,7 @@
 #include <thread>
 
 #include "critter/error.hpp"
-#include "threads.hpp"
+#include "util/threads.hpp"
 
 namespace critter {
 

@@ -15,9 +15,9 @@
 #include <optional>
 #include <string_view>
 
-#include "critter/atomic_file.hpp"
 #include "critter/error.hpp"
-#include "history_internal.hpp"
+#include "history/history_internal.hpp"
+#include "util/atomic_file.hpp"
 
 namespace critter::detail {
 namespace {

@@ -13,9 +13,9 @@
 #include <thread>
 
 #include "critter/error.hpp"
-#include "critter/rng.hpp"
-#include "threads.hpp"
-#include "top_eigen.hpp"
+#include "structure/top_eigen.hpp"
+#include "util/rng.hpp"
+#include "util/threads.hpp"
 
 namespace critter {
 namespace {

@@ -1,4 +1,4 @@
-#include "critter/scoring.hpp"
+#include "report/scoring.hpp"
 
 #include <Eigen/Dense>
 #include <Eigen/QR>

@@ -1,4 +1,4 @@
-#include "critter/svg.hpp"
+#include "util/svg.hpp"
 
 #include <fmt/format.h>
 

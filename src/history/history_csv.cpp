@@ -13,10 +13,10 @@
 #include <thread>
 #include <unordered_map>
 
-#include "critter/atomic_file.hpp"
 #include "critter/error.hpp"
-#include "history_internal.hpp"
-#include "threads.hpp"
+#include "history/history_internal.hpp"
+#include "util/atomic_file.hpp"
+#include "util/threads.hpp"
 
 namespace critter::detail {
 namespace {

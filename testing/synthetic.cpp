@@ -1,9 +1,9 @@
-#include "critter/synthetic.hpp"
+#include "testing/synthetic.hpp"
 
 #include <cmath>
 #include <numbers>
 
-#include "critter/rng.hpp"
+#include "util/rng.hpp"
 
 namespace critter {
 namespace {

@@ -1,4 +1,4 @@
-#include "pair_sums.hpp"
+#include "structure/pair_sums.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "threads.hpp"
+#include "util/threads.hpp"
 
 namespace critter::detail {
 namespace {

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "critter/atomic_file.hpp"
 #include "critter/error.hpp"
-#include "critter/rng.hpp"
+#include "util/atomic_file.hpp"
+#include "util/rng.hpp"
 
 namespace critter {
 namespace {

@@ -8,7 +8,7 @@
 #include <unordered_map>
 
 #include "critter/error.hpp"
-#include "history_internal.hpp"
+#include "history/history_internal.hpp"
 
 namespace critter {
 namespace detail {

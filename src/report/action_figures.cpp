@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "critter/learn.hpp"
-#include "critter/svg.hpp"
+#include "util/svg.hpp"
 
 namespace critter {
 namespace {

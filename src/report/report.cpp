@@ -11,11 +11,11 @@
 #include <optional>
 
 #include "critter/amvf.hpp"
-#include "critter/atomic_file.hpp"
 #include "critter/error.hpp"
 #include "critter/motion.hpp"
-#include "critter/scoring.hpp"
-#include "critter/svg.hpp"
+#include "report/scoring.hpp"
+#include "util/atomic_file.hpp"
+#include "util/svg.hpp"
 
 namespace critter {
 namespace {

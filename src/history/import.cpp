@@ -16,10 +16,10 @@
 #include <string_view>
 #include <vector>
 
-#include "critter/angle.hpp"
-#include "critter/atomic_file.hpp"
 #include "critter/error.hpp"
 #include "critter/history.hpp"
+#include "util/angle.hpp"
+#include "util/atomic_file.hpp"
 
 namespace critter {
 namespace {

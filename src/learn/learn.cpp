@@ -13,9 +13,9 @@
 #include <thread>
 #include <tuple>
 
-#include "critter/atomic_file.hpp"
 #include "critter/error.hpp"
-#include "critter/svg.hpp"
+#include "util/atomic_file.hpp"
+#include "util/svg.hpp"
 
 namespace critter {
 namespace {

@@ -1,4 +1,4 @@
-#include "critter/atomic_file.hpp"
+#include "util/atomic_file.hpp"
 
 #include <fmt/format.h>
 

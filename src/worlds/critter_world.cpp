@@ -7,9 +7,10 @@
 #include <limits>
 #include <numbers>
 
-#include "critter/angle.hpp"
 #include "critter/error.hpp"
-#include "critter/svg.hpp"
+#include "util/angle.hpp"
+#include "util/rng.hpp"
+#include "util/svg.hpp"
 
 namespace critter {
 namespace {
