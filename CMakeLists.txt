@@ -33,6 +33,7 @@ add_library(critter
   src/util/error.cpp
   src/util/atomic_file.cpp
   src/util/svg.cpp
+  src/util/options.cpp
   src/history/history.cpp
   src/history/history_csv.cpp
   src/history/history_npy.cpp
@@ -53,8 +54,14 @@ add_library(critter
   src/actions/amvf.cpp
   src/actions/action_space.cpp
   src/actions/diagnosis.cpp
+  src/learn/normalization.cpp
+  src/learn/sources.cpp
   src/learn/learn.cpp
+  src/learn/model_io.cpp
   src/report/scoring.cpp
+  src/report/truth.cpp
+  src/report/evaluation.cpp
+  src/report/structure_figures.cpp
   src/report/action_figures.cpp
   src/report/report.cpp)
 add_library(critter::critter ALIAS critter)
@@ -63,12 +70,13 @@ target_include_directories(critter
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(critter
-  PUBLIC nlohmann_json::nlohmann_json
-  PRIVATE fmt::fmt Eigen3::Eigen ZLIB::ZLIB $<BUILD_INTERFACE:critter_warnings>)
+  PRIVATE nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen ZLIB::ZLIB
+          $<BUILD_INTERFACE:critter_warnings>)
 
 add_executable(critter_cli apps/critter.cpp)
 set_target_properties(critter_cli PROPERTIES OUTPUT_NAME critter)
-target_link_libraries(critter_cli PRIVATE critter::critter fmt::fmt CLI11::CLI11 critter_warnings)
+target_link_libraries(critter_cli PRIVATE critter::critter nlohmann_json::nlohmann_json fmt::fmt
+                                          CLI11::CLI11 critter_warnings)
 target_include_directories(critter_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 
 include(GNUInstallDirs)
@@ -85,7 +93,8 @@ if(CRITTER_BUILD_TESTS OR CRITTER_BUILD_BENCHMARKS)
   add_library(critter_testing STATIC testing/synthetic.cpp testing/reference.cpp)
   target_include_directories(critter_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                     ${CMAKE_CURRENT_SOURCE_DIR}/src)
-  target_link_libraries(critter_testing PUBLIC critter::critter PRIVATE critter_warnings)
+  target_link_libraries(critter_testing PUBLIC critter::critter nlohmann_json::nlohmann_json
+                                        PRIVATE critter_warnings)
 endif()
 
 if(CRITTER_BUILD_TESTS)

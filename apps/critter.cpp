@@ -1,24 +1,23 @@
 // The critter command line. Exit codes: 0 success, 1 internal failure, 2 bad usage or input.
-// Every error is one line on stderr. Option names are the names of the options structs' fields
-// (with '-' accepted for '_').
+// Every error is one line on stderr. The flags of the options are the names of their field
+// tables (critter/options.hpp), with '-' accepted for '_'.
 #include <fmt/format.h>
-
 #include <fmt/ranges.h>
 
 #include <unistd.h>
 #include <CLI/CLI.hpp>
 #include <algorithm>
-#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
 #include "critter/critter.hpp"
-#include "util/atomic_file.hpp"
+#include "report/figures.hpp"
 
 namespace fs = std::filesystem;
 using namespace critter;
@@ -31,6 +30,22 @@ std::string flag(std::string_view name) {
   std::replace(dashed.begin(), dashed.end(), '_', '-');
   if (dashed == name) return fmt::format("--{}", name);
   return fmt::format("--{},--{}", name, dashed);
+}
+
+// Adds every option of an options struct's field table to a command, under the headings of its
+// parts. The options refer to `options`, which must outlive the command.
+template <class O>
+void add_options(CLI::App& sub, O& options, const std::string& heading) {
+  for (const TextOption& option : text_options(options)) {
+    const std::string group = option.group.empty() ? heading : std::string(option.group);
+    sub.add_option_function<std::string>(
+           flag(option.field.name),
+           [parse = option.parse](const std::string& text) { parse(text); },
+           std::string(option.field.help))
+        ->group(group)
+        ->type_name(option.kind)
+        ->default_str(fmt::format("{}", fmt::join(option.defaults, " or ")));
+  }
 }
 
 HistoryFormat parse_format(const std::string& format, const fs::path& output) {
@@ -79,106 +94,42 @@ class ProgressLine {
   std::chrono::steady_clock::time_point start_, last_;
 };
 
-// Says where the report is and how many of its measures are met.
-void print_report_summary(const fs::path& output) {
-  fmt::print("  report:   {}\n", (output / "report.html").string());
-}
-
-// The built-in world to run, with the options of each kind of world.
+// The built-in world to act in, with the options of every world.
 struct WorldChoice {
   std::string name = "critter";
-  CritterWorldOptions critter;
-  std::string wall_contact = wall_contact_name(CritterWorldOptions{}.wall_contact);
-  EyeWorldOptions eye;
-  LaserWorldOptions laser;
-  std::optional<double> max_turn_deg;
+  WorldOptions options;
 
   // Adds the world option (`option`, e.g. "--world") and every world's options to a command.
   CLI::Option* add_to(CLI::App& sub, const std::string& option, const std::string& what) {
     CLI::Option* chosen = sub.add_option(option, name, what)->check(CLI::IsMember(world_names()));
-    const char* group = "Critter and tank worlds";
-    auto& o = critter;
-    sub.add_option(flag("sonar_range"), o.sonar_range, "Sonar range, cells")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("smell_falloff"), o.smell_falloff, "Smell falloff distance, cells")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("body_radius"), o.body_radius, "Critter body radius, cells")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("max_turn_deg"), max_turn_deg,
-                   fmt::format("Largest turn per step, degrees (critter and tank: {}; eye: {})",
-                               o.max_turn_deg, eye.max_turn_deg))
-        ->group(group);
-    sub.add_option(flag("max_advance"), o.max_advance, "Largest advance per step, cells")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("wall_contact"), wall_contact,
-                   "At a wall or obstacle: stop, slide (keep heading) or align (slide and turn "
-                   "along it)")
-        ->group(group)
-        ->check(CLI::IsMember({"slide", "stop", "align"}))
-        ->capture_default_str();
-    group = "Eye world";
-    auto& e = eye;
-    sub.add_option(flag("retina"), e.retina, "Receptors per side of the square retina (2 to 64)")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("field_of_view"), e.field_of_view, "Side of the retina, surface units")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("texture_scale"), e.texture_scale,
-                   "Lattice spacing of the coarsest texture layer, surface units")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("octaves"), e.octaves, "Texture layers (1 to 8)")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("contrast"), e.contrast, "Brightness gain before the tanh")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("texture_seed"), e.texture_seed, "Seed of the texture")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("max_shift"), e.max_shift,
-                   "Largest translation per step along each eye axis, surface units")
-        ->group(group)
-        ->capture_default_str();
-    group = "Laser world (the critter and tank flags set its body)";
-    sub.add_option(flag("beams"), laser.beams, "Beams in the laser fan")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("fov_deg"), laser.fov_deg, "Angle the fan spans, degrees")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("max_range"), laser.max_range,
-                   "Range beyond which a beam reads this sentinel, cells")
-        ->group(group)
-        ->capture_default_str();
+    add_options(sub, options, "Worlds");
     return chosen;
   }
-
-  std::unique_ptr<World> make() const {
-    if (name == "eye") {
-      EyeWorldOptions options = eye;
-      if (max_turn_deg) options.max_turn_deg = *max_turn_deg;
-      return std::make_unique<EyeWorld>(options);
-    }
-    CritterWorldOptions options = critter;
-    if (max_turn_deg) options.max_turn_deg = *max_turn_deg;
-    if (name == "laser") {
-      options.wall_contact = parse_wall_contact(wall_contact);
-      LaserWorldOptions l = laser;
-      l.body = options;
-      return std::make_unique<LaserWorld>(l);
-    }
-    options.wall_contact = parse_wall_contact(wall_contact);
-    if (name == "tank") options.motor = Motor::tank;
-    if (name != "critter" && name != "tank") return make_world(name);
-    return std::make_unique<CritterWorld>(options);
-  }
+  std::unique_ptr<World> make() const { return make_world(name, options); }
 };
+
+void print_diagnosis(const Diagnosis& diagnosis) {
+  for (const PrimitiveDiagnosis& p : diagnosis.primitives) {
+    fmt::print("  primitive {} of PC{}: {}", format_action(p.result.action), p.component + 1,
+               to_string(p.result.verdict));
+    if (p.result.verdict == Verdict::turn) {
+      fmt::print(", period {:.3f} steps (spread {:.2f}%)", p.result.period,
+                 100 * p.result.period_spread);
+    }
+    fmt::print("\n");
+  }
+}
+
+// The truth file beside a history, when it is critter's; another tool's file is noted and left.
+std::optional<Truth> truth_beside(const fs::path& history) {
+  std::optional<Truth> truth = read_truth_for(history);
+  std::error_code error;
+  if (!truth && fs::is_regular_file(truth_path_for(history), error)) {
+    fmt::print(stderr, "critter: note: {} is not a critter truth file; the report leaves it out\n",
+               truth_path_for(history).string());
+  }
+  return truth;
+}
 
 struct SimulateCommand {
   WorldChoice world;
@@ -193,10 +144,7 @@ struct SimulateCommand {
                                    "Run a built-in world with random actions and "
                                    "write its history and truth file");
     world.add_to(*sub, "--world", "World to simulate")->capture_default_str();
-    sub->add_option("--steps", simulate.steps, "Steps to simulate (at least 2)")
-        ->capture_default_str();
-    sub->add_option("--seed", simulate.seed, "Seed of the start state and the actions")
-        ->capture_default_str();
+    add_options(*sub, simulate, "Simulation");
     sub->add_option("-o,--output", output,
                     "History to write: FILE.csv, or a folder for the NPY pair")
         ->required();
@@ -205,12 +153,6 @@ struct SimulateCommand {
         ->capture_default_str();
     sub->add_option("--figure", figure, "Also write the world figure (Figure 1) as SVG here");
     sub->add_flag("-q,--quiet", quiet, "No progress on stderr");
-    sub->add_option(flag("figure_steps"), simulate.figure_steps, "Steps of path in the figure")
-        ->capture_default_str();
-    sub->add_option(flag("policy"), simulate.policy,
-                    "Actions: uniform (random wander) or forward (mostly forward, small turns)")
-        ->check(CLI::IsMember({"uniform", "forward"}))
-        ->capture_default_str();
     sub->callback([this] { run(); });
   }
 
@@ -228,10 +170,10 @@ struct SimulateCommand {
     fmt::print(stderr, "wrote {} steps to {} and the truth to {}{}\n", result.steps,
                output.string(), truth_path_for(output).string(),
                figure ? fmt::format(" and the figure to {}", figure->string()) : "");
-    if (result.truth.contains("statistics")) {
-      const auto& stats = result.truth["statistics"];
+    const auto truth = nlohmann::json::parse(result.truth);
+    if (truth.contains("statistics")) {
       fmt::print(stderr, "blocked: {:.1f}% of advancing steps moved less than half their command\n",
-                 100.0 * stats["blocked_fraction_of_advancing"].get<double>());
+                 100.0 * truth["statistics"]["blocked_fraction_of_advancing"].get<double>());
     }
   }
 };
@@ -281,64 +223,18 @@ struct DiagnoseCommand {
     sub->add_option("--model", model, "model.json written by critter learn")->required();
     sub->add_option("-o,--output", output,
                     "Where to write diagnosis.json (default: beside the model)");
-    add_options(*sub, options);
+    add_options(*sub, options, "Diagnosis");
     sub->callback([this] { run(); });
   }
 
-  static void add_options(CLI::App& sub, DiagnosisOptions& o) {
-    const char* group = "Diagnosis";
-    sub.add_option(flag("starts"), o.starts, "Start states")->group(group)->capture_default_str();
-    sub.add_option(flag("repeats"), o.repeats, "Repetitions from each start")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("diagnosis_seed"), o.seed, "Seed of the start states")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("return_fraction"), o.return_fraction,
-                   "A near-return: below this fraction of the run's median distance")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("min_returns"), o.min_returns, "Returns a periodic run needs")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("cluster_tolerance"), o.cluster_tolerance,
-                   "Intervals within this fraction of their median are clustered")
-        ->group(group)
-        ->capture_default_str();
-    sub.add_option(flag("period_tolerance"), o.period_tolerance,
-                   "Largest relative spread of a turn's period over the starts")
-        ->group(group)
-        ->capture_default_str();
-  }
-
   void run() {
-    std::ifstream in(model);
-    if (!in) throw InputError(fmt::format("cannot open the model {}", model.string()));
-    nlohmann::json json;
-    try {
-      json = nlohmann::json::parse(in);
-    } catch (const nlohmann::json::exception& error) {
-      throw InputError(fmt::format("{}: not valid JSON: {}", model.string(), error.what()));
-    }
+    const Model learned = load_model(model);
     const auto w = world.make();
-    const nlohmann::json result = diagnose_model(*w, json, options);
+    const Diagnosis result = diagnose(*w, learned, options);
     const fs::path where = output ? *output : model.parent_path() / "diagnosis.json";
-    write_file_atomically(where, result.dump(1) + "\n");
+    save_diagnosis(result, where);
     print_diagnosis(result);
     fmt::print("  wrote {}\n", where.string());
-  }
-
-  static void print_diagnosis(const nlohmann::json& result) {
-    for (const auto& p : result["primitives"]) {
-      fmt::print("  primitive {} of PC{}: {}",
-                 format_action(p["action"].get<std::vector<double>>()),
-                 p["component"].get<int>() + 1, p["verdict"].get<std::string>());
-      if (p["verdict"] == "turn") {
-        fmt::print(", period {:.3f} steps (spread {:.2f}%)", p["period"].get<double>(),
-                   100 * p["period_spread"].get<double>());
-      }
-      fmt::print("\n");
-    }
   }
 };
 
@@ -374,7 +270,8 @@ struct DemoCommand {
     // Simulate.
     const std::unique_ptr<World> made = world_choice.make();
     simulate.steps = steps ? *steps : world_choice.name == "eye" ? 80000 : 20000;
-    simulate.policy = policy ? *policy : world_choice.name == "laser" ? "forward" : "uniform";
+    simulate.policy = policy ? parse_enum<Policy>(*policy, "policy")
+                             : (world_choice.name == "laser" ? Policy::forward : Policy::uniform);
     World& world = *made;
     const fs::path history = output / "history.csv";
     const fs::path figure = output / "world.svg";
@@ -386,7 +283,7 @@ struct DemoCommand {
     fmt::print("  truth:    {}\n", truth_path_for(history).string());
     fmt::print("  figure 1: {}\n", figure.string());
     // Learn.
-    const Model model = learn_to_folder(history, output, LearnOptions{});
+    const Model model = learn(history);
     fmt::print("  groups:  ");
     for (const auto& group : model.groups) fmt::print(" ({})", fmt::join(group, " "));
     fmt::print("\n");
@@ -395,15 +292,16 @@ struct DemoCommand {
       fmt::print("  sensorium {}: {} senses, {} degrees of freedom\n", k,
                  model.sensoria[k].formation.sensors.size(), space ? space->dof : 0);
     }
+    // Diagnose, then write the model, its figures and the report.
+    const Diagnosis diagnosis = diagnose(world, model);
+    save_model(
+        model, output,
+        {history.string(), read_truth_for(history), diagnosis, world.figure_svg(result.path)});
+    save_diagnosis(diagnosis, output / "diagnosis.json");
     fmt::print("  model:    {} (and its figures)\n", (output / "model.json").string());
-    // Diagnose.
-    const nlohmann::json diagnosis = diagnose_model(world, model_json(model), DiagnosisOptions{});
-    write_file_atomically(output / "diagnosis.json", diagnosis.dump(1) + "\n");
-    DiagnoseCommand::print_diagnosis(diagnosis);
+    print_diagnosis(diagnosis);
     fmt::print("  diagnosis: {}\n", (output / "diagnosis.json").string());
-    // Report.
-    write_report(output, model, history, diagnosis, world.figure_svg(result.path));
-    print_report_summary(output);
+    fmt::print("  report:   {}\n", (output / "report.html").string());
   }
 };
 
@@ -411,10 +309,8 @@ struct LearnCommand {
   fs::path input;
   fs::path output;
   LearnOptions options;
-  std::string threshold = "auto";
   WorldChoice diagnose_world;
   CLI::Option* diagnose_given = nullptr;
-  std::size_t threads = 0;
   bool timings = false;
   DiagnosisOptions diagnosis;
   bool quiet = false;
@@ -424,125 +320,18 @@ struct LearnCommand {
         "learn", "Learn a history: metrics, groups, formation, motion fields, primitive actions");
     sub->add_option("input", input, "History to learn from: FILE.csv or an NPY folder")->required();
     sub->add_option("-o,--output", output, "Folder for model.json and the figures")->required();
-    auto& s = options.statistics;
-    auto& g = options.grouping;
-    auto& f = options.formation;
-    sub->add_option(flag("normalize"), options.normalize,
-                    "Scale senses to [-1, 1] first: auto (if any lies outside), minmax or none")
-        ->check(CLI::IsMember({"auto", "minmax", "none"}))
-        ->capture_default_str();
-    sub->add_option(flag("spill"), options.spill,
-                    "Parse a CSV history once, keeping it in a temporary binary file for pass 2")
-        ->capture_default_str();
-    sub->add_option(flag("bins"), s.bins, "Bins of each distribution (nb)")->capture_default_str();
-    sub->add_option(flag("value_low"), s.value_low, "Low edge of the value histograms")
-        ->capture_default_str();
-    sub->add_option(flag("value_high"), s.value_high, "High edge of the value histograms")
-        ->capture_default_str();
-    sub->add_option(flag("threads"), threads,
-                    "Threads for passes 1 and 2 and the formation (0: all cores); the model is "
-                    "the same for any count")
-        ->capture_default_str();
-    sub->add_option(
-           flag("histogram_scale"), options.metric.histogram_scale,
-           "d2 and d3: relative (the paper's: largest pair 1) or absolute (total variation)")
-        ->check(CLI::IsMember({"absolute", "relative"}))
-        ->capture_default_str();
-    sub->add_option(flag("threshold"), threshold,
-                    "mcrt threshold on d, or auto (middle of the widest stable interval)")
-        ->capture_default_str();
-    sub->add_option(flag("min_group"), g.min_group, "Smallest group that gets a formation")
-        ->capture_default_str();
-    sub->add_option(flag("sweep_low"), g.sweep_low, "Lowest threshold of the sweep")
-        ->capture_default_str();
-    sub->add_option(flag("sweep_high"), g.sweep_high, "Highest threshold of the sweep")
-        ->capture_default_str();
-    sub->add_option(flag("neighbours"), f.neighbours,
-                    "Neighbours per sensor in the formation graph (0: choose)")
-        ->capture_default_str();
-    sub->add_option(flag("init"), f.init, "Initial formation: geodesic or random")
-        ->check(CLI::IsMember({"geodesic", "random"}))
-        ->capture_default_str();
-    sub->add_option(flag("iterations"), f.iterations, "Formation refinement iterations, at most")
-        ->capture_default_str();
-    sub->add_option(flag("tolerance"), f.tolerance, "Relative stress change that stops them")
-        ->capture_default_str();
-    sub->add_option(flag("weight_power"), f.weight_power,
-                    "Pair weights in the refinement: geodesic^-weight_power")
-        ->capture_default_str();
-    sub->add_option(flag("seed"), f.seed, "Seed of the random initial formation")
-        ->capture_default_str();
+    add_options(*sub, options, "Learning");
     sub->add_flag("-q,--quiet", quiet, "No progress on stderr");
     sub->add_flag("--timings", timings, "Print the seconds of every stage");
     diagnose_given = diagnose_world.add_to(
         *sub, "--diagnose", "Then diagnose the primitives in this built-in world (the history's)");
-    DiagnoseCommand::add_options(*sub, diagnosis);
-    auto& m = options.motion;
-    auto& a = options.action;
-    sub->add_option(flag("radius"), m.radius, "Motion detector neighbour radius (layout size 1)")
-        ->capture_default_str();
-    sub->add_option(flag("max_neighbours"), m.max_neighbours,
-                    "At most this many nearest neighbours per detector (0: no limit)")
-        ->capture_default_str();
-    sub->add_option(flag("spatial_gradient"), m.spatial_gradient,
-                    "E_x of the detectors: average (frames t-1 and t) or current (the paper's)")
-        ->check(CLI::IsMember({"average", "current"}))
-        ->capture_default_str();
-    sub->add_option(flag("boxes_per_component"), options.amvf.boxes_per_component,
-                    "Action boxes per action component")
-        ->capture_default_str();
-    sub->add_option(flag("min_count"), a.min_count, "Steps a box needs to enter the SVD")
-        ->capture_default_str();
-    sub->add_option(flag("max_components"), a.max_components, "Principal fields kept")
-        ->capture_default_str();
-    sub->add_option(flag("noise_factor"), a.noise_factor,
-                    "A component is significant above noise_factor x the noise singular value")
-        ->capture_default_str();
-    sub->add_option(flag("min_relative_singular_value"), a.min_relative_singular_value,
-                    "And at least this fraction of the largest singular value")
-        ->capture_default_str();
-    sub->add_option(flag("degenerate_ratio"), a.degenerate_ratio,
-                    "Significant components this close in singular value are turned to their "
-                    "sparsest action axes (1: never)")
-        ->capture_default_str();
-    sub->add_option(flag("min_primitive_fraction"), a.min_primitive_fraction,
-                    "A primitive's box has at least this fraction of the median box count")
-        ->capture_default_str();
-    sub->add_option(flag("weighting"), a.weighting,
-                    "SVD rows: count (each box by its count) or none (all alike, the paper's)")
-        ->check(CLI::IsMember({"count", "none"}))
-        ->capture_default_str();
-    sub->add_option(flag("smooth"), a.smooth,
-                    "Judge boxes on projections smoothed over neighbouring boxes (true/false)")
-        ->capture_default_str();
-    sub->add_option(flag("min_share"), a.min_share,
-                    "A primitive's share of its field along its component")
-        ->capture_default_str();
-    sub->add_option(flag("min_strength"), a.min_strength,
-                    "A primitive's strength relative to the strongest box's")
-        ->capture_default_str();
-    sub->add_option(flag("significance"), a.significance,
-                    "A primitive's strength in standard errors")
-        ->capture_default_str();
+    add_options(*sub, diagnosis, "Diagnosis");
     sub->callback([this] { run(); });
   }
 
   void run() {
-    options.statistics.threads = threads;
-    options.formation.threads = threads;
-    options.amvf.threads = threads;
-    if (threshold != "auto") {
-      double value = 0.0;
-      const auto [end, error] =
-          std::from_chars(threshold.data(), threshold.data() + threshold.size(), value);
-      if (error != std::errc() || end != threshold.data() + threshold.size() || !(value >= 0)) {
-        throw InputError(
-            fmt::format("--threshold must be auto or a number >= 0, got '{}'", threshold));
-      }
-      options.grouping.threshold = value;
-    }
     ProgressLine progress(quiet);
-    const Model model = learn_to_folder(input, output, options, progress.callback());
+    const Model model = learn(input, options, progress.callback());
     progress.finish();
     fmt::print("critter learn: {} steps, {} senses, {} actions\n", model.steps,
                model.header.sense_count(), model.header.action_count());
@@ -573,22 +362,24 @@ struct LearnCommand {
       fmt::print("  no group has min_group = {} senses: no formation\n",
                  options.grouping.min_group);
     }
-    fmt::print("  wrote {}\n", (output / "model.json").string());
     if (timings) {
-      for (const auto& [stage, seconds] : model.timings) {
+      for (const auto& [stage, seconds] : model.timings.stages) {
         fmt::print("  time {}: {:.3f} s\n", stage, seconds);
       }
     }
-    std::optional<nlohmann::json> result;
+    std::optional<Diagnosis> result;
     if (diagnose_given->count() > 0) {
       const auto w = diagnose_world.make();
-      result = diagnose_model(*w, model_json(model), diagnosis);
-      write_file_atomically(output / "diagnosis.json", result->dump(1) + "\n");
-      DiagnoseCommand::print_diagnosis(*result);
+      result = diagnose(*w, model, diagnosis);
+    }
+    save_model(model, output, {input.string(), truth_beside(input), result, ""});
+    fmt::print("  wrote {}\n", (output / "model.json").string());
+    if (result) {
+      save_diagnosis(*result, output / "diagnosis.json");
+      print_diagnosis(*result);
       fmt::print("  wrote {}\n", (output / "diagnosis.json").string());
     }
-    write_report(output, model, input, result, "");
-    print_report_summary(output);
+    fmt::print("  report:   {}\n", (output / "report.html").string());
   }
 };
 
@@ -605,11 +396,7 @@ struct ImportCommand {
     auto* carmen_log =
         sub->add_subcommand("carmen", "A CARMEN log (FLASER or ROBOTLASER1 scans, ODOM lines)");
     add_files(*carmen_log);
-    carmen_log
-        ->add_option(flag("pose"), carmen.pose,
-                     "A scan's pose: scan (its own line's odometry) or odom (the last ODOM line)")
-        ->check(CLI::IsMember({"scan", "odom"}))
-        ->capture_default_str();
+    add_options(*carmen_log, carmen, "CARMEN");
     carmen_log->callback([this] { report(import_carmen(log, output, carmen)); });
     sub->require_subcommand(1);
   }
@@ -625,11 +412,11 @@ struct ImportCommand {
                log.string());
     fmt::print(
         "  history:  {}\n  metadata: {} (action scales: turn {:.4g} rad, advance {:.4g} m)\n",
-        output.string(), import_metadata_path_for(output).string(),
-        result.metadata["actions"][0]["scale"].get<double>(),
-        result.metadata["actions"][1]["scale"].get<double>());
-    if (result.metadata.contains("time")) {
-      const auto& time = result.metadata["time"];
+        output.string(), import_metadata_path_for(output).string(), result.turn_scale,
+        result.advance_scale);
+    const auto metadata = nlohmann::json::parse(result.metadata);
+    if (metadata.contains("time")) {
+      const auto& time = metadata["time"];
       fmt::print("  time: median step {:.4g} s, {} of {} steps irregular\n",
                  time["median_step"].get<double>(), time["irregular_steps"].get<std::size_t>(),
                  result.steps - 1);

@@ -6,6 +6,8 @@
 //   BM_ActionSpaceWide the SVD and primitives of that 1331 x 2048 amvf table
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
 #include <algorithm>
 #include <functional>
 
@@ -78,10 +80,10 @@ void BM_Pass2Critter(benchmark::State& state) {
   for (auto& p : ring) p[1] = -p[1];
   const std::vector<critter::MotionDetectors> detectors = {
       critter::MotionDetectors(layout(ring, 1))};
-  critter::AmvfOptions options;
-  options.threads = static_cast<std::size_t>(state.range(0));
+  const auto threads = static_cast<std::size_t>(state.range(0));
   for (auto _ : state) {
-    const auto amvf = critter::accumulate_amvf(detectors, 21, 2, options, repeat(chunk, kSteps));
+    const auto amvf =
+        critter::accumulate_amvf(detectors, 21, 2, {}, repeat(chunk, kSteps), threads);
     benchmark::DoNotOptimize(amvf.front().transitions());
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kSteps));
@@ -111,12 +113,11 @@ struct Wide {
 void BM_Pass2Wide(benchmark::State& state) {
   static const Wide wide;
   constexpr std::size_t kSteps = 100'000;
-  critter::AmvfOptions options;
-  options.threads = static_cast<std::size_t>(state.range(0));
+  const auto threads = static_cast<std::size_t>(state.range(0));
   const std::vector<critter::MotionDetectors> detectors = {wide.detectors};
   for (auto _ : state) {
     const auto amvf =
-        critter::accumulate_amvf(detectors, 1024, 3, options, repeat(wide.chunk, kSteps));
+        critter::accumulate_amvf(detectors, 1024, 3, {}, repeat(wide.chunk, kSteps), threads);
     benchmark::DoNotOptimize(amvf.front().transitions());
     state.counters["boxes"] = static_cast<double>(amvf.front().sums().size());
   }

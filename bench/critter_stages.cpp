@@ -19,6 +19,7 @@
 #include "critter/metric.hpp"
 #include "critter/motion.hpp"
 #include "critter/sense_statistics.hpp"
+#include "critter/worlds.hpp"
 #include "util/rng.hpp"
 
 namespace {
@@ -61,8 +62,7 @@ int main(int argc, char** argv) {
   const std::string name = argv[1];
   const std::size_t steps = std::strtoull(argv[2], nullptr, 10);
   LearnOptions options;
-  options.statistics.threads = argc > 4 ? std::strtoull(argv[4], nullptr, 10) : 0;
-  options.formation.threads = options.statistics.threads;
+  options.threads = argc > 4 ? std::strtoull(argv[4], nullptr, 10) : 0;
   std::unique_ptr<World> world;
   if (name == "eye") {
     EyeWorldOptions o;
@@ -96,14 +96,14 @@ int main(int argc, char** argv) {
 
   // Pass 1: pair sums and histograms.
   start = Clock::now();
-  SenseStatistics statistics(ns, options.statistics);
+  SenseStatistics statistics(ns, options.statistics, options.threads);
   HistoryChunk chunk;
   for (std::size_t next = 0; read_chunk(h, next, chunk);) statistics.add(chunk);
   s = seconds_since(start);
   const double pairs = static_cast<double>(ns) * static_cast<double>(ns - 1) / 2.0;
   row("pass 1 (pair sums, histograms)", s,
       fmt::format("{:.2f} G pair-steps/s, threads {}", pairs * static_cast<double>(steps) / s / 1e9,
-                  options.statistics.threads));
+                  options.threads));
 
   // Metrics and groups.
   start = Clock::now();
@@ -121,7 +121,7 @@ int main(int argc, char** argv) {
   std::vector<Formation> formations;
   for (const auto& g : groups) {
     if (g.size() >= options.grouping.min_group) {
-      formations.push_back(formation(distances.d1, ns, g, options.formation));
+      formations.push_back(formation(distances.d1, ns, g, options.formation, options.threads));
     }
   }
   s = seconds_since(start);
@@ -134,11 +134,11 @@ int main(int argc, char** argv) {
   // Pass 2: motion detectors and amvf of the largest sensorium.
   start = Clock::now();
   const MotionDetectors detectors(formations.front(), options.motion);
-  options.amvf.threads = options.statistics.threads;
   std::size_t next = 0;
   const auto amvfs = accumulate_amvf(
       std::span(&detectors, 1), ns, na, options.amvf,
-      [&](HistoryChunk& c, std::size_t max_steps) { return read_chunk(h, next, c, max_steps); });
+      [&](HistoryChunk& c, std::size_t max_steps) { return read_chunk(h, next, c, max_steps); },
+      options.threads);
   const AmvfAccumulator& amvf = amvfs.front();
   s = seconds_since(start);
   row("pass 2 (motion detectors, amvf)", s,

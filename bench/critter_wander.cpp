@@ -3,6 +3,7 @@
 //   critter_wander [steps] [seeds]     (defaults 20000 and 5)
 #include <cstdio>
 #include <cstdlib>
+#include <nlohmann/json.hpp>
 
 #include "critter/critter_world.hpp"
 #include "critter/simulate.hpp"
@@ -26,14 +27,15 @@ int main(int argc, char** argv) {
         run.steps = steps;
         run.seed = static_cast<std::uint64_t>(seed);
         run.figure_steps = 0;
-        const auto stats = simulate(world, run, nullptr).truth["statistics"];
+        const auto stats =
+            nlohmann::json::parse(simulate_stream(world, run, nullptr).truth)["statistics"];
         blocked += stats["blocked_fraction_of_advancing"].get<double>() / seeds;
         touching += stats["contact_fraction_of_advancing"].get<double>() / seeds;
         cells += stats["effective_cells_of_100"].get<double>() / seeds;
       }
       std::printf("%-8s %-12s %6.1f %%   %6.1f %%       %5.1f\n",
-                  wall_contact_name(contact).c_str(), obstacles ? "default" : "none", 100 * blocked,
-                  100 * touching, cells);
+                  std::string(to_string(contact)).c_str(), obstacles ? "default" : "none",
+                  100 * blocked, 100 * touching, cells);
     }
   }
 }

@@ -110,10 +110,9 @@ void BM_Pass1Wide(benchmark::State& state) {
   for (std::size_t t = 0; t < kChunk; ++t) {
     for (std::size_t c = 0; c < kSenses; ++c) chunk.senses.push_back(rng.uniform(-1, 1));
   }
-  critter::SenseStatisticsOptions options;
-  options.threads = static_cast<std::size_t>(state.range(0));
+  const auto threads = static_cast<std::size_t>(state.range(0));
   for (auto _ : state) {
-    critter::SenseStatistics statistics(kSenses, options);
+    critter::SenseStatistics statistics(kSenses, {}, threads);
     for (std::size_t done = 0; done < kSteps; done += kChunk) statistics.add(chunk);
     benchmark::DoNotOptimize(statistics.pair_sums());
   }

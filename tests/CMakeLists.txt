@@ -20,6 +20,8 @@ set(CRITTER_TESTS
   diagnosis_test
   report_test
   import_test
+  options_test
+  model_io_test
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
   add_executable(${name} ${name}.cpp)

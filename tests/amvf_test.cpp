@@ -34,7 +34,7 @@ TEST(ActionBoxes, CentresAndBoxesOfTheActionSquare) {
 struct LineWorld {
   Formation formation;
   MotionDetectors detectors;
-  LineWorld() : formation(make()), detectors(formation, {0.15, 8, "average"}) {}
+  LineWorld() : formation(make()), detectors(formation, {0.15, 8, SpatialGradient::average}) {}
   static Formation make() {
     Formation f;
     for (std::size_t i = 0; i < 11; ++i) {
@@ -125,18 +125,20 @@ TEST(Amvf, SegmentedPassTwoEqualsOneAccumulatorForAnyThreadCount) {
   std::vector<std::map<std::size_t, AmvfAccumulator::Box>> results;
   for (std::size_t threads : {1u, 2u, 3u}) {
     AmvfOptions o;
-    o.threads = threads;
     std::size_t next = 0;
-    const auto amvfs = accumulate_amvf(sets, 11, 2, o, [&](HistoryChunk& chunk, std::size_t most) {
-      if (next == h.size()) return false;
-      chunk = {next, std::min<std::size_t>({3000, most, h.size() - next}), 11, 2, {}, {}};
-      for (std::size_t t = next; t < next + chunk.steps; ++t) {
-        chunk.senses.insert(chunk.senses.end(), h[t].first.begin(), h[t].first.end());
-        chunk.actions.insert(chunk.actions.end(), h[t].second.begin(), h[t].second.end());
-      }
-      next += chunk.steps;
-      return true;
-    });
+    const auto amvfs = accumulate_amvf(
+        sets, 11, 2, o,
+        [&](HistoryChunk& chunk, std::size_t most) {
+          if (next == h.size()) return false;
+          chunk = {next, std::min<std::size_t>({3000, most, h.size() - next}), 11, 2, {}, {}};
+          for (std::size_t t = next; t < next + chunk.steps; ++t) {
+            chunk.senses.insert(chunk.senses.end(), h[t].first.begin(), h[t].first.end());
+            chunk.actions.insert(chunk.actions.end(), h[t].second.begin(), h[t].second.end());
+          }
+          next += chunk.steps;
+          return true;
+        },
+        threads);
     ASSERT_EQ(amvfs.size(), 2u);
     for (const auto& amvf : amvfs) expect_same_sums(amvf, whole);
     results.push_back(amvfs[0].sums());

@@ -181,7 +181,8 @@ TEST(Cli, LearnOnBadInputExitsTwoAndWritesNothing) {
   const Outcome t = run(dir, "learn " + (dir / "bad.csv").string() + " -o " +
                                  (dir / "out").string() + " --threshold lots");
   EXPECT_EQ(t.code, 2);
-  EXPECT_EQ(t.err, "critter: --threshold must be auto or a number >= 0, got 'lots'\n");
+  EXPECT_EQ(t.err,
+            "critter: option threshold takes auto or a number from 0 to 1000000, got 'lots'\n");
 }
 
 }  // namespace
@@ -215,7 +216,7 @@ TEST(Cli, TheEyeWithItsRetinaOptionThroughSimulateLearnAndDiagnose) {
   // The world's own options reach it: a retina of 1 is refused by the eye.
   r = run(dir, "simulate --world eye --retina 1 --steps 10 -o " + (dir / "x.csv").string());
   EXPECT_EQ(r.code, 2);
-  EXPECT_EQ(r.err, "critter: eye world option retina must be 2 to 64, got 1\n");
+  EXPECT_EQ(r.err, "critter: option retina takes an integer from 2 to 64, got '1'\n");
   // And diagnose takes the same options: a turn of 90 degrees a step has a period of 4.
   write_file(dir / "model.json",
              "{\"format\": \"critter-model\", \"actions\": [\"a_dx\", \"a_dy\", \"a_turn\"], "

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <numbers>
 
@@ -273,7 +275,7 @@ TEST(CritterWorld, TankTracksDriveStraightTurnInPlaceOrDriveArcs) {
   EXPECT_NEAR(tank.state()[2], 11.25 * kDeg, kTol);
   EXPECT_NEAR(tank.state()[0], 50 + 2.5 * std::cos(5.625 * kDeg), kTol);
   EXPECT_NEAR(tank.state()[1], 50 + 2.5 * std::sin(5.625 * kDeg), kTol);
-  EXPECT_EQ(tank.truth()["motion"]["advance_forward_only"], false);
+  EXPECT_EQ(nlohmann::json::parse(tank.truth())["motion"]["advance_forward_only"], false);
 }
 
 TEST(CritterWorld, NeverInsideAnObstacleOverAMillionRandomSteps) {
@@ -331,7 +333,7 @@ TEST(CritterWorld, BadActionsAndOptionsAreInputErrors) {
 
 TEST(CritterWorld, TruthNamesEveryComponent) {
   CritterWorld world;
-  const auto truth = world.truth();
+  const auto truth = nlohmann::json::parse(world.truth());
   ASSERT_EQ(truth["senses"].size(), 21u);
   EXPECT_EQ(truth["senses"][0]["kind"], "at-food");
   for (int k = 0; k < 16; ++k) {

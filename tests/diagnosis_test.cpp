@@ -2,16 +2,46 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <numbers>
 
 #include "critter/critter_world.hpp"
 #include "critter/learn.hpp"
+#include "critter/model_io.hpp"
 #include "critter/simulate.hpp"
 #include "test_util.hpp"
 
 namespace critter {
 namespace {
+
+// The diagnosis of a model as diagnosis.json has it.
+nlohmann::json diagnosis_json_of(World& world, const Model& model) {
+  return nlohmann::json::parse(diagnosis_json(diagnose(world, model)));
+}
+
+// A turn-and-advance model with one sensorium whose action space holds just these primitives
+// (component, sign, action).
+struct Given {
+  std::size_t component;
+  int sign;
+  std::vector<double> action;
+};
+Model model_with_primitives(const std::vector<Given>& given) {
+  Model model;
+  model.header = {{"s_0"}, {"a_turn", "a_advance"}};
+  ActionSpace space;
+  for (const Given& g : given) {
+    Primitive p;
+    p.component = g.component;
+    p.sign = g.sign;
+    p.action = g.action;
+    space.primitives.push_back(p);
+  }
+  model.sensoria.push_back({Formation{}, space, 0, ""});
+  return model;
+}
 
 constexpr double kTurn = 10.0 / 11.0;
 
@@ -25,7 +55,7 @@ TEST(Diagnosis, PureTurnsHaveTheirPeriodWithinTwoPercent) {
   for (double a0 : {kTurn, -kTurn, 6.0 / 11.0, -2.0 / 11.0}) {
     const double action[2] = {a0, -kTurn};
     const ActionDiagnosis d = diagnose_action(world, action);
-    EXPECT_EQ(d.verdict, "turn") << a0;
+    EXPECT_EQ(d.verdict, Verdict::turn) << a0;
     EXPECT_GE(d.periodic_starts, 10u) << a0;
     EXPECT_NEAR(d.period, true_period(a0), 0.02 * true_period(a0)) << a0;
     EXPECT_LT(d.period_spread, 0.02) << a0;
@@ -36,7 +66,7 @@ TEST(Diagnosis, AdvancingIsATravel) {
   CritterWorld world;
   const double action[2] = {0.0, kTurn};
   const ActionDiagnosis d = diagnose_action(world, action);
-  EXPECT_EQ(d.verdict, "travel");
+  EXPECT_EQ(d.verdict, Verdict::travel);
   EXPECT_EQ(d.period, 0.0);
 }
 
@@ -50,7 +80,7 @@ TEST(Diagnosis, APinnedTravelIsNotAReturnAtEveryStep) {
   DiagnosisOptions options;
   options.repeats = 300;  // long enough for every start to reach a wall
   const ActionDiagnosis d = diagnose_action(world, action, options);
-  EXPECT_EQ(d.verdict, "travel");
+  EXPECT_EQ(d.verdict, Verdict::travel);
   for (const auto& start : d.starts) {
     EXPECT_GT(start.median_distance, 0.0);
     EXPECT_LE(start.returns.size(), 1u);
@@ -66,8 +96,7 @@ TEST(Diagnosis, TheCrittersLearnedPrimitivesOverFiveSeeds) {
     run.seed = seed;
     run.figure_steps = 0;
     simulate_to_files(world, run, dir / "h.csv", HistoryFormat::csv, std::nullopt);
-    const nlohmann::json diagnosis =
-        diagnose_model(world, model_json(learn(dir / "h.csv", {})), {});
+    const nlohmann::json diagnosis = diagnosis_json_of(world, learn(dir / "h.csv", {}));
     ASSERT_EQ(diagnosis["primitives"].size(), 3u) << "seed " << seed;
     for (const auto& p : diagnosis["primitives"]) {
       const double a0 = p["action"][0].get<double>();
@@ -100,7 +129,7 @@ class DialWorld final : public World {
   }
   void act(std::span<const double> action) override { angle_ += 15.0 * action[0]; }
   std::vector<double> state() const override { return {angle_}; }
-  nlohmann::json truth() const override { return {}; }
+  std::string truth() const override { return "{}"; }
   std::string figure_svg(std::span<const std::vector<double>>) const override { return ""; }
 
  private:
@@ -112,10 +141,10 @@ TEST(Diagnosis, WorksOnAnyWorld) {
   DialWorld dial;
   const double turn[1] = {1.0};
   const ActionDiagnosis d = diagnose_action(dial, turn);
-  EXPECT_EQ(d.verdict, "turn");
+  EXPECT_EQ(d.verdict, Verdict::turn);
   EXPECT_NEAR(d.period, 24.0, 0.01);
   const double still[1] = {0.0};
-  EXPECT_EQ(diagnose_action(dial, still).verdict, "travel");  // nothing ever changes
+  EXPECT_EQ(diagnose_action(dial, still).verdict, Verdict::travel);  // nothing ever changes
 }
 
 TEST(Diagnosis, IsDeterministic) {
@@ -133,12 +162,12 @@ TEST(Diagnosis, BadInputIsAnInputError) {
   const double one[1] = {0.5};
   EXPECT_EQ(test::input_error_of([&] { diagnose_action(world, one); }),
             "the action has 1 components but world 'critter' takes 2");
-  EXPECT_EQ(test::input_error_of([&] {
-              diagnose_model(world, {{"format", "other"}});
-            }),
-            R"(not a critter model: model.json has no "format": "critter-model")");
-  const nlohmann::json model = {{"format", "critter-model"}, {"actions", {"a_0"}}};
-  EXPECT_EQ(test::input_error_of([&] { diagnose_model(world, model); }),
+  EXPECT_EQ(test::input_error_of([&] { parse_model(R"({"format": "other"})", "model.json"); }),
+            R"(model.json is not a critter model: it has no "format": "critter-model" (write one )"
+            "with critter learn)");
+  Model model;
+  model.header = {{"s_0"}, {"a_0"}};
+  EXPECT_EQ(test::input_error_of([&] { diagnose(world, model); }),
             "the model has 1 action components but world 'critter' takes 2; diagnose with the "
             "world the history came from");
 }
@@ -154,23 +183,15 @@ TEST(Diagnosis, ASmallCircleIsNotATurn) {
   // test alone calls it a turn. From starts reached by the travel primitive (against a wall)
   // the circle is blocked and loses its period; the genuine turn keeps it.
   const double e = 10.0 / 11.0;
-  const nlohmann::json model = {
-      {"format", "critter-model"},
-      {"actions", {"a_turn", "a_advance"}},
-      {"sensoria",
-       {{{"action_space",
-          {{"primitives",
-            {{{"component", 0}, {"sign", 1}, {"action", {e, -e}}},
-             {{"component", 1}, {"sign", 1}, {"action", {0.0, e}}},
-             {{"component", 2}, {"sign", 1}, {"action", {e, 0.1}}},
-             {{"component", 3}, {"sign", 1}, {"action", {6.0 / 11.0, 0.02}}}}}}}}}}};
+  const Model model = model_with_primitives(
+      {{0, 1, {e, -e}}, {1, 1, {0.0, e}}, {2, 1, {e, 0.1}}, {3, 1, {6.0 / 11.0, 0.02}}});
   CritterWorld world;
   // The paper's test alone: every one but the travel is periodic like a turn.
   for (const double a0 : {e, 6.0 / 11.0}) {
     const double circle[2] = {a0, a0 == e ? 0.1 : 0.02};
-    EXPECT_EQ(diagnose_action(world, circle).verdict, "turn") << a0;
+    EXPECT_EQ(diagnose_action(world, circle).verdict, Verdict::turn) << a0;
   }
-  const nlohmann::json d = diagnose_model(world, model);
+  const nlohmann::json d = diagnosis_json_of(world, model);
   ASSERT_EQ(d["primitives"].size(), 4u);
   EXPECT_EQ(d["primitives"][0]["verdict"], "turn");
   EXPECT_EQ(d["primitives"][0]["elsewhere"]["verdict"], "turn");
@@ -207,7 +228,7 @@ TEST(Diagnosis, TheTankLearnedWithTheSameLearnerOverThreeSeeds) {
     EXPECT_EQ(model.sensoria[0].formation.sensors.size(), 16u) << "seed " << seed;
     EXPECT_EQ(model.sensoria[0].formation.sensors.front(), 1u);
     EXPECT_EQ(model.sensoria[0].action_space->dof, 2u) << "seed " << seed;
-    const nlohmann::json d = diagnose_model(tank, model_json(model), {});
+    const nlohmann::json d = diagnosis_json_of(tank, model);
     std::vector<std::vector<double>> turns, travels;
     for (const auto& p : d["primitives"]) {
       const auto action = p["action"].get<std::vector<double>>();

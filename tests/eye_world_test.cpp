@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -11,6 +13,7 @@
 #include "critter/learn.hpp"
 #include "critter/report.hpp"
 #include "critter/simulate.hpp"
+#include "report/figures.hpp"
 #include "report/scoring.hpp"
 #include "test_util.hpp"
 
@@ -41,7 +44,7 @@ TEST(EyeWorld, ReceptorsFormASquareGridInTheEyesFrame) {
   EXPECT_DOUBLE_EQ(eye.receptor_y(4), 0.5);
   EXPECT_DOUBLE_EQ(eye.receptor_x(15), 1.5);
   EXPECT_DOUBLE_EQ(eye.receptor_y(15), -1.5);
-  const auto truth = eye.truth();
+  const auto truth = nlohmann::json::parse(eye.truth());
   EXPECT_EQ(truth["senses"][5]["position"], (std::vector<double>{-0.5, 0.5}));
   EXPECT_EQ(truth["senses"][5]["modality"], "retina");
   EXPECT_EQ(truth["motion"]["turn_deg"], (std::vector<double>{0.0, 0.0, 10.0}));
@@ -164,8 +167,8 @@ TEST(EyeWorld, TheSameSeedTheSameHistory) {
   SimulateOptions run;
   run.steps = 300;
   run.seed = 9;
-  const auto first = simulate(a, run, nullptr);
-  const auto second = simulate(b, run, nullptr);
+  const auto first = simulate_stream(a, run, nullptr);
+  const auto second = simulate_stream(b, run, nullptr);
   EXPECT_EQ(first.path, second.path);
   EXPECT_EQ(first.truth, second.truth);
   const std::string svg = a.figure_svg(first.path);
@@ -213,17 +216,17 @@ TEST(EyeWorld, TheLearnerFindsTheGridTheThreeMotionsAndTheirPrimitives) {
     for (const auto& p : s.action_space->primitives) primitives.push_back(p.action);
     std::sort(primitives.begin(), primitives.end());
     EXPECT_EQ(primitives, pure) << "seed " << seed;
-    const nlohmann::json d = diagnose_model(eye, model_json(model), {});
-    for (const auto& p : d["primitives"]) {
-      const auto action = p["action"].get<std::vector<double>>();
+    const Diagnosis d = diagnose(eye, model, {});
+    for (const auto& p : d.primitives) {
+      const auto& action = p.result.action;
       if (action[2] != 0.0) {
-        EXPECT_EQ(p["verdict"], "turn") << "seed " << seed;
-        EXPECT_NEAR(p["period"].get<double>(), 360.0 / (10.0 * e), 0.02 * 360.0 / (10.0 * e));
+        EXPECT_EQ(p.result.verdict, Verdict::turn) << "seed " << seed;
+        EXPECT_NEAR(p.result.period, 360.0 / (10.0 * e), 0.02 * 360.0 / (10.0 * e));
       } else {
-        EXPECT_EQ(p["verdict"], "travel") << "seed " << seed;
+        EXPECT_EQ(p.result.verdict, Verdict::travel) << "seed " << seed;
       }
     }
-    const auto measures = quality_measures(model, eye.truth(), d);
+    const auto measures = quality_measures(model, parse_truth(eye.truth(), "eye"), d);
     for (const auto& m : measures) {
       EXPECT_TRUE(m.met) << "seed " << seed << ": " << m.name << " = " << m.value;
     }
@@ -258,7 +261,7 @@ class Remapped final : public World {
     eye_.act(a);
   }
   std::vector<double> state() const override { return eye_.state(); }
-  nlohmann::json truth() const override { return eye_.truth(); }
+  std::string truth() const override { return eye_.truth(); }
   std::string figure_svg(std::span<const std::vector<double>> path) const override {
     return eye_.figure_svg(path);
   }

@@ -121,11 +121,8 @@ TEST(Formation, TheSameLayoutForAnyThreadCount) {
   const auto truth = grid_positions(8, 8);
   const History h = random_field_history(truth, 3000, 2.0, 14);
   const auto d1 = measured_d1(h);
-  FormationOptions one, many;
-  one.threads = 1;
-  many.threads = 4;
-  const Formation a = formation(d1, truth.size(), all(truth.size()), one);
-  const Formation b = formation(d1, truth.size(), all(truth.size()), many);
+  const Formation a = formation(d1, truth.size(), all(truth.size()), {}, 1);
+  const Formation b = formation(d1, truth.size(), all(truth.size()), {}, 4);
   EXPECT_EQ(a.positions, b.positions);
   EXPECT_EQ(a.neighbours, b.neighbours);
   EXPECT_EQ(a.stress, b.stress);
@@ -139,7 +136,7 @@ TEST(Formation, IsDeterministicAndRandomInitIsSeeded) {
   const Formation b = formation(d1, 20, all(20));
   EXPECT_EQ(a.positions, b.positions);
   FormationOptions random;
-  random.init = "random";
+  random.init = FormationInit::random;
   random.seed = 4;
   const Formation c = formation(d1, 20, all(20), random);
   EXPECT_EQ(c.positions, formation(d1, 20, all(20), random).positions);
@@ -167,11 +164,8 @@ TEST(Formation, DegenerateGroups) {
 
 TEST(Formation, BadOptionsAreInputErrors) {
   FormationOptions o;
-  o.init = "spiral";
-  EXPECT_EQ(test::input_error_of([&] {
-              formation({0, 1, 1, 0}, 2, {0, 1}, o);
-            }),
-            "formation init 'spiral' is not one of: geodesic, random");
+  EXPECT_EQ(test::input_error_of([&] { parse_option(OptionField{"init"}, "spiral", o.init); }),
+            "init 'spiral' is not one of: geodesic, random");
   EXPECT_EQ(test::input_error_of([&] {
               formation({0, 1, 1, 0}, 2, {0, 2});
             }),

@@ -133,7 +133,7 @@ TEST(Metric, AbsoluteHistogramScaleIsTotalVariation) {
     s.add(std::span(step, 3));
   }
   const SensorDistances relative = sensor_distances(s);
-  const SensorDistances absolute = sensor_distances(s, MetricOptions{"absolute"});
+  const SensorDistances absolute = sensor_distances(s, MetricOptions{HistogramScale::absolute});
   // Value distributions: {1/2, 1/2} against {1}: total variation 1/2. Relative scaling makes
   // the largest pair 1.
   EXPECT_DOUBLE_EQ(absolute(absolute.d2, 0, 1), 0.5);
@@ -141,7 +141,10 @@ TEST(Metric, AbsoluteHistogramScaleIsTotalVariation) {
   EXPECT_EQ(absolute(absolute.d2, 0, 2), 0.0);
   // d1 is scaled the same either way.
   EXPECT_EQ(absolute.d1, relative.d1);
-  EXPECT_EQ(test::input_error_of([&] { sensor_distances(s, MetricOptions{"loud"}); }),
+  MetricOptions loud;
+  EXPECT_EQ(test::input_error_of([&] {
+              parse_option(OptionField{"histogram_scale"}, "loud", loud.histogram_scale);
+            }),
             "histogram_scale 'loud' is not one of: absolute, relative");
 }
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -9,6 +11,7 @@
 
 #include "critter/history.hpp"
 #include "critter/learn.hpp"
+#include "critter/model_io.hpp"
 #include "report/scoring.hpp"
 #include "test_util.hpp"
 #include "testing/synthetic.hpp"
@@ -97,22 +100,21 @@ TEST(Normalize, PhysicalUnitsAreScaledPerSensorAndRecorded) {
   write_history(dir / "h.csv", h, HistoryFormat::csv);
   LearnOptions o;
   o.grouping.min_group = 2;
-  const Model m = learn_structure(dir / "h.csv", o);
+  const Model m = learn(dir / "h.csv", o);
   EXPECT_EQ(m.normalize_low, (std::vector<double>{0.5, 10, -0.1}));
   EXPECT_EQ(m.normalize_high, (std::vector<double>{4.5, 40, 0.3}));
-  EXPECT_EQ(model_json(m)["normalization"]["method"], "minmax");
+  EXPECT_EQ(nlohmann::json::parse(model_json(m))["normalization"]["method"], "minmax");
   for (auto count : m.out_of_range) EXPECT_EQ(count, 0u);
   // Senses already in [-1, 1] are left alone by auto, and none leaves physical units as they are.
   History unit = h;
   for (double& v : unit.senses) v = std::tanh(v);
   write_history(dir / "u.csv", unit, HistoryFormat::csv);
-  EXPECT_TRUE(learn_structure(dir / "u.csv", o).normalize_low.empty());
-  o.normalize = "none";
-  const Model raw = learn_structure(dir / "h.csv", o);
+  EXPECT_TRUE(learn(dir / "u.csv", o).normalize_low.empty());
+  o.normalize = Normalize::none;
+  const Model raw = learn(dir / "h.csv", o);
   EXPECT_TRUE(raw.normalize_low.empty());
   EXPECT_GT(raw.out_of_range[1], 0u);
-  o.normalize = "loud";
-  EXPECT_EQ(input_error_of([&] { learn_structure(dir / "h.csv", o); }),
+  EXPECT_EQ(input_error_of([&] { parse_option(OptionField{"normalize"}, "loud", o.normalize); }),
             "normalize 'loud' is not one of: auto, none, minmax");
 }
 
@@ -204,7 +206,7 @@ TEST(ImportCarmen, GzipAndOdomPosesAndRobotlaserLines) {
              "ODOM 1 0 -0.2 0 0 0 1.2 host 1.2\n"
              "FLASER 2 3 4 7 7 7 7 7 7 1.3 host 1.3\n");
   CarmenImportOptions odom;
-  odom.pose = "odom";
+  odom.pose = CarmenPose::odom;
   import_carmen(dir / "odom.log", dir / "odom.csv", odom);
   const History o = read_history(dir / "odom.csv");
   EXPECT_EQ(o.actions, (std::vector<double>{-1.0, 1.0, 0.0, 0.0}));
@@ -231,7 +233,7 @@ TEST(ImportCarmen, BadLinesNameTheirLine) {
   const auto error = [&](const std::string& text, const std::string& pose = "scan") {
     write_file(dir / "log", text);
     CarmenImportOptions o;
-    o.pose = pose;
+    o.pose = parse_enum<CarmenPose>(pose, "pose");
     return input_error_of([&] { import_carmen(dir / "log", dir / "h.csv", o); });
   };
   const std::string log = (dir / "log").string();

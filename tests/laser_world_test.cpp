@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <numbers>
 
@@ -45,7 +47,7 @@ TEST(LaserWorld, BeamsFanFromTheRightAndReadCellsUpToTheSentinel) {
   laser.sense(s);
   EXPECT_NEAR(s[2], 10.0, 1e-9);
   EXPECT_NEAR(s[1], 10.0 * std::sqrt(2.0), 1e-9);
-  const auto truth = laser.truth();
+  const auto truth = nlohmann::json::parse(laser.truth());
   EXPECT_EQ(truth["world"], "laser");
   EXPECT_EQ(truth["senses"][4]["direction_deg"], 90.0);
   EXPECT_EQ(truth["senses"][4]["modality"], "laser");
@@ -67,18 +69,17 @@ TEST(LaserWorld, BadOptionsAndThePolicyAreInputErrors) {
   o.fov_deg = 400;
   EXPECT_EQ(test::input_error_of([&] { LaserWorld{o}; }),
             "laser world option fov_deg must be in (0, 360], got 400");
-  LaserWorld laser;
   SimulateOptions run;
-  run.policy = "greedy";
-  EXPECT_EQ(test::input_error_of([&] { simulate(laser, run, nullptr); }),
-            "policy 'greedy' is not one of: uniform, forward");
+  EXPECT_EQ(
+      test::input_error_of([&] { parse_option(OptionField{"policy"}, "greedy", run.policy); }),
+      "policy 'greedy' is not one of: uniform, forward");
 }
 
 TEST(LaserWorld, TheForwardPolicyMostlyDrivesForwardWithSmallTurns) {
   LaserWorld laser;
   SimulateOptions run;
   run.steps = 20000;
-  run.policy = "forward";
+  run.policy = Policy::forward;
   History h;
   struct Keep final : HistoryWriter {
     History* h;
@@ -90,7 +91,7 @@ TEST(LaserWorld, TheForwardPolicyMostlyDrivesForwardWithSmallTurns) {
     }
     void close() override {}
   } keep(&h);
-  const auto result = simulate(laser, run, &keep);
+  const auto result = simulate_stream(laser, run, &keep);
   std::size_t forward = 0, small_turn = 0;
   for (std::size_t t = 0; t < run.steps; ++t) {
     forward += h.actions[2 * t + 1] > 0.0 ? 1 : 0;
@@ -98,7 +99,8 @@ TEST(LaserWorld, TheForwardPolicyMostlyDrivesForwardWithSmallTurns) {
   }
   EXPECT_GT(forward, run.steps * 8 / 10);
   EXPECT_GT(small_turn, run.steps * 8 / 10);
-  EXPECT_NE(result.truth["policy"].get<std::string>().find("forward"), std::string::npos);
+  EXPECT_NE(nlohmann::json::parse(result.truth)["policy"].get<std::string>().find("forward"),
+            std::string::npos);
   // Beams are in cells: values far outside [-1, 1].
   EXPECT_GT(*std::max_element(h.senses.begin(), h.senses.end()), 10.0);
 }
@@ -120,7 +122,7 @@ TEST(LaserWorld, TheLearnerFindsTheFanItsOrderAndTheTurnsAndAdvance) {
       SimulateOptions run;
       run.steps = 20000;
       run.seed = seed;
-      run.policy = "forward";
+      run.policy = Policy::forward;
       run.figure_steps = 0;
       simulate_to_files(laser, run, dir / "laser.csv", HistoryFormat::csv, std::nullopt);
       const Model model = learn(dir / "laser.csv", {});
@@ -146,14 +148,14 @@ TEST(LaserWorld, TheLearnerFindsTheFanItsOrderAndTheTurnsAndAdvance) {
       }
       EXPECT_TRUE(left && right) << where;
       EXPECT_TRUE(advance) << where;
-      const nlohmann::json d = diagnose_model(laser, model_json(model), {});
-      for (const auto& p : d["primitives"]) {
-        const auto action = p["action"].get<std::vector<double>>();
-        if (p["component"] == 0 && std::abs(action[0]) == e) {
-          EXPECT_EQ(p["verdict"], "turn") << where;
+      const Diagnosis d = diagnose(laser, model, {});
+      for (const auto& p : d.primitives) {
+        const auto& action = p.result.action;
+        if (p.component == 0 && std::abs(action[0]) == e) {
+          EXPECT_EQ(p.result.verdict, Verdict::turn) << where;
         }
         if (action == std::vector<double>{0.0, e}) {
-          EXPECT_EQ(p["verdict"], "travel") << where;
+          EXPECT_EQ(p.result.verdict, Verdict::travel) << where;
         }
       }
     }

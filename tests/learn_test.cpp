@@ -2,12 +2,15 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <numeric>
 
 #include "critter/critter_world.hpp"
+#include "critter/model_io.hpp"
 #include "critter/motion.hpp"
 #include "critter/simulate.hpp"
 #include "report/scoring.hpp"
@@ -19,63 +22,13 @@ namespace {
 
 using test::TempDir;
 
-// A critter-world history in memory.
+// A critter-world history in memory: the paper's random wander.
 History critter_history(std::size_t steps, std::uint64_t seed) {
   CritterWorld world;
   SimulateOptions o;
   o.steps = steps;
   o.seed = seed;
-  o.figure_steps = 0;
-  std::vector<double> senses(21), action(2);
-  History h;
-  h.header = world.header();
-  h.steps = steps;
-  world.reset(seed);
-  Rng rng(seed, 2);
-  for (std::size_t t = 0; t < steps; ++t) {
-    world.sense(senses);
-    for (double& a : action) a = rng.uniform(-1.0, 1.0);
-    h.senses.insert(h.senses.end(), senses.begin(), senses.end());
-    h.actions.insert(h.actions.end(), action.begin(), action.end());
-    world.act(action);
-  }
-  return h;
-}
-
-// An in-memory history as a reader, for pass 2.
-class MemoryReader final : public HistoryReader {
- public:
-  explicit MemoryReader(const History& h) : HistoryReader("memory"), history_(h) {
-    header_ = h.header;
-  }
-  bool read(HistoryChunk& chunk, std::size_t max_steps) override {
-    const std::size_t ns = header_.sense_count(), na = header_.action_count();
-    const std::size_t rows = std::min(max_steps, history_.steps - steps_read_);
-    chunk.first = steps_read_;
-    chunk.steps = rows;
-    chunk.sense_count = ns;
-    chunk.action_count = na;
-    chunk.senses.assign(history_.senses.begin() + static_cast<long>(steps_read_ * ns),
-                        history_.senses.begin() + static_cast<long>((steps_read_ + rows) * ns));
-    chunk.actions.assign(history_.actions.begin() + static_cast<long>(steps_read_ * na),
-                         history_.actions.begin() + static_cast<long>((steps_read_ + rows) * na));
-    steps_read_ += rows;
-    return rows > 0;
-  }
-
- private:
-  const History& history_;
-};
-
-// Both passes over an in-memory history.
-Model learn(const History& h, LearnOptions options = {}) {
-  SenseStatistics s(h.header.sense_count(), options.statistics);
-  const std::size_t ns = h.header.sense_count();
-  for (std::size_t t = 0; t < h.steps; ++t) s.add(std::span(h.senses).subspan(t * ns, ns));
-  Model model = learn_structure(h.header, s, options);
-  MemoryReader reader(h);
-  learn_actions(model, reader);
-  return model;
+  return simulate(world, o);
 }
 
 std::vector<std::size_t> sonars() {
@@ -154,7 +107,7 @@ TEST(Learn, AveragedSpatialGradientKeepsTranslationOutOfTheRadialField) {
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     const History h = critter_history(15000, seed);
     LearnOptions current;
-    current.motion.spatial_gradient = "current";
+    current.motion.spatial_gradient = SpatialGradient::current;
     const double averaged = scores(learn(h)).translation;
     const double paper = scores(learn(h, current)).translation;
     EXPECT_GT(averaged, paper + 0.15) << "seed " << seed << ": " << averaged << " vs " << paper;
@@ -230,11 +183,11 @@ TEST(Learn, ThreadCountDoesNotChangeTheModel) {
   std::string first;
   for (std::size_t threads : {1u, 2u, 3u}) {
     LearnOptions o;
-    o.statistics.threads = o.formation.threads = o.amvf.threads = threads;
+    o.threads = threads;
     const Model model = learn(h, o);
     ASSERT_FALSE(model.sensoria.empty());
     ASSERT_TRUE(model.sensoria[0].action_space.has_value());
-    const std::string json = model_json(model).dump();
+    const std::string json = model_json(model);
     if (first.empty()) first = json;
     EXPECT_EQ(json, first) << threads << " threads";
   }
@@ -242,7 +195,7 @@ TEST(Learn, ThreadCountDoesNotChangeTheModel) {
 
 TEST(Learn, ModelJsonHasTheContractFields) {
   const Model model = learn(critter_history(2000, 6));
-  const nlohmann::json j = model_json(model);
+  const nlohmann::json j = nlohmann::json::parse(model_json(model));
   EXPECT_EQ(j["format"], "critter-model");
   EXPECT_EQ(j["version"], 1);
   EXPECT_EQ(j["senses"].size(), 21u);
@@ -350,7 +303,7 @@ TEST(Learn, GivenThresholdIsUsed) {
 TEST(Learn, WritesModelAndFiguresOrNothing) {
   TempDir dir;
   write_history(dir / "h.csv", critter_history(2000, 2), HistoryFormat::csv);
-  learn_to_folder(dir / "h.csv", dir / "out", {});
+  save_model(learn(dir / "h.csv"), dir / "out");
   for (const char* name :
        {"model.json", "distance.svg", "sweep.svg", "formation_0.svg", "amvf_0.svg",
         "components_0.svg", "spectrum_0.svg", "coefficients_0.svg"}) {
@@ -359,7 +312,7 @@ TEST(Learn, WritesModelAndFiguresOrNothing) {
   const auto json = nlohmann::json::parse(test::read_file(dir / "out" / "model.json"));
   EXPECT_EQ(json["format"], "critter-model");
   test::write_file(dir / "bad.csv", "s_a,s_b\n1,2\n");
-  EXPECT_THROW(learn_to_folder(dir / "bad.csv", dir / "bad_out", {}), InputError);
+  EXPECT_THROW(save_model(learn(dir / "bad.csv"), dir / "bad_out"), InputError);
   EXPECT_FALSE(std::filesystem::exists(dir / "bad_out" / "model.json"));
 }
 
@@ -390,7 +343,7 @@ TEST(Learn, TheSpillChangesNothingInTheModel) {
     const auto a = model_json(learn(dir / name, spilled));
     const auto b = model_json(learn(dir / name, parsed));
     EXPECT_EQ(a, b) << name;
-    EXPECT_FALSE(a["sensoria"].empty()) << name;
+    EXPECT_FALSE(nlohmann::json::parse(a)["sensoria"].empty()) << name;
   }
   // The spills were made there, and none is left.
   EXPECT_EQ(std::filesystem::temp_directory_path(), spills);

@@ -22,7 +22,7 @@ Formation line() {
 }
 
 TEST(Motion, APatternShiftedAlongALineMovesThatWay) {
-  MotionDetectors detectors(line(), {0.15, 8, "average"});
+  MotionDetectors detectors(line(), {0.15, 8, SpatialGradient::average});
   EXPECT_EQ(detectors.isolated(), 0u);
   // A ramp with an edge, shifted by one unit towards +x.
   std::vector<double> before(11), after(11), field(22);
@@ -51,7 +51,7 @@ TEST(Motion, APatternShiftedAlongALineMovesThatWay) {
 
 TEST(Motion, TheCurrentFrameGradientIsNotOddInTheDirectionOfMotion) {
   // The paper's E_x from frame t alone: shifting forward and back do not give opposite fields.
-  MotionDetectors detectors(line(), {0.15, 8, "current"});
+  MotionDetectors detectors(line(), {0.15, 8, SpatialGradient::current});
   std::vector<double> before(11), after(11), forward(22), back(22);
   for (std::size_t i = 0; i < 11; ++i) {
     before[i] = std::tanh(static_cast<double>(i) - 5.0);
@@ -69,7 +69,7 @@ TEST(Motion, ARotatingRingGivesTangentVectors) {
   Formation ring;
   ring.positions = ring_positions(16);
   for (std::size_t i = 0; i < 16; ++i) ring.sensors.push_back(i);
-  MotionDetectors detectors(ring, {0.3, 8, "average"});
+  MotionDetectors detectors(ring, {0.3, 8, SpatialGradient::average});
   std::vector<double> before(16), after(16), field(32);
   for (std::size_t i = 0; i < 16; ++i) {
     const double a = 2.0 * std::numbers::pi * static_cast<double>(i) / 16.0;
@@ -96,7 +96,7 @@ TEST(Motion, IsolatedUnitsSeeNothing) {
   Formation f;
   f.sensors = {0, 1, 2};
   f.positions = {{0, 0}, {0.1, 0}, {1, 0}};
-  MotionDetectors detectors(f, {0.3, 8, "average"});
+  MotionDetectors detectors(f, {0.3, 8, SpatialGradient::average});
   EXPECT_EQ(detectors.isolated(), 1u);
   std::vector<double> field(6);
   detectors.field(std::vector<double>{0, 1, 0}, std::vector<double>{1, 0, 1}, field);
@@ -106,11 +106,12 @@ TEST(Motion, IsolatedUnitsSeeNothing) {
 
 TEST(Motion, BadOptionsAreInputErrors) {
   EXPECT_EQ(test::input_error_of([] {
-              MotionDetectors d(line(), {0.0, 8, "average"});
+              MotionDetectors d(line(), {0.0, 8, SpatialGradient::average});
             }),
             "motion radius must be positive, got 0");
-  EXPECT_EQ(test::input_error_of([] {
-              MotionDetectors d(line(), {0.3, 8, "sideways"});
+  MotionOptions o;
+  EXPECT_EQ(test::input_error_of([&] {
+              parse_option(OptionField{"spatial_gradient"}, "sideways", o.spatial_gradient);
             }),
             "spatial_gradient 'sideways' is not one of: average, current");
 }

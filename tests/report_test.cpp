@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "critter/critter_world.hpp"
 #include "critter/diagnosis.hpp"
 #include "critter/simulate.hpp"
@@ -23,8 +25,8 @@ TEST(Report, AdjustedRandIndex) {
 // simulate -> learn -> diagnose for one seed, as the demo does.
 struct DemoRun {
   Model model;
-  nlohmann::json truth;
-  nlohmann::json diagnosis;
+  std::optional<Truth> truth;
+  Diagnosis diagnosis;
 };
 DemoRun demo_run(const TempDir& dir, std::uint64_t seed) {
   CritterWorld world;
@@ -33,8 +35,8 @@ DemoRun demo_run(const TempDir& dir, std::uint64_t seed) {
   options.figure_steps = 0;
   const auto result =
       simulate_to_files(world, options, dir / "h.csv", HistoryFormat::csv, std::nullopt);
-  DemoRun run{learn(dir / "h.csv", {}), result.truth, {}};
-  run.diagnosis = diagnose_model(world, model_json(run.model), {});
+  DemoRun run{learn(dir / "h.csv", {}), parse_truth(result.truth, "h.truth.json"), {}};
+  run.diagnosis = diagnose(world, run.model, {});
   return run;
 }
 

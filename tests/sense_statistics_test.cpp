@@ -31,8 +31,8 @@ History random_history(std::size_t steps, std::size_t ns, std::uint64_t seed) {
 }
 
 SenseStatistics accumulate(const History& h, std::size_t first, std::size_t last,
-                           SenseStatisticsOptions options = {}) {
-  SenseStatistics s(h.header.sense_count(), options);
+                           SenseStatisticsOptions options = {}, std::size_t threads = 0) {
+  SenseStatistics s(h.header.sense_count(), options, threads);
   const std::size_t ns = h.header.sense_count();
   for (std::size_t t = first; t < last; ++t) s.add(std::span(h.senses).subspan(t * ns, ns));
   return s;
@@ -77,13 +77,9 @@ TEST(SenseStatistics, ChunkingDoesNotChangeTheResult) {
 TEST(SenseStatistics, ThreadCountDoesNotChangeTheResult) {
   // 200 sensors: enough work per block for the threads to be used.
   const History h = random_history(1500, 200, 5);
-  SenseStatisticsOptions one, two, three;
-  one.threads = 1;
-  two.threads = 2;
-  three.threads = 3;
-  const auto a = accumulate(h, 0, h.steps, one).pair_sums();
-  EXPECT_EQ(a, accumulate(h, 0, h.steps, two).pair_sums());
-  EXPECT_EQ(a, accumulate(h, 0, h.steps, three).pair_sums());
+  const auto a = accumulate(h, 0, h.steps, {}, 1).pair_sums();
+  EXPECT_EQ(a, accumulate(h, 0, h.steps, {}, 2).pair_sums());
+  EXPECT_EQ(a, accumulate(h, 0, h.steps, {}, 3).pair_sums());
 }
 
 TEST(SenseStatistics, MergeOfTwoHalvesEqualsTheWhole) {
@@ -125,11 +121,10 @@ TEST(SenseStatistics, HistogramsMatchADirectCountWhateverIsStillBuffered) {
   // 130 sensors: blocks are binned by two threads; the accessors count what is still buffered.
   SenseStatisticsOptions o;
   o.bins = 10;
-  o.threads = 2;
   for (std::size_t steps : {1u, 511u, 512u, 513u, 1300u}) {
     History h = random_history(steps, 130, steps);
     h.senses[5] = 1.5;  // outside the value range
-    const SenseStatistics s = accumulate(h, 0, steps, o);
+    const SenseStatistics s = accumulate(h, 0, steps, o, 2);
     for (std::size_t c : {0u, 5u, 64u, 65u, 129u}) {
       std::vector<std::uint64_t> values(10, 0), deltas(10, 0);
       std::uint64_t outside = 0;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "critter/critter_world.hpp"
 #include "test_util.hpp"
 
@@ -69,7 +71,7 @@ TEST(Simulate, TruthRecordsSeedStepsAndStatistics) {
   const auto result =
       simulate_to_files(world, small_run(8), dir / "h.csv", HistoryFormat::csv, std::nullopt);
   const auto truth = nlohmann::json::parse(read_file(dir / "h.truth.json"));
-  EXPECT_EQ(truth, result.truth);
+  EXPECT_EQ(read_file(dir / "h.truth.json"), result.truth);
   EXPECT_EQ(truth["seed"], 8);
   EXPECT_EQ(truth["steps"], 3000);
   EXPECT_EQ(truth["statistics"]["steps"], 3000);
@@ -84,7 +86,7 @@ nlohmann::json wander_statistics(WallContact contact) {
   CritterWorld world(o);
   SimulateOptions run = small_run(11);
   run.steps = 50000;
-  return simulate(world, run, nullptr).truth["statistics"];
+  return nlohmann::json::parse(simulate_stream(world, run, nullptr).truth)["statistics"];
 }
 
 TEST(Simulate, AligningAtWallsFreesTheWanderThatStoppingPins) {
@@ -124,7 +126,7 @@ TEST(Simulate, TooFewStepsIsAnInputError) {
   CritterWorld world;
   SimulateOptions o;
   o.steps = 1;
-  EXPECT_EQ(test::input_error_of([&] { simulate(world, o, nullptr); }),
+  EXPECT_EQ(test::input_error_of([&] { simulate_stream(world, o, nullptr); }),
             "steps must be at least 2, got 1");
 }
 

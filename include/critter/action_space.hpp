@@ -53,16 +53,22 @@
 #include <vector>
 
 #include "critter/amvf.hpp"
+#include "critter/options.hpp"
 
 namespace critter {
+
+// Rows of the SVD: count weights each box by its count over the mean count (its precision), so
+// that a robot's seldom-used actions, whose means are noisy, count for less; none weights all
+// boxes alike, as the paper does.
+enum class BoxWeighting { count, none };
+template <>
+inline constexpr std::array<std::string_view, 2> enum_names<BoxWeighting> = {"count", "none"};
 
 struct ActionSpaceOptions {
   // Boxes with fewer steps are listed but left out of the SVD and the primitives.
   std::size_t min_count = 5;
-  // Rows of the SVD: "count" weights each box by its count over the mean count (its
-  // precision), so that a robot's seldom-used actions, whose means are noisy, count for less;
-  // "none" weights all boxes alike, as the paper does. The mean removed is weighted the same.
-  std::string weighting = "count";
+  // Rows of the SVD (see BoxWeighting). The mean removed is weighted the same.
+  BoxWeighting weighting = BoxWeighting::count;
   // Principal components kept in the model.
   std::size_t max_components = 6;
   // A component is significant when its singular value is at least noise_factor times the
@@ -94,7 +100,42 @@ struct ActionSpaceOptions {
   // advancing: 5 steps, against a median of 30) has a mean, and a standard error, too noisy to
   // stand for an action.
   double min_primitive_fraction = 0.25;
+  friend bool operator==(const ActionSpaceOptions&, const ActionSpaceOptions&) = default;
 };
+
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, ActionSpaceOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(OptionField{"min_count", "Steps a box needs to enter the SVD", 1, 1e12}, o.min_count);
+  visit(OptionField{"weighting",
+                    "SVD rows: count (each box by its count) or none (all alike, the paper's)"},
+        o.weighting);
+  visit(OptionField{"max_components", "Principal fields kept", 1, 1000}, o.max_components);
+  visit(OptionField{"noise_factor",
+                    "A component is significant above noise_factor x the noise singular value", 0,
+                    1e6},
+        o.noise_factor);
+  visit(OptionField{"min_relative_singular_value",
+                    "And at least this fraction of the largest singular value", 0, 1},
+        o.min_relative_singular_value);
+  visit(OptionField{"degenerate_ratio",
+                    "Significant components this close in singular value are turned to their "
+                    "sparsest action axes (1: never)",
+                    0, 1},
+        o.degenerate_ratio);
+  visit(OptionField{"smooth",
+                    "Judge boxes on projections smoothed over neighbouring boxes (true/false)"},
+        o.smooth);
+  visit(OptionField{"min_share", "A primitive's share of its field along its component", 0, 1},
+        o.min_share);
+  visit(OptionField{"min_strength", "A primitive's strength relative to the strongest box's", 0, 1},
+        o.min_strength);
+  visit(OptionField{"significance", "A primitive's strength in standard errors", 0, 1e6},
+        o.significance);
+  visit(OptionField{"min_primitive_fraction",
+                    "A primitive's box has at least this fraction of the median box count", 0, 1e6},
+        o.min_primitive_fraction);
+}
 
 struct BoxField {
   std::size_t box = 0;
@@ -108,12 +149,14 @@ struct BoxField {
   // the fraction of its energy that the first dof components explain.
   std::vector<double> coefficients;
   double explained = 0.0;
+  friend bool operator==(const BoxField&, const BoxField&) = default;
 };
 
 struct PrincipalComponent {
   double singular_value = 0.0;
   double variance_fraction = 0.0;
   std::vector<double> field;  // unit norm
+  friend bool operator==(const PrincipalComponent&, const PrincipalComponent&) = default;
 };
 
 struct Primitive {
@@ -124,6 +167,7 @@ struct Primitive {
   double cosine = 0.0;         // between the box's amvf and sign * the principal field
   double share = 0.0;
   double strength = 0.0;  // sign * projection on the principal field
+  friend bool operator==(const Primitive&, const Primitive&) = default;
 };
 
 struct ActionSpace {
@@ -139,6 +183,7 @@ struct ActionSpace {
   std::vector<std::pair<std::size_t, std::size_t>> rotated;
   std::vector<Primitive> primitives;
   std::size_t dof = 0;
+  friend bool operator==(const ActionSpace&, const ActionSpace&) = default;
 };
 
 // Throws InputError when fewer than 2 boxes have min_count steps.

@@ -18,16 +18,23 @@
 
 #include "critter/history.hpp"
 #include "critter/motion.hpp"
+#include "critter/options.hpp"
 
 namespace critter {
 
 struct AmvfOptions {
   // Intervals per action component.
   std::size_t boxes_per_component = 11;
-  // Worker threads for accumulate_amvf (pass 2); 0 means all cores. The result does not depend
-  // on it.
-  std::size_t threads = 0;
+  friend bool operator==(const AmvfOptions&, const AmvfOptions&) = default;
 };
+
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, AmvfOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(OptionField{"boxes_per_component", "Action boxes per action component (the paper: 11)", 1,
+                    1001},
+        o.boxes_per_component);
+}
 
 // The boxes of [-1, 1]^na: box ids are in lexicographic order of their centres, component 0
 // varying slowest.
@@ -94,11 +101,12 @@ class AmvfAccumulator {
 // read(chunk, max_steps) replaces chunk with the next steps, at most max_steps of them, and returns
 // false at the end, as HistoryReader::read does. The history is cut into
 // segments whose length depends only on its width; each segment is credited by accumulators of
-// its own, options.threads segments at once, and they are merged in history order, so the
-// result is the same for any thread count. Throws InputError when a chunk's width differs from
-// the detectors'.
+// its own, `threads` segments at once (0: as many as cores), and they are merged in history order,
+// so the result is the same for any thread count. Throws InputError when a chunk's width differs
+// from the detectors'.
 std::vector<AmvfAccumulator> accumulate_amvf(
     std::span<const MotionDetectors> detectors, std::size_t sense_count, std::size_t action_count,
-    const AmvfOptions& options, const std::function<bool(HistoryChunk&, std::size_t)>& read);
+    const AmvfOptions& options, const std::function<bool(HistoryChunk&, std::size_t)>& read,
+    std::size_t threads = 0);
 
 }  // namespace critter

@@ -26,6 +26,7 @@
 #include <string_view>
 #include <vector>
 
+#include "critter/options.hpp"
 #include "critter/world.hpp"
 
 namespace critter {
@@ -33,14 +34,20 @@ namespace critter {
 // An axis-aligned rectangle [x0, x1] x [y0, y1], in cells.
 struct Rect {
   double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  friend bool operator==(const Rect&, const Rect&) = default;
 };
+// Rectangles as options: "x0,y0,x1,y1;x0,y0,x1,y1;..." ("" for none).
+void parse_option(const OptionField& field, std::string_view text, std::vector<Rect>& value);
+std::string format_option(const std::vector<Rect>& value);
+std::string option_kind(const std::vector<Rect>&);
+void check_option(const OptionField& field, const std::vector<Rect>& value);
 
 // What a step that would enter a wall or an obstacle does: stop at the contact; slide along the
 // face, keeping the heading; or slide and turn the heading along the face (align).
 enum class WallContact { slide, stop, align };
-std::string wall_contact_name(WallContact contact);
-// The WallContact named "slide", "stop" or "align"; InputError otherwise.
-WallContact parse_wall_contact(std::string_view name);
+template <>
+inline constexpr std::array<std::string_view, 3> enum_names<WallContact> = {"slide", "stop",
+                                                                            "align"};
 
 // The motor apparatus: the paper's turn-and-advance, or tank-style drive (§6 of the paper).
 //   turn_and_advance  (a0, a1): turn a0 * max_turn_deg counterclockwise, then advance
@@ -50,6 +57,8 @@ WallContact parse_wall_contact(std::string_view name);
 //                     half the turn before the advance and half after: equal speeds drive
 //                     straight, opposite speeds turn in place, anything else drives an arc.
 enum class Motor { turn_and_advance, tank };
+template <>
+inline constexpr std::array<std::string_view, 2> enum_names<Motor> = {"turn_and_advance", "tank"};
 
 struct CritterWorldOptions {
   // The motor apparatus.
@@ -88,7 +97,36 @@ struct CritterWorldOptions {
   // the critter off the walls and spreads it evenly (89 effective cells of 97 reachable, against 56
   // for slide), at the price of a heading change without a turn command on 7% of all steps.
   WallContact wall_contact = WallContact::align;
+  friend bool operator==(const CritterWorldOptions&, const CritterWorldOptions&) = default;
 };
+
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, CritterWorldOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(OptionField{"motor", "Motor: turn_and_advance or tank (--world tank sets tank)"}, o.motor);
+  visit(OptionField{"size", "Side of the square world, cells", 10, 1e6}, o.size);
+  visit(OptionField{"obstacles", "Obstacles x0,y0,x1,y1;... in cells (\"\" for none)"},
+        o.obstacles);
+  visit(OptionField{"food_x", "Food centre x, cells", 0, 1e6}, o.food_x);
+  visit(OptionField{"food_y", "Food centre y, cells", 0, 1e6}, o.food_y);
+  visit(OptionField{"food_square", "Side of the at-food square, cells", 0, 1e6, true},
+        o.food_square);
+  visit(OptionField{"food_radius", "Radius of the food disc the sonars see, cells", 0, 1e6, true},
+        o.food_radius);
+  visit(OptionField{"sonar_range", "Sonar range, cells", 0, 1e6, true}, o.sonar_range);
+  visit(OptionField{"smell_falloff", "Smell falloff distance, cells", 0, 1e6, true},
+        o.smell_falloff);
+  visit(OptionField{"body_radius", "Critter body radius, cells", 0, 1e6, true}, o.body_radius);
+  visit(OptionField{"max_turn_deg",
+                    "Largest turn per step, degrees (critter, tank and laser: 22.5; eye: 10)", 0,
+                    180},
+        o.max_turn_deg);
+  visit(OptionField{"max_advance", "Largest advance per step, cells", 0, 1e6}, o.max_advance);
+  visit(OptionField{"wall_contact",
+                    "At a wall or obstacle: stop, slide (keep heading) or align (slide and turn "
+                    "along it)"},
+        o.wall_contact);
+}
 
 // Counts kept while the critter moves, for documenting the world (never read by the learner).
 struct CritterWorldStats {
@@ -120,7 +158,7 @@ class CritterWorld final : public World {
   void sense(std::span<double> out) const override;
   void act(std::span<const double> action) override;
   std::vector<double> state() const override { return {x_, y_, heading_}; }
-  nlohmann::json truth() const override;
+  std::string truth() const override;
   std::string figure_svg(std::span<const std::vector<double>> path) const override;
 
   // Puts the critter at (x, y) with the heading in radians (counterclockwise from east).

@@ -29,11 +29,14 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <nlohmann/json.hpp>
+#include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "critter/learn.hpp"
+#include "critter/options.hpp"
 #include "critter/world.hpp"
 
 namespace critter {
@@ -53,22 +56,56 @@ struct DiagnosisOptions {
   // Steps of a travel primitive taken from each reset before the second test of a turn, so that
   // it is repeated elsewhere, typically against a wall or an obstacle.
   std::size_t travel_steps = 60;
+  friend bool operator==(const DiagnosisOptions&, const DiagnosisOptions&) = default;
 };
+
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, DiagnosisOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(OptionField{"starts", "Start states", 1, 1e6}, o.starts);
+  visit(OptionField{"diagnosis_seed", "Seed of the start states"}, o.seed);
+  visit(OptionField{"repeats", "Repetitions from each start", 2, 1e8}, o.repeats);
+  visit(OptionField{"return_fraction",
+                    "A near-return: below this fraction of the run's median distance", 0, 1, true},
+        o.return_fraction);
+  visit(OptionField{"min_returns", "Returns a periodic run needs", 1, 1e6}, o.min_returns);
+  visit(OptionField{"cluster_tolerance",
+                    "Intervals within this fraction of their median are clustered", 0, 1},
+        o.cluster_tolerance);
+  visit(OptionField{"period_tolerance",
+                    "Largest relative spread of a turn's period over the starts", 0, 1},
+        o.period_tolerance);
+  visit(OptionField{"turn_fraction", "A turn: at least this fraction of the starts periodic", 0, 1},
+        o.turn_fraction);
+  visit(OptionField{"travel_fraction", "A travel: fewer than this fraction of the starts periodic",
+                    0, 1},
+        o.travel_fraction);
+  visit(OptionField{"travel_steps",
+                    "Steps of a travel primitive before a turn is tested again elsewhere", 0, 1e6},
+        o.travel_steps);
+}
+
+enum class Verdict { turn, travel, neither };
+template <>
+inline constexpr std::array<std::string_view, 3> enum_names<Verdict> = {"turn", "travel",
+                                                                        "neither"};
 
 struct StartDiagnosis {
   std::vector<double> returns;  // times of the near-returns, refined between steps
   double median_distance = 0.0;
   bool periodic = false;
   double period = 0.0;  // when periodic
+  friend bool operator==(const StartDiagnosis&, const StartDiagnosis&) = default;
 };
 
 struct ActionDiagnosis {
   std::vector<double> action;
-  std::string verdict;         // "turn", "travel" or "neither"
+  Verdict verdict = Verdict::neither;
   double period = 0.0;         // mean over the periodic starts, 0 when none
   double period_spread = 0.0;  // their standard deviation over their mean
   std::size_t periodic_starts = 0;
   std::vector<StartDiagnosis> starts;
+  friend bool operator==(const ActionDiagnosis&, const ActionDiagnosis&) = default;
 };
 
 // Diagnoses one action (world.action_count() values in [-1, 1]). With `travel`, each start
@@ -77,11 +114,37 @@ ActionDiagnosis diagnose_action(World& world, std::span<const double> action,
                                 const DiagnosisOptions& options = {},
                                 std::span<const double> travel = {});
 
-// Diagnoses every primitive of a model.json; the world must have the model's action count.
-// The result is diagnosis.json: {"world", "parameters", "primitives": [{"sensorium",
-// "component", "sign", "action", "verdict", "period", "period_spread", "periodic_starts",
-// "starts": [...]}]}.
-nlohmann::json diagnose_model(World& world, const nlohmann::json& model,
-                              const DiagnosisOptions& options = {});
+// One primitive of a model, diagnosed.
+struct PrimitiveDiagnosis {
+  std::size_t sensorium = 0;
+  std::size_t component = 0;
+  int sign = 1;
+  // From the reset starts. Its verdict is the final one: a turn that is not a turn again after
+  // travelling (see below) is "neither" here.
+  ActionDiagnosis result;
+  // The second test of an action found periodic, from the starts a travel primitive reached.
+  std::optional<ActionDiagnosis> elsewhere;
+  friend bool operator==(const PrimitiveDiagnosis&, const PrimitiveDiagnosis&) = default;
+};
+
+struct Diagnosis {
+  std::string world;
+  DiagnosisOptions options;
+  // The travel primitive whose starts the turns were tested again from (empty when none).
+  std::vector<double> travel;
+  std::vector<PrimitiveDiagnosis> primitives;
+  friend bool operator==(const Diagnosis&, const Diagnosis&) = default;
+};
+
+// Diagnoses every primitive of a model in a world, which must have the model's action count
+// (InputError otherwise).
+Diagnosis diagnose(World& world, const Model& model, const DiagnosisOptions& options = {});
+
+// diagnosis.json: {"format": "critter-diagnosis", "version": 1, "world", "parameters",
+// "primitives": [{"sensorium", "component", "sign", "action", "verdict", "period",
+// "period_spread", "periodic_starts", "starts": [...], "elsewhere": {...}}]}.
+std::string diagnosis_json(const Diagnosis& diagnosis);
+// Writes diagnosis.json (all or nothing).
+void save_diagnosis(const Diagnosis& diagnosis, const std::filesystem::path& file);
 
 }  // namespace critter

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "critter/options.hpp"
 #include "critter/world.hpp"
 
 namespace critter {
@@ -43,7 +44,30 @@ struct EyeWorldOptions {
   double max_shift = 0.1;
   // Largest rotation of one step, degrees (a2 = +-1).
   double max_turn_deg = 10.0;
+  friend bool operator==(const EyeWorldOptions&, const EyeWorldOptions&) = default;
 };
+
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, EyeWorldOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(OptionField{"retina", "Receptors per side of the square retina (2 to 64)", 2, 64},
+        o.retina);
+  visit(OptionField{"field_of_view", "Side of the retina, surface units", 0, 1e6, true},
+        o.field_of_view);
+  visit(OptionField{"texture_scale", "Lattice spacing of the coarsest texture layer, surface units",
+                    0, 1e6, true},
+        o.texture_scale);
+  visit(OptionField{"octaves", "Texture layers (1 to 8)", 1, 8}, o.octaves);
+  visit(OptionField{"contrast", "Brightness gain before the tanh", 0, 1e6, true}, o.contrast);
+  visit(OptionField{"texture_seed", "Seed of the texture"}, o.texture_seed);
+  visit(OptionField{"max_shift", "Largest translation per step along each eye axis, surface units",
+                    0, 1e6},
+        o.max_shift);
+  visit(OptionField{"max_turn_deg",
+                    "Largest turn per step, degrees (critter, tank and laser: 22.5; eye: 10)", 0,
+                    180},
+        o.max_turn_deg);
+}
 
 class EyeWorld final : public World {
  public:
@@ -58,7 +82,7 @@ class EyeWorld final : public World {
   void act(std::span<const double> action) override;
   // x, y and heading (radians, counterclockwise from the surface's x axis).
   std::vector<double> state() const override { return {x_, y_, heading_}; }
-  nlohmann::json truth() const override;
+  std::string truth() const override;
   // The surface around the path, the path and the retina's outline at its last pose.
   std::string figure_svg(std::span<const std::vector<double>> path) const override;
 

@@ -27,15 +27,23 @@
 #include <string>
 #include <vector>
 
+#include "critter/options.hpp"
+
 namespace critter {
+
+// The initial layout: classical MDS of the geodesic distances, or seeded random positions (the
+// paper's relaxation from random positions).
+enum class FormationInit { geodesic, random };
+template <>
+inline constexpr std::array<std::string_view, 2> enum_names<FormationInit> = {"geodesic", "random"};
 
 struct FormationOptions {
   // Nearest neighbours per sensor in the neighbourhood graph. 0 chooses: layouts are made for
   // 2, 3, 4, 6, 8 and 12 neighbours and the one with the least normalized stress is kept (a
   // ring wants few, whose geodesics run along it; a grid more, whose geodesics cut across).
   std::size_t neighbours = 0;
-  // Initial layout: "geodesic" (classical MDS of the geodesic distances) or "random".
-  std::string init = "geodesic";
+  // Initial layout.
+  FormationInit init = FormationInit::geodesic;
   // Each pair's weight in the refinement is geodesic^-weight_power: larger trusts near pairs
   // more.
   double weight_power = 2.0;
@@ -44,10 +52,24 @@ struct FormationOptions {
   double tolerance = 1e-7;
   // Seed of the random initial layout.
   std::uint64_t seed = 1;
-  // Threads for the candidate neighbourhood sizes (0: all cores). The layout is the same for
-  // any count.
-  std::size_t threads = 0;
+  friend bool operator==(const FormationOptions&, const FormationOptions&) = default;
 };
+
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, FormationOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(
+      OptionField{"neighbours", "Neighbours per sensor in the formation graph (0: choose)", 0, 1e6},
+      o.neighbours);
+  visit(OptionField{"init", "Initial formation: geodesic (MDS) or random"}, o.init);
+  visit(OptionField{"iterations", "Formation refinement iterations, at most", 0, 1e7},
+        o.iterations);
+  visit(OptionField{"tolerance", "Relative stress change that stops them", 0, 1}, o.tolerance);
+  visit(
+      OptionField{"weight_power", "Pair weights in the refinement: geodesic^-weight_power", 0, 16},
+      o.weight_power);
+  visit(OptionField{"seed", "Seed of the random initial formation"}, o.seed);
+}
 
 using Point = std::array<double, 2>;
 
@@ -60,12 +82,15 @@ struct Formation {
   double stress = 0.0;
   std::size_t iterations = 0;  // majorization iterations run
   std::size_t neighbours = 0;  // neighbours per sensor of the graph used
+  friend bool operator==(const Formation&, const Formation&) = default;
 };
 
-// The formation of the sensors `group` from the full n x n matrix d1 (row-major). Throws
-// InputError for an unknown init or a sensor index out of range.
+// The formation of the sensors `group` from the full n x n matrix d1 (row-major); the candidate
+// neighbourhood sizes are tried on `threads` threads (0: all cores), with the same layout for
+// any count. Throws InputError for a sensor index out of range.
 Formation formation(const std::vector<double>& d1, std::size_t n,
-                    const std::vector<std::size_t>& group, const FormationOptions& options = {});
+                    const std::vector<std::size_t>& group, const FormationOptions& options = {},
+                    std::size_t threads = 0);
 
 // Geodesic distances along the symmetric k-nearest-neighbour graph of a distance matrix (m x m).
 // Infinite between unconnected sensors.

@@ -27,6 +27,7 @@ struct SweepInterval {
   double to = 0.0;
   Groups groups;
   std::size_t largest = 0;  // members of the largest group
+  friend bool operator==(const SweepInterval&, const SweepInterval&) = default;
 };
 
 // The closures for every threshold in [low, high), as the intervals between the thresholds at

@@ -133,15 +133,45 @@ std::unique_ptr<HistoryWriter> create_history_writer(const std::filesystem::path
                                                      const HistoryHeader& header,
                                                      HistoryFormat format);
 
-// A whole history in memory, for tests and small data.
+// A whole history in memory.
 struct History {
   HistoryHeader header;
   std::size_t steps = 0;
-  std::vector<double> senses;   // steps x ns
+  std::vector<double> senses;   // steps x ns, row-major
   std::vector<double> actions;  // steps x na
+  // The truth file of a simulated history (JSON text, see World::truth), empty when there is
+  // none. Only tests, scoring and reports read it, never the learner.
+  std::string truth;
+  friend bool operator==(const History&, const History&) = default;
 };
 
+// A history in memory that something else owns (a History, or a numpy array), laid out as
+// History's: senses steps x sense_count, actions steps x action_count, row-major. It must
+// outlive every use of the view.
+struct HistoryView {
+  const HistoryHeader* header = nullptr;
+  std::size_t steps = 0;
+  std::span<const double> senses;
+  std::span<const double> actions;
+
+  HistoryView() = default;
+  HistoryView(const HistoryHeader& h, std::size_t t, std::span<const double> s,
+              std::span<const double> a)
+      : header(&h), steps(t), senses(s), actions(a) {}
+  HistoryView(const History& h)  // NOLINT: a History is a view of itself
+      : header(&h.header), steps(h.steps), senses(h.senses), actions(h.actions) {}
+};
+
+// A reader over a history in memory. It checks what it hands out as the file readers do (the
+// header against the CSV contract, array sizes, finite values, actions in [-1, 1], at least 2
+// steps), naming the row and the column in every error; `name` stands for the file in the
+// messages.
+std::unique_ptr<HistoryReader> open_history(const HistoryView& history,
+                                            const std::string& name = "history");
+
+// Reads a whole history (CSV or an NPY folder), with its truth file when one lies beside it.
 History read_history(const std::filesystem::path& path);
+// Writes a history (all or nothing), and its truth file beside it when it has one.
 void write_history(const std::filesystem::path& path, const History& history, HistoryFormat format);
 
 }  // namespace critter

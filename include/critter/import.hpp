@@ -24,15 +24,20 @@
 #pragma once
 
 #include <filesystem>
-#include <nlohmann/json.hpp>
 #include <string>
+
+#include "critter/options.hpp"
 
 namespace critter {
 
 struct ImportResult {
   std::size_t steps = 0;
   std::size_t beams = 0;
-  nlohmann::json metadata;
+  // What an action of +-1 stands for: radians counterclockwise, metres forward.
+  double turn_scale = 0.0;
+  double advance_scale = 0.0;
+  // The metadata file's text (JSON): the log, the scales, the timestamps, the skipped lines.
+  std::string metadata;
 };
 
 // Reads a DP-SLAM log and writes the history (CSV or NPY by the output path, as
@@ -40,10 +45,23 @@ struct ImportResult {
 // line.
 ImportResult import_dpslam(const std::filesystem::path& log, const std::filesystem::path& history);
 
+// Where a scan's pose comes from: its own line, or the last ODOM line before it.
+enum class CarmenPose { scan, odom };
+template <>
+inline constexpr std::array<std::string_view, 2> enum_names<CarmenPose> = {"scan", "odom"};
+
 struct CarmenImportOptions {
-  // Where a scan's pose comes from: "scan" (its own line) or "odom" (the last ODOM line).
-  std::string pose = "scan";
+  CarmenPose pose = CarmenPose::scan;
+  friend bool operator==(const CarmenImportOptions&, const CarmenImportOptions&) = default;
 };
+
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, CarmenImportOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(OptionField{"pose",
+                    "A scan's pose: scan (its own line's odometry) or odom (the last ODOM line)"},
+        o.pose);
+}
 
 // Reads a CARMEN log (FLASER or ROBOTLASER1 scans, ODOM lines) the same way.
 ImportResult import_carmen(const std::filesystem::path& log, const std::filesystem::path& history,

@@ -24,7 +24,19 @@ struct LaserWorldOptions {
   double max_range = 40.0;
   // The body, the world and the motor.
   CritterWorldOptions body;
+  friend bool operator==(const LaserWorldOptions&, const LaserWorldOptions&) = default;
 };
+
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, LaserWorldOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(OptionField{"beams", "Beams in the laser fan", 2, 4096}, o.beams);
+  visit(OptionField{"fov_deg", "Angle the fan spans, degrees", 0, 360, true}, o.fov_deg);
+  visit(OptionField{"max_range", "Range beyond which a beam reads this sentinel, cells", 0, 1e6,
+                    true},
+        o.max_range);
+  visit(OptionField{"body", "The laser's body: the critter world's options"}, o.body);
+}
 
 class LaserWorld final : public World {
  public:
@@ -37,7 +49,7 @@ class LaserWorld final : public World {
   void sense(std::span<double> out) const override;
   void act(std::span<const double> action) override { body_.act(action); }
   std::vector<double> state() const override { return body_.state(); }
-  nlohmann::json truth() const override;
+  std::string truth() const override;
   std::string figure_svg(std::span<const std::vector<double>> path) const override {
     return body_.figure_svg(path);
   }

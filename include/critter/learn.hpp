@@ -1,4 +1,4 @@
-// `critter learn`: the learner's pipeline over a history file, and the model it writes.
+// The learner: its options and the model it finds, from a history in memory or in a file.
 // Pass 1 streams the history through SenseStatistics (§4.1-4.2); then come the metrics, mcrt and
 // closure with a fixed or automatic threshold (§4.3), and the formation of every group of at
 // least min_group sensors (§4.4). The learner never reads the truth file and never assumes what
@@ -9,7 +9,6 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -37,22 +36,41 @@ struct GroupingOptions {
   // The range of the threshold sweep.
   double sweep_low = 0.0;
   double sweep_high = 1.5;
+  friend bool operator==(const GroupingOptions&, const GroupingOptions&) = default;
 };
 
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, GroupingOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(OptionField{"threshold",
+                    "mcrt threshold on d, or auto (middle of the widest stable interval)", 0, 1e6},
+        o.threshold);
+  visit(OptionField{"min_group", "Smallest group that gets a formation", 1, 1e9}, o.min_group);
+  visit(OptionField{"sweep_low", "Lowest threshold of the sweep", 0, 1e6}, o.sweep_low);
+  visit(OptionField{"sweep_high", "Highest threshold of the sweep", 0, 1e6}, o.sweep_high);
+}
+
+// How senses are scaled before pass 1: none (as they are), minmax (each sensor mapped from its
+// own [min, max] over the history to [-1, 1], a constant sensor to 0), or auto (minmax when any
+// value lies outside [-1, 1], as physical units do, none otherwise).
+enum class Normalize { automatic, none, minmax };
+template <>
+inline constexpr std::array<std::string_view, 3> enum_names<Normalize> = {"auto", "none", "minmax"};
+
 struct LearnOptions {
-  // How senses are scaled before pass 1: "none" (as they are), "minmax" (each sensor mapped
-  // from its own [min, max] over the history to [-1, 1], a constant sensor to 0), or "auto"
-  // (the default: minmax when any value lies outside [-1, 1], as physical units do, none
-  // otherwise). minmax costs one more pass over the history, and so does auto when it scales
-  // (pass 1 finds out, and is repeated on the scaled values). A sentinel such as a
-  // laser's "no return" at its maximum range becomes 1.0, the same saturation a sonar shows
-  // beyond its range.
-  std::string normalize = "auto";
+  // How senses are scaled before pass 1. minmax costs one more pass over the history, and so
+  // does auto when it scales (pass 1 finds out, and is repeated on the scaled values). A
+  // sentinel such as a laser's "no return" at its maximum range becomes 1.0, the same
+  // saturation a sonar shows beyond its range.
+  Normalize normalize = Normalize::automatic;
   // learn() on a CSV history parses it once: pass 1 also writes the values, as doubles, to a
   // file in the temporary directory, which the later passes read and which is removed at the
   // end (8 bytes per value: 184 MB for 10^6 critter steps). false parses the CSV every pass.
   // Nothing in the model depends on it.
   bool spill = true;
+  // Threads for CSV parsing, passes 1 and 2 and the formation; 0 means all cores. The model is
+  // the same for any count.
+  std::size_t threads = 0;
   SenseStatisticsOptions statistics;
   MetricOptions metric;
   GroupingOptions grouping;
@@ -60,7 +78,32 @@ struct LearnOptions {
   MotionOptions motion;
   AmvfOptions amvf;
   ActionSpaceOptions action;
+  friend bool operator==(const LearnOptions&, const LearnOptions&) = default;
 };
+
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, LearnOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(OptionField{"normalize",
+                    "Scale senses to [-1, 1] first: auto (if any lies outside), minmax or none"},
+        o.normalize);
+  visit(OptionField{"spill",
+                    "Parse a CSV history once, keeping it in a temporary binary file for pass 2",
+                    -1, 1, false, false},
+        o.spill);
+  visit(OptionField{"threads",
+                    "Threads for passes 1 and 2 and the formation (0: all cores); the model is "
+                    "the same for any count",
+                    0, 4096, false, false},
+        o.threads);
+  visit(OptionField{"statistics", "Pass 1 statistics (§4.1)"}, o.statistics);
+  visit(OptionField{"metric", "Metrics (§4.2)"}, o.metric);
+  visit(OptionField{"grouping", "Groups (§4.3)"}, o.grouping);
+  visit(OptionField{"formation", "Formation (§4.4)"}, o.formation);
+  visit(OptionField{"motion", "Motion detectors (§4.5)"}, o.motion);
+  visit(OptionField{"amvf", "Average motion vector fields (§4.6)"}, o.amvf);
+  visit(OptionField{"action", "Action space (§4.7)"}, o.action);
+}
 
 // One group with a formation: a sensorium, and what the actions do to it (set when the history
 // has action components).
@@ -70,8 +113,18 @@ struct Sensorium {
   std::size_t isolated_units = 0;  // units with no neighbour within the motion radius
   // Why there is no action space although the history has actions (too few filled boxes).
   std::string action_note;
+  friend bool operator==(const Sensorium&, const Sensorium&) = default;
 };
 
+// Wall-clock seconds of each stage as it ran ("pass 1" with reading, "metrics and groups",
+// "formation", "pass 2" with reading, "action space"). Not part of a model's value: two models
+// compare equal whatever their timings, and model.json does not hold them.
+struct StageTimings {
+  std::vector<std::pair<std::string, double>> stages;
+  friend bool operator==(const StageTimings&, const StageTimings&) { return true; }
+};
+
+// What the learner found: the contract of model.json (DESIGN.md) as a struct.
 struct Model {
   HistoryHeader header;
   std::size_t steps = 0;
@@ -87,59 +140,33 @@ struct Model {
   // The scaling applied to the senses before pass 1 (and pass 2): empty when none, else
   // value -> 2 (value - low) / (high - low) - 1 per sense.
   std::vector<double> normalize_low, normalize_high;
-  // Wall-clock seconds of each stage as it ran ("pass 1" with reading, "metrics and groups",
-  // "formation", "pass 2" with reading, "action space"). Not part of model.json, which must
-  // be the same on every run.
-  std::vector<std::pair<std::string, double>> timings;
+  StageTimings timings;
+  friend bool operator==(const Model&, const Model&) = default;
 };
 
 // Told how far a pass has come: the stage ("pass 1", "pass 2"), the steps read so far and, when
-// known, the steps in all (0 when not known yet). Called after every chunk.
+// known, the steps in all (0 when not known yet). Called after every chunk, on the calling
+// thread; an exception it throws (a Python KeyboardInterrupt) ends the learning.
 using Progress = std::function<void(std::string_view stage, std::size_t done, std::size_t total)>;
 
-// Learns the sensor structure from the statistics of a history.
-Model learn_structure(const HistoryHeader& header, const SenseStatistics& statistics,
-                      const LearnOptions& options);
-// Streams a history file through pass 1 and learns its structure.
-Model learn_structure(const std::filesystem::path& history, const LearnOptions& options,
-                      const Progress& progress = {});
-// Pass 2 (§4.5-4.7): streams the history again through the motion detectors and amvf
-// accumulators of every sensorium, and characterizes the action space of each. Does nothing
-// when the history has no action component.
-void learn_actions(Model& model, HistoryReader& history, const Progress& progress = {});
-// Both passes over a history file.
-Model learn(const std::filesystem::path& history, const LearnOptions& options,
+// Learns a history: pass 1 (with its scaling passes), the metrics, groups and formations, then
+// pass 2 and the action space of every sensorium. The same history gives the same model bit for
+// bit, from memory or from a file, whatever options.threads. Throws InputError for options out
+// of range and for malformed histories (naming the row and column).
+Model learn(const HistoryView& history, const LearnOptions& options = {},
+            const Progress& progress = {});
+Model learn(const History& history, const LearnOptions& options = {},
+            const Progress& progress = {});
+// Streams a history file (CSV or an NPY folder): memory does not grow with its length. A CSV is
+// parsed once (see LearnOptions::spill).
+Model learn(const std::filesystem::path& history, const LearnOptions& options = {},
             const Progress& progress = {});
 
-// The model as model.json (the contract in DESIGN.md, with additions).
-nlohmann::json model_json(const Model& model);
-// The options as the model's "parameters" block (the option names of the command line). The
-// thread count is left out: it changes nothing in the model.
-nlohmann::json parameters_json(const LearnOptions& options);
-
-// Figures of the sensor structure, as SVG documents.
-std::string distance_figure(const Model& model);
-std::string sweep_figure(const Model& model);
-// Figure 3 of the paper for one sensorium: initial and final formation, each sensor labelled
-// with its sense index.
-std::string formation_figure(const Model& model, std::size_t sensorium);
-
-// An action as figures and reports show it: "(0.91, -0.91)".
-std::string format_action(const std::vector<double>& action);
-
-// Figures of a sensorium's action space (it must have one): Figure 4 of the paper (the amvf of
-// six boxes, or of the primitives' boxes when the motor does not have two components), Figure 6
-// (the first three principal fields), the singular value spectrum, and every box's coefficients
-// on b1 and b2 over the action plane.
-std::string amvf_figure(const Model& model, std::size_t sensorium);
-std::string components_figure(const Model& model, std::size_t sensorium);
-std::string spectrum_figure(const Model& model, std::size_t sensorium);
-std::string coefficient_figure(const Model& model, std::size_t sensorium);
-
-// Runs learn_structure on a history file and writes outdir/model.json and the figures
-// (distance.svg, sweep.svg, formation_<k>.svg, and with actions amvf_<k>.svg,
-// components_<k>.svg, spectrum_<k>.svg, coefficients_<k>.svg), all or none. Returns the model.
-Model learn_to_folder(const std::filesystem::path& history, const std::filesystem::path& outdir,
-                      const LearnOptions& options, const Progress& progress = {});
+// The stages on their own, for tests and benchmarks: the sensor structure from pass 1
+// statistics, and pass 2 with the action spaces over a reader of the same history (does nothing
+// when the history has no action component).
+Model learn_structure(const HistoryHeader& header, const SenseStatistics& statistics,
+                      const LearnOptions& options);
+void learn_actions(Model& model, HistoryReader& history, const Progress& progress = {});
 
 }  // namespace critter

@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "critter/options.hpp"
 #include "critter/sense_statistics.hpp"
 
 namespace critter {
@@ -31,19 +32,34 @@ struct SensorDistances {
   std::size_t n = 0;
   // n x n, row-major, symmetric, zero on the diagonal, each in [0, 1] (d in [0, sqrt 3]).
   std::vector<double> d1, d2, d3, d;
+  friend bool operator==(const SensorDistances&, const SensorDistances&) = default;
 
   double operator()(const std::vector<double>& m, std::size_t i, std::size_t j) const {
     return m[i * n + j];
   }
 };
 
+// How d2 and d3 are scaled: relative (the paper's: the largest pair is 1) or absolute (total
+// variation).
+enum class HistogramScale { absolute, relative };
+template <>
+inline constexpr std::array<std::string_view, 2> enum_names<HistogramScale> = {"absolute",
+                                                                               "relative"};
+
 struct MetricOptions {
-  // How d2 and d3 are scaled: "relative" (the paper's: the largest pair is 1) or "absolute"
-  // (total variation).
-  std::string histogram_scale = "relative";
+  HistogramScale histogram_scale = HistogramScale::relative;
+  friend bool operator==(const MetricOptions&, const MetricOptions&) = default;
 };
 
-// Throws InputError for an unknown histogram_scale.
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, MetricOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(OptionField{"histogram_scale",
+                    "d2 and d3: relative (the paper's: largest pair 1) or absolute (total "
+                    "variation)"},
+        o.histogram_scale);
+}
+
 SensorDistances sensor_distances(const SenseStatistics& statistics,
                                  const MetricOptions& options = {});
 

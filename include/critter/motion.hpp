@@ -22,8 +22,16 @@
 #include <vector>
 
 #include "critter/formation.hpp"
+#include "critter/options.hpp"
 
 namespace critter {
+
+// E_x of the detectors: the mean of frames t-1 and t (odd in the direction of motion), or frame
+// t alone, as printed in the paper.
+enum class SpatialGradient { average, current };
+template <>
+inline constexpr std::array<std::string_view, 2> enum_names<SpatialGradient> = {"average",
+                                                                                "current"};
 
 struct MotionOptions {
   // Neighbour radius in the layout, whose largest distance is 1 (the paper: 0.3).
@@ -33,13 +41,26 @@ struct MotionOptions {
   // retina 0.3 of the layout is a disc of some 500 receptors; 8 keeps the detectors local
   // (a 3 x 3 neighbourhood on a grid) and pass 2 linear in the number of units.
   std::size_t max_neighbours = 8;
-  // "average" (E_x over frames t-1 and t) or "current" (frame t only, as printed in the paper).
-  std::string spatial_gradient = "average";
+  SpatialGradient spatial_gradient = SpatialGradient::average;
+  friend bool operator==(const MotionOptions&, const MotionOptions&) = default;
 };
+
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, MotionOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(OptionField{"radius", "Motion detector neighbour radius (layout size 1)", 0, 10, true},
+        o.radius);
+  visit(OptionField{"max_neighbours",
+                    "At most this many nearest neighbours per detector (0: no limit)", 0, 1e6},
+        o.max_neighbours);
+  visit(OptionField{"spatial_gradient",
+                    "E_x of the detectors: average (frames t-1 and t) or current (the paper's)"},
+        o.spatial_gradient);
+}
 
 class MotionDetectors {
  public:
-  // Throws InputError for a radius that is not positive or an unknown spatial_gradient.
+  // Throws InputError for a radius that is not positive.
   MotionDetectors(const Formation& formation, const MotionOptions& options = {});
 
   // Units of the sensorium, in the order of formation.sensors.

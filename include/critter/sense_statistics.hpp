@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "critter/history.hpp"
+#include "critter/options.hpp"
 
 namespace critter {
 
@@ -37,17 +38,28 @@ struct SenseStatisticsOptions {
   // The range of the value histograms. The derivative range is +-(value_high - value_low).
   double value_low = -1.0;
   double value_high = 1.0;
-  // Worker threads for the pair sums; 0 means all cores. The result does not depend on it.
-  std::size_t threads = 0;
+  friend bool operator==(const SenseStatisticsOptions&, const SenseStatisticsOptions&) = default;
 };
+
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, SenseStatisticsOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(
+      OptionField{"bins", "Bins of each value and change distribution (the paper's nb)", 1, 10000},
+      o.bins);
+  visit(OptionField{"value_low", "Low edge of the value histograms"}, o.value_low);
+  visit(OptionField{"value_high", "High edge of the value histograms"}, o.value_high);
+}
 
 class SenseStatistics {
  public:
   // Steps buffered before their pair sums are computed.
   static constexpr std::size_t kBlockSteps = 512;
 
-  // Throws InputError when bins is 0 or the value range is empty.
-  SenseStatistics(std::size_t sense_count, SenseStatisticsOptions options = {});
+  // Throws InputError when bins is 0 or the value range is empty. threads: workers for the
+  // binning and the pair sums (0: all cores); the result does not depend on it.
+  SenseStatistics(std::size_t sense_count, SenseStatisticsOptions options = {},
+                  std::size_t threads = 0);
 
   // Adds the steps of a chunk (sense_count columns), which follow the steps added so far.
   void add(const HistoryChunk& chunk);
@@ -81,6 +93,7 @@ class SenseStatistics {
 
   std::size_t sense_count_;
   SenseStatisticsOptions options_;
+  std::size_t threads_;
   std::size_t steps_ = 0;
   std::vector<double> pairs_;  // upper triangle of the pair sums, row-major ns x ns
   std::vector<std::uint64_t> values_;

@@ -12,9 +12,20 @@
 #include <vector>
 
 #include "critter/history.hpp"
+#include "critter/options.hpp"
 #include "critter/world.hpp"
 
 namespace critter {
+
+// How actions are drawn: uniform (the paper's random wander: every component uniform in
+// [-1, 1]) or forward, a robot that mostly drives forward with small turns, as real robots do:
+// component 0 (the turn) N(0, 0.25) and component 1 (the advance) 0.6 + N(0, 0.25), both
+// clipped to [-1, 1], except on 1 step in 10, a turn in place (component 0 uniform in
+// +-[0.5, 1], component 1 uniform in [-1, 0]); further components uniform. forward is for
+// turn-and-advance motors; no policy knows anything about the senses.
+enum class Policy { uniform, forward };
+template <>
+inline constexpr std::array<std::string_view, 2> enum_names<Policy> = {"uniform", "forward"};
 
 struct SimulateOptions {
   // Length of the history, steps (at least 2).
@@ -23,19 +34,26 @@ struct SimulateOptions {
   std::uint64_t seed = 1;
   // Steps of the path drawn in the world figure.
   std::size_t figure_steps = 2000;
-  // How actions are drawn: "uniform" (the paper's random wander: every component uniform in
-  // [-1, 1]) or "forward", a robot that mostly drives forward with small turns, as real robots
-  // do: component 0 (the turn) N(0, 0.25) and component 1 (the advance) 0.6 + N(0, 0.25), both
-  // clipped to [-1, 1], except on 1 step in 10, a turn in place (component 0 uniform in
-  // +-[0.5, 1], component 1 uniform in [-1, 0]); further components uniform. For turn-and-
-  // advance motors; the policy knows nothing about the senses.
-  std::string policy = "uniform";
+  Policy policy = Policy::uniform;
+  friend bool operator==(const SimulateOptions&, const SimulateOptions&) = default;
 };
+
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, SimulateOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(OptionField{"steps", "Steps to simulate", 2, 1e12}, o.steps);
+  visit(OptionField{"seed", "Seed of the start state and the actions"}, o.seed);
+  visit(OptionField{"figure_steps", "Steps of path in the world figure", 0, 1e7}, o.figure_steps);
+  visit(OptionField{"policy",
+                    "Actions: uniform (random wander) or forward (mostly forward, small turns)"},
+        o.policy);
+}
 
 struct SimulateResult {
   std::size_t steps = 0;
-  // The world's truth after the run (its statistics cover the whole run), plus the seed.
-  nlohmann::json truth;
+  // The truth file (JSON text): the world's truth after the run (its statistics cover the
+  // whole run), with the seed, the steps and the policy.
+  std::string truth;
   // The world's state at each of the first figure_steps steps.
   std::vector<std::vector<double>> path;
 };
@@ -43,9 +61,13 @@ struct SimulateResult {
 // Told the steps simulated so far and in all, every 4096 steps.
 using SimulateProgress = std::function<void(std::size_t done, std::size_t total)>;
 
+// Runs the wander in memory: the history with its truth.
+History simulate(World& world, const SimulateOptions& options,
+                 const SimulateProgress& progress = {});
+
 // Runs the wander, handing every step to writer (which may be null) without closing it.
-SimulateResult simulate(World& world, const SimulateOptions& options, HistoryWriter* writer,
-                        const SimulateProgress& progress = {});
+SimulateResult simulate_stream(World& world, const SimulateOptions& options, HistoryWriter* writer,
+                               const SimulateProgress& progress = {});
 
 // Runs the wander and writes the history (format as given), its truth file
 // (truth_path_for(history)) and, when figure is set, the world figure. All files appear whole or

@@ -5,7 +5,6 @@
 
 #include <cstdint>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
 #include <string_view>
@@ -37,15 +36,14 @@ class World {
   // Truth that only tests, scoring, figures and reports may read, never the learner.
   // The pose or other hidden state, as numbers (the critter: x, y, heading in radians).
   virtual std::vector<double> state() const = 0;
-  // The truth file: every sense's kind and geometry, every action's meaning, the parameters.
-  virtual nlohmann::json truth() const = 0;
+  // The truth file, as JSON text: every sense's kind and geometry, every action's meaning, the
+  // parameters. The report's measures read "format": "critter-truth", "world", "senses" (each
+  // with "index", "name", "modality", and "direction_deg" or "position" where it has one) and
+  // "motion" ("turn_deg", "advance", "lateral" coefficients per action component,
+  // "advance_forward_only"); anything else is free.
+  virtual std::string truth() const = 0;
   // A picture of the world with the path of states given (Figure 1 of the paper), as SVG.
   virtual std::string figure_svg(std::span<const std::vector<double>> path) const = 0;
 };
-
-// The names `make_world` knows.
-std::vector<std::string> world_names();
-// A world with its default options. Throws InputError for an unknown name, listing the known.
-std::unique_ptr<World> make_world(std::string_view name);
 
 }  // namespace critter

@@ -196,11 +196,8 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
   }
   // Row weights: 1, or each box's count over the mean count (its precision), so that boxes
   // the robot seldom used, whose means are noisy, count for less.
-  if (options.weighting != "count" && options.weighting != "none") {
-    throw InputError(fmt::format("weighting '{}' is not one of: count, none", options.weighting));
-  }
   Eigen::VectorXd weight = Eigen::VectorXd::Ones(rows);
-  if (options.weighting == "count") {
+  if (options.weighting == BoxWeighting::count) {
     double mean_count = 0.0;
     for (std::size_t b : used) mean_count += static_cast<double>(out.amvf[b].count);
     mean_count /= static_cast<double>(used.size());

@@ -123,7 +123,8 @@ std::vector<double> AmvfAccumulator::mean_field(std::size_t box) const {
 
 std::vector<AmvfAccumulator> accumulate_amvf(
     std::span<const MotionDetectors> detectors, std::size_t sense_count, std::size_t action_count,
-    const AmvfOptions& options, const std::function<bool(HistoryChunk&, std::size_t)>& read) {
+    const AmvfOptions& options, const std::function<bool(HistoryChunk&, std::size_t)>& read,
+    std::size_t threads) {
   std::vector<AmvfAccumulator> whole;
   for (const auto& d : detectors) whole.emplace_back(d, action_count, options);
   if (detectors.empty()) return whole;
@@ -131,8 +132,7 @@ std::vector<AmvfAccumulator> accumulate_amvf(
   // The segment length depends on the history's width alone, never on the threads.
   const std::size_t segment_steps =
       std::max<std::size_t>(256, (std::size_t{1} << 19) / (ns + action_count));
-  const std::size_t threads =
-      options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   std::vector<HistoryChunk> segments(threads);
   // Fills a segment with the next segment_steps steps (fewer at the end of the history); a read
   // that returns them all at once goes straight into the segment.

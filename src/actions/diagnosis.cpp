@@ -2,11 +2,15 @@
 
 #include <fmt/format.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <optional>
 
 #include "critter/error.hpp"
+#include "learn/options_json.hpp"
+#include "util/atomic_file.hpp"
 #include "util/rng.hpp"
 
 namespace critter {
@@ -102,107 +106,103 @@ ActionDiagnosis diagnose_action(World& world, std::span<const double> action,
   const double fraction =
       static_cast<double>(out.periodic_starts) / static_cast<double>(options.starts);
   if (fraction >= options.turn_fraction && out.period_spread <= options.period_tolerance) {
-    out.verdict = "turn";
+    out.verdict = Verdict::turn;
   } else if (fraction < options.travel_fraction) {
-    out.verdict = "travel";
+    out.verdict = Verdict::travel;
   } else {
-    out.verdict = "neither";
+    out.verdict = Verdict::neither;
   }
   return out;
 }
 
-nlohmann::json diagnose_model(World& world, const nlohmann::json& model,
-                              const DiagnosisOptions& options) {
-  if (!model.contains("format") || model["format"] != "critter-model") {
-    throw InputError("not a critter model: model.json has no \"format\": \"critter-model\"");
-  }
-  const std::size_t actions = model.value("actions", nlohmann::json::array()).size();
-  if (actions != world.action_count()) {
+Diagnosis diagnose(World& world, const Model& model, const DiagnosisOptions& options) {
+  check_options(options);
+  if (model.header.action_count() != world.action_count()) {
     throw InputError(
         fmt::format("the model has {} action components but world '{}' takes {}; "
                     "diagnose with the world the history came from",
-                    actions, world.name(), world.action_count()));
+                    model.header.action_count(), world.name(), world.action_count()));
   }
+  Diagnosis out;
+  out.world = world.name();
+  out.options = options;
   // Every primitive from the reset starts.
-  struct Entry {
-    std::size_t sensorium;
-    nlohmann::json primitive;
-    ActionDiagnosis first;
-    std::optional<ActionDiagnosis> elsewhere;
-  };
-  std::vector<Entry> entries;
-  const auto& sensoria = model.value("sensoria", nlohmann::json::array());
-  for (std::size_t s = 0; s < sensoria.size(); ++s) {
-    if (!sensoria[s].contains("action_space")) continue;
-    for (const auto& p : sensoria[s]["action_space"]["primitives"]) {
-      const std::vector<double> action = p["action"].get<std::vector<double>>();
-      entries.push_back({s, p, diagnose_action(world, action, options), std::nullopt});
+  for (std::size_t s = 0; s < model.sensoria.size(); ++s) {
+    const auto& space = model.sensoria[s].action_space;
+    if (!space) continue;
+    for (const Primitive& p : space->primitives) {
+      out.primitives.push_back(
+          {s, p.component, p.sign, diagnose_action(world, p.action, options), std::nullopt});
     }
   }
   // The turns again, from starts that a travel primitive reached.
-  const Entry* travel = nullptr;
-  for (const Entry& e : entries) {
-    if (e.first.verdict == "travel" && travel == nullptr) travel = &e;
+  const auto travel = std::find_if(out.primitives.begin(), out.primitives.end(), [](const auto& p) {
+    return p.result.verdict == Verdict::travel;
+  });
+  if (travel == out.primitives.end()) return out;
+  out.travel = travel->result.action;
+  for (PrimitiveDiagnosis& p : out.primitives) {
+    if (p.result.verdict != Verdict::turn) continue;
+    p.elsewhere = diagnose_action(world, p.result.action, options, out.travel);
+    const bool same =
+        p.elsewhere->verdict == Verdict::turn && std::abs(p.elsewhere->period - p.result.period) <=
+                                                     options.period_tolerance * p.result.period;
+    if (!same) p.result.verdict = Verdict::neither;
   }
-  if (travel != nullptr) {
-    const std::vector<double> moving = travel->first.action;
-    for (Entry& e : entries) {
-      if (e.first.verdict != "turn") continue;
-      e.elsewhere = diagnose_action(world, e.first.action, options, moving);
-      const bool same =
-          e.elsewhere->verdict == "turn" && std::abs(e.elsewhere->period - e.first.period) <=
-                                                options.period_tolerance * e.first.period;
-      if (!same) e.first.verdict = "neither";
-    }
+  return out;
+}
+
+namespace {
+
+nlohmann::json starts_json(const ActionDiagnosis& d) {
+  nlohmann::json starts = nlohmann::json::array();
+  for (const auto& start : d.starts) {
+    starts.push_back({{"returns", start.returns},
+                      {"median_distance", start.median_distance},
+                      {"periodic", start.periodic},
+                      {"period", start.period}});
   }
-  const auto starts_json = [](const ActionDiagnosis& d) {
-    nlohmann::json starts = nlohmann::json::array();
-    for (const auto& start : d.starts) {
-      starts.push_back({{"returns", start.returns},
-                        {"median_distance", start.median_distance},
-                        {"periodic", start.periodic},
-                        {"period", start.period}});
-    }
-    return starts;
-  };
+  return starts;
+}
+
+}  // namespace
+
+std::string diagnosis_json(const Diagnosis& diagnosis) {
   nlohmann::json primitives = nlohmann::json::array();
-  for (const Entry& e : entries) {
-    const ActionDiagnosis& d = e.first;
-    nlohmann::json item = {{"sensorium", e.sensorium},
-                           {"component", e.primitive["component"]},
-                           {"sign", e.primitive["sign"]},
+  for (const PrimitiveDiagnosis& p : diagnosis.primitives) {
+    const ActionDiagnosis& d = p.result;
+    nlohmann::json item = {{"sensorium", p.sensorium},
+                           {"component", p.component},
+                           {"sign", p.sign},
                            {"action", d.action},
-                           {"verdict", d.verdict},
+                           {"verdict", to_string(d.verdict)},
                            {"period", d.period},
                            {"period_spread", d.period_spread},
                            {"periodic_starts", d.periodic_starts},
                            {"starts", starts_json(d)}};
-    if (e.elsewhere) {
-      item["elsewhere"] = {{"travel", travel->first.action},
-                           {"travel_steps", options.travel_steps},
-                           {"verdict", e.elsewhere->verdict},
-                           {"period", e.elsewhere->period},
-                           {"period_spread", e.elsewhere->period_spread},
-                           {"periodic_starts", e.elsewhere->periodic_starts},
-                           {"starts", starts_json(*e.elsewhere)}};
+    if (p.elsewhere) {
+      const ActionDiagnosis& e = *p.elsewhere;
+      item["elsewhere"] = {
+          {"travel", diagnosis.travel},       {"travel_steps", diagnosis.options.travel_steps},
+          {"verdict", to_string(e.verdict)},  {"period", e.period},
+          {"period_spread", e.period_spread}, {"periodic_starts", e.periodic_starts},
+          {"starts", starts_json(e)}};
     }
     primitives.push_back(std::move(item));
   }
-  return {{"format", "critter-diagnosis"},
-          {"version", 1},
-          {"world", world.name()},
-          {"parameters",
-           {{"starts", options.starts},
-            {"seed", options.seed},
-            {"repeats", options.repeats},
-            {"return_fraction", options.return_fraction},
-            {"min_returns", options.min_returns},
-            {"cluster_tolerance", options.cluster_tolerance},
-            {"period_tolerance", options.period_tolerance},
-            {"turn_fraction", options.turn_fraction},
-            {"travel_fraction", options.travel_fraction},
-            {"travel_steps", options.travel_steps}}},
-          {"primitives", primitives}};
+  // The parameters under their flag names, and "seed" as diagnosis.json has always had it.
+  nlohmann::json parameters = detail::options_json(diagnosis.options);
+  parameters["seed"] = diagnosis.options.seed;
+  const nlohmann::json out = {{"format", "critter-diagnosis"},
+                              {"version", 1},
+                              {"world", diagnosis.world},
+                              {"parameters", parameters},
+                              {"primitives", primitives}};
+  return out.dump(1) + "\n";
+}
+
+void save_diagnosis(const Diagnosis& diagnosis, const std::filesystem::path& file) {
+  write_file_atomically(file, diagnosis_json(diagnosis));
 }
 
 }  // namespace critter

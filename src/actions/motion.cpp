@@ -14,11 +14,7 @@ MotionDetectors::MotionDetectors(const Formation& formation, const MotionOptions
   if (!(options.radius > 0.0)) {
     throw InputError(fmt::format("motion radius must be positive, got {}", options.radius));
   }
-  if (options.spatial_gradient != "average" && options.spatial_gradient != "current") {
-    throw InputError(fmt::format("spatial_gradient '{}' is not one of: average, current",
-                                 options.spatial_gradient));
-  }
-  average_ = options.spatial_gradient == "average";
+  average_ = options.spatial_gradient == SpatialGradient::average;
   const auto& p = formation.positions;
   links_.resize(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) {

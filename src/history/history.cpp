@@ -4,11 +4,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <optional>
+#include <sstream>
 #include <thread>
 #include <unordered_map>
 
 #include "critter/error.hpp"
 #include "history/history_internal.hpp"
+#include "util/atomic_file.hpp"
 
 namespace critter {
 namespace detail {
@@ -140,6 +144,68 @@ std::unique_ptr<HistoryWriter> create_history_writer(const std::filesystem::path
   return detail::create_npy_writer(path, header);
 }
 
+namespace {
+
+class MemoryReader final : public HistoryReader {
+ public:
+  MemoryReader(const HistoryView& history, const std::string& name)
+      : HistoryReader(name), history_(history) {
+    if (history.header == nullptr) throw InputError(name + ": the history has no header");
+    header_ = *history.header;
+    check_header(header_, path_);
+    const std::size_t ns = header_.sense_count(), na = header_.action_count();
+    if (history.senses.size() != history.steps * ns ||
+        history.actions.size() != history.steps * na) {
+      throw InputError(fmt::format(
+          "{}: {} steps need {} sense values ({} x {}) and {} action values ({} x {}); got {} "
+          "and {}",
+          name, history.steps, history.steps * ns, history.steps, ns, history.steps * na,
+          history.steps, na, history.senses.size(), history.actions.size()));
+    }
+  }
+
+  bool read(HistoryChunk& chunk, std::size_t max_steps) override {
+    const std::size_t ns = header_.sense_count(), na = header_.action_count();
+    const std::size_t rows = std::min(max_steps, history_.steps - steps_read_);
+    chunk.first = steps_read_;
+    chunk.steps = rows;
+    chunk.sense_count = ns;
+    chunk.action_count = na;
+    const auto senses = history_.senses.subspan(steps_read_ * ns, rows * ns);
+    const auto actions = history_.actions.subspan(steps_read_ * na, rows * na);
+    for (std::size_t k = 0; k < senses.size(); ++k) {
+      if (!std::isfinite(senses[k])) {
+        throw InputError(fmt::format(
+            "{}: row {}, column {} ('{}'): the sense is {}; values "
+            "must be finite",
+            path_.string(), steps_read_ + k / ns, k % ns, header_.senses[k % ns], senses[k]));
+      }
+    }
+    for (std::size_t k = 0; k < actions.size(); ++k) {
+      if (!(actions[k] >= -1.0 && actions[k] <= 1.0)) {
+        throw InputError(
+            fmt::format("{}: row {}, column {} ('{}'): {}", path_.string(), steps_read_ + k / na,
+                        k % na, header_.actions[k % na],
+                        detail::action_range_message(header_.actions[k % na], actions[k])));
+      }
+    }
+    chunk.senses.assign(senses.begin(), senses.end());
+    chunk.actions.assign(actions.begin(), actions.end());
+    steps_read_ += rows;
+    if (rows == 0) check_length_at_end();
+    return rows > 0;
+  }
+
+ private:
+  HistoryView history_;
+};
+
+}  // namespace
+
+std::unique_ptr<HistoryReader> open_history(const HistoryView& history, const std::string& name) {
+  return std::make_unique<MemoryReader>(history, name);
+}
+
 History read_history(const std::filesystem::path& path) {
   auto reader = open_history(path);
   History history;
@@ -150,6 +216,15 @@ History read_history(const std::filesystem::path& path) {
     history.actions.insert(history.actions.end(), chunk.actions.begin(), chunk.actions.end());
     history.steps += chunk.steps;
   }
+  const auto truth = truth_path_for(path);
+  std::error_code error;
+  if (std::filesystem::is_regular_file(truth, error)) {
+    std::ifstream in(truth, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (!in && !in.eof()) throw InputError(truth, 0, 0, "cannot read the truth file");
+    history.truth = text.str();
+  }
   return history;
 }
 
@@ -158,11 +233,23 @@ void write_history(const std::filesystem::path& path, const History& history,
   auto writer = create_history_writer(path, history.header, format);
   const std::size_t ns = history.header.sense_count();
   const std::size_t na = history.header.action_count();
+  if (history.senses.size() != history.steps * ns || history.actions.size() != history.steps * na) {
+    throw InputError(
+        fmt::format("{}: the history's arrays do not hold {} steps of {} senses and "
+                    "{} actions",
+                    path.string(), history.steps, ns, na));
+  }
   for (std::size_t t = 0; t < history.steps; ++t) {
     writer->write(std::span(history.senses).subspan(t * ns, ns),
                   std::span(history.actions).subspan(t * na, na));
   }
+  std::optional<AtomicFile> truth;
+  if (!history.truth.empty()) {
+    truth.emplace(truth_path_for(path));
+    truth->write(history.truth);
+  }
   writer->close();
+  if (truth) truth->commit();
 }
 
 }  // namespace critter

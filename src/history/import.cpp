@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <nlohmann/json.hpp>
+
 #include <zlib.h>
 
 #include <algorithm>
@@ -331,9 +333,11 @@ ImportResult import_scans(const std::filesystem::path& log, const std::filesyste
                          "differ from the median by more than half of it"}};
     metadata["timestamps"] = times;
   }
-  result.metadata = metadata;
+  result.turn_scale = turn_scale;
+  result.advance_scale = advance_scale;
+  result.metadata = metadata.dump(1) + "\n";
   AtomicFile file(import_metadata_path_for(history));
-  file.write(metadata.dump(1) + "\n");
+  file.write(result.metadata);
   writer->close();
   file.commit();
   return result;
@@ -356,21 +360,20 @@ ImportResult import_dpslam(const std::filesystem::path& log, const std::filesyst
 
 ImportResult import_carmen(const std::filesystem::path& log, const std::filesystem::path& history,
                            const CarmenImportOptions& options) {
-  if (options.pose != "scan" && options.pose != "odom") {
-    throw InputError(fmt::format("pose '{}' is not one of: scan, odom", options.pose));
-  }
+  const std::string pose(to_string(options.pose));
   std::map<std::string, std::size_t> skipped;
   std::string kind;
-  const auto walk = [&](auto&& scan) { walk_carmen(log, options.pose, skipped, kind, scan); };
+  const auto walk = [&](auto&& scan) { walk_carmen(log, pose, skipped, kind, scan); };
   // Described after the first walk, which finds the kind of scan line and the skipped lines.
   const auto describe = [&] {
     return nlohmann::json{
         {"log_format", "carmen"},
         {"scan_lines", kind},
-        {"pose", options.pose == "odom" ? "the last ODOM line before each scan"
-                                        : (kind == "FLASER" ? "the FLASER line's odom_x odom_y "
-                                                              "odom_theta"
-                                                            : "the ROBOTLASER1 line's robot pose")},
+        {"pose", options.pose == CarmenPose::odom
+                     ? "the last ODOM line before each scan"
+                     : (kind == "FLASER" ? "the FLASER line's odom_x odom_y "
+                                           "odom_theta"
+                                         : "the ROBOTLASER1 line's robot pose")},
         {"skipped_lines", skipped},
         {"senses", "laser ranges in metres, in scanner order"},
         {"note",

@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "critter/learn.hpp"
+#include "report/figures.hpp"
 #include "util/svg.hpp"
 
 namespace critter {

@@ -212,7 +212,7 @@ Formation layout(const std::vector<double>& local, std::size_t m, std::size_t k,
     }
   }
   Layout x(m, 2);
-  if (options.init == "random") {
+  if (options.init == FormationInit::random) {
     Rng rng(options.seed, 3);
     for (Eigen::Index i = 0; i < x.rows(); ++i) x.row(i) << rng.uniform(), rng.uniform();
   } else {
@@ -232,11 +232,8 @@ Formation layout(const std::vector<double>& local, std::size_t m, std::size_t k,
 }  // namespace
 
 Formation formation(const std::vector<double>& d1, std::size_t n,
-                    const std::vector<std::size_t>& group, const FormationOptions& options) {
-  if (options.init != "geodesic" && options.init != "random") {
-    throw InputError(
-        fmt::format("formation init '{}' is not one of: geodesic, random", options.init));
-  }
+                    const std::vector<std::size_t>& group, const FormationOptions& options,
+                    std::size_t threads) {
   Formation out;
   out.sensors = group;
   const std::size_t m = group.size();
@@ -280,7 +277,7 @@ Formation formation(const std::vector<double>& d1, std::size_t n,
   // The candidates are independent: they run on up to `threads` threads, and the choice among
   // them is made in candidate order afterwards, so the result is the same for any count.
   std::vector<Formation> trials(candidates.size());
-  std::size_t threads = options.threads > 0 ? options.threads : std::thread::hardware_concurrency();
+  if (threads == 0) threads = std::thread::hardware_concurrency();
   threads = std::clamp<std::size_t>(threads, 1, candidates.size());
   std::atomic<std::size_t> next{0};
   detail::run_on_threads(threads, [&](std::size_t) {

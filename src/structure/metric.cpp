@@ -46,11 +46,7 @@ void normalize_to_unit_max(std::vector<double>& matrix) {
 }
 
 SensorDistances sensor_distances(const SenseStatistics& statistics, const MetricOptions& options) {
-  const bool relative = options.histogram_scale == "relative";
-  if (!relative && options.histogram_scale != "absolute") {
-    throw InputError(fmt::format("histogram_scale '{}' is not one of: absolute, relative",
-                                 options.histogram_scale));
-  }
+  const bool relative = options.histogram_scale == HistogramScale::relative;
   SensorDistances out;
   const std::size_t n = statistics.sense_count();
   out.n = n;

@@ -29,8 +29,9 @@ void accumulate_block(const double* block, std::size_t stride, std::size_t steps
 
 }  // namespace
 
-SenseStatistics::SenseStatistics(std::size_t sense_count, SenseStatisticsOptions options)
-    : sense_count_(sense_count), options_(options) {
+SenseStatistics::SenseStatistics(std::size_t sense_count, SenseStatisticsOptions options,
+                                 std::size_t threads)
+    : sense_count_(sense_count), options_(options), threads_(thread_count(threads)) {
   if (options_.bins == 0) throw InputError("bins must be at least 1");
   if (!(options_.value_low < options_.value_high)) {
     throw InputError(
@@ -131,7 +132,7 @@ void SenseStatistics::add(const HistoryChunk& chunk) {
 
 void SenseStatistics::flush_block() {
   if (block_steps_ == 0) return;
-  const std::size_t ns = sense_count_, nb = options_.bins, threads = thread_count(options_.threads);
+  const std::size_t ns = sense_count_, nb = options_.bins, threads = threads_;
   // Components are dealt to threads in ranges: each turns its rows sense-major and bins them.
   const bool has_previous = steps_ > block_steps_;
   split(ns, std::min(threads, ns / 64), [&](std::size_t first, std::size_t last) {
@@ -163,8 +164,7 @@ void SenseStatistics::merge(const SenseStatistics& next) {
   for (std::size_t k = 0; k < pairs_.size(); ++k) pairs_[k] += next.pairs_[k];
   std::vector<double> rest(ns * next.block_steps_);
   next.transpose_buffer(0, ns, rest.data(), next.block_steps_);
-  accumulate_block(rest.data(), next.block_steps_, next.block_steps_, ns, pairs_.data(),
-                   thread_count(options_.threads));
+  accumulate_block(rest.data(), next.block_steps_, next.block_steps_, ns, pairs_.data(), threads_);
   for (std::size_t k = 0; k < values_.size(); ++k) values_[k] += next.values_[k];
   for (std::size_t k = 0; k < deltas_.size(); ++k) deltas_[k] += next.deltas_[k];
   for (std::size_t c = 0; c < ns; ++c) out_of_range_[c] += next.out_of_range_[c];
@@ -187,8 +187,7 @@ std::vector<double> SenseStatistics::pair_sums() const {
   std::vector<double> sums = pairs_;
   std::vector<double> rest(sense_count_ * block_steps_);
   transpose_buffer(0, sense_count_, rest.data(), block_steps_);
-  accumulate_block(rest.data(), block_steps_, block_steps_, sense_count_, sums.data(),
-                   thread_count(options_.threads));
+  accumulate_block(rest.data(), block_steps_, block_steps_, sense_count_, sums.data(), threads_);
   for (std::size_t i = 0; i < sense_count_; ++i) {
     for (std::size_t j = 0; j < i; ++j) sums[i * sense_count_ + j] = sums[j * sense_count_ + i];
   }

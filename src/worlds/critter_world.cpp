@@ -2,7 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -48,24 +51,45 @@ void segment_enters(const Rect& box, double px, double py, double dx, double dy,
 
 }  // namespace
 
-std::string wall_contact_name(WallContact contact) {
-  switch (contact) {
-    case WallContact::slide:
-      return "slide";
-    case WallContact::stop:
-      return "stop";
-    case WallContact::align:
-      return "align";
+void parse_option(const OptionField& field, std::string_view text, std::vector<Rect>& value) {
+  std::vector<Rect> rects;
+  while (!text.empty()) {
+    const std::size_t end = std::min(text.find(';'), text.size());
+    const std::string_view item = text.substr(0, end);
+    double v[4];
+    std::size_t at = 0;
+    for (int k = 0; k < 4; ++k) {
+      const std::size_t comma = k < 3 ? item.find(',', at) : item.size();
+      const std::string_view number =
+          item.substr(at, comma == std::string_view::npos ? 0 : comma - at);
+      const auto [stop, error] =
+          std::from_chars(number.data(), number.data() + number.size(), v[k]);
+      if (comma == std::string_view::npos || error != std::errc() ||
+          stop != number.data() + number.size() || !std::isfinite(v[k])) {
+        throw InputError(fmt::format(
+            "option {} takes rectangles x0,y0,x1,y1 separated by ';', got '{}'", field.name, item));
+      }
+      at = comma + 1;
+    }
+    rects.push_back({v[0], v[1], v[2], v[3]});
+    text.remove_prefix(std::min(end + 1, text.size()));
   }
-  return "?";
+  value = std::move(rects);
 }
 
-WallContact parse_wall_contact(std::string_view name) {
-  for (WallContact contact : {WallContact::slide, WallContact::stop, WallContact::align}) {
-    if (name == wall_contact_name(contact)) return contact;
+std::string format_option(const std::vector<Rect>& value) {
+  std::string text;
+  for (const Rect& r : value) {
+    text += fmt::format("{}{},{},{},{}", text.empty() ? "" : ";", r.x0, r.y0, r.x1, r.y1);
   }
-  throw InputError(fmt::format("wall_contact '{}' is not one of: slide, stop, align", name));
+  return text;
 }
+
+std::string option_kind(const std::vector<Rect>&) {
+  return "x0,y0,x1,y1;...";
+}
+
+void check_option(const OptionField&, const std::vector<Rect>&) {}
 
 CritterWorld::CritterWorld(CritterWorldOptions options) : options_(std::move(options)) {
   const auto& o = options_;
@@ -301,7 +325,7 @@ bool CritterWorld::move(double dx, double dy) {
   return touched;
 }
 
-nlohmann::json CritterWorld::truth() const {
+std::string CritterWorld::truth() const {
   using nlohmann::json;
   const auto& o = options_;
   json senses = json::array();
@@ -372,35 +396,37 @@ nlohmann::json CritterWorld::truth() const {
     const double p = static_cast<double>(count) / static_cast<double>(stats_.steps);
     entropy -= p * std::log(p);
   }
-  return {{"format", "critter-truth"},
-          {"version", 1},
-          {"world", name()},
-          {"senses", senses},
-          {"actions", actions},
-          {"motion", motion},
-          {"parameters",
-           {{"size", o.size},
-            {"obstacles", obstacles},
-            {"food_x", o.food_x},
-            {"food_y", o.food_y},
-            {"food_square", o.food_square},
-            {"food_radius", o.food_radius},
-            {"sonar_range", o.sonar_range},
-            {"smell_falloff", o.smell_falloff},
-            {"body_radius", o.body_radius},
-            {"max_turn_deg", o.max_turn_deg},
-            {"max_advance", o.max_advance},
-            {"wall_contact", wall_contact_name(o.wall_contact)},
-            {"motor", o.motor == Motor::tank ? "tank" : "turn_and_advance"}}},
-          {"statistics",
-           {{"steps", stats_.steps},
-            {"advancing_steps", stats_.advancing},
-            {"blocked_steps", stats_.blocked},
-            {"contact_steps", stats_.contact},
-            {"blocked_fraction_of_advancing", static_cast<double>(stats_.blocked) / advancing},
-            {"contact_fraction_of_advancing", static_cast<double>(stats_.contact) / advancing},
-            {"cells_visited_of_100", visited},
-            {"effective_cells_of_100", std::exp(entropy)}}}};
+  const json truth = {
+      {"format", "critter-truth"},
+      {"version", 1},
+      {"world", name()},
+      {"senses", senses},
+      {"actions", actions},
+      {"motion", motion},
+      {"parameters",
+       {{"size", o.size},
+        {"obstacles", obstacles},
+        {"food_x", o.food_x},
+        {"food_y", o.food_y},
+        {"food_square", o.food_square},
+        {"food_radius", o.food_radius},
+        {"sonar_range", o.sonar_range},
+        {"smell_falloff", o.smell_falloff},
+        {"body_radius", o.body_radius},
+        {"max_turn_deg", o.max_turn_deg},
+        {"max_advance", o.max_advance},
+        {"wall_contact", to_string(o.wall_contact)},
+        {"motor", o.motor == Motor::tank ? "tank" : "turn_and_advance"}}},
+      {"statistics",
+       {{"steps", stats_.steps},
+        {"advancing_steps", stats_.advancing},
+        {"blocked_steps", stats_.blocked},
+        {"contact_steps", stats_.contact},
+        {"blocked_fraction_of_advancing", static_cast<double>(stats_.blocked) / advancing},
+        {"contact_fraction_of_advancing", static_cast<double>(stats_.contact) / advancing},
+        {"cells_visited_of_100", visited},
+        {"effective_cells_of_100", std::exp(entropy)}}}};
+  return truth.dump(2);
 }
 
 std::string CritterWorld::figure_svg(std::span<const std::vector<double>> path) const {

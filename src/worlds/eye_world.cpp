@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -171,7 +173,7 @@ void EyeWorld::act(std::span<const double> action) {
   heading_ = wrap_angle(heading_ + action[2] * options_.max_turn_deg * kPi / 180.0);
 }
 
-nlohmann::json EyeWorld::truth() const {
+std::string EyeWorld::truth() const {
   using nlohmann::json;
   const auto& o = options_;
   json senses = json::array();
@@ -207,25 +209,26 @@ nlohmann::json EyeWorld::truth() const {
                      {"meaning", fmt::format("after moving, rotate a * {} degrees "
                                              "counterclockwise about the eye's centre",
                                              o.max_turn_deg)}});
-  return {{"format", "critter-truth"},
-          {"version", 1},
-          {"world", name()},
-          {"senses", senses},
-          {"actions", actions},
-          {"motion",
-           {{"turn_deg", {0.0, 0.0, o.max_turn_deg}},
-            {"advance", {o.max_shift, 0.0, 0.0}},
-            {"lateral", {0.0, o.max_shift, 0.0}},
-            {"advance_forward_only", false}}},
-          {"parameters",
-           {{"retina", o.retina},
-            {"field_of_view", o.field_of_view},
-            {"texture_scale", o.texture_scale},
-            {"octaves", o.octaves},
-            {"contrast", o.contrast},
-            {"texture_seed", o.texture_seed},
-            {"max_shift", o.max_shift},
-            {"max_turn_deg", o.max_turn_deg}}}};
+  const nlohmann::json truth = {{"format", "critter-truth"},
+                                {"version", 1},
+                                {"world", name()},
+                                {"senses", senses},
+                                {"actions", actions},
+                                {"motion",
+                                 {{"turn_deg", {0.0, 0.0, o.max_turn_deg}},
+                                  {"advance", {o.max_shift, 0.0, 0.0}},
+                                  {"lateral", {0.0, o.max_shift, 0.0}},
+                                  {"advance_forward_only", false}}},
+                                {"parameters",
+                                 {{"retina", o.retina},
+                                  {"field_of_view", o.field_of_view},
+                                  {"texture_scale", o.texture_scale},
+                                  {"octaves", o.octaves},
+                                  {"contrast", o.contrast},
+                                  {"texture_seed", o.texture_seed},
+                                  {"max_shift", o.max_shift},
+                                  {"max_turn_deg", o.max_turn_deg}}}};
+  return truth.dump(2);
 }
 
 std::string EyeWorld::figure_svg(std::span<const std::vector<double>> path) const {

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -44,8 +46,8 @@ void LaserWorld::sense(std::span<double> out) const {
   }
 }
 
-nlohmann::json LaserWorld::truth() const {
-  nlohmann::json truth = body_.truth();
+std::string LaserWorld::truth() const {
+  nlohmann::json truth = nlohmann::json::parse(body_.truth());
   nlohmann::json senses = nlohmann::json::array();
   for (std::size_t k = 0; k < beam_deg_.size(); ++k) {
     senses.push_back({{"index", k},
@@ -62,7 +64,7 @@ nlohmann::json LaserWorld::truth() const {
   truth["parameters"]["fov_deg"] = options_.fov_deg;
   truth["parameters"]["max_range"] = options_.max_range;
   truth["parameters"]["sentinel"] = "a beam that meets nothing within max_range reads max_range";
-  return truth;
+  return truth.dump(2);
 }
 
 }  // namespace critter

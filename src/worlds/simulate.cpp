@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -33,15 +35,13 @@ void draw_forward(Rng& rng, std::vector<double>& action) {
 
 }  // namespace
 
-SimulateResult simulate(World& world, const SimulateOptions& options, HistoryWriter* writer,
-                        const SimulateProgress& progress) {
+SimulateResult simulate_stream(World& world, const SimulateOptions& options, HistoryWriter* writer,
+                               const SimulateProgress& progress) {
   if (options.steps < 2) {
     throw InputError(fmt::format("steps must be at least 2, got {}", options.steps));
   }
-  const bool forward = options.policy == "forward";
-  if (!forward && options.policy != "uniform") {
-    throw InputError(fmt::format("policy '{}' is not one of: uniform, forward", options.policy));
-  }
+  check_options(options);
+  const bool forward = options.policy == Policy::forward;
   if (forward && world.action_count() < 2) {
     throw InputError(
         fmt::format("policy forward needs a turn and an advance component; world "
@@ -63,13 +63,46 @@ SimulateResult simulate(World& world, const SimulateOptions& options, HistoryWri
     if (progress && (t + 1) % 4096 == 0) progress(t + 1, options.steps);
   }
   result.steps = options.steps;
-  result.truth = world.truth();
-  result.truth["seed"] = options.seed;
-  result.truth["steps"] = options.steps;
-  result.truth["policy"] =
+  nlohmann::json truth = nlohmann::json::parse(world.truth());
+  truth["seed"] = options.seed;
+  truth["steps"] = options.steps;
+  truth["policy"] =
       forward ? "forward: mostly forward with small turns, a turn in place on 1 step in 10"
               : "uniform random actions in [-1, 1] per component";
+  result.truth = truth.dump(2) + "\n";
   return result;
+}
+
+namespace {
+
+// A writer that keeps the steps in memory.
+class MemoryWriter final : public HistoryWriter {
+ public:
+  explicit MemoryWriter(History& history) : history_(history) {}
+  void write(std::span<const double> senses, std::span<const double> actions) override {
+    history_.senses.insert(history_.senses.end(), senses.begin(), senses.end());
+    history_.actions.insert(history_.actions.end(), actions.begin(), actions.end());
+    ++history_.steps;
+    ++steps_written_;
+  }
+  void close() override {}
+
+ private:
+  History& history_;
+};
+
+}  // namespace
+
+History simulate(World& world, const SimulateOptions& options, const SimulateProgress& progress) {
+  History history;
+  history.header = world.header();
+  history.senses.reserve(options.steps * world.sense_count());
+  history.actions.reserve(options.steps * world.action_count());
+  MemoryWriter writer(history);
+  SimulateOptions run = options;
+  run.figure_steps = 0;
+  history.truth = simulate_stream(world, run, &writer, progress).truth;
+  return history;
 }
 
 SimulateResult simulate_to_files(World& world, const SimulateOptions& options,
@@ -77,10 +110,10 @@ SimulateResult simulate_to_files(World& world, const SimulateOptions& options,
                                  const std::optional<std::filesystem::path>& figure,
                                  const SimulateProgress& progress) {
   auto writer = create_history_writer(history, world.header(), format);
-  SimulateResult result = simulate(world, options, writer.get(), progress);
+  SimulateResult result = simulate_stream(world, options, writer.get(), progress);
   // Build every file before moving any into place, so a failure leaves none half-written.
   AtomicFile truth(truth_path_for(history));
-  truth.write(result.truth.dump(2) + "\n");
+  truth.write(result.truth);
   std::optional<AtomicFile> picture;
   if (figure) {
     picture.emplace(*figure);

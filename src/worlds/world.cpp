@@ -1,12 +1,8 @@
-#include "critter/world.hpp"
-
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
-#include "critter/critter_world.hpp"
 #include "critter/error.hpp"
-#include "critter/eye_world.hpp"
-#include "critter/laser_world.hpp"
+#include "critter/worlds.hpp"
 
 namespace critter {
 
@@ -14,15 +10,15 @@ std::vector<std::string> world_names() {
   return {"critter", "tank", "eye", "laser"};
 }
 
-std::unique_ptr<World> make_world(std::string_view name) {
-  if (name == "critter") return std::make_unique<CritterWorld>();
+std::unique_ptr<World> make_world(std::string_view name, const WorldOptions& options) {
+  if (name == "critter") return std::make_unique<CritterWorld>(options.critter);
   if (name == "tank") {
-    CritterWorldOptions options;
-    options.motor = Motor::tank;
-    return std::make_unique<CritterWorld>(options);
+    CritterWorldOptions tank = options.critter;
+    tank.motor = Motor::tank;
+    return std::make_unique<CritterWorld>(tank);
   }
-  if (name == "eye") return std::make_unique<EyeWorld>();
-  if (name == "laser") return std::make_unique<LaserWorld>();
+  if (name == "eye") return std::make_unique<EyeWorld>(options.eye);
+  if (name == "laser") return std::make_unique<LaserWorld>(options.laser);
   throw InputError(
       fmt::format("unknown world '{}'; the worlds are: {}", name, fmt::join(world_names(), ", ")));
 }

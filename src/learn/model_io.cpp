@@ -1,0 +1,339 @@
+// model.json written and read back, and the folder of a saved model.
+#include "critter/model_io.hpp"
+
+#include <fmt/format.h>
+
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "critter/error.hpp"
+#include "learn/options_json.hpp"
+#include "report/figures.hpp"
+#include "util/atomic_file.hpp"
+
+namespace critter {
+namespace {
+
+using nlohmann::json;
+
+// The model.json versions this critter reads.
+constexpr int kVersion = 1;
+
+// A value that a model.json may leave out (a hand-written model holding only the primitives to
+// diagnose); one that is there must have the right type.
+template <class T>
+T get_or(const json& j, const char* key, T fallback) {
+  const auto found = j.find(key);
+  return found == j.end() ? fallback : found->get<T>();
+}
+
+json matrix_json(const std::vector<double>& m, std::size_t n) {
+  json rows = json::array();
+  for (std::size_t i = 0; i < n; ++i) {
+    rows.push_back(std::vector<double>(m.begin() + static_cast<long>(i * n),
+                                       m.begin() + static_cast<long>((i + 1) * n)));
+  }
+  return rows;
+}
+
+std::vector<double> matrix_from(const json& rows, std::size_t n) {
+  std::vector<double> m;
+  if (rows.size() != n)
+    throw InputError(fmt::format("a distance matrix has {} rows, not {}", rows.size(), n));
+  for (const auto& row : rows) {
+    const auto values = row.get<std::vector<double>>();
+    if (values.size() != n) {
+      throw InputError(
+          fmt::format("a distance matrix row has {} values, not {}", values.size(), n));
+    }
+    m.insert(m.end(), values.begin(), values.end());
+  }
+  return m;
+}
+
+json points_json(const std::vector<Point>& points) {
+  json out = json::array();
+  for (const Point& p : points) out.push_back({p[0], p[1]});
+  return out;
+}
+
+std::vector<Point> points_from(const json& points) {
+  std::vector<Point> out;
+  for (const auto& p : points) {
+    const auto xy = p.get<std::vector<double>>();
+    if (xy.size() != 2) throw InputError("a position must have 2 coordinates");
+    out.push_back({xy[0], xy[1]});
+  }
+  return out;
+}
+
+json action_space_json(const ActionSpace& space) {
+  json amvf = json::array();
+  for (const auto& b : space.amvf) {
+    amvf.push_back({{"box", b.box},
+                    {"center", b.center},
+                    {"count", b.count},
+                    {"field", b.field},
+                    {"used", b.used},
+                    {"standard_error", b.standard_error},
+                    {"coefficients", b.coefficients},
+                    {"explained", b.explained}});
+  }
+  json components = json::array();
+  for (const auto& c : space.components) {
+    components.push_back({{"singular_value", c.singular_value},
+                          {"variance_fraction", c.variance_fraction},
+                          {"field", c.field}});
+  }
+  json primitives = json::array();
+  for (const auto& p : space.primitives) {
+    primitives.push_back({{"component", p.component},
+                          {"box", p.box},
+                          {"action", p.action},
+                          {"sign", p.sign},
+                          {"cosine", p.cosine},
+                          {"share", p.share},
+                          {"strength", p.strength}});
+  }
+  return {{"boxes_per_component", space.boxes_per_component},
+          {"amvf", amvf},
+          {"mean_field", space.mean_field},
+          {"components", components},
+          {"primitives", primitives},
+          {"noise_singular_value", space.noise_singular_value},
+          {"significant_components", space.significant},
+          {"rotated_components", space.rotated},
+          {"dof", space.dof}};
+}
+
+ActionSpace action_space_from(const json& j, std::size_t action_count) {
+  ActionSpace space;
+  space.boxes_per_component = get_or<std::size_t>(j, "boxes_per_component", 11);
+  const ActionBoxes boxes(action_count, space.boxes_per_component);
+  for (const auto& b : get_or<json>(j, "amvf", json::array())) {
+    BoxField box;
+    box.center = b.at("center").get<std::vector<double>>();
+    if (box.center.size() != action_count) {
+      throw InputError(fmt::format("an amvf box centre has {} components, not {}",
+                                   box.center.size(), action_count));
+    }
+    // Version 1 as first written has no box ids: they follow from the centres.
+    box.box = b.contains("box") ? b["box"].get<std::size_t>() : boxes.box_of(box.center);
+    box.count = get_or<std::size_t>(b, "count", 0);
+    box.field = get_or<std::vector<double>>(b, "field", {});
+    box.used = get_or<bool>(b, "used", false);
+    box.standard_error = get_or<double>(b, "standard_error", 0.0);
+    box.coefficients = get_or<std::vector<double>>(b, "coefficients", {});
+    box.explained = get_or<double>(b, "explained", 0.0);
+    space.amvf.push_back(std::move(box));
+  }
+  space.mean_field = get_or<std::vector<double>>(j, "mean_field", {});
+  for (const auto& c : get_or<json>(j, "components", json::array())) {
+    space.components.push_back({get_or<double>(c, "singular_value", 0.0),
+                                get_or<double>(c, "variance_fraction", 0.0),
+                                get_or<std::vector<double>>(c, "field", {})});
+  }
+  for (const auto& p : get_or<json>(j, "primitives", json::array())) {
+    Primitive primitive;
+    primitive.component = p.at("component").get<std::size_t>();
+    primitive.action = p.at("action").get<std::vector<double>>();
+    if (primitive.action.size() != action_count) {
+      throw InputError(fmt::format("a primitive has {} action components, not {}",
+                                   primitive.action.size(), action_count));
+    }
+    primitive.box =
+        p.contains("box") ? p["box"].get<std::size_t>() : boxes.box_of(primitive.action);
+    primitive.sign = get_or<int>(p, "sign", 1);
+    primitive.cosine = get_or<double>(p, "cosine", 0.0);
+    primitive.share = get_or<double>(p, "share", 0.0);
+    primitive.strength = get_or<double>(p, "strength", 0.0);
+    space.primitives.push_back(std::move(primitive));
+  }
+  space.noise_singular_value = get_or<double>(j, "noise_singular_value", 0.0);
+  space.significant = get_or<std::size_t>(j, "significant_components", 0);
+  space.rotated =
+      get_or<std::vector<std::pair<std::size_t, std::size_t>>>(j, "rotated_components", {});
+  space.dof = get_or<std::size_t>(j, "dof", 0);
+  return space;
+}
+
+json model_to_json(const Model& model) {
+  const std::size_t n = model.distances.n;
+  json sweep = json::array();
+  for (const auto& s : model.sweep) {
+    sweep.push_back({{"from", s.from}, {"to", s.to}, {"groups", s.groups}, {"largest", s.largest}});
+  }
+  json sensoria = json::array();
+  for (const auto& s : model.sensoria) {
+    const Formation& f = s.formation;
+    sensoria.push_back({{"sensors", f.sensors},
+                        {"positions", points_json(f.positions)},
+                        {"stress", f.stress},
+                        {"initial_positions", points_json(f.initial)},
+                        {"neighbours", f.neighbours},
+                        {"iterations", f.iterations},
+                        {"isolated_units", s.isolated_units}});
+    if (s.action_space) sensoria.back()["action_space"] = action_space_json(*s.action_space);
+    if (!s.action_note.empty()) sensoria.back()["action_space_note"] = s.action_note;
+  }
+  return {{"format", "critter-model"},
+          {"version", kVersion},
+          {"senses", model.header.senses},
+          {"actions", model.header.actions},
+          {"steps", model.steps},
+          {"parameters", detail::options_json(model.options)},
+          {"distance",
+           {{"d1", matrix_json(model.distances.d1, n)},
+            {"d2", matrix_json(model.distances.d2, n)},
+            {"d3", matrix_json(model.distances.d3, n)},
+            {"d", matrix_json(model.distances.d, n)}}},
+          {"threshold", {{"used", model.threshold}, {"reason", model.threshold_reason}}},
+          {"threshold_sweep", sweep},
+          {"mcrt", model.mcrt},
+          {"groups", model.groups},
+          {"sensoria", sensoria},
+          {"out_of_range", model.out_of_range},
+          {"normalization", model.normalize_low.empty() ? json{{"method", "none"}}
+                                                        : json{{"method", "minmax"},
+                                                               {"low", model.normalize_low},
+                                                               {"high", model.normalize_high}}}};
+}
+
+Model model_from_json(const json& j, const std::string& where) {
+  if (!j.is_object() || !j.contains("format") || j["format"] != "critter-model") {
+    throw InputError(fmt::format(
+        "{} is not a critter model: it has no \"format\": \"critter-model\" (write one with "
+        "critter learn)",
+        where));
+  }
+  // A model without a version was written by hand, in the form of version 1.
+  const json version = j.value("version", json(kVersion));
+  if (!version.is_number_integer() || version != kVersion) {
+    throw InputError(fmt::format(
+        "{}: model version {} is not one this critter reads ({}); learn the history again with "
+        "this critter, or read the model with the critter that wrote it",
+        where, version.dump(), kVersion));
+  }
+  Model model;
+  model.header.senses = get_or<std::vector<std::string>>(j, "senses", {});
+  model.header.actions = get_or<std::vector<std::string>>(j, "actions", {});
+  if (!model.header.senses.empty()) check_header(model.header, where);
+  const std::size_t n = model.header.sense_count();
+  model.steps = get_or<std::size_t>(j, "steps", 0);
+  if (j.contains("parameters")) detail::options_from_json(j["parameters"], where, model.options);
+  if (j.contains("distance")) {
+    const auto& d = j["distance"];
+    model.distances.n = n;
+    model.distances.d1 = matrix_from(d.at("d1"), n);
+    model.distances.d2 = matrix_from(d.at("d2"), n);
+    model.distances.d3 = matrix_from(d.at("d3"), n);
+    model.distances.d = matrix_from(d.at("d"), n);
+  }
+  if (j.contains("threshold")) {
+    model.threshold = j["threshold"].at("used").get<double>();
+    model.threshold_reason = j["threshold"].at("reason").get<std::string>();
+  }
+  for (const auto& s : get_or<json>(j, "threshold_sweep", json::array())) {
+    model.sweep.push_back({s.at("from").get<double>(), s.at("to").get<double>(),
+                           s.at("groups").get<Groups>(), s.at("largest").get<std::size_t>()});
+  }
+  model.mcrt = get_or<Groups>(j, "mcrt", {});
+  model.groups = get_or<Groups>(j, "groups", {});
+  for (const auto& group : model.groups) {
+    for (std::size_t s : group) {
+      if (s >= n) throw InputError(fmt::format("group member {} is not a sense index", s));
+    }
+  }
+  for (const auto& s : get_or<json>(j, "sensoria", json::array())) {
+    Sensorium sensorium;
+    Formation& f = sensorium.formation;
+    f.sensors = get_or<std::vector<std::size_t>>(s, "sensors", {});
+    for (std::size_t k : f.sensors) {
+      if (k >= n) throw InputError(fmt::format("sensorium member {} is not a sense index", k));
+    }
+    f.positions = points_from(get_or<json>(s, "positions", json::array()));
+    f.initial = points_from(get_or<json>(s, "initial_positions", json::array()));
+    if (f.positions.size() != f.sensors.size() || f.initial.size() != f.sensors.size()) {
+      throw InputError("a sensorium has not one position per sensor");
+    }
+    f.stress = get_or<double>(s, "stress", 0.0);
+    f.neighbours = get_or<std::size_t>(s, "neighbours", 0);
+    f.iterations = get_or<std::size_t>(s, "iterations", 0);
+    sensorium.isolated_units = get_or<std::size_t>(s, "isolated_units", 0);
+    if (s.contains("action_space")) {
+      sensorium.action_space = action_space_from(s["action_space"], model.header.action_count());
+    }
+    sensorium.action_note = get_or<std::string>(s, "action_space_note", "");
+    model.sensoria.push_back(std::move(sensorium));
+  }
+  model.out_of_range = get_or<std::vector<std::uint64_t>>(j, "out_of_range", {});
+  const json scaling = get_or<json>(j, "normalization", json::object());
+  if (scaling.value("method", "none") == "minmax") {
+    model.normalize_low = scaling.at("low").get<std::vector<double>>();
+    model.normalize_high = scaling.at("high").get<std::vector<double>>();
+    if (model.normalize_low.size() != n || model.normalize_high.size() != n) {
+      throw InputError("the normalization has not one range per sense");
+    }
+  }
+  return model;
+}
+
+}  // namespace
+
+std::string model_json(const Model& model) {
+  return model_to_json(model).dump(1) + "\n";
+}
+
+Model parse_model(std::string_view text, const std::string& where) {
+  try {
+    return model_from_json(json::parse(text), where);
+  } catch (const json::exception& error) {
+    throw InputError(fmt::format("{}: not a well-formed critter model: {}", where, error.what()));
+  } catch (const InputError& error) {
+    const std::string message = error.what();
+    if (message.rfind(where, 0) == 0) throw;
+    throw InputError(fmt::format("{}: {}", where, message));
+  }
+}
+
+Model load_model(const std::filesystem::path& model_json) {
+  std::ifstream in(model_json, std::ios::binary);
+  if (!in) {
+    throw InputError(fmt::format("cannot open the model {} (write one with critter learn)",
+                                 model_json.string()));
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_model(text.str(), model_json.string());
+}
+
+void save_model(const Model& model, const std::filesystem::path& dir, const ReportInputs& report) {
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error) {
+    throw InputError(fmt::format("cannot create the folder {}: {}", dir.string(), error.message()));
+  }
+  // Every file is written under a temporary name first; all are moved into place at the end.
+  std::vector<std::unique_ptr<AtomicFile>> files;
+  const auto add = [&](const std::string& name, const std::string& text) {
+    files.push_back(std::make_unique<AtomicFile>(dir / name));
+    files.back()->write(text);
+  };
+  add("model.json", model_json(model));
+  add("distance.svg", distance_figure(model));
+  add("sweep.svg", sweep_figure(model));
+  for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
+    add(fmt::format("formation_{}.svg", k), formation_figure(model, k));
+    if (!model.sensoria[k].action_space) continue;
+    add(fmt::format("amvf_{}.svg", k), amvf_figure(model, k));
+    add(fmt::format("components_{}.svg", k), components_figure(model, k));
+    add(fmt::format("spectrum_{}.svg", k), spectrum_figure(model, k));
+    add(fmt::format("coefficients_{}.svg", k), coefficient_figure(model, k));
+  }
+  add("report.html", report_html(model, report));
+  for (auto& file : files) file->commit();
+}
+
+}  // namespace critter

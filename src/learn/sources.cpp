@@ -1,0 +1,199 @@
+#include "learn/sources.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+namespace critter::detail {
+namespace {
+
+class MemorySource final : public HistorySource {
+ public:
+  explicit MemorySource(const HistoryView& history) : history_(history) {}
+  std::unique_ptr<HistoryReader> open() override { return open_history(history_); }
+
+ private:
+  HistoryView history_;
+};
+
+// A history parsed once and kept in a binary file, each step's senses then its actions as
+// doubles, so that later passes need not parse text again. The file lives in the temporary
+// directory and is removed with the object.
+class Spill {
+ public:
+  // An unusable spill (no writable temporary directory) leaves ok() false.
+  Spill() {
+    std::error_code error;
+    const auto folder = std::filesystem::temp_directory_path(error);
+    if (error) return;
+    std::string name = (folder / "critter-spill-XXXXXX").string();
+    const int fd = ::mkstemp(name.data());
+    if (fd < 0) return;
+    file_ = ::fdopen(fd, "w+b");
+    if (file_ == nullptr) {
+      ::close(fd);
+      std::filesystem::remove(name, error);
+      return;
+    }
+    path_ = name;
+    std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
+  }
+  ~Spill() {
+    if (file_ != nullptr) std::fclose(file_);
+    std::error_code error;
+    if (!path_.empty()) std::filesystem::remove(path_, error);
+  }
+  Spill(const Spill&) = delete;
+  Spill& operator=(const Spill&) = delete;
+
+  bool ok() const { return file_ != nullptr && !failed_; }
+  void write(const HistoryChunk& chunk) {
+    if (!ok()) return;
+    row_.resize(chunk.sense_count + chunk.action_count);
+    for (std::size_t r = 0; r < chunk.steps; ++r) {
+      const auto s = chunk.sense(r);
+      const auto a = chunk.action(r);
+      std::copy(s.begin(), s.end(), row_.begin());
+      std::copy(a.begin(), a.end(), row_.begin() + static_cast<long>(s.size()));
+      failed_ =
+          failed_ || std::fwrite(row_.data(), sizeof(double), row_.size(), file_) != row_.size();
+    }
+    steps_ += chunk.steps;
+  }
+  // Whether the whole history went in.
+  bool finish() {
+    failed_ = failed_ || !ok() || std::fflush(file_) != 0;
+    return ok();
+  }
+  std::size_t steps() const { return steps_; }
+  std::FILE* file() const { return file_; }
+
+ private:
+  std::FILE* file_ = nullptr;
+  std::filesystem::path path_;
+  std::vector<double> row_;
+  std::size_t steps_ = 0;
+  bool failed_ = false;
+};
+
+class SpillReader final : public HistoryReader {
+ public:
+  SpillReader(const Spill& spill, const HistoryHeader& header, const std::filesystem::path& source)
+      : HistoryReader(source), spill_(spill) {
+    header_ = header;
+    std::fseek(spill_.file(), 0, SEEK_SET);
+  }
+  bool read(HistoryChunk& chunk, std::size_t max_steps) override {
+    const std::size_t ns = header_.sense_count(), na = header_.action_count();
+    const std::size_t steps = std::min(max_steps, spill_.steps() - steps_read_);
+    chunk.first = steps_read_;
+    chunk.steps = steps;
+    chunk.sense_count = ns;
+    chunk.action_count = na;
+    chunk.senses.resize(steps * ns);
+    chunk.actions.resize(steps * na);
+    if (steps == 0) return false;
+    buffer_.resize(steps * (ns + na));
+    if (std::fread(buffer_.data(), sizeof(double), buffer_.size(), spill_.file()) !=
+        buffer_.size()) {
+      throw std::runtime_error("the spill file of " + path_.string() + " could not be read back");
+    }
+    for (std::size_t r = 0; r < steps; ++r) {
+      const double* row = buffer_.data() + r * (ns + na);
+      std::copy(row, row + ns, chunk.senses.begin() + static_cast<long>(r * ns));
+      std::copy(row + ns, row + ns + na, chunk.actions.begin() + static_cast<long>(r * na));
+    }
+    steps_read_ += steps;
+    return true;
+  }
+
+ private:
+  const Spill& spill_;
+  std::vector<double> buffer_;
+};
+
+// A reader that hands out what `reader` reads and writes it to the spill; once the history is
+// read to its end the spill is complete (or dropped when it could not be written).
+class SpillingReader final : public HistoryReader {
+ public:
+  SpillingReader(std::unique_ptr<HistoryReader> reader, Spill& spill, bool& complete)
+      : HistoryReader(reader->path()),
+        reader_(std::move(reader)),
+        spill_(spill),
+        complete_(complete) {
+    header_ = reader_->header();
+  }
+  bool read(HistoryChunk& chunk, std::size_t max_steps) override {
+    if (!reader_->read(chunk, max_steps)) {
+      complete_ = spill_.finish();
+      return false;
+    }
+    spill_.write(chunk);
+    steps_read_ = reader_->steps_read();
+    return true;
+  }
+
+ private:
+  std::unique_ptr<HistoryReader> reader_;
+  Spill& spill_;
+  bool& complete_;
+};
+
+class FileSource final : public HistorySource {
+ public:
+  FileSource(std::filesystem::path path, bool spill, std::size_t threads)
+      : path_(std::move(path)),
+        threads_(threads > 0 ? threads : std::thread::hardware_concurrency()) {
+    if (spill && history_format_of(path_) == HistoryFormat::csv) spill_ = std::make_unique<Spill>();
+  }
+
+  std::unique_ptr<HistoryReader> open() override {
+    if (complete_) return std::make_unique<SpillReader>(*spill_, header_, path_);
+    auto reader = read_ahead();
+    header_ = reader->header();
+    // The first pass fills the spill; a later pass finds it complete, or parses again when the
+    // spill failed or the first pass stopped early.
+    if (spill_ && spill_->ok() && !started_) {
+      started_ = true;
+      return std::make_unique<SpillingReader>(std::move(reader), *spill_, complete_);
+    }
+    return reader;
+  }
+
+ private:
+  // A CSV is parsed by threads_ threads and, with more than one, read ahead on a thread of its
+  // own while the pass works on the chunk before, in chunks of about 4 MB (2^19 values). Binary
+  // files need neither.
+  std::unique_ptr<HistoryReader> read_ahead() const {
+    std::unique_ptr<HistoryReader> reader = open_history(path_);
+    if (history_format_of(path_) != HistoryFormat::csv || threads_ <= 1) return reader;
+    reader->set_threads(threads_);
+    const std::size_t width = reader->header().sense_count() + reader->header().action_count();
+    return prefetch_history(std::move(reader),
+                            std::clamp<std::size_t>((1u << 19) / width, 16, kDefaultChunkSteps));
+  }
+
+  std::filesystem::path path_;
+  std::size_t threads_;
+  std::unique_ptr<Spill> spill_;
+  HistoryHeader header_;
+  bool started_ = false;
+  bool complete_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<HistorySource> memory_source(const HistoryView& history) {
+  return std::make_unique<MemorySource>(history);
+}
+
+std::unique_ptr<HistorySource> file_source(const std::filesystem::path& path, bool spill,
+                                           std::size_t threads) {
+  return std::make_unique<FileSource>(path, spill, threads);
+}
+
+}  // namespace critter::detail

@@ -1,0 +1,33 @@
+// Where the learner's passes read a history from. Pass 1, its scaling passes and pass 2 each
+// read the whole history from the first step: a source opens a fresh reader for each. A file
+// source parses a CSV once: the first pass also keeps the values in a temporary binary file (the
+// spill), which the later passes read.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "critter/history.hpp"
+
+namespace critter::detail {
+
+class HistorySource {
+ public:
+  virtual ~HistorySource() = default;
+  // A reader from the first step.
+  virtual std::unique_ptr<HistoryReader> open() = 0;
+};
+
+// A history in memory (which must outlive the source), checked as it is read.
+std::unique_ptr<HistorySource> memory_source(const HistoryView& history);
+
+// A history file. With threads > 1 a CSV is parsed by that many threads and read ahead on a
+// thread of its own (0: all cores). With spill, a CSV's first complete pass is kept in a
+// temporary file that later passes read; a spill that cannot be written (no temporary folder,
+// a full disk) is dropped and the file is parsed again.
+std::unique_ptr<HistorySource> file_source(const std::filesystem::path& path, bool spill,
+                                           std::size_t threads);
+
+}  // namespace critter::detail

@@ -1,0 +1,175 @@
+#include "critter/model_io.hpp"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "critter/critter.hpp"
+#include "test_util.hpp"
+
+namespace critter {
+namespace {
+
+using test::input_error_of;
+using test::TempDir;
+
+History critter_history(std::size_t steps, std::uint64_t seed) {
+  CritterWorld world;
+  SimulateOptions o;
+  o.steps = steps;
+  o.seed = seed;
+  return simulate(world, o);
+}
+
+// What load_model cannot give back: the options that are not in model.json, and the timings
+// (which never compare).
+Model as_saved(Model model) {
+  model.options.threads = LearnOptions{}.threads;
+  model.options.spill = LearnOptions{}.spill;
+  return model;
+}
+
+TEST(ModelIo, SaveThenLoadGivesBackEveryField) {
+  TempDir dir;
+  // The critter world with an action space, one in physical units (scaled) with other
+  // options, and the eye (a rotated pair of components).
+  History units = critter_history(3000, 2);
+  for (double& v : units.senses) v *= 7.0;
+  LearnOptions other;
+  other.statistics.bins = 60;
+  other.grouping.threshold = 0.6;
+  other.action.weighting = BoxWeighting::none;
+  other.threads = 1;
+  EyeWorld eye;
+  SimulateOptions eye_run;
+  eye_run.steps = 8000;
+  const std::vector<Model> models = {learn(critter_history(5000, 1)), learn(units, other),
+                                     learn(simulate(eye, eye_run))};
+  ASSERT_TRUE(models[0].sensoria.at(0).action_space.has_value());
+  ASSERT_FALSE(models[1].normalize_low.empty());
+  ASSERT_FALSE(models[2].sensoria.at(0).action_space->rotated.empty());
+  for (std::size_t k = 0; k < models.size(); ++k) {
+    const auto folder = dir / ("m" + std::to_string(k));
+    save_model(models[k], folder);
+    const Model loaded = load_model(folder / "model.json");
+    EXPECT_TRUE(loaded == as_saved(models[k])) << "model " << k;
+    // And the same file again.
+    EXPECT_EQ(model_json(loaded), test::read_file(folder / "model.json")) << "model " << k;
+  }
+  // A field that differs is seen by the comparison.
+  Model changed = as_saved(models[0]);
+  changed.sensoria[0].action_space->primitives[0].cosine += 1e-12;
+  EXPECT_FALSE(changed == load_model(dir / "m0" / "model.json"));
+}
+
+TEST(ModelIo, SaveWritesTheModelItsFiguresAndTheReport) {
+  TempDir dir;
+  const History h = critter_history(2000, 3);
+  write_history(dir / "h.csv", h, HistoryFormat::csv);
+  const Model model = learn(dir / "h.csv");
+  CritterWorld world;
+  ReportInputs report{(dir / "h.csv").string(), read_truth_for(dir / "h.csv"),
+                      diagnose(world, model), ""};
+  ASSERT_TRUE(report.truth.has_value());
+  save_model(model, dir / "out", report);
+  for (const char* name :
+       {"model.json", "report.html", "distance.svg", "sweep.svg", "formation_0.svg", "amvf_0.svg",
+        "components_0.svg", "spectrum_0.svg", "coefficients_0.svg"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "out" / name)) << name;
+  }
+  const std::string html = test::read_file(dir / "out" / "report.html");
+  EXPECT_NE(html.find("adjusted Rand index"), std::string::npos);
+  EXPECT_NE(html.find("Turn or travel"), std::string::npos);
+}
+
+TEST(ModelIo, LearningFromMemoryEqualsLearningFromEveryFileFormat) {
+  TempDir dir;
+  History h = critter_history(6000, 4);
+  const Model memory = learn(h);
+  write_history(dir / "h.csv", h, HistoryFormat::csv);
+  write_history(dir / "npy", h, HistoryFormat::npy);
+  EXPECT_TRUE(learn(dir / "h.csv") == memory);
+  EXPECT_TRUE(learn(dir / "npy") == memory);
+  LearnOptions no_spill;
+  no_spill.spill = false;
+  EXPECT_TRUE(as_saved(learn(dir / "h.csv", no_spill)) == as_saved(memory));
+  // Also when the senses need scaling, which adds a pass.
+  for (double& v : h.senses) v = 3.0 * v + 10.0;
+  write_history(dir / "units.csv", h, HistoryFormat::csv);
+  const Model scaled = learn(h);
+  ASSERT_FALSE(scaled.normalize_low.empty());
+  EXPECT_TRUE(learn(dir / "units.csv") == scaled);
+}
+
+TEST(ModelIo, BadArraysInMemoryNameTheirRowAndColumn) {
+  History h = critter_history(100, 5);
+  h.senses[7 * 21 + 3] = std::nan("");
+  EXPECT_EQ(input_error_of([&] { learn(h); }),
+            "history: row 7, column 3 ('s_sonar_2'): the sense is nan; values must be finite");
+  h = critter_history(100, 5);
+  h.actions[12 * 2 + 1] = 1.5;
+  EXPECT_EQ(input_error_of([&] { learn(h); }),
+            "history: row 12, column 1 ('a_advance'): action 'a_advance' is 1.5, outside [-1, 1]; "
+            "scale actions into [-1, 1]");
+  h = critter_history(100, 5);
+  h.senses.pop_back();
+  EXPECT_EQ(input_error_of([&] { learn(h); }),
+            "history: 100 steps need 2100 sense values (100 x 21) and 200 action values (100 x "
+            "2); got 2099 and 200");
+  h = critter_history(100, 5);
+  h.header.senses[4] = "sonar";
+  EXPECT_NE(input_error_of([&] { learn(h); }).find("'sonar'"), std::string::npos);
+}
+
+TEST(ModelIo, LoadRefusesWhatIsNotACritterModel) {
+  TempDir dir;
+  EXPECT_EQ(
+      input_error_of([&] { load_model(dir / "none.json"); }),
+      "cannot open the model " + (dir / "none.json").string() + " (write one with critter learn)");
+  test::write_file(dir / "other.json", R"({"format": "something-else"})");
+  EXPECT_EQ(input_error_of([&] { load_model(dir / "other.json"); }),
+            (dir / "other.json").string() +
+                R"( is not a critter model: it has no "format": "critter-model" (write one with )"
+                "critter learn)");
+  test::write_file(dir / "v9.json", R"({"format": "critter-model", "version": 9})");
+  EXPECT_EQ(input_error_of([&] { load_model(dir / "v9.json"); }),
+            (dir / "v9.json").string() +
+                ": model version 9 is not one this critter reads (1); learn the history again "
+                "with this critter, or read the model with the critter that wrote it");
+  test::write_file(dir / "broken.json", "{\"format\": \"critter-model\", ");
+  EXPECT_NE(input_error_of([&] {
+              load_model(dir / "broken.json");
+            }).find((dir / "broken.json").string() + ": not a well-formed critter model: "),
+            std::string::npos);
+  // A field of the wrong type or out of range is named.
+  test::write_file(dir / "bins.json",
+                   R"({"format": "critter-model", "version": 1, "parameters": {"bins": -3}})");
+  EXPECT_EQ(
+      input_error_of([&] { load_model(dir / "bins.json"); }),
+      (dir / "bins.json").string() + ": parameter bins must be an integer of at least 0, got -3");
+  test::write_file(dir / "group.json",
+                   R"({"format": "critter-model", "senses": ["s_a"], "groups": [[0, 4]]})");
+  EXPECT_EQ(input_error_of([&] { load_model(dir / "group.json"); }),
+            (dir / "group.json").string() + ": group member 4 is not a sense index");
+}
+
+TEST(ModelIo, TruthFilesOfOtherToolsAreLeftOutAndMalformedOnesRefused) {
+  EXPECT_FALSE(parse_truth(R"({"world": 3, "senses": 5})", "t.json").has_value());
+  EXPECT_FALSE(parse_truth("[1, 2]", "t.json").has_value());
+  EXPECT_EQ(input_error_of([] { parse_truth("{", "t.json"); }).rfind("t.json: not valid JSON", 0),
+            0u);
+  EXPECT_NE(input_error_of([] {
+              parse_truth(R"({"format": "critter-truth", "senses": [{"index": "a"}]})", "t.json");
+            }).find("t.json: a malformed critter truth file"),
+            std::string::npos);
+  CritterWorld world;
+  const auto truth = parse_truth(world.truth(), "critter");
+  ASSERT_TRUE(truth.has_value());
+  EXPECT_EQ(truth->senses.size(), 21u);
+  EXPECT_EQ(truth->senses[3].modality, "sonar");
+  EXPECT_EQ(truth->senses[3].direction_deg, -45.0);
+  EXPECT_TRUE(truth->motion && truth->motion->advance_forward_only);
+}
+
+}  // namespace
+}  // namespace critter
