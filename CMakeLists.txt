@@ -6,17 +6,40 @@ project(critter VERSION 0.1.0 LANGUAGES CXX
 set(CRITTER_TOP_LEVEL ${PROJECT_IS_TOP_LEVEL})
 option(CRITTER_BUILD_TESTS "Build the GoogleTest suite" ${CRITTER_TOP_LEVEL})
 option(CRITTER_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${CRITTER_TOP_LEVEL})
+option(CRITTER_BUILD_CLI "Build the critter command line" ${CRITTER_TOP_LEVEL})
 option(CRITTER_SANITIZE "Build with AddressSanitizer and UBSan, stopping at the first report" OFF)
+set(CRITTER_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
+    "Where the tests find the real robot logs (data/) and the paper; tests skip when absent")
 
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+# A top-level build defaults to Release; as a subproject the parent decides.
+if(CRITTER_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
-find_package(CLI11 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+if(CRITTER_BUILD_CLI)
+  find_package(CLI11 REQUIRED)
+endif()
+
+# The Python module, by default whenever pybind11 is found. Debian's interpreter, whose numpy
+# the module uses, goes before one that comes first on PATH (a pyenv shim).
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+if(Python3_FOUND)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+set(CRITTER_PYTHON_DEFAULT OFF)
+if(Python3_FOUND AND pybind11_FOUND)
+  set(CRITTER_PYTHON_DEFAULT ON)
+endif()
+option(CRITTER_BUILD_PYTHON "Build the Python module (needs pybind11 and Python 3)"
+       ${CRITTER_PYTHON_DEFAULT})
 
 # Warnings and sanitizers apply to critter's own targets only, never to its consumers.
 add_library(critter_warnings INTERFACE)
@@ -69,23 +92,39 @@ target_compile_features(critter PUBLIC cxx_std_20)
 target_include_directories(critter
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# The header-only dependencies are needed to build critter, not to use it: its public headers
+# include neither. fmt, zlib and threads are linked into consumers of the static library.
 target_link_libraries(critter
-  PRIVATE nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen ZLIB::ZLIB
-          $<BUILD_INTERFACE:critter_warnings>)
-
-add_executable(critter_cli apps/critter.cpp)
-set_target_properties(critter_cli PROPERTIES OUTPUT_NAME critter)
-target_link_libraries(critter_cli PRIVATE critter::critter nlohmann_json::nlohmann_json fmt::fmt
-                                          CLI11::CLI11 critter_warnings)
-target_include_directories(critter_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> $<BUILD_INTERFACE:Eigen3::Eigen>
+          fmt::fmt ZLIB::ZLIB Threads::Threads $<BUILD_INTERFACE:critter_warnings>)
+# The Python module links the static library into a shared object.
+set_target_properties(critter PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 include(GNUInstallDirs)
-install(TARGETS critter critter_cli EXPORT critterTargets
-        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+include(CMakePackageConfigHelpers)
+install(TARGETS critter EXPORT critterTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/critter DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT critterTargets NAMESPACE critter:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/critter)
+configure_package_config_file(cmake/critterConfig.cmake.in
+                              ${CMAKE_CURRENT_BINARY_DIR}/critterConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/critter)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/critterConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/critterConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/critterConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/critter)
+
+# The command line: installed, not exported with the library.
+if(CRITTER_BUILD_CLI)
+  add_executable(critter_cli apps/critter.cpp)
+  set_target_properties(critter_cli PROPERTIES OUTPUT_NAME critter)
+  target_link_libraries(critter_cli PRIVATE critter::critter nlohmann_json::nlohmann_json fmt::fmt
+                                            CLI11::CLI11 critter_warnings)
+  target_include_directories(critter_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  install(TARGETS critter_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 
 # Code that the tests and benchmarks share: synthetic sensor arrays, naive references, and the
 # library's internal headers (scoring, kernels) that they test directly.
@@ -95,6 +134,10 @@ if(CRITTER_BUILD_TESTS OR CRITTER_BUILD_BENCHMARKS)
                                                     ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_link_libraries(critter_testing PUBLIC critter::critter nlohmann_json::nlohmann_json
                                         PRIVATE critter_warnings)
+endif()
+
+if(CRITTER_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 
 if(CRITTER_BUILD_TESTS)

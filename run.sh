@@ -9,9 +9,10 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
 
 packages=(cmake g++ ninja-build libeigen3-dev libcli11-dev nlohmann-json3-dev libfmt-dev
-          libgtest-dev libbenchmark-dev clang-format zlib1g-dev)
-# The test command also opens the report in a browser.
-test_packages=(chromium)
+          libgtest-dev libbenchmark-dev clang-format zlib1g-dev
+          python3-dev pybind11-dev python3-numpy)
+# The test command also runs the Python tests and opens the report in a browser.
+test_packages=(chromium python3-pytest python3-matplotlib)
 jobs=$(nproc 2>/dev/null || echo 2)
 
 install_missing() {
@@ -54,10 +55,10 @@ case "${1:-}" in
     build build -DCMAKE_BUILD_TYPE=Release
     (cd build && ctest --output-on-failure -j "$jobs")
     build build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCRITTER_SANITIZE=ON \
-      -DCRITTER_BUILD_BENCHMARKS=OFF
+      -DCRITTER_BUILD_BENCHMARKS=OFF -DCRITTER_BUILD_PYTHON=OFF
     (cd build-sanitize && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
       UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j "$jobs" \
-      -E 'clang_format|report_in_browser')
+      -E 'clang_format|report_in_browser|example_consumer')
     ;;
   build)
     install_missing

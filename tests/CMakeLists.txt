@@ -28,7 +28,7 @@ foreach(name IN LISTS CRITTER_TESTS)
   target_link_libraries(${name} PRIVATE critter_testing fmt::fmt GTest::gtest_main critter_warnings)
   target_compile_definitions(${name} PRIVATE
     CRITTER_EXE="$<TARGET_FILE:critter_cli>"
-    CRITTER_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+    CRITTER_SHARED_DIR="${CRITTER_SHARED_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
 add_dependencies(cli_test critter_cli)
@@ -47,3 +47,19 @@ add_test(NAME report_in_browser
                  ${CMAKE_BINARY_DIR}/artifacts)
 set_tests_properties(report_in_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
 target_link_libraries(top_eigen_test PRIVATE Eigen3::Eigen)
+
+# An installed critter used as a library by examples/cpp, through find_package alone.
+add_test(NAME example_consumer
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/example_consumer_test.sh ${CMAKE_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/example)
+set_tests_properties(example_consumer PROPERTIES TIMEOUT 300)
+
+# The Python module's tests (pytest), with the command line for comparisons.
+if(CRITTER_BUILD_PYTHON)
+  add_test(NAME python_module
+           COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                   ${PROJECT_SOURCE_DIR}/python/tests)
+  set_tests_properties(python_module PROPERTIES
+    TIMEOUT 600
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CRITTER_EXE=$<TARGET_FILE:critter_cli>;CRITTER_SHARED_DIR=${CRITTER_SHARED_DIR}")
+endif()

@@ -92,7 +92,7 @@ TEST(Options, TextParsesIntoTheFieldsAndDefaultsAreTheStructs) {
   EXPECT_EQ(find("threshold").defaults, std::vector<std::string>{"auto"});
   EXPECT_EQ(find("normalize").defaults, std::vector<std::string>{"auto"});
   EXPECT_EQ(find("radius").defaults, std::vector<std::string>{"0.3"});
-  EXPECT_EQ(find("normalize").kind, "auto, none or minmax");
+  EXPECT_EQ(find("normalize").kind, "auto|none|minmax");
   EXPECT_EQ(find("threshold").group, "Groups (§4.3)");
   find("bins").parse("40");
   find("threshold").parse("0.55");

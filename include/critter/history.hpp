@@ -145,6 +145,10 @@ struct History {
   friend bool operator==(const History&, const History&) = default;
 };
 
+// A writer that appends the steps to `history`, whose header must be set, checking them as the
+// file writers do. close() does nothing.
+std::unique_ptr<HistoryWriter> create_memory_writer(History& history);
+
 // A history in memory that something else owns (a History, or a numpy array), laid out as
 // History's: senses steps x sense_count, actions steps x action_count, row-major. It must
 // outlive every use of the view.
@@ -173,5 +177,7 @@ std::unique_ptr<HistoryReader> open_history(const HistoryView& history,
 History read_history(const std::filesystem::path& path);
 // Writes a history (all or nothing), and its truth file beside it when it has one.
 void write_history(const std::filesystem::path& path, const History& history, HistoryFormat format);
+void write_history(const std::filesystem::path& path, const HistoryView& history,
+                   HistoryFormat format, const std::string& truth = "");
 
 }  // namespace critter

@@ -26,6 +26,7 @@
 #include <filesystem>
 #include <string>
 
+#include "critter/history.hpp"
 #include "critter/options.hpp"
 
 namespace critter {
@@ -66,6 +67,12 @@ void for_each_field(O& o, Visit&& visit) {
 // Reads a CARMEN log (FLASER or ROBOTLASER1 scans, ODOM lines) the same way.
 ImportResult import_carmen(const std::filesystem::path& log, const std::filesystem::path& history,
                            const CarmenImportOptions& options = {});
+
+// The same logs read into memory: the history, and in `result` (when given) the action scales
+// and the metadata that the file importers write beside the history.
+History read_dpslam(const std::filesystem::path& log, ImportResult* result = nullptr);
+History read_carmen(const std::filesystem::path& log, const CarmenImportOptions& options = {},
+                    ImportResult* result = nullptr);
 
 // "run.csv" -> "run.import.json"; an NPY folder "run" -> "run/import.json".
 std::filesystem::path import_metadata_path_for(const std::filesystem::path& history);

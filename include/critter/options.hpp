@@ -31,9 +31,9 @@ namespace critter {
 
 struct OptionField {
   // The flag (--name), the Python keyword and the key in "parameters".
-  std::string_view name;
+  std::string_view name = {};
   // What it does, in a line.
-  std::string_view help;
+  std::string_view help = {};
   // A number must lie in [low, high] (in (low, high] when low_open), and be finite.
   double low = -std::numeric_limits<double>::infinity();
   double high = std::numeric_limits<double>::infinity();
@@ -54,9 +54,6 @@ template <NamedEnum E>
 std::string_view to_string(E value) {
   return enum_names<E>.at(static_cast<std::size_t>(value));
 }
-
-// "a, b or c": the names, for messages and help.
-std::string list_names(const std::string_view* names, std::size_t count);
 
 // The enum value named `text`; InputError naming `what`, the text and the choices otherwise.
 [[noreturn]] void throw_unknown_name(std::string_view what, std::string_view text,
@@ -111,7 +108,9 @@ std::string option_kind(const double&);
 std::string option_kind(const std::optional<double>&);
 template <NamedEnum E>
 std::string option_kind(const E&) {
-  return list_names(enum_names<E>.data(), enum_names<E>.size());
+  std::string kind;
+  for (std::string_view name : enum_names<E>) kind += (kind.empty() ? "" : "|") + std::string(name);
+  return kind;
 }
 
 // InputError when a number lies outside the field's range (or is not finite); the message is

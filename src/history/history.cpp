@@ -230,9 +230,15 @@ History read_history(const std::filesystem::path& path) {
 
 void write_history(const std::filesystem::path& path, const History& history,
                    HistoryFormat format) {
-  auto writer = create_history_writer(path, history.header, format);
-  const std::size_t ns = history.header.sense_count();
-  const std::size_t na = history.header.action_count();
+  write_history(path, HistoryView(history), format, history.truth);
+}
+
+void write_history(const std::filesystem::path& path, const HistoryView& history,
+                   HistoryFormat format, const std::string& truth) {
+  if (history.header == nullptr) throw InputError(path.string() + ": the history has no header");
+  auto writer = create_history_writer(path, *history.header, format);
+  const std::size_t ns = history.header->sense_count();
+  const std::size_t na = history.header->action_count();
   if (history.senses.size() != history.steps * ns || history.actions.size() != history.steps * na) {
     throw InputError(
         fmt::format("{}: the history's arrays do not hold {} steps of {} senses and "
@@ -240,16 +246,43 @@ void write_history(const std::filesystem::path& path, const History& history,
                     path.string(), history.steps, ns, na));
   }
   for (std::size_t t = 0; t < history.steps; ++t) {
-    writer->write(std::span(history.senses).subspan(t * ns, ns),
-                  std::span(history.actions).subspan(t * na, na));
+    writer->write(history.senses.subspan(t * ns, ns), history.actions.subspan(t * na, na));
   }
-  std::optional<AtomicFile> truth;
-  if (!history.truth.empty()) {
-    truth.emplace(truth_path_for(path));
-    truth->write(history.truth);
+  std::optional<AtomicFile> truth_file;
+  if (!truth.empty()) {
+    truth_file.emplace(truth_path_for(path));
+    truth_file->write(truth);
   }
   writer->close();
-  if (truth) truth->commit();
+  if (truth_file) truth_file->commit();
+}
+
+namespace {
+
+class MemoryWriter final : public HistoryWriter {
+ public:
+  explicit MemoryWriter(History& history) : history_(history) {
+    header_ = history.header;
+    path_ = "memory";
+  }
+  void write(std::span<const double> senses, std::span<const double> actions) override {
+    check_step(senses, actions);
+    history_.senses.insert(history_.senses.end(), senses.begin(), senses.end());
+    history_.actions.insert(history_.actions.end(), actions.begin(), actions.end());
+    ++history_.steps;
+    ++steps_written_;
+  }
+  void close() override {}
+
+ private:
+  History& history_;
+};
+
+}  // namespace
+
+std::unique_ptr<HistoryWriter> create_memory_writer(History& history) {
+  check_header(history.header, "memory");
+  return std::make_unique<MemoryWriter>(history);
 }
 
 }  // namespace critter

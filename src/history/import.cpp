@@ -10,6 +10,7 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <map>
 #include <numbers>
@@ -254,11 +255,36 @@ std::filesystem::path import_metadata_path_for(const std::filesystem::path& hist
 
 namespace {
 
+// Where an import goes: the writer for the history's header, and the metadata file (none for a
+// history in memory).
+struct Destination {
+  std::function<std::unique_ptr<HistoryWriter>(const HistoryHeader&)> open;
+  std::optional<std::filesystem::path> metadata;
+};
+
+Destination to_file(const std::filesystem::path& history) {
+  return {[history](const HistoryHeader& header) {
+            const HistoryFormat format =
+                history.extension() == ".csv" ? HistoryFormat::csv : HistoryFormat::npy;
+            return create_history_writer(history, header, format);
+          },
+          import_metadata_path_for(history)};
+}
+
+Destination to_memory(History& history) {
+  return {[&history](const HistoryHeader& header) {
+            history = History{};
+            history.header = header;
+            return create_memory_writer(history);
+          },
+          std::nullopt};
+}
+
 // Imports the scans a walker hands out: pass 1 takes the poses and times, pass 2 writes the
 // history. The metadata is what describe() returns after pass 1, with the scans, beams, action
 // scales and times added.
 template <typename Walk, typename Describe>
-ImportResult import_scans(const std::filesystem::path& log, const std::filesystem::path& history,
+ImportResult import_scans(const std::filesystem::path& log, const Destination& destination,
                           Walk&& walk, Describe&& describe) {
   std::vector<Pose> poses;
   std::vector<double> times;
@@ -292,9 +318,7 @@ ImportResult import_scans(const std::filesystem::path& log, const std::filesyste
   HistoryHeader header;
   for (std::size_t k = 0; k < beams; ++k) header.senses.push_back(fmt::format("s_beam_{}", k));
   header.actions = {"a_turn", "a_advance"};
-  const HistoryFormat format =
-      history.extension() == ".csv" ? HistoryFormat::csv : HistoryFormat::npy;
-  auto writer = create_history_writer(history, header, format);
+  auto writer = destination.open(header);
   std::size_t t = 0;
   walk([&](const Scan& scan) {
     const double action[2] = {turn_scale > 0 ? turn[t] / turn_scale : 0.0,
@@ -336,18 +360,23 @@ ImportResult import_scans(const std::filesystem::path& log, const std::filesyste
   result.turn_scale = turn_scale;
   result.advance_scale = advance_scale;
   result.metadata = metadata.dump(1) + "\n";
-  AtomicFile file(import_metadata_path_for(history));
-  file.write(result.metadata);
+  std::optional<AtomicFile> file;
+  if (destination.metadata) {
+    file.emplace(*destination.metadata);
+    file->write(result.metadata);
+  }
   writer->close();
-  file.commit();
+  if (file) file->commit();
   return result;
 }
 
 }  // namespace
 
-ImportResult import_dpslam(const std::filesystem::path& log, const std::filesystem::path& history) {
+namespace {
+
+ImportResult import_dpslam_to(const std::filesystem::path& log, const Destination& destination) {
   return import_scans(
-      log, history, [&](auto&& scan) { walk_dpslam(log, scan); },
+      log, destination, [&](auto&& scan) { walk_dpslam(log, scan); },
       [] {
         return nlohmann::json{
             {"log_format", "dpslam"},
@@ -358,8 +387,8 @@ ImportResult import_dpslam(const std::filesystem::path& log, const std::filesyst
       });
 }
 
-ImportResult import_carmen(const std::filesystem::path& log, const std::filesystem::path& history,
-                           const CarmenImportOptions& options) {
+ImportResult import_carmen_to(const std::filesystem::path& log, const Destination& destination,
+                              const CarmenImportOptions& options) {
   const std::string pose(to_string(options.pose));
   std::map<std::string, std::size_t> skipped;
   std::string kind;
@@ -380,7 +409,33 @@ ImportResult import_carmen(const std::filesystem::path& log, const std::filesyst
          "action = motion to the next scan in the robot's frame, divided by scale; the last "
          "step's action is 0."}};
   };
-  return import_scans(log, history, walk, describe);
+  return import_scans(log, destination, walk, describe);
+}
+
+}  // namespace
+
+ImportResult import_dpslam(const std::filesystem::path& log, const std::filesystem::path& history) {
+  return import_dpslam_to(log, to_file(history));
+}
+
+ImportResult import_carmen(const std::filesystem::path& log, const std::filesystem::path& history,
+                           const CarmenImportOptions& options) {
+  return import_carmen_to(log, to_file(history), options);
+}
+
+History read_dpslam(const std::filesystem::path& log, ImportResult* result) {
+  History history;
+  const ImportResult r = import_dpslam_to(log, to_memory(history));
+  if (result != nullptr) *result = r;
+  return history;
+}
+
+History read_carmen(const std::filesystem::path& log, const CarmenImportOptions& options,
+                    ImportResult* result) {
+  History history;
+  const ImportResult r = import_carmen_to(log, to_memory(history), options);
+  if (result != nullptr) *result = r;
+  return history;
 }
 
 }  // namespace critter

@@ -38,15 +38,6 @@ bool in_range(const OptionField& field, double value) {
 
 }  // namespace
 
-std::string list_names(const std::string_view* names, std::size_t count) {
-  std::string text;
-  for (std::size_t k = 0; k < count; ++k) {
-    if (k > 0) text += k + 1 == count ? " or " : ", ";
-    text += names[k];
-  }
-  return text;
-}
-
 void throw_unknown_name(std::string_view what, std::string_view text, const std::string_view* names,
                         std::size_t count) {
   std::string choices;

@@ -73,35 +73,13 @@ SimulateResult simulate_stream(World& world, const SimulateOptions& options, His
   return result;
 }
 
-namespace {
-
-// A writer that keeps the steps in memory.
-class MemoryWriter final : public HistoryWriter {
- public:
-  explicit MemoryWriter(History& history) : history_(history) {}
-  void write(std::span<const double> senses, std::span<const double> actions) override {
-    history_.senses.insert(history_.senses.end(), senses.begin(), senses.end());
-    history_.actions.insert(history_.actions.end(), actions.begin(), actions.end());
-    ++history_.steps;
-    ++steps_written_;
-  }
-  void close() override {}
-
- private:
-  History& history_;
-};
-
-}  // namespace
-
 History simulate(World& world, const SimulateOptions& options, const SimulateProgress& progress) {
   History history;
   history.header = world.header();
-  history.senses.reserve(options.steps * world.sense_count());
-  history.actions.reserve(options.steps * world.action_count());
-  MemoryWriter writer(history);
+  const auto writer = create_memory_writer(history);
   SimulateOptions run = options;
   run.figure_steps = 0;
-  history.truth = simulate_stream(world, run, &writer, progress).truth;
+  history.truth = simulate_stream(world, run, writer.get(), progress).truth;
   return history;
 }
 

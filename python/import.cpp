@@ -1,0 +1,48 @@
+// Real robot logs: critter.import_carmen and critter.import_dpslam.
+#include <pybind11/stl.h>
+
+#include "bindings.hpp"
+
+namespace critter::python {
+
+void bind_import(py::module_& m) {
+  CarmenImportOptions defaults;
+  m.def(
+      "import_carmen",
+      [](const std::filesystem::path& log, const py::kwargs& kwargs) {
+        CarmenImportOptions options;
+        set_options(text_options(options), kwargs, "import_carmen");
+        ImportResult result;
+        History history;
+        {
+          py::gil_scoped_release unlocked;
+          history = read_carmen(log, options, &result);
+        }
+        PyHistory out = to_python(std::move(history));
+        out.metadata = result.metadata;
+        return out;
+      },
+      py::arg("log"),
+      ("import_carmen(log, **options) -> History\n\n"
+       "Reads a CARMEN log (FLASER or ROBOTLASER1 scans, gzip or not) as `critter import carmen` "
+       "does: the beams are the senses, the motion to the next scan the action. Keywords:\n" +
+       keyword_doc(text_options(defaults)))
+          .c_str());
+  m.def(
+      "import_dpslam",
+      [](const std::filesystem::path& log) {
+        ImportResult result;
+        History history;
+        {
+          py::gil_scoped_release unlocked;
+          history = read_dpslam(log, &result);
+        }
+        PyHistory out = to_python(std::move(history));
+        out.metadata = result.metadata;
+        return out;
+      },
+      py::arg("log"),
+      "Reads a DP-SLAM log (Odometry and Laser lines) as `critter import dpslam` does.");
+}
+
+}  // namespace critter::python

@@ -1,0 +1,193 @@
+// Learning: critter.learn, critter.Model and its parts, critter.load_model.
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <pybind11/stl.h>
+
+#include <map>
+
+#include "bindings.hpp"
+
+namespace critter::python {
+namespace {
+
+// The history given to learn: a History, or arrays of senses (and actions).
+PyHistory history_argument(const py::object& history, const py::object& actions) {
+  if (py::isinstance<PyHistory>(history)) {
+    if (!actions.is_none()) {
+      throw py::type_error("learn() takes actions only with an array of senses, not a History");
+    }
+    return history.cast<PyHistory>();
+  }
+  return history_from_arrays(history, actions, py::none(), py::none());
+}
+
+py::dict options_dict(const LearnOptions& options) {
+  py::dict out;
+  for_each_leaf(options, [&](const OptionField& field, const auto& member) {
+    using T = std::remove_cvref_t<decltype(member)>;
+    if constexpr (std::is_same_v<T, std::optional<double>>) {
+      out[py::str(std::string(field.name))] = member ? py::cast(*member) : py::none();
+    } else if constexpr (std::is_enum_v<T>) {
+      out[py::str(std::string(field.name))] = std::string(to_string(member));
+    } else {
+      out[py::str(std::string(field.name))] = member;
+    }
+  });
+  return out;
+}
+
+py::array_t<double> positions(const std::vector<Point>& points) {
+  std::vector<double> flat;
+  for (const Point& p : points) flat.insert(flat.end(), p.begin(), p.end());
+  return array_of(flat, points.size(), 2);
+}
+
+}  // namespace
+
+void bind_learn(py::module_& m) {
+  py::class_<PrincipalComponent>(m, "Component", "A principal field of the amvf table (§4.7).")
+      .def_readonly("singular_value", &PrincipalComponent::singular_value)
+      .def_readonly("variance_fraction", &PrincipalComponent::variance_fraction)
+      .def_property_readonly(
+          "field",
+          [](const PrincipalComponent& c) { return array_of(c.field, c.field.size() / 2, 2); },
+          "The unit-norm field: a 2-D vector per sensor of the sensorium, (k, 2).");
+
+  py::class_<Primitive>(m, "Primitive",
+                        "A primitive action: the box whose field best produces a component "
+                        "(sign 1) or its opposite (sign -1).")
+      .def_readonly("component", &Primitive::component)
+      .def_property_readonly("action", [](const Primitive& p) { return array_of(p.action); })
+      .def_readonly("sign", &Primitive::sign)
+      .def_readonly("cosine", &Primitive::cosine)
+      .def_readonly("share", &Primitive::share)
+      .def_readonly("strength", &Primitive::strength)
+      .def("__repr__", [](const Primitive& p) {
+        return fmt::format("<critter.Primitive of PC{} ({}): {}, cosine {:.3f}>", p.component + 1,
+                           p.sign > 0 ? "+" : "-", fmt::join(p.action, ", "), p.cosine);
+      });
+
+  py::class_<BoxField>(m, "Box", "An action box and its average motion vector field (§4.6).")
+      .def_property_readonly("center", [](const BoxField& b) { return array_of(b.center); })
+      .def_readonly("count", &BoxField::count)
+      .def_readonly("used", &BoxField::used)
+      .def_readonly("standard_error", &BoxField::standard_error)
+      .def_property_readonly(
+          "field", [](const BoxField& b) { return array_of(b.field, b.field.size() / 2, 2); })
+      .def_property_readonly("coefficients",
+                             [](const BoxField& b) { return array_of(b.coefficients); });
+
+  py::class_<ActionSpace>(m, "ActionSpace", "What the actions do to a sensorium (§4.6-4.7).")
+      .def_readonly("components", &ActionSpace::components)
+      .def_readonly("primitives", &ActionSpace::primitives)
+      .def_readonly("boxes", &ActionSpace::amvf)
+      .def_readonly("dof", &ActionSpace::dof)
+      .def_readonly("significant", &ActionSpace::significant)
+      .def_readonly("noise_singular_value", &ActionSpace::noise_singular_value)
+      .def_readonly("boxes_per_component", &ActionSpace::boxes_per_component);
+
+  py::class_<Sensorium>(m, "Sensorium", "A group of at least min_group senses with its layout.")
+      .def_property_readonly("sensors",
+                             [](const Sensorium& s) { return index_array(s.formation.sensors); })
+      .def_property_readonly(
+          "positions", [](const Sensorium& s) { return positions(s.formation.positions); },
+          "The formation (§4.4): (k, 2), in the order of sensors, largest distance 1.")
+      .def_property_readonly("initial_positions",
+                             [](const Sensorium& s) { return positions(s.formation.initial); })
+      .def_property_readonly("stress", [](const Sensorium& s) { return s.formation.stress; })
+      .def_property_readonly(
+          "action_space",
+          [](const Sensorium& s) -> const std::optional<ActionSpace>& { return s.action_space; },
+          py::return_value_policy::reference_internal)
+      .def_readonly("action_note", &Sensorium::action_note)
+      .def_readonly("isolated_units", &Sensorium::isolated_units);
+
+  py::class_<Model>(m, "Model", "What critter learned from a history: the contract of model.json.")
+      .def_property_readonly("sense_names", [](const Model& model) { return model.header.senses; })
+      .def_property_readonly("action_names",
+                             [](const Model& model) { return model.header.actions; })
+      .def_readonly("steps", &Model::steps)
+      .def_readonly("groups", &Model::groups)
+      .def_readonly("mcrt", &Model::mcrt)
+      .def_readonly("threshold", &Model::threshold)
+      .def_readonly("threshold_reason", &Model::threshold_reason)
+      .def_readonly("sensoria", &Model::sensoria, py::return_value_policy::reference_internal)
+      .def_property_readonly(
+          "distance",
+          [](const Model& model) {
+            const std::size_t n = model.distances.n;
+            py::dict out;
+            out["d1"] = array_of(model.distances.d1, n, n);
+            out["d2"] = array_of(model.distances.d2, n, n);
+            out["d3"] = array_of(model.distances.d3, n, n);
+            out["d"] = array_of(model.distances.d, n, n);
+            return out;
+          },
+          "The metrics d1, d2, d3 and d (§4.2), each (senses x senses).")
+      .def_property_readonly(
+          "parameters", [](const Model& model) { return options_dict(model.options); },
+          "Every option the model was learned with, by keyword.")
+      .def_property_readonly("timings", [](const Model& model) { return model.timings.stages; })
+      .def(
+          "save",
+          [](const Model& model, const std::filesystem::path& outdir, const py::object& history,
+             const py::object& diagnosis) {
+            ReportInputs report;
+            report.history = "memory";
+            if (!history.is_none()) {
+              const auto& h = history.cast<const PyHistory&>();
+              if (!h.truth.empty()) report.truth = parse_truth(h.truth, "the history's truth");
+            }
+            if (!diagnosis.is_none()) report.diagnosis = diagnosis.cast<Diagnosis>();
+            py::gil_scoped_release unlocked;
+            save_model(model, outdir, report);
+          },
+          py::arg("outdir"), py::kw_only(), py::arg("history") = py::none(),
+          py::arg("diagnosis") = py::none(),
+          "Writes outdir/model.json, the figures and report.html (all or none). With the "
+          "History it was learned from (a simulated one has a truth) and a Diagnosis, the report "
+          "measures them.")
+      .def(
+          "to_json", [](const Model& model) { return model_json(model); },
+          "The text of model.json.")
+      .def("__eq__", [](const Model& a, const Model& b) { return a == b; })
+      .def("__repr__", [](const Model& model) {
+        return fmt::format("<critter.Model: {} steps, {} senses, {} groups, {} sensoria>",
+                           model.steps, model.header.sense_count(), model.groups.size(),
+                           model.sensoria.size());
+      });
+
+  LearnOptions defaults;
+  m.def(
+      "learn",
+      [](const py::object& history, const py::object& actions, const py::object& progress,
+         const py::kwargs& kwargs) {
+        LearnOptions options;
+        set_options(text_options(options), kwargs, "learn");
+        const PyHistory h = history_argument(history, actions);
+        const HistoryView view = h.view();
+        const Progress report = python_progress(progress);
+        py::gil_scoped_release unlocked;
+        return learn(view, options, report);
+      },
+      py::arg("history"), py::arg("actions") = py::none(), py::kw_only(),
+      py::arg("progress") = py::none(),
+      ("learn(history, actions=None, *, progress=None, **options) -> Model\n\n"
+       "Learns a History, or arrays: senses (steps x senses) and actions (steps x actions, in "
+       "[-1, 1]). C-contiguous float64 arrays are read without a copy; the GIL is released, so "
+       "threads can learn at once; Ctrl-C interrupts. progress(stage, done, total), if given, "
+       "is called after every chunk. Bad input raises ValueError, an unknown keyword "
+       "TypeError. Keywords (the command line's flags, with its defaults):\n" +
+       keyword_doc(text_options(defaults)))
+          .c_str());
+
+  m.def(
+      "load_model",
+      [](const std::filesystem::path& path) {
+        py::gil_scoped_release unlocked;
+        return load_model(path);
+      },
+      py::arg("path"), "Reads a model.json written by critter learn or Model.save.");
+}
+
+}  // namespace critter::python

@@ -1,0 +1,187 @@
+"""critter.learn and the model: the paper's results through Python, the same models as the
+command line, errors, threads and interruption."""
+
+import json
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+import critter
+
+E = 10 / 11
+
+
+def ring_neighbours_exact(positions):
+    """Whether every sonar's two nearest in the layout are its ring neighbours."""
+    n = len(positions)
+    d = np.linalg.norm(positions[:, None, :] - positions[None, :, :], axis=2)
+    np.fill_diagonal(d, np.inf)
+    for i in range(n):
+        nearest = set(np.argsort(d[i])[:2])
+        if nearest != {(i - 1) % n, (i + 1) % n}:
+            return False
+    return True
+
+
+def test_the_papers_results(critter_model):
+    m = critter_model
+    assert m.groups == [[0], list(range(1, 17)), [17], [18], [19], [20]]
+    assert len(m.sensoria) == 1
+    s = m.sensoria[0]
+    assert s.sensors.dtype == np.int64 and list(s.sensors) == list(range(1, 17))
+    assert s.positions.shape == (16, 2)
+    assert ring_neighbours_exact(s.positions)
+    a = s.action_space
+    assert a.dof == 2
+    assert a.components[0].variance_fraction > a.components[1].variance_fraction
+    assert a.components[0].field.shape == (16, 2)
+    pc1 = sorted(tuple(np.round(p.action, 6)) for p in a.primitives if p.component == 0)
+    pc2 = sorted(tuple(np.round(p.action, 6)) for p in a.primitives if p.component == 1)
+    assert pc1 == [(round(-E, 6), round(-E, 6)), (round(E, 6), round(-E, 6))]
+    assert pc2 == [(0.0, round(E, 6))]
+    assert m.distance["d1"].shape == (21, 21)
+    assert m.parameters["bins"] == 100 and m.parameters["threshold"] is None
+    d = critter.diagnose(m, world="critter")
+    for p in d.primitives:
+        if p.component == 0:
+            assert p.verdict == "turn"
+            assert p.period == pytest.approx(360 / (22.5 * E), rel=0.02)
+        else:
+            assert p.verdict == "travel"
+    assert json.loads(d.to_json())["format"] == "critter-diagnosis"
+
+
+def test_arrays_learn_like_a_history(critter_history, critter_model):
+    h = critter_history
+    m = critter.learn(h.senses, h.actions)
+    assert m.groups == critter_model.groups
+    assert m.sense_names[:2] == ["s_0", "s_1"]
+    assert m.sensoria[0].action_space.dof == 2
+
+
+def test_shuffled_columns_give_the_groups_shuffled(critter_history, critter_model):
+    rng = np.random.default_rng(5)
+    perm = rng.permutation(21)
+    h = critter_history
+    shuffled = critter.learn(critter.History(h.senses[:, perm], h.actions))
+    mapped = sorted(sorted(int(perm[k]) for k in g) for g in shuffled.groups)
+    assert mapped == sorted(critter_model.groups)
+
+
+def test_the_same_model_json_as_the_command_line(tmp_path, cli, critter_history):
+    critter.write_history(critter_history, tmp_path / "h.csv")
+    subprocess.run([cli, "learn", str(tmp_path / "h.csv"), "-o", str(tmp_path / "cli"), "-q",
+                    "--bins", "80"], check=True, capture_output=True)
+    ours = critter.learn(critter.read_history(tmp_path / "h.csv"), bins=80)
+    assert ours.to_json() == (tmp_path / "cli" / "model.json").read_text()
+
+
+def test_save_and_load_give_the_same_model(tmp_path, critter_history, critter_model):
+    critter_model.save(tmp_path / "out", history=critter_history)
+    for name in ["model.json", "report.html", "formation_0.svg", "amvf_0.svg"]:
+        assert (tmp_path / "out" / name).exists(), name
+    assert "adjusted Rand index" in (tmp_path / "out" / "report.html").read_text()
+    assert critter.load_model(tmp_path / "out" / "model.json") == critter_model
+    with pytest.raises(ValueError, match="is not a critter model"):
+        (tmp_path / "x.json").write_text('{"format": "other"}')
+        critter.load_model(tmp_path / "x.json")
+
+
+def test_every_error_class(critter_history):
+    h = critter_history
+    senses = h.senses[:200].copy()
+    senses[7, 3] = np.nan
+    with pytest.raises(ValueError, match=r"row 7, column 3 \('s_3'\): the sense is nan"):
+        critter.learn(senses, h.actions[:200])
+    actions = h.actions[:200].copy()
+    actions[12, 1] = 1.5
+    with pytest.raises(ValueError, match=r"row 12, column 1 \('a_1'\): action 'a_1' is 1.5"):
+        critter.learn(h.senses[:200], actions)
+    senses[7, 3] = np.inf
+    with pytest.raises(ValueError, match="the sense is inf"):
+        critter.learn(senses, h.actions[:200])
+    with pytest.raises(ValueError, match="senses have 200 steps but actions have 100"):
+        critter.learn(h.senses[:200], h.actions[:100])
+    with pytest.raises(TypeError, match="unexpected keyword argument 'binz'"):
+        critter.learn(h, binz=10)
+    with pytest.raises(ValueError, match=r"option bins takes an integer from 1 to 10000, got '-5'"):
+        critter.learn(h, bins=-5)
+    with pytest.raises(ValueError, match="normalize 'loud' is not one of: auto, none, minmax"):
+        critter.learn(h, normalize="loud")
+    with pytest.raises(ValueError, match="the history holds a single step"):
+        critter.learn(h.senses[:1], h.actions[:1])
+    with pytest.raises(TypeError, match="unexpected keyword argument 'retina'"):
+        critter.learn(h, retina=4)
+    with pytest.raises(ValueError, match="unknown world 'boat'"):
+        critter.simulate("boat")
+
+
+def test_keywords_are_the_command_lines(critter_history, critter_model):
+    doc = critter.learn.__doc__
+    for name in ["bins=100", "threshold=None", "normalize=auto", "radius=0.3", "threads=0",
+                 "min_primitive_fraction=0.25", "spatial_gradient=average"]:
+        assert name in doc, name
+    m = critter.learn(critter_history, threshold=0.6, threads=1, smooth=False, min_group=10)
+    assert m.threshold == 0.6 and m.threshold_reason == "given"
+    assert m.parameters["smooth"] is False
+    # The thread count changes nothing.
+    assert critter.learn(critter_history, threads=1).to_json() == critter_model.to_json()
+
+
+def test_two_threads_learn_at_once_as_one_after_the_other(critter_history):
+    eye = critter.simulate("eye", steps=20000, seed=2)
+    alone = [critter.learn(critter_history, threads=1), critter.learn(eye, threads=1)]
+    together = [None, None]
+
+    def run(k, h):
+        together[k] = critter.learn(h, threads=1)
+
+    workers = [threading.Thread(target=run, args=(0, critter_history)),
+               threading.Thread(target=run, args=(1, eye))]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
+    assert together[0] == alone[0]
+    assert together[1] == alone[1]
+
+
+def test_progress_is_reported_and_an_exception_in_it_ends_learning(critter_history):
+    seen = []
+    critter.learn(critter_history, progress=lambda stage, done, total: seen.append((stage, done)))
+    assert ("pass 1", 20000) in seen
+    assert any(stage == "pass 2" for stage, _ in seen)
+
+    def interrupt(stage, done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        critter.learn(critter_history, progress=interrupt)
+    # The module is still usable afterwards.
+    assert critter.learn(critter_history).groups[1] == list(range(1, 17))
+
+
+def test_world_keywords_reach_simulate_and_diagnose(critter_model):
+    tank = critter.simulate("tank", steps=500, sonar_range=30)
+    assert tank.truth["parameters"]["sonar_range"] == 30
+    assert tank.truth["parameters"]["motor"] == "tank"
+    d = critter.diagnose(critter_model, world="critter", starts=3, max_turn_deg=11.25)
+    turns = [p for p in d.primitives if p.verdict == "turn"]
+    assert turns and all(p.period == pytest.approx(360 / (11.25 * E), rel=0.02) for p in turns)
+    with pytest.raises(ValueError, match="option retina takes an integer from 2 to 64"):
+        critter.simulate("eye", steps=10, retina=1)
+    with pytest.raises(ValueError, match="the model has 2 action components but world 'eye' takes 3"):
+        critter.diagnose(critter_model, world="eye")
+
+
+def test_real_logs_import(shared_data):
+    duke = critter.import_dpslam(shared_data / "duke_loop5.log")
+    assert duke.senses.shape == (551, 181)
+    assert duke.metadata["log_format"] == "dpslam"
+    m = critter.learn(duke)
+    assert len(m.sensoria) == 1 and len(m.sensoria[0].sensors) == 181
+    intel = critter.import_carmen(shared_data / "intel-corrected.log.gz")
+    assert intel.senses.shape == (910, 180)
+    assert intel.metadata["log_format"] == "carmen"
