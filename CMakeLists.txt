@@ -55,6 +55,7 @@ endif()
 add_library(critter
   src/util/error.cpp
   src/util/atomic_file.cpp
+  src/util/cleanup.cpp
   src/util/svg.cpp
   src/util/options.cpp
   src/history/history.cpp

@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
@@ -18,6 +19,8 @@
 
 #include "critter/critter.hpp"
 #include "report/figures.hpp"
+#include "util/atomic_file.hpp"
+#include "util/cleanup.hpp"
 
 namespace fs = std::filesystem;
 using namespace critter;
@@ -261,12 +264,7 @@ struct DemoCommand {
   }
 
   void run() {
-    std::error_code error;
-    fs::create_directories(output, error);
-    if (error) {
-      throw InputError(
-          fmt::format("cannot create the folder {}: {}", output.string(), error.message()));
-    }
+    OutputFolder folder(output);
     // Simulate.
     const std::unique_ptr<World> made = world_choice.make();
     simulate.steps = steps ? *steps : world_choice.name == "eye" ? 80000 : 20000;
@@ -302,6 +300,7 @@ struct DemoCommand {
     print_diagnosis(diagnosis);
     fmt::print("  diagnosis: {}\n", (output / "diagnosis.json").string());
     fmt::print("  report:   {}\n", (output / "report.html").string());
+    folder.keep();
   }
 };
 
@@ -465,6 +464,10 @@ struct InfoCommand {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A command ended by Ctrl-C or SIGTERM leaves no partial file and no folder it created.
+  detail::install_signal_cleanup();
+  // A file size limit (ulimit -f) is a write error, not the end of the process.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app("critter: learn an uninterpreted sensorimotor apparatus (Pierce 1991)", "critter");
   app.require_subcommand(1);
   SimulateCommand simulate;

@@ -323,3 +323,142 @@ TEST(Cli, ImportCarmenFromGzipSaysHowRegularTheStepsAre) {
 
 }  // namespace
 }  // namespace critter
+
+namespace critter {
+namespace {
+
+// Every file below a folder, recursively (names relative to it).
+std::vector<std::string> files_below(const std::filesystem::path& folder) {
+  std::vector<std::string> out;
+  if (!std::filesystem::exists(folder)) return out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(folder)) {
+    out.push_back(std::filesystem::relative(e.path(), folder).string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(Cli, AbsurdFlagsAreRefusedAtOnceWithWhatTheyTake) {
+  TempDir dir;
+  const std::string h = (dir / "h.csv").string();
+  const std::pair<std::string, std::string> cases[] = {
+      {"simulate --steps -5 -o " + h,
+       "critter: option steps takes an integer from 2 to 1000000000000, got '-5'\n"},
+      {"simulate --seed -1 -o " + h,
+       "critter: option seed takes an integer of at least 0, got '-1'\n"},
+      {"learn x.csv -o out --threads -1",
+       "critter: option threads takes an integer from 0 to 4096, got '-1'\n"},
+      {"learn x.csv -o out --bins 18446744073709551615",
+       "critter: option bins takes an integer from 1 to 10000, got '18446744073709551615'\n"},
+      {"learn x.csv -o out --bins 100000000",
+       "critter: option bins takes an integer from 1 to 10000, got '100000000'\n"},
+      {"learn x.csv -o out --weight_power nan",
+       "critter: option weight_power takes a number from 0 to 16, got 'nan'\n"},
+      {"learn x.csv -o out --iterations 0",
+       "critter: option iterations takes an integer from 1 to 10000000, got '0'\n"},
+      {"learn x.csv -o out --tolerance -1",
+       "critter: option tolerance takes a number from 0 to 1, got '-1'\n"},
+      {"learn x.csv -o out --noise_factor -5",
+       "critter: option noise_factor takes a number from 0 to 1000000, got '-5'\n"},
+      {"learn x.csv -o out --max_components 0",
+       "critter: option max_components takes an integer from 1 to 1000, got '0'\n"},
+      {"learn x.csv -o out --degenerate_ratio 2",
+       "critter: option degenerate_ratio takes a number from 0 to 1, got '2'\n"},
+      {"learn x.csv -o out --diagnose critter --starts 0",
+       "critter: option starts takes an integer from 1 to 1000000, got '0'\n"},
+      {"simulate --max_turn_deg 1e308 -o " + h,
+       "critter: option max_turn_deg takes a number from 0 to 180, got '1e308'\n"},
+  };
+  for (const auto& [arguments, message] : cases) {
+    const Outcome r = run(dir, arguments);
+    EXPECT_EQ(r.code, 2) << arguments;
+    EXPECT_EQ(r.err, message) << arguments;
+  }
+  EXPECT_EQ(files_below(dir.path()), std::vector<std::string>{}) << "nothing written";
+}
+
+TEST(Cli, ErrorsOfTheMachineAreBadInputAndLeaveNothing) {
+  TempDir dir;
+  ASSERT_EQ(run(dir, "simulate --steps 500 -q -o " + (dir / "h.csv").string()).code, 0);
+  std::filesystem::create_directory(dir / "folder.csv");
+  // An existing folder where a file is to go.
+  Outcome r =
+      run(dir, "convert " + (dir / "h.csv").string() + " -o " + (dir / "folder.csv").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err, "critter: cannot write " + (dir / "folder.csv").string() +
+                       ": Is a directory; it is a folder; name a file\n");
+  // A figure that cannot be written stops simulate before it writes the history.
+  r = run(dir, "simulate --steps 500 -q -o " + (dir / "s.csv").string() + " --figure " +
+                   (dir / "folder.csv").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("it is a folder; name a file"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "s.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "s.truth.json"));
+  // A full disk, as a file size limit makes it: exit 2, a message, no file and no folder left.
+  r = run(dir, "learn " + (dir / "h.csv").string() + " -o " + (dir / "out" / "deep").string() +
+                   " -q; true");
+  ASSERT_TRUE(std::filesystem::exists(dir / "out" / "deep" / "model.json"));
+  std::filesystem::remove_all(dir / "out");
+  const std::string limited = "sh -c 'ulimit -f 8; exec " + std::string(CRITTER_EXE) +
+                              " simulate --steps 20000 -q -o " + (dir / "big.csv").string() + "'";
+  const int status = std::system((limited + " 2>" + (dir / "err.txt").string()).c_str());
+  EXPECT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 2);
+  const std::string err = read_file(dir / "err.txt");
+  EXPECT_NE(err.find("critter: cannot write " + (dir / "big.csv").string() +
+                     ": File too large; free some space or write elsewhere"),
+            std::string::npos)
+      << err;
+  std::filesystem::remove(dir / "err.txt");
+  std::filesystem::remove_all(dir / "folder.csv");
+  EXPECT_EQ(files_below(dir.path()), (std::vector<std::string>{"h.csv", "h.truth.json"}));
+  // A learn that fails removes the output folders it created.
+  write_file(dir / "bad.csv", "s_a,s_b\n1,2\n");
+  r = run(dir, "learn " + (dir / "bad.csv").string() + " -o " + (dir / "new" / "model").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_FALSE(std::filesystem::exists(dir / "new"));
+}
+
+TEST(Cli, AnotherToolsTruthFileIsNotedAndLeftOut) {
+  TempDir dir;
+  ASSERT_EQ(run(dir, "simulate --steps 3000 -q -o " + (dir / "h.csv").string()).code, 0);
+  write_file(dir / "h.truth.json", R"({"robot": "other", "senses": 21, "truth": 3})");
+  Outcome r = run(dir, "learn " + (dir / "h.csv").string() + " -o " + (dir / "m").string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "critter: note: " + (dir / "h.truth.json").string() +
+                       " is not a critter truth file; the report leaves it out\n");
+  EXPECT_NE(read_file(dir / "m" / "report.html").find("No truth file"), std::string::npos);
+  // One that claims to be critter's but is malformed is bad input.
+  write_file(dir / "h.truth.json", R"({"format": "critter-truth", "senses": [{"index": "x"}]})");
+  r = run(dir, "learn " + (dir / "h.csv").string() + " -o " + (dir / "m2").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("a malformed critter truth file"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "m2"));
+}
+
+TEST(Cli, KilledCommandsLeaveNoFileNoSpillAndNoFolder) {
+  TempDir dir;
+  const auto spills = dir / "tmp";
+  std::filesystem::create_directory(spills);
+  ASSERT_EQ(run(dir, "simulate --steps 400000 -q -o " + (dir / "h.csv").string()).code, 0);
+  for (const char* signal : {"TERM", "INT", "KILL"}) {
+    for (int delay_ms : {30, 120, 250}) {
+      const std::string command = "TMPDIR=" + spills.string() + " " + CRITTER_EXE + " learn " +
+                                  (dir / "h.csv").string() + " -q -o " + (dir / "out").string() +
+                                  " & pid=$!; sleep " + std::to_string(delay_ms / 1000.0) +
+                                  "; kill -" + signal + " $pid 2>/dev/null; wait $pid";
+      std::system(("sh -c '" + command + "' >/dev/null 2>&1").c_str());
+      // Either it finished (the whole model is there) or nothing of it is.
+      const auto left = files_below(dir / "out");
+      const bool whole = std::find(left.begin(), left.end(), "report.html") != left.end();
+      EXPECT_TRUE(left.empty() || whole) << signal << " after " << delay_ms << " ms";
+      for (const auto& name : left) {
+        EXPECT_EQ(name.find(".partial"), std::string::npos) << name;
+      }
+      EXPECT_EQ(files_below(spills), std::vector<std::string>{}) << signal;
+      std::filesystem::remove_all(dir / "out");
+    }
+  }
+}
+
+}  // namespace
+}  // namespace critter

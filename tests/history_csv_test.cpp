@@ -223,6 +223,14 @@ TEST(HistoryCsv, MissingHeaderName) {
                 "'a_<name>' for an action)");
 }
 
+TEST(HistoryCsv, NulInAHeaderName) {
+  TempDir dir;
+  EXPECT_EQ(error_for(dir, std::string("s_a,s_b\0x,a_c\n1,2,0\n", 20)),
+            (dir / "h.csv").string() +
+                ":1:2: header column 2 holds a NUL byte; column names are "
+                "text");
+}
+
 TEST(HistoryCsv, DuplicateHeaderName) {
   TempDir dir;
   EXPECT_EQ(error_for(dir, "s_a,a_b,s_a\n1,0,2\n"),

@@ -158,6 +158,42 @@ TEST(HistoryNpy, TruncatedHeader) {
             (dir / "senses.npy").string() + ": the NPY header is truncated");
 }
 
+TEST(HistoryNpy, CraftedHeadersFailAtOnce) {
+  TempDir dir;
+  // A version 2 header whose length field claims 4 GB, in a file of 8.5 KB: refused before
+  // anything is read into memory.
+  std::string huge = npy_bytes("<f8", "(3, 2)", std::string(8400, '\0'), false, 2);
+  huge[8] = huge[9] = huge[10] = huge[11] = '\xff';
+  huge[8] = '\xf0';
+  EXPECT_EQ(senses_error(dir, huge),
+            (dir / "senses.npy").string() + ": the NPY header is truncated");
+  // Shapes whose size overflows, and a dimension beyond any integer.
+  for (const std::string shape : {"(50, 2305843009213693973)",
+                                  "(4611686018427387904, "
+                                  "4611686018427387904)"}) {
+    EXPECT_EQ(senses_error(dir, npy_bytes("<f8", shape, std::string(8400, '\0'))),
+              (dir / "senses.npy").string() + ": the header promises " +
+                  shape.substr(1, shape.find(',') - 1) + " x " +
+                  shape.substr(shape.find(' ') + 1, shape.size() - shape.find(' ') - 2) +
+                  " values, more than any file holds; it holds " +
+                  std::to_string(npy_bytes("<f8", shape, std::string(8400, '\0')).size()) +
+                  " bytes")
+        << shape;
+  }
+  EXPECT_EQ(senses_error(dir, npy_bytes("<f8", "(3, 99999999999999999999999)", "")),
+            (dir / "senses.npy").string() +
+                ": the NPY header's shape has a dimension too large for any file");
+}
+
+TEST(HistoryNpy, NamesJsonThatIsNotAnObject) {
+  TempDir dir;
+  write_good_pair(dir);
+  write_file(dir / "names.json", "[1, 2, 3]");
+  EXPECT_EQ(input_error_of([&] { open_history(dir.path()); }),
+            (dir / "names.json").string() +
+                R"(: names.json must be an object {"senses": [...], "actions": [...]})");
+}
+
 TEST(HistoryNpy, TrailingBytes) {
   TempDir dir;
   EXPECT_EQ(senses_error(dir, npy_bytes("<f8", "(3, 2)", std::string(52, '\0'))),

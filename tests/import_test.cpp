@@ -87,6 +87,8 @@ TEST(ImportDpslam, BadLinesNameTheirLine) {
             log + ":4: this scan has 1 beams but the first had 2");
   EXPECT_EQ(error("Odometry 0 0 0\nLaser 1 1\n"),
             log + ": the log holds 1 scans; a history needs 2");
+  EXPECT_EQ(error(std::string("Odometry 0 0 0\nLaser 1 1\0\nOdometry 1 0 0\nLaser 1 2\n", 51)),
+            log + ":2:10: the line holds a NUL byte; a log is text");
   EXPECT_FALSE(std::filesystem::exists(dir / "h.csv"));
 }
 
@@ -253,6 +255,9 @@ TEST(ImportCarmen, BadLinesNameTheirLine) {
   EXPECT_EQ(error("FLASER 1 1 0 0 0 0 0 0\nFLASER 2 1 1 0 0 0 0 0 0\n"),
             log + ":2: this scan has 2 beams but the first had 1");
   EXPECT_EQ(error("PARAM a b\n"), log + ": the log holds 0 scans; a history needs 2");
+  // A NUL at the end of a line does not join it to the next and lose an ODOM line.
+  EXPECT_EQ(error(std::string("ODOM 0 0 0 0 0 0 1.0 host 1.0\0\nODOM 1 0 0 0 0 0 2 h 2\n", 54)),
+            log + ":1:30: the line holds a NUL byte; a log is text");
   EXPECT_EQ(input_error_of([&] { import_carmen(dir / "missing", dir / "h.csv"); }),
             "cannot open the log " + (dir / "missing").string());
   EXPECT_FALSE(std::filesystem::exists(dir / "h.csv"));

@@ -62,7 +62,7 @@ void for_each_field(O& o, Visit&& visit) {
       OptionField{"neighbours", "Neighbours per sensor in the formation graph (0: choose)", 0, 1e6},
       o.neighbours);
   visit(OptionField{"init", "Initial formation: geodesic (MDS) or random"}, o.init);
-  visit(OptionField{"iterations", "Formation refinement iterations, at most", 0, 1e7},
+  visit(OptionField{"iterations", "Formation refinement iterations, at most", 1, 1e7},
         o.iterations);
   visit(OptionField{"tolerance", "Relative stress change that stops them", 0, 1}, o.tolerance);
   visit(

@@ -19,6 +19,11 @@ namespace detail {
 
 ColumnRole classify_column(std::string_view name, const std::filesystem::path& file,
                            std::size_t line, std::size_t column) {
+  if (name.find('\0') != std::string_view::npos) {
+    throw InputError(
+        file, line, column,
+        fmt::format("header column {} holds a NUL byte; column names are text", column));
+  }
   if (name.empty()) {
     throw InputError(file, line, column,
                      fmt::format("header column {} has no name; name every column "

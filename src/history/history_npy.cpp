@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string_view>
@@ -107,6 +108,11 @@ class NpyArray {
     } else {
       fail(fmt::format("NPY format version {} is not supported (1, 2 and 3 are)", major));
     }
+    // A header longer than the file is not read into memory.
+    const std::uintmax_t size = std::filesystem::file_size(path_);
+    if (offset + header_length > size) {
+      fail("the NPY header is truncated");
+    }
     std::string dict(header_length, '\0');
     if (std::fread(dict.data(), 1, header_length, file_) != header_length) {
       fail("the NPY header is truncated");
@@ -147,6 +153,9 @@ class NpyArray {
       if (shape.empty()) break;
       std::size_t dim = 0;
       const auto [stop, error] = std::from_chars(shape.data(), shape.data() + shape.size(), dim);
+      if (error == std::errc::result_out_of_range) {
+        fail("the NPY header's shape has a dimension too large for any file");
+      }
       if (error != std::errc()) fail("the NPY header's shape is malformed");
       dims.push_back(dim);
       shape.remove_prefix(static_cast<std::size_t>(stop - shape.data()));
@@ -160,9 +169,16 @@ class NpyArray {
     rows_ = dims[0];
     columns_ = dims[1];
 
-    // The data must be all there.
+    // The data must be all there; a shape whose size overflows cannot be.
+    const std::uintmax_t actual = size;
+    const std::uintmax_t room = std::numeric_limits<std::uintmax_t>::max() / item_size_;
+    if (columns_ > 0 && rows_ > (room - offset) / columns_) {
+      fail(
+          fmt::format("the header promises {} x {} values, more than any file holds; it holds "
+                      "{} bytes",
+                      rows_, columns_, actual));
+    }
     const std::uintmax_t expected = offset + rows_ * columns_ * item_size_;
-    const std::uintmax_t actual = std::filesystem::file_size(path_);
     if (actual < expected) {
       fail(
           fmt::format("the file is truncated: its header promises {} x {} values ({} bytes) but "
@@ -252,6 +268,10 @@ class NpyHistoryReader final : public HistoryReader {
     } catch (const nlohmann::json::exception& error) {
       throw InputError(path, 0, 0, fmt::format("not valid JSON: {}", error.what()));
     }
+    if (!names.is_object()) {
+      throw InputError(path, 0, 0,
+                       "names.json must be an object {\"senses\": [...], \"actions\": [...]}");
+    }
     auto take = [&](const char* key, std::vector<std::string>& target) {
       if (!names.contains(key)) return;
       const auto& list = names[key];
@@ -323,20 +343,11 @@ class NpyArrayWriter {
   std::vector<double> buffer_;
 };
 
-std::filesystem::path make_folder(const std::filesystem::path& folder) {
-  std::error_code error;
-  std::filesystem::create_directories(folder, error);
-  if (error) {
-    throw InputError(
-        fmt::format("cannot create the folder {}: {}", folder.string(), error.message()));
-  }
-  return folder;
-}
-
 class NpyHistoryWriter final : public HistoryWriter {
  public:
   NpyHistoryWriter(const std::filesystem::path& folder, const HistoryHeader& header)
-      : senses_(make_folder(folder) / "senses.npy", header.sense_count()),
+      : folder_(folder),
+        senses_(folder / "senses.npy", header.sense_count()),
         actions_(folder / "actions.npy", header.action_count()) {
     header_ = header;
     path_ = folder;
@@ -356,9 +367,11 @@ class NpyHistoryWriter final : public HistoryWriter {
     senses_.close();
     actions_.close();
     names_file.commit();
+    folder_.keep();
   }
 
  private:
+  OutputFolder folder_;  // created if missing, removed again when the writer fails
   NpyArrayWriter senses_;
   NpyArrayWriter actions_;
 };

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -67,33 +68,53 @@ class LineSource {
   LineSource(const LineSource&) = delete;
   LineSource& operator=(const LineSource&) = delete;
 
-  // The next line without its end of line; false at the end of the file.
+  // The next line without its end of line; false at the end of the file. A line holding a NUL
+  // byte is an error naming it: a log is text.
   bool next(std::string& line) {
     line.clear();
-    char buffer[1 << 16];
-    while (gzgets(file_, buffer, sizeof buffer) != nullptr) {
-      line += buffer;
-      if (!line.empty() && line.back() == '\n') {
-        line.pop_back();
-        ++number_;
-        return true;
+    for (;;) {
+      if (at_ == size_) {
+        const int got = gzread(file_, buffer_, sizeof buffer_);
+        if (got < 0) {
+          int error = Z_OK;
+          const char* message = gzerror(file_, &error);
+          throw InputError(path_, number_ + 1, 0, fmt::format("cannot read the log: {}", message));
+        }
+        at_ = 0;
+        size_ = static_cast<std::size_t>(got);
+        if (size_ == 0) break;
+      }
+      const char* start = buffer_ + at_;
+      const char* end = static_cast<const char*>(std::memchr(start, '\n', size_ - at_));
+      const std::size_t length =
+          end != nullptr ? static_cast<std::size_t>(end - start) : size_ - at_;
+      line.append(start, length);
+      at_ += length;
+      if (end != nullptr) {
+        ++at_;
+        return finish(line);
       }
     }
-    int error = Z_OK;
-    const char* message = gzerror(file_, &error);
-    if (error != Z_OK && error != Z_STREAM_END) {
-      throw InputError(path_, number_ + 1, 0, fmt::format("cannot read the log: {}", message));
-    }
     if (line.empty()) return false;
-    ++number_;  // a last line without an end of line
-    return true;
+    return finish(line);  // a last line without an end of line
   }
   std::size_t number() const { return number_; }
 
  private:
+  bool finish(const std::string& line) {
+    ++number_;
+    const std::size_t nul = line.find('\0');
+    if (nul != std::string::npos) {
+      throw InputError(path_, number_, nul + 1, "the line holds a NUL byte; a log is text");
+    }
+    return true;
+  }
+
   std::filesystem::path path_;
   gzFile file_ = nullptr;
   std::size_t number_ = 0;
+  char buffer_[1 << 16];
+  std::size_t at_ = 0, size_ = 0;
 };
 
 // One laser scan of a log: the robot's pose by its own odometry, the ranges, and the time

@@ -310,30 +310,30 @@ Model load_model(const std::filesystem::path& model_json) {
 }
 
 void save_model(const Model& model, const std::filesystem::path& dir, const ReportInputs& report) {
-  std::error_code error;
-  std::filesystem::create_directories(dir, error);
-  if (error) {
-    throw InputError(fmt::format("cannot create the folder {}: {}", dir.string(), error.message()));
+  // Every text is made first; then the folder is created and the files written under temporary
+  // names and moved into place together, so that a failure, or a kill, leaves as little as can
+  // be: nothing, but in the moments of writing.
+  std::vector<std::pair<std::string, std::string>> texts;
+  texts.emplace_back("model.json", model_json(model));
+  texts.emplace_back("distance.svg", distance_figure(model));
+  texts.emplace_back("sweep.svg", sweep_figure(model));
+  for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
+    texts.emplace_back(fmt::format("formation_{}.svg", k), formation_figure(model, k));
+    if (!model.sensoria[k].action_space) continue;
+    texts.emplace_back(fmt::format("amvf_{}.svg", k), amvf_figure(model, k));
+    texts.emplace_back(fmt::format("components_{}.svg", k), components_figure(model, k));
+    texts.emplace_back(fmt::format("spectrum_{}.svg", k), spectrum_figure(model, k));
+    texts.emplace_back(fmt::format("coefficients_{}.svg", k), coefficient_figure(model, k));
   }
-  // Every file is written under a temporary name first; all are moved into place at the end.
+  texts.emplace_back("report.html", report_html(model, report));
+  OutputFolder folder(dir);
   std::vector<std::unique_ptr<AtomicFile>> files;
-  const auto add = [&](const std::string& name, const std::string& text) {
+  for (const auto& [name, text] : texts) {
     files.push_back(std::make_unique<AtomicFile>(dir / name));
     files.back()->write(text);
-  };
-  add("model.json", model_json(model));
-  add("distance.svg", distance_figure(model));
-  add("sweep.svg", sweep_figure(model));
-  for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
-    add(fmt::format("formation_{}.svg", k), formation_figure(model, k));
-    if (!model.sensoria[k].action_space) continue;
-    add(fmt::format("amvf_{}.svg", k), amvf_figure(model, k));
-    add(fmt::format("components_{}.svg", k), components_figure(model, k));
-    add(fmt::format("spectrum_{}.svg", k), spectrum_figure(model, k));
-    add(fmt::format("coefficients_{}.svg", k), coefficient_figure(model, k));
   }
-  add("report.html", report_html(model, report));
   for (auto& file : files) file->commit();
+  folder.keep();
 }
 
 }  // namespace critter

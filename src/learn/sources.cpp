@@ -1,5 +1,6 @@
 #include "learn/sources.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -21,8 +22,8 @@ class MemorySource final : public HistorySource {
 };
 
 // A history parsed once and kept in a binary file, each step's senses then its actions as
-// doubles, so that later passes need not parse text again. The file lives in the temporary
-// directory and is removed with the object.
+// doubles, so that later passes need not parse text again. The file is anonymous, in the
+// temporary directory: nothing is left of it when the process ends, however it ends.
 class Spill {
  public:
   // An unusable spill (no writable temporary directory) leaves ok() false.
@@ -30,22 +31,23 @@ class Spill {
     std::error_code error;
     const auto folder = std::filesystem::temp_directory_path(error);
     if (error) return;
-    std::string name = (folder / "critter-spill-XXXXXX").string();
-    const int fd = ::mkstemp(name.data());
-    if (fd < 0) return;
+    int fd = ::open(folder.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
+    if (fd < 0) {
+      // A filesystem without anonymous files: a named one, unlinked at once.
+      std::string name = (folder / "critter-spill-XXXXXX").string();
+      fd = ::mkstemp(name.data());
+      if (fd < 0) return;
+      ::unlink(name.c_str());
+    }
     file_ = ::fdopen(fd, "w+b");
     if (file_ == nullptr) {
       ::close(fd);
-      std::filesystem::remove(name, error);
       return;
     }
-    path_ = name;
     std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
   }
   ~Spill() {
     if (file_ != nullptr) std::fclose(file_);
-    std::error_code error;
-    if (!path_.empty()) std::filesystem::remove(path_, error);
   }
   Spill(const Spill&) = delete;
   Spill& operator=(const Spill&) = delete;
@@ -74,7 +76,6 @@ class Spill {
 
  private:
   std::FILE* file_ = nullptr;
-  std::filesystem::path path_;
   std::vector<double> row_;
   std::size_t steps_ = 0;
   bool failed_ = false;

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <thread>
@@ -33,6 +35,17 @@ SenseStatistics::SenseStatistics(std::size_t sense_count, SenseStatisticsOptions
                                  std::size_t threads)
     : sense_count_(sense_count), options_(options), threads_(thread_count(threads)) {
   if (options_.bins == 0) throw InputError("bins must be at least 1");
+  // The pairwise sums grow with the square of the senses: say so before trying.
+  const double pairs = static_cast<double>(sense_count) * static_cast<double>(sense_count) * 8.0;
+  const double memory = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) *
+                        static_cast<double>(::sysconf(_SC_PAGE_SIZE));
+  if (memory > 0 && pairs > 0.5 * memory) {
+    throw InputError(fmt::format(
+        "pass 1 of {} senses needs {:.1f} GB for its pairwise sums ({} x {} doubles), more than "
+        "half of this machine's {:.1f} GB of memory; learn fewer senses (a smaller retina, or a "
+        "subset of the columns)",
+        sense_count, pairs / 1e9, sense_count, sense_count, memory / 1e9));
+  }
   if (!(options_.value_low < options_.value_high)) {
     throw InputError(
         fmt::format("the value range [{}, {}] is empty", options_.value_low, options_.value_high));

@@ -87,16 +87,15 @@ SimulateResult simulate_to_files(World& world, const SimulateOptions& options,
                                  const std::filesystem::path& history, HistoryFormat format,
                                  const std::optional<std::filesystem::path>& figure,
                                  const SimulateProgress& progress) {
+  // Every file is opened before the run, so that a path that cannot be written fails at once,
+  // and built before any is moved into place, so that a failure leaves none.
   auto writer = create_history_writer(history, world.header(), format);
-  SimulateResult result = simulate_stream(world, options, writer.get(), progress);
-  // Build every file before moving any into place, so a failure leaves none half-written.
   AtomicFile truth(truth_path_for(history));
-  truth.write(result.truth);
   std::optional<AtomicFile> picture;
-  if (figure) {
-    picture.emplace(*figure);
-    picture->write(world.figure_svg(result.path));
-  }
+  if (figure) picture.emplace(*figure);
+  SimulateResult result = simulate_stream(world, options, writer.get(), progress);
+  truth.write(result.truth);
+  if (picture) picture->write(world.figure_svg(result.path));
   writer->close();
   truth.commit();
   if (picture) picture->commit();
