@@ -8,6 +8,7 @@ option(CRITTER_BUILD_TESTS "Build the GoogleTest suite" ${CRITTER_TOP_LEVEL})
 option(CRITTER_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${CRITTER_TOP_LEVEL})
 option(CRITTER_BUILD_CLI "Build the critter command line" ${CRITTER_TOP_LEVEL})
 option(CRITTER_SANITIZE "Build with AddressSanitizer and UBSan, stopping at the first report" OFF)
+option(CRITTER_FUZZ "Build the libFuzzer targets of fuzz/ (clang; with CRITTER_SANITIZE)" OFF)
 set(CRITTER_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
     "Where the tests find the real robot logs (data/) and the paper; tests skip when absent")
 
@@ -50,6 +51,9 @@ if(CRITTER_SANITIZE)
   target_compile_options(critter_warnings INTERFACE
     -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   target_link_options(critter_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+if(CRITTER_FUZZ)
+  target_compile_options(critter_warnings INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 
 add_library(critter
@@ -147,4 +151,7 @@ if(CRITTER_BUILD_TESTS)
 endif()
 if(CRITTER_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(CRITTER_FUZZ)
+  add_subdirectory(fuzz)
 endif()

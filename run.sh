@@ -2,8 +2,10 @@
 # Sets critter up on a fresh Debian 12 machine and runs it.
 #   ./run.sh demo [DIR]   install what is missing, build, run `critter demo -o DIR` (critter-demo)
 #   ./run.sh test         install what is missing, build, run every test: the Release build and
-#                         an ASan + UBSan build (stopping at the first report), clang-format check,
-#                         the demo's report in headless Chromium (screenshot in build/artifacts/)
+#                         an ASan + UBSan build with clang (stopping at the first report) that
+#                         also runs the libFuzzer targets for a fixed number of inputs, clang-format
+#                         check, the demo's report in headless Chromium (screenshot in
+#                         build/artifacts/)
 #   ./run.sh build        install what is missing and build build/critter only
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
@@ -11,8 +13,8 @@ cd "$(dirname "${BASH_SOURCE[0]}")"
 packages=(cmake g++ ninja-build libeigen3-dev libcli11-dev nlohmann-json3-dev libfmt-dev
           libgtest-dev libbenchmark-dev clang-format zlib1g-dev
           python3-dev pybind11-dev python3-numpy)
-# The test command also runs the Python tests and opens the report in a browser.
-test_packages=(chromium python3-pytest python3-matplotlib)
+# The test command also runs the Python tests, opens the report in a browser and fuzzes.
+test_packages=(chromium python3-pytest python3-matplotlib clang libclang-rt-14-dev)
 jobs=$(nproc 2>/dev/null || echo 2)
 
 install_missing() {
@@ -54,8 +56,9 @@ case "${1:-}" in
     install_missing "${test_packages[@]}"
     build build -DCMAKE_BUILD_TYPE=Release
     (cd build && ctest --output-on-failure -j "$jobs")
-    build build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCRITTER_SANITIZE=ON \
-      -DCRITTER_BUILD_BENCHMARKS=OFF -DCRITTER_BUILD_PYTHON=OFF
+    build build-sanitize -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DCRITTER_SANITIZE=ON -DCRITTER_FUZZ=ON -DCRITTER_BUILD_BENCHMARKS=OFF \
+      -DCRITTER_BUILD_PYTHON=OFF
     (cd build-sanitize && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
       UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j "$jobs" \
       -E 'clang_format|report_in_browser|example_consumer')

@@ -1,4 +1,6 @@
 // The Python module critter._critter: it only registers the parts, one binding file each.
+#include <string_view>
+
 #include "bindings.hpp"
 
 PYBIND11_MODULE(_critter, m) {
@@ -11,7 +13,12 @@ PYBIND11_MODULE(_critter, m) {
     try {
       if (error) std::rethrow_exception(error);
     } catch (const critter::InputError& e) {
-      PyErr_SetString(PyExc_ValueError, e.what());
+      // A message may quote bytes of the input (a file name, a field) that are not UTF-8.
+      const std::string_view text = e.what();
+      PyObject* message = PyUnicode_DecodeUTF8(text.data(), static_cast<Py_ssize_t>(text.size()),
+                                               "backslashreplace");
+      PyErr_SetObject(PyExc_ValueError, message);
+      Py_XDECREF(message);
     }
   });
   critter::python::bind_history(m);

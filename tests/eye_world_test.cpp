@@ -20,8 +20,6 @@
 namespace critter {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 std::vector<double> senses_of(const EyeWorld& eye) {
   std::vector<double> s(eye.sense_count());
   eye.sense(s);

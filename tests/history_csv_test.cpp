@@ -231,6 +231,37 @@ TEST(HistoryCsv, NulInAHeaderName) {
                 "text");
 }
 
+TEST(HistoryCsv, HeaderNamesMustBeUtf8) {
+  TempDir dir;
+  // model.json and the report write the names as JSON strings, which must be UTF-8.
+  EXPECT_EQ(error_for(dir, "s_a,s_\xF3x,a_c\n1,2,0\n"),
+            (dir / "h.csv").string() +
+                ":1:2: header column 2 is not UTF-8 text (byte 0xF3 at its byte 3); write column "
+                "names in UTF-8");
+  EXPECT_EQ(error_for(dir, "s_\xC3\xA9,s_\xE2\x82\xAC,s_\xED\xA0\x80,a_c\n1,2,3,0\n"),
+            (dir / "h.csv").string() +
+                ":1:3: header column 3 is not UTF-8 text (byte 0xED at its byte 3); write column "
+                "names in UTF-8");  // s_é and s_€ are fine; a UTF-16 surrogate is not
+  EXPECT_EQ(read_text(dir, "s_\xC3\xA9,a_\xF0\x9F\xA4\x96\n1,0\n2,0\n").header.senses,
+            std::vector<std::string>{"s_\xC3\xA9"});
+}
+
+TEST(HistoryCsv, FieldsInMessagesAreShownAsText) {
+  TempDir dir;
+  EXPECT_EQ(error_for(dir, "s_a,s_b\n1,\xFF\x01\n"),
+            (dir / "h.csv").string() +
+                ":2:2: column 's_b': '\\xFF\\x01' is not a number; values must be finite "
+                "decimals such as 0.25 or -1e-3");
+}
+
+TEST(HistoryCsv, RefusedFilesAreClosed) {
+  TempDir dir;
+  // A reader that refuses the header in its constructor must not keep the file open.
+  const auto before = test::open_file_count();
+  for (int i = 0; i < 50; ++i) error_for(dir, "s_a,b\n1,2\n");
+  EXPECT_EQ(test::open_file_count(), before);
+}
+
 TEST(HistoryCsv, DuplicateHeaderName) {
   TempDir dir;
   EXPECT_EQ(error_for(dir, "s_a,a_b,s_a\n1,0,2\n"),

@@ -107,6 +107,13 @@ TEST(HistoryNpy, NotAnNpyFile) {
                 ": not an NPY file (it does not start with \\x93NUMPY); write it with numpy.save");
 }
 
+TEST(HistoryNpy, RefusedFilesAreClosed) {
+  TempDir dir;
+  const auto before = test::open_file_count();
+  for (int i = 0; i < 50; ++i) senses_error(dir, "s_0,s_1\n1,2\n");
+  EXPECT_EQ(test::open_file_count(), before);
+}
+
 TEST(HistoryNpy, BigEndian) {
   TempDir dir;
   EXPECT_EQ(senses_error(dir, npy_bytes(">f8", "(3, 2)", std::string(48, '\0'))),

@@ -258,6 +258,12 @@ TEST(ImportCarmen, BadLinesNameTheirLine) {
   // A NUL at the end of a line does not join it to the next and lose an ODOM line.
   EXPECT_EQ(error(std::string("ODOM 0 0 0 0 0 0 1.0 host 1.0\0\nODOM 1 0 0 0 0 0 2 h 2\n", 54)),
             log + ":1:30: the line holds a NUL byte; a log is text");
+  // A skipped message whose name is not text is counted under a printable name in import.json.
+  write_file(dir / "log",
+             "FL\xD3X 1\nFLASER 1 1 0 0 0 0 0 0 1 h 1\nFLASER 1 2 0 0 0 0 0 0 2 h 2\n");
+  import_carmen(dir / "log", dir / "ok.csv");
+  EXPECT_NE(test::read_file(dir / "ok.import.json").find("\"FL\\\\xD3X\": 1"), std::string::npos)
+      << test::read_file(dir / "ok.import.json");
   EXPECT_EQ(input_error_of([&] { import_carmen(dir / "missing", dir / "h.csv"); }),
             "cannot open the log " + (dir / "missing").string());
   EXPECT_FALSE(std::filesystem::exists(dir / "h.csv"));

@@ -1,5 +1,6 @@
 """critter.History: arrays in, arrays out, files both ways, and the errors of bad arrays."""
 
+import os
 import numpy as np
 import pytest
 
@@ -60,6 +61,19 @@ def test_files_round_trip_with_the_truth(tmp_path, critter_history):
         critter.write_history(short, tmp_path / "h.xml", format="xml")
     with pytest.raises(ValueError, match="cannot open"):
         critter.read_history(tmp_path / "missing.csv")
+
+
+def test_messages_quoting_bytes_that_are_not_text_are_value_errors(tmp_path):
+    path = tmp_path / "h.csv"
+    path.write_bytes(b"s_a,s_b\n1,\xff\n")
+    with pytest.raises(ValueError, match=r"'\\xFF' is not a number"):
+        critter.read_history(str(path))
+    # A file name that is not UTF-8 comes back escaped, not as a UnicodeDecodeError.
+    bad = os.fsencode(str(tmp_path)) + b"/\xf3.csv"
+    with open(bad, "wb") as f:
+        f.write(b"s_a,x\n1,2\n")
+    with pytest.raises(ValueError, match=r"\\xf3\.csv:1:2: header column 2 'x'"):
+        critter.read_history(os.fsdecode(bad))
 
 
 def test_the_example_plots_the_formation_and_the_fields(tmp_path):

@@ -17,12 +17,64 @@
 namespace critter {
 namespace detail {
 
+std::size_t invalid_utf8_at(std::string_view text) {
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const auto lead = static_cast<unsigned char>(text[i]);
+    std::size_t length = 0;
+    unsigned char low = 0x80;  // the range of the first continuation byte
+    unsigned char high = 0xBF;
+    if (lead < 0x80) {
+      length = 1;
+    } else if (lead >= 0xC2 && lead <= 0xDF) {
+      length = 2;
+    } else if (lead >= 0xE0 && lead <= 0xEF) {
+      length = 3;
+      if (lead == 0xE0) low = 0xA0;   // no overlong forms
+      if (lead == 0xED) high = 0x9F;  // no surrogates
+    } else if (lead >= 0xF0 && lead <= 0xF4) {
+      length = 4;
+      if (lead == 0xF0) low = 0x90;
+      if (lead == 0xF4) high = 0x8F;  // nothing above U+10FFFF
+    } else {
+      return i;
+    }
+    if (length > text.size() - i) return i;
+    for (std::size_t k = 1; k < length; ++k) {
+      const auto byte = static_cast<unsigned char>(text[i + k]);
+      if (byte < (k == 1 ? low : 0x80) || byte > (k == 1 ? high : 0xBF)) return i;
+    }
+    i += length;
+  }
+  return std::string_view::npos;
+}
+
+std::string printable(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    const auto byte = static_cast<unsigned char>(c);
+    if (byte >= 0x20 && byte < 0x7F) {
+      out += c;
+    } else {
+      out += fmt::format("\\x{:02X}", byte);
+    }
+  }
+  return out;
+}
+
 ColumnRole classify_column(std::string_view name, const std::filesystem::path& file,
                            std::size_t line, std::size_t column) {
   if (name.find('\0') != std::string_view::npos) {
     throw InputError(
         file, line, column,
         fmt::format("header column {} holds a NUL byte; column names are text", column));
+  }
+  if (const std::size_t bad = invalid_utf8_at(name); bad != std::string_view::npos) {
+    throw InputError(file, line, column,
+                     fmt::format("header column {} is not UTF-8 text (byte 0x{:02X} at its byte "
+                                 "{}); write column names in UTF-8",
+                                 column, static_cast<unsigned char>(name[bad]), bad + 1));
   }
   if (name.empty()) {
     throw InputError(file, line, column,

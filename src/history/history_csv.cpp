@@ -16,6 +16,7 @@
 #include "critter/error.hpp"
 #include "history/history_internal.hpp"
 #include "util/atomic_file.hpp"
+#include "util/file.hpp"
 #include "util/threads.hpp"
 
 namespace critter::detail {
@@ -31,22 +32,26 @@ std::string_view trim(std::string_view text) {
 
 // Shows a field in a message, shortened when it is long.
 std::string quoted(std::string_view field) {
-  if (field.size() > 40) return fmt::format("'{}...'", field.substr(0, 40));
-  return fmt::format("'{}'", field);
+  if (field.size() > 40) return fmt::format("'{}...'", printable(field.substr(0, 40)));
+  return fmt::format("'{}'", printable(field));
 }
 
 class CsvHistoryReader final : public HistoryReader {
  public:
   explicit CsvHistoryReader(const std::filesystem::path& path) : HistoryReader(path) {
-    file_ = std::fopen(path.c_str(), "rb");
+    file_.reset(std::fopen(path.c_str(), "rb"));
     if (file_ == nullptr) {
       throw InputError(
           fmt::format("cannot open history {}: {}", path.string(), std::strerror(errno)));
     }
-    buffer_.resize(kBlockBytes);
+    // A small file needs no more than its size (the buffer grows for a line longer than it).
+    std::error_code unknown;
+    const std::uintmax_t size = std::filesystem::file_size(path, unknown);
+    buffer_.resize(unknown ? kBlockBytes
+                           : static_cast<std::size_t>(std::clamp<std::uintmax_t>(
+                                 size + 1, std::uintmax_t{4096}, kBlockBytes)));
     read_header();
   }
-  ~CsvHistoryReader() override { std::fclose(file_); }
   CsvHistoryReader(const CsvHistoryReader&) = delete;
   CsvHistoryReader& operator=(const CsvHistoryReader&) = delete;
 
@@ -175,10 +180,11 @@ class CsvHistoryReader final : public HistoryReader {
     begin_ = 0;
     end_ = tail;
     if (end_ == buffer_.size()) buffer_.resize(buffer_.size() * 2);
-    const std::size_t got = std::fread(buffer_.data() + end_, 1, buffer_.size() - end_, file_);
+    const std::size_t got =
+        std::fread(buffer_.data() + end_, 1, buffer_.size() - end_, file_.get());
     end_ += got;
     if (got == 0) {
-      if (std::ferror(file_) != 0) {
+      if (std::ferror(file_.get()) != 0) {
         throw InputError(
             fmt::format("reading {} failed: {}", path_.string(), std::strerror(errno)));
       }
@@ -291,7 +297,7 @@ class CsvHistoryReader final : public HistoryReader {
     return value;
   }
 
-  std::FILE* file_ = nullptr;
+  detail::UniqueFile file_;
   std::vector<char> buffer_;
   std::size_t begin_ = 0;
   std::size_t end_ = 0;

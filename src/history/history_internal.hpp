@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <memory>
+#include <string>
 #include <string_view>
 
 #include "critter/history.hpp"
@@ -11,6 +12,13 @@
 namespace critter::detail {
 
 enum class ColumnRole { sense, action, ignored };
+
+// The offset of the first byte of text that is not part of well-formed UTF-8, or npos.
+std::size_t invalid_utf8_at(std::string_view text);
+
+// text with every byte that is not printable ASCII written as \xHH: a piece of a file made fit
+// for a message or a JSON string, whatever it holds.
+std::string printable(std::string_view text);
 
 // The role of a header column from its name, or InputError naming the file and the 1-based
 // column when the name breaks the contract.

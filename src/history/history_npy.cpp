@@ -19,6 +19,7 @@
 #include "critter/error.hpp"
 #include "history/history_internal.hpp"
 #include "util/atomic_file.hpp"
+#include "util/file.hpp"
 
 namespace critter::detail {
 namespace {
@@ -32,7 +33,7 @@ constexpr std::string_view kMagic = "\x93NUMPY";
 class NpyArray {
  public:
   explicit NpyArray(std::filesystem::path path) : path_(std::move(path)) {
-    file_ = std::fopen(path_.c_str(), "rb");
+    file_.reset(std::fopen(path_.c_str(), "rb"));
     if (file_ == nullptr) {
       throw InputError(
           fmt::format("cannot open {}: {}; an NPY history is a folder holding "
@@ -41,7 +42,6 @@ class NpyArray {
     }
     parse_header();
   }
-  ~NpyArray() { std::fclose(file_); }
   NpyArray(const NpyArray&) = delete;
   NpyArray& operator=(const NpyArray&) = delete;
 
@@ -66,7 +66,7 @@ class NpyArray {
   [[noreturn]] void fail(const std::string& what) const { throw InputError(path_, 0, 0, what); }
 
   void read_exact(void* out, std::size_t bytes) {
-    if (std::fread(out, 1, bytes, file_) != bytes) {
+    if (std::fread(out, 1, bytes, file_.get()) != bytes) {
       fail("the data ends early; the file is truncated");
     }
   }
@@ -88,7 +88,7 @@ class NpyArray {
 
   void parse_header() {
     char preamble[10];
-    if (std::fread(preamble, 1, 8, file_) != 8 || std::string_view(preamble, 6) != kMagic) {
+    if (std::fread(preamble, 1, 8, file_.get()) != 8 || std::string_view(preamble, 6) != kMagic) {
       fail("not an NPY file (it does not start with \\x93NUMPY); write it with numpy.save");
     }
     const int major = static_cast<unsigned char>(preamble[6]);
@@ -96,12 +96,12 @@ class NpyArray {
     std::size_t offset = 0;
     if (major == 1) {
       unsigned char length[2];
-      if (std::fread(length, 1, 2, file_) != 2) fail("the NPY header is truncated");
+      if (std::fread(length, 1, 2, file_.get()) != 2) fail("the NPY header is truncated");
       header_length = length[0] | (std::size_t{length[1]} << 8);
       offset = 10;
     } else if (major == 2 || major == 3) {
       unsigned char length[4];
-      if (std::fread(length, 1, 4, file_) != 4) fail("the NPY header is truncated");
+      if (std::fread(length, 1, 4, file_.get()) != 4) fail("the NPY header is truncated");
       header_length = length[0] | (std::size_t{length[1]} << 8) | (std::size_t{length[2]} << 16) |
                       (std::size_t{length[3]} << 24);
       offset = 12;
@@ -114,7 +114,7 @@ class NpyArray {
       fail("the NPY header is truncated");
     }
     std::string dict(header_length, '\0');
-    if (std::fread(dict.data(), 1, header_length, file_) != header_length) {
+    if (std::fread(dict.data(), 1, header_length, file_.get()) != header_length) {
       fail("the NPY header is truncated");
     }
     offset += header_length;
@@ -194,7 +194,7 @@ class NpyArray {
   }
 
   std::filesystem::path path_;
-  std::FILE* file_ = nullptr;
+  detail::UniqueFile file_;
   std::size_t item_size_ = 8;
   std::size_t rows_ = 0;
   std::size_t columns_ = 0;

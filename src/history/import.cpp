@@ -22,6 +22,7 @@
 
 #include "critter/error.hpp"
 #include "critter/history.hpp"
+#include "history/history_internal.hpp"
 #include "util/angle.hpp"
 #include "util/atomic_file.hpp"
 
@@ -62,7 +63,12 @@ class LineSource {
   explicit LineSource(const std::filesystem::path& path) : path_(path) {
     file_ = gzopen(path.c_str(), "rb");
     if (file_ == nullptr) throw InputError(fmt::format("cannot open the log {}", path.string()));
-    gzbuffer(file_, 1 << 18);
+    // A buffer of 256 KB, or of the file's size when that is smaller.
+    std::error_code unknown;
+    const std::uintmax_t size = std::filesystem::file_size(path, unknown);
+    gzbuffer(file_, unknown ? 1u << 18
+                            : static_cast<unsigned>(std::clamp<std::uintmax_t>(
+                                  size, std::uintmax_t{8192}, std::uintmax_t{1} << 18)));
   }
   ~LineSource() { gzclose(file_); }
   LineSource(const LineSource&) = delete;
@@ -216,12 +222,12 @@ void walk_carmen(const std::filesystem::path& log, const std::string& pose_from,
       continue;
     }
     if (f[0] != "FLASER" && f[0] != "ROBOTLASER1") {
-      ++skipped[std::string(f[0])];
+      ++skipped[detail::printable(f[0])];
       continue;
     }
     if (kind.empty()) kind = f[0];
     if (f[0] != kind) {
-      ++skipped[std::string(f[0])];
+      ++skipped[detail::printable(f[0])];
       continue;
     }
     Pose pose{0, 0, 0};

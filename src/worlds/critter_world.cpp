@@ -19,7 +19,6 @@ namespace critter {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // How far short of a surface a blocked move stops, cells. Keeps the centre strictly outside.
 constexpr double kContactGap = 1e-9;
 
