@@ -22,6 +22,7 @@ set(CRITTER_TESTS
   import_test
   options_test
   model_io_test
+  golden_test
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
   add_executable(${name} ${name}.cpp)

@@ -1,0 +1,63 @@
+// The golden models: fixed histories learn to model.json texts whose hashes are pinned, for every
+// thread count. A change of the learner that changes a model must change the pin on purpose (the
+// failure prints the new hash); a change that should not (a refactoring, a faster kernel) is
+// caught here bit for bit.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "critter/critter.hpp"
+
+namespace critter {
+namespace {
+
+// 64-bit FNV-1a: the same on every machine and standard library, unlike std::hash.
+std::uint64_t fnv1a(std::string_view text) {
+  std::uint64_t hash = 0xcbf29ce484222325ULL;
+  for (const char c : text) {
+    hash ^= static_cast<unsigned char>(c);
+    hash *= 0x100000001b3ULL;
+  }
+  return hash;
+}
+
+History wander(const std::string& world_name, std::size_t steps, std::uint64_t seed) {
+  auto world = make_world(world_name);
+  SimulateOptions o;
+  o.steps = steps;
+  o.seed = seed;
+  return simulate(*world, o);
+}
+
+// Learns history on 1, 2, 3 and 8 threads; every text must hash to pinned.
+void expect_golden(const History& history, std::uint64_t pinned) {
+  std::string first;
+  for (const std::size_t threads : {1u, 2u, 3u, 8u}) {
+    LearnOptions o;
+    o.threads = threads;
+    const std::string text = model_json(learn(history, o));
+    if (first.empty()) first = text;
+    EXPECT_EQ(text, first) << "the model with threads = " << threads << " differs from threads = 1";
+    EXPECT_EQ(fnv1a(text), pinned)
+        << "with threads = " << threads << " the model hashes to 0x" << std::hex << fnv1a(text)
+        << "; if the learner changed on purpose, pin that";
+  }
+}
+
+TEST(Golden, TheCritterWorld) {
+  expect_golden(wander("critter", 5000, 7), 0x0f8b1c521ec49bf4ULL);
+}
+
+TEST(Golden, TheEye) {
+  expect_golden(wander("eye", 5000, 3), 0x94e733dec5f86057ULL);
+}
+
+TEST(Golden, TheLaserFromPhysicalUnits) {
+  // Ranges in world units, so the scaling of senses is part of the model.
+  expect_golden(wander("laser", 4000, 2), 0x365705c81fb6a9b8ULL);
+}
+
+}  // namespace
+}  // namespace critter
