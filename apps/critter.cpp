@@ -203,7 +203,7 @@ struct ConvertCommand {
     HistoryChunk chunk;
     while (reader->read(chunk)) {
       for (std::size_t row = 0; row < chunk.steps; ++row) {
-        writer->write(chunk.sense(row), chunk.action(row));
+        writer->write(chunk.sense(row), chunk.action(row), chunk.episode(row));
       }
     }
     writer->close();
@@ -305,7 +305,7 @@ struct DemoCommand {
 };
 
 struct LearnCommand {
-  fs::path input;
+  std::vector<fs::path> inputs;
   fs::path output;
   LearnOptions options;
   WorldChoice diagnose_world;
@@ -317,7 +317,10 @@ struct LearnCommand {
   void add_to(CLI::App& app) {
     auto* sub = app.add_subcommand(
         "learn", "Learn a history: metrics, groups, formation, motion fields, primitive actions");
-    sub->add_option("input", input, "History to learn from: FILE.csv or an NPY folder")->required();
+    sub->add_option("input", inputs,
+                    "History to learn from: FILE.csv or an NPY folder; several are one history, "
+                    "each file an episode of its own")
+        ->required();
     sub->add_option("-o,--output", output, "Folder for model.json and the figures")->required();
     add_options(*sub, options, "Learning");
     sub->add_flag("-q,--quiet", quiet, "No progress on stderr");
@@ -330,7 +333,7 @@ struct LearnCommand {
 
   void run() {
     ProgressLine progress(quiet);
-    const Model model = learn(input, options, progress.callback());
+    const Model model = learn(std::span<const fs::path>(inputs), options, progress.callback());
     progress.finish();
     fmt::print("critter learn: {} steps, {} senses, {} actions\n", model.steps,
                model.header.sense_count(), model.header.action_count());
@@ -371,7 +374,12 @@ struct LearnCommand {
       const auto w = diagnose_world.make();
       result = diagnose(*w, model, diagnosis);
     }
-    save_model(model, output, {input.string(), truth_beside(input), result, ""});
+    // Several files: the report names them all and compares with the first one's truth.
+    std::vector<std::string> names;
+    for (const auto& input : inputs) names.push_back(input.string());
+    save_model(
+        model, output,
+        {fmt::format("{}", fmt::join(names, " ")), truth_beside(inputs.front()), result, ""});
     fmt::print("  wrote {}\n", (output / "model.json").string());
     if (result) {
       save_diagnosis(*result, output / "diagnosis.json");
@@ -439,8 +447,12 @@ struct InfoCommand {
     std::vector<double> low(ns + na, std::numeric_limits<double>::infinity());
     std::vector<double> high(ns + na, -std::numeric_limits<double>::infinity());
     HistoryChunk chunk;
+    std::size_t episodes = 0;
+    std::int64_t label = 0;
     while (reader->read(chunk)) {
       for (std::size_t row = 0; row < chunk.steps; ++row) {
+        if (chunk.first + row == 0 || chunk.episode(row) != label) ++episodes;
+        label = chunk.episode(row);
         for (std::size_t c = 0; c < ns; ++c) {
           low[c] = std::min(low[c], chunk.sense(row)[c]);
           high[c] = std::max(high[c], chunk.sense(row)[c]);
@@ -451,8 +463,8 @@ struct InfoCommand {
         }
       }
     }
-    fmt::print("{}: {} steps, {} senses, {} actions\n", input.string(), reader->steps_read(), ns,
-               na);
+    fmt::print("{}: {} steps, {} senses, {} actions", input.string(), reader->steps_read(), ns, na);
+    fmt::print("{}\n", header.episodes ? fmt::format(", {} episodes", episodes) : "");
     for (std::size_t c = 0; c < ns + na; ++c) {
       const bool sense = c < ns;
       fmt::print("  {:>3} {:<16} {:>12.6g} .. {:<12.6g}\n", sense ? c : c - ns,

@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,8 +28,10 @@ struct PyHistory {
   HistoryHeader header;
   py::array_t<double> senses;   // (steps, senses), C order
   py::array_t<double> actions;  // (steps, actions), C order
-  std::string truth;            // JSON text, empty when there is none
-  std::string metadata;         // an import's metadata (JSON text), empty otherwise
+  // (steps,) episode labels when header.episodes.
+  std::optional<py::array_t<std::int64_t>> episodes;
+  std::string truth;     // JSON text, empty when there is none
+  std::string metadata;  // an import's metadata (JSON text), empty otherwise
 
   std::size_t steps() const { return static_cast<std::size_t>(senses.shape(0)); }
   // A view of the arrays (which must stay alive and unchanged while it is used).
@@ -38,10 +41,12 @@ struct PyHistory {
 // Takes over a History's values without copying them.
 PyHistory to_python(History&& history);
 // A history from arrays: `senses` (steps x senses) and `actions` (steps x actions, or None),
-// converted once to C-contiguous float64 when they are not; names default to s_0.. and a_0..,
-// and get their prefix when they lack it. ValueError for a bad shape.
+// converted once to C-contiguous float64 when they are not, and `episodes` (steps integer
+// labels, or None); names default to s_0.. and a_0.., and get their prefix when they lack it.
+// ValueError for a bad shape.
 PyHistory history_from_arrays(const py::object& senses, const py::object& actions,
-                              const py::object& sense_names, const py::object& action_names);
+                              const py::object& sense_names, const py::object& action_names,
+                              const py::object& episodes = py::none());
 
 // A numpy array (rows x columns) that copies `values`.
 py::array_t<double> array_of(const std::vector<double>& values, std::size_t rows,

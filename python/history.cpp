@@ -66,8 +66,10 @@ HistoryFormat format_for(const std::string& format, const std::filesystem::path&
 
 HistoryView PyHistory::view() const {
   const std::size_t t = steps();
+  std::span<const std::int64_t> labels;
+  if (episodes) labels = std::span(episodes->data(), t);
   return HistoryView(header, t, std::span(senses.data(), t * header.sense_count()),
-                     std::span(actions.data(), t * header.action_count()));
+                     std::span(actions.data(), t * header.action_count()), labels);
 }
 
 PyHistory to_python(History&& history) {
@@ -76,12 +78,19 @@ PyHistory to_python(History&& history) {
   const std::size_t t = history.steps;
   out.senses = own(std::move(history.senses), t, out.header.sense_count());
   out.actions = own(std::move(history.actions), t, out.header.action_count());
+  if (out.header.episodes) {
+    auto* kept = new std::vector<std::int64_t>(std::move(history.episodes));
+    py::capsule free(kept, [](void* p) { delete static_cast<std::vector<std::int64_t>*>(p); });
+    out.episodes = py::array_t<std::int64_t>(
+        std::vector<py::ssize_t>{static_cast<py::ssize_t>(kept->size())}, kept->data(), free);
+  }
   out.truth = std::move(history.truth);
   return out;
 }
 
 PyHistory history_from_arrays(const py::object& senses, const py::object& actions,
-                              const py::object& sense_names, const py::object& action_names) {
+                              const py::object& sense_names, const py::object& action_names,
+                              const py::object& episodes) {
   PyHistory out;
   out.senses = matrix(senses, "senses");
   const auto steps = static_cast<std::size_t>(out.senses.shape(0));
@@ -101,6 +110,16 @@ PyHistory history_from_arrays(const py::object& senses, const py::object& action
   out.header.actions =
       names(action_names, "a_", static_cast<std::size_t>(out.actions.shape(1)), "action_names");
   check_header(out.header, "history");
+  if (!episodes.is_none()) {
+    auto labels =
+        py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(episodes);
+    if (!labels || labels.ndim() != 1 || static_cast<std::size_t>(labels.shape(0)) != steps) {
+      throw py::value_error(
+          fmt::format("episodes must be {} integer labels, one per step (a 1-D array)", steps));
+    }
+    out.episodes = std::move(labels);
+    out.header.episodes = true;
+  }
   return out;
 }
 
@@ -110,14 +129,23 @@ void bind_history(py::module_& m) {
                         "after each (steps x actions), numpy float64.")
       .def(py::init(&history_from_arrays), py::arg("senses"), py::arg("actions") = py::none(),
            py::arg("sense_names") = py::none(), py::arg("action_names") = py::none(),
+           py::arg("episodes") = py::none(),
            "A history from arrays: senses (steps x senses), actions (steps x actions in [-1, "
-           "1], or None). C-contiguous float64 arrays are kept without a copy. Names default to "
-           "s_0.. and a_0..; a name without its prefix gets it.")
+           "1], or None), episodes (one integer label per step, or None: one episode; no "
+           "statistic pairs two steps whose labels differ). C-contiguous float64 arrays are kept "
+           "without a copy. Names default to s_0.. and a_0..; a name without its prefix gets it.")
       .def_readonly("senses", &PyHistory::senses)
       .def_readonly("actions", &PyHistory::actions)
       .def_property_readonly("sense_names", [](const PyHistory& h) { return h.header.senses; })
       .def_property_readonly("action_names", [](const PyHistory& h) { return h.header.actions; })
       .def_property_readonly("steps", &PyHistory::steps)
+      .def_property_readonly(
+          "episodes",
+          [](const PyHistory& h) -> py::object {
+            if (!h.episodes) return py::none();
+            return *h.episodes;
+          },
+          "The episode label of every step (numpy int64), None for a history of one episode.")
       .def_property_readonly(
           "truth", [](const PyHistory& h) { return json_or_none(h.truth); },
           "The simulator's truth file as a dict, None for a history without one.")

@@ -3,7 +3,11 @@
 #include <fmt/ranges.h>
 #include <pybind11/stl.h>
 
+#include <filesystem>
 #include <map>
+#include <optional>
+#include <span>
+#include <vector>
 
 #include "bindings.hpp"
 
@@ -19,6 +23,27 @@ PyHistory history_argument(const py::object& history, const py::object& actions)
     return history.cast<PyHistory>();
   }
   return history_from_arrays(history, actions, py::none(), py::none());
+}
+
+// The history files given to learn: a path (str or os.PathLike), or a list or tuple of them.
+std::optional<std::vector<std::filesystem::path>> path_arguments(const py::object& history) {
+  const auto is_path = [](const py::handle& item) {
+    return py::isinstance<py::str>(item) || py::hasattr(item, "__fspath__");
+  };
+  const auto path_of = [](const py::handle& item) {
+    return py::module_::import("os").attr("fsdecode")(item).cast<std::filesystem::path>();
+  };
+  if (is_path(history)) return std::vector{path_of(history)};
+  if (!py::isinstance<py::list>(history) && !py::isinstance<py::tuple>(history)) {
+    return std::nullopt;
+  }
+  std::vector<std::filesystem::path> paths;
+  for (const auto& item : history) {
+    if (!is_path(item)) return std::nullopt;
+    paths.push_back(path_of(item));
+  }
+  if (paths.empty()) throw py::value_error("learn() needs at least one history file");
+  return paths;
 }
 
 py::dict options_dict(const LearnOptions& options) {
@@ -164,6 +189,12 @@ void bind_learn(py::module_& m) {
          const py::kwargs& kwargs) {
         LearnOptions options;
         set_options(text_options(options), kwargs, "learn");
+        if (const auto paths = path_arguments(history)) {
+          if (!actions.is_none()) throw py::type_error("learn() takes actions only with arrays");
+          const Progress report = python_progress(progress);
+          py::gil_scoped_release unlocked;
+          return learn(std::span<const std::filesystem::path>(*paths), options, report);
+        }
         const PyHistory h = history_argument(history, actions);
         const HistoryView view = h.view();
         const Progress report = python_progress(progress);
@@ -174,10 +205,12 @@ void bind_learn(py::module_& m) {
       py::arg("progress") = py::none(),
       ("learn(history, actions=None, *, progress=None, **options) -> Model\n\n"
        "Learns a History, or arrays: senses (steps x senses) and actions (steps x actions, in "
-       "[-1, 1]). C-contiguous float64 arrays are read without a copy; the GIL is released, so "
-       "threads can learn at once; Ctrl-C interrupts. progress(stage, done, total), if given, "
-       "is called after every chunk. Bad input raises ValueError, an unknown keyword "
-       "TypeError. Keywords (the command line's flags, with its defaults):\n" +
+       "[-1, 1]), or history files streamed as critter learn does: a path, or a list of paths "
+       "learned as one history with each file an episode of its own. C-contiguous float64 "
+       "arrays are read without a copy; the GIL is released, so threads can learn at once; "
+       "Ctrl-C interrupts. progress(stage, done, total), if given, is called after every chunk. "
+       "Bad input raises ValueError, an unknown keyword TypeError. Keywords (the command "
+       "line's flags, with its defaults):\n" +
        keyword_doc(text_options(defaults)))
           .c_str());
 

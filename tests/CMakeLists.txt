@@ -23,6 +23,7 @@ set(CRITTER_TESTS
   options_test
   model_io_test
   golden_test
+  episodes_test
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
   add_executable(${name} ${name}.cpp)

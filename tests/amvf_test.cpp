@@ -130,7 +130,7 @@ TEST(Amvf, SegmentedPassTwoEqualsOneAccumulatorForAnyThreadCount) {
         sets, 11, 2, o,
         [&](HistoryChunk& chunk, std::size_t most) {
           if (next == h.size()) return false;
-          chunk = {next, std::min<std::size_t>({3000, most, h.size() - next}), 11, 2, {}, {}};
+          chunk = {next, std::min<std::size_t>({3000, most, h.size() - next}), 11, 2, {}, {}, {}};
           for (std::size_t t = next; t < next + chunk.steps; ++t) {
             chunk.senses.insert(chunk.senses.end(), h[t].first.begin(), h[t].first.end());
             chunk.actions.insert(chunk.actions.end(), h[t].second.begin(), h[t].second.end());
@@ -159,7 +159,7 @@ TEST(Amvf, SegmentedPassTwoRejectsAChunkOfAnotherWidth) {
   EXPECT_EQ(test::input_error_of([&] {
               accumulate_amvf(sets, 11, 2, {}, [&](HistoryChunk& chunk, std::size_t) {
                 if (given) return false;
-                chunk = {0, 1, 12, 2, std::vector<double>(12, 0.0), {0.0, 0.0}};
+                chunk = {0, 1, 12, 2, std::vector<double>(12, 0.0), {0.0, 0.0}, {}};
                 return given = true;
               });
             }),

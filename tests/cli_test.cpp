@@ -170,6 +170,45 @@ TEST(Cli, LearnWritesTheModelAndSaysWhatItFound) {
   EXPECT_EQ(read_file(dir / "out3" / "model.json"), read_file(dir / "out" / "model.json"));
 }
 
+TEST(Cli, SeveralFilesLearnAsOneFileWithAnEpisodeColumn) {
+  TempDir dir;
+  const std::string one = (dir / "one.csv").string();
+  ASSERT_EQ(run(dir, "simulate --steps 6000 --episodes 2 --seed 4 -o " + one).code, 0);
+  // The two episodes as files of their own, without the label column (written last).
+  const std::string text = read_file(dir / "one.csv");
+  std::string header = text.substr(0, text.find('\n'));
+  ASSERT_TRUE(header.ends_with(",episode")) << header;
+  header.resize(header.size() - 8);
+  std::string parts[2] = {header + "\n", header + "\n"};
+  for (std::size_t at = text.find('\n') + 1; at < text.size();) {
+    const std::size_t end = text.find('\n', at);
+    const std::string row = text.substr(at, end - at);
+    const std::size_t comma = row.rfind(',');
+    parts[row.substr(comma + 1) == "1" ? 1 : 0] += row.substr(0, comma) + "\n";
+    at = end + 1;
+  }
+  write_file(dir / "a.csv", parts[0]);
+  write_file(dir / "b.csv", parts[1]);
+  EXPECT_EQ(lines(parts[0]) + lines(parts[1]), 6002);
+  const Outcome whole = run(dir, "learn " + one + " -o " + (dir / "m1").string());
+  ASSERT_EQ(whole.code, 0) << whole.err;
+  const Outcome split = run(dir, "learn " + (dir / "a.csv").string() + " " +
+                                     (dir / "b.csv").string() + " -o " + (dir / "m2").string());
+  ASSERT_EQ(split.code, 0) << split.err;
+  EXPECT_EQ(read_file(dir / "m2" / "model.json"), read_file(dir / "m1" / "model.json"));
+  EXPECT_NE(read_file(dir / "m1" / "model.json").find("\"episodes\": 2"), std::string::npos);
+  // A file with other columns: exit 2, one line naming it, nothing written.
+  write_file(dir / "c.csv", "s_other,a_turn\n0,0\n1,0\n");
+  const Outcome bad = run(dir, "learn " + (dir / "a.csv").string() + " " +
+                                   (dir / "c.csv").string() + " -o " + (dir / "m3").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_EQ(lines(bad.err), 1) << bad.err;
+  EXPECT_NE(bad.err.find((dir / "c.csv").string() + ": its columns differ from those of"),
+            std::string::npos)
+      << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "m3"));
+}
+
 TEST(Cli, LearnOnBadInputExitsTwoAndWritesNothing) {
   TempDir dir;
   write_file(dir / "bad.csv", "s_a,s_b\n1,2\n3,4,5\n");

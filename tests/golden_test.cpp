@@ -47,16 +47,16 @@ void expect_golden(const History& history, std::uint64_t pinned) {
 }
 
 TEST(Golden, TheCritterWorld) {
-  expect_golden(wander("critter", 5000, 7), 0x0f8b1c521ec49bf4ULL);
+  expect_golden(wander("critter", 5000, 7), 0xb8b1315dcf6c699dULL);
 }
 
 TEST(Golden, TheEye) {
-  expect_golden(wander("eye", 5000, 3), 0x94e733dec5f86057ULL);
+  expect_golden(wander("eye", 5000, 3), 0xb67bf04ca5ed110eULL);
 }
 
 TEST(Golden, TheLaserFromPhysicalUnits) {
   // Ranges in world units, so the scaling of senses is part of the model.
-  expect_golden(wander("laser", 4000, 2), 0x365705c81fb6a9b8ULL);
+  expect_golden(wander("laser", 4000, 2), 0x006578c140d928cbULL);
 }
 
 }  // namespace

@@ -274,7 +274,7 @@ TEST(HistoryCsv, ColumnThatIsNeitherSenseNorAction) {
   EXPECT_EQ(error_for(dir, "s_a,speed\n1,2\n"),
             (dir / "h.csv").string() +
                 ":1:2: header column 2 'speed' is neither a sense ('s_<name>'), an action "
-                "('a_<name>') nor 't'/'time'; rename or remove it");
+                "('a_<name>'), 'episode' nor 't'/'time'; rename or remove it");
 }
 
 TEST(HistoryCsv, PrefixWithoutName) {

@@ -80,18 +80,7 @@ TEST(LaserWorld, TheForwardPolicyMostlyDrivesForwardWithSmallTurns) {
   SimulateOptions run;
   run.steps = 20000;
   run.policy = Policy::forward;
-  History h;
-  struct Keep final : HistoryWriter {
-    History* h;
-    explicit Keep(History* to) : h(to) {}
-    void write(std::span<const double> s, std::span<const double> a) override {
-      h->senses.insert(h->senses.end(), s.begin(), s.end());
-      h->actions.insert(h->actions.end(), a.begin(), a.end());
-      ++steps_written_;
-    }
-    void close() override {}
-  } keep(&h);
-  const auto result = simulate_stream(laser, run, &keep);
+  const History h = simulate(laser, run);
   std::size_t forward = 0, small_turn = 0;
   for (std::size_t t = 0; t < run.steps; ++t) {
     forward += h.actions[2 * t + 1] > 0.0 ? 1 : 0;
@@ -99,7 +88,7 @@ TEST(LaserWorld, TheForwardPolicyMostlyDrivesForwardWithSmallTurns) {
   }
   EXPECT_GT(forward, run.steps * 8 / 10);
   EXPECT_GT(small_turn, run.steps * 8 / 10);
-  EXPECT_NE(nlohmann::json::parse(result.truth)["policy"].get<std::string>().find("forward"),
+  EXPECT_NE(nlohmann::json::parse(h.truth)["policy"].get<std::string>().find("forward"),
             std::string::npos);
   // Beams are in cells: values far outside [-1, 1].
   EXPECT_GT(*std::max_element(h.senses.begin(), h.senses.end()), 10.0);

@@ -69,8 +69,11 @@ class AmvfAccumulator {
   AmvfAccumulator(const MotionDetectors& detectors, std::size_t action_count,
                   AmvfOptions options = {});
 
-  // Adds one step of the history (all senses, the action taken after them), in order.
-  void add(std::span<const double> senses, std::span<const double> action);
+  // Adds one step of the history (all senses, the action taken after them, its episode label),
+  // in order. The change from the step before is credited only when that step has the same
+  // label: across episodes the action did not produce the change.
+  void add(std::span<const double> senses, std::span<const double> action,
+           std::int64_t episode = 0);
   void add(const HistoryChunk& chunk);
   // Adds the accumulator of the steps right after this one's.
   void merge(const AmvfAccumulator& next);
@@ -78,7 +81,7 @@ class AmvfAccumulator {
   const ActionBoxes& boxes() const { return boxes_; }
   const std::map<std::size_t, Box>& sums() const { return sums_; }
   std::size_t units() const { return detectors_->size(); }
-  // Changes credited so far (steps - 1).
+  // Changes credited so far (steps - 1 in one episode; one fewer for each boundary).
   std::size_t transitions() const { return transitions_; }
   // The amvf of a box: its mean field, zeros for an empty box.
   std::vector<double> mean_field(std::size_t box) const;
@@ -94,6 +97,8 @@ class AmvfAccumulator {
   std::vector<double> first_senses_;
   std::vector<double> last_senses_;
   std::vector<double> last_action_;
+  std::int64_t first_episode_ = 0;
+  std::int64_t last_episode_ = 0;
   std::vector<double> scratch_;
 };
 

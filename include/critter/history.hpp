@@ -6,17 +6,24 @@
 // contracts in DESIGN.md):
 //
 //   CSV  a header line of column names, then one row per step. `s_<name>` is a sense component,
-//        `a_<name>` an action component, `t` or `time` is ignored; anything else is an error.
-//        Sense index k is the k-th `s_` column.
+//        `a_<name>` an action component, `t` or `time` is ignored, `episode` (at most one) holds
+//        integer episode labels; anything else is an error. Sense index k is the k-th `s_`
+//        column.
 //   NPY  a folder with senses.npy (T x ns) and actions.npy (T x na), float32 or float64, C
 //        order, little-endian. Names default to s_0.. and a_0..; an optional names.json in the
-//        folder ({"senses": [...], "actions": [...]}) gives other names.
+//        folder ({"senses": [...], "actions": [...]}) gives other names, an optional
+//        episodes.npy (T integers, int32 or int64) the episode labels.
+//
+// Episodes: where the label changes from step t to step t + 1, the change from s_t to s_{t+1} is
+// not a consequence of a_t (the robot was carried elsewhere, another run began): no statistic
+// pairs the two steps. A history without labels is one episode.
 //
 // Readers stream: they hand out chunks of steps, so memory does not grow with T. Every problem
 // with a file raises InputError naming the file, line (or array index), column and value.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <span>
@@ -31,6 +38,8 @@ enum class HistoryFormat { csv, npy };
 struct HistoryHeader {
   std::vector<std::string> senses;
   std::vector<std::string> actions;
+  // Whether the steps carry episode labels (an `episode` column, episodes.npy).
+  bool episodes = false;
 
   std::size_t sense_count() const { return senses.size(); }
   std::size_t action_count() const { return actions.size(); }
@@ -45,7 +54,11 @@ struct HistoryChunk {
   std::size_t action_count = 0;
   std::vector<double> senses;   // steps x sense_count
   std::vector<double> actions;  // steps x action_count
+  // The episode label of each step when the history has labels, else empty.
+  std::vector<std::int64_t> episodes;
 
+  // The label of a row: 0 for a history without labels.
+  std::int64_t episode(std::size_t row) const { return episodes.empty() ? 0 : episodes[row]; }
   std::span<const double> sense(std::size_t row) const {
     return {senses.data() + row * sense_count, sense_count};
   }
@@ -93,6 +106,12 @@ HistoryFormat history_format_of(const std::filesystem::path& path);
 // Opens a history for streaming. The header is read and checked at once.
 std::unique_ptr<HistoryReader> open_history(const std::filesystem::path& path);
 
+// Opens several history files as one history, read in the order given, in which each file is an
+// episode of its own (or, with labels, its own episodes): the labels handed out count the
+// episodes from 0. Every file must have the same sense and action names in the same order
+// (InputError naming the file and its first differing column). One file opens as open_history.
+std::unique_ptr<HistoryReader> open_histories(std::span<const std::filesystem::path> paths);
+
 // A reader that reads `reader` ahead on a thread of its own, in chunks of chunk_steps, holding
 // at most two chunks ready: while the caller works on one chunk the next is read and parsed. It
 // hands out the same steps, and throws the same errors after the same steps, as `reader`.
@@ -110,9 +129,14 @@ void check_header(const HistoryHeader& header, const std::filesystem::path& file
 class HistoryWriter {
  public:
   virtual ~HistoryWriter() = default;
-  // Appends one step. senses and actions must have the header's sizes; values must be finite and
-  // actions in [-1, 1] (InputError otherwise), so that every written file reads back.
-  virtual void write(std::span<const double> senses, std::span<const double> actions) = 0;
+  // Appends one step with its episode label (written when the header has episodes). senses and
+  // actions must have the header's sizes; values must be finite and actions in [-1, 1]
+  // (InputError otherwise), so that every written file reads back.
+  virtual void write(std::span<const double> senses, std::span<const double> actions,
+                     std::int64_t episode) = 0;
+  void write(std::span<const double> senses, std::span<const double> actions) {
+    write(senses, actions, 0);
+  }
   // Finishes the file(s) and moves them into place. A writer destroyed without close() leaves
   // no file behind.
   virtual void close() = 0;
@@ -139,6 +163,8 @@ struct History {
   std::size_t steps = 0;
   std::vector<double> senses;   // steps x ns, row-major
   std::vector<double> actions;  // steps x na
+  // steps episode labels when header.episodes, else empty.
+  std::vector<std::int64_t> episodes;
   // The truth file of a simulated history (JSON text, see World::truth), empty when there is
   // none. Only tests, scoring and reports read it, never the learner.
   std::string truth;
@@ -157,13 +183,19 @@ struct HistoryView {
   std::size_t steps = 0;
   std::span<const double> senses;
   std::span<const double> actions;
+  // steps labels when header->episodes, else empty.
+  std::span<const std::int64_t> episodes;
 
   HistoryView() = default;
   HistoryView(const HistoryHeader& h, std::size_t t, std::span<const double> s,
-              std::span<const double> a)
-      : header(&h), steps(t), senses(s), actions(a) {}
+              std::span<const double> a, std::span<const std::int64_t> e = {})
+      : header(&h), steps(t), senses(s), actions(a), episodes(e) {}
   HistoryView(const History& h)  // NOLINT: a History is a view of itself
-      : header(&h.header), steps(h.steps), senses(h.senses), actions(h.actions) {}
+      : header(&h.header),
+        steps(h.steps),
+        senses(h.senses),
+        actions(h.actions),
+        episodes(h.episodes) {}
 };
 
 // A reader over a history in memory. It checks what it hands out as the file readers do (the

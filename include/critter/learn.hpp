@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -128,6 +129,8 @@ struct StageTimings {
 struct Model {
   HistoryHeader header;
   std::size_t steps = 0;
+  // Episodes of the history (1 + the boundaries where the episode label changes).
+  std::size_t episodes = 1;
   LearnOptions options;
   SensorDistances distances;
   std::vector<SweepInterval> sweep;
@@ -160,6 +163,10 @@ Model learn(const History& history, const LearnOptions& options = {},
 // Streams a history file (CSV or an NPY folder): memory does not grow with its length. A CSV is
 // parsed once (see LearnOptions::spill).
 Model learn(const std::filesystem::path& history, const LearnOptions& options = {},
+            const Progress& progress = {});
+// Several history files as one (open_histories): each file is an episode of its own, or its own
+// episodes. The model is the one of a single file holding the same rows with episode labels.
+Model learn(std::span<const std::filesystem::path> histories, const LearnOptions& options = {},
             const Progress& progress = {});
 
 // The stages on their own, for tests and benchmarks: the sensor structure from pass 1

@@ -63,14 +63,18 @@ class SenseStatistics {
 
   // Adds the steps of a chunk (sense_count columns), which follow the steps added so far.
   void add(const HistoryChunk& chunk);
-  // Adds one step.
-  void add(std::span<const double> senses);
+  // Adds one step of the given episode: the derivative from the step before is counted only
+  // when that step has the same label.
+  void add(std::span<const double> senses, std::int64_t episode = 0);
   // Adds the statistics of the steps that come right after this one's (the derivative across
-  // the boundary is counted). Both must have the same sense count and options.
+  // the boundary is counted when both sides are of one episode). Both must have the same sense
+  // count and options.
   void merge(const SenseStatistics& next);
 
   std::size_t sense_count() const { return sense_count_; }
   std::size_t steps() const { return steps_; }
+  // 1 + the boundaries between steps of different episodes (0 before any step).
+  std::size_t episodes() const { return steps_ == 0 ? 0 : boundaries_ + 1; }
   const SenseStatisticsOptions& options() const { return options_; }
 
   // Sum over t of |h(t,i) - h(t,j)|, a symmetric sense_count x sense_count matrix, row-major.
@@ -84,6 +88,7 @@ class SenseStatistics {
  private:
   // Adds the counts of the buffered steps of components [first, last) to values, deltas and
   // outside, which hold those components' rows (component c at row c - first).
+  // (A buffered step that begins an episode has no derivative.)
   void bin_buffered(std::size_t first, std::size_t last, std::uint64_t* values,
                     std::uint64_t* deltas, std::uint64_t* outside) const;
   // The buffered steps of components [first, last) turned sense-major, row c at
@@ -99,9 +104,13 @@ class SenseStatistics {
   std::vector<std::uint64_t> values_;
   std::vector<std::uint64_t> deltas_;
   std::vector<std::uint64_t> out_of_range_;
-  std::vector<double> first_;   // the first step's senses, for merge
-  std::vector<double> last_;    // the last step before the buffer, for the next derivative
-  std::vector<double> buffer_;  // buffered steps as they came: buffer_[t * sense_count + c]
+  std::vector<double> first_;         // the first step's senses, for merge
+  std::vector<double> last_;          // the last step before the buffer, for the next derivative
+  std::vector<double> buffer_;        // buffered steps as they came: buffer_[t * sense_count + c]
+  std::vector<std::uint8_t> starts_;  // 1 for a buffered step whose episode differs from the last
+  std::int64_t first_episode_ = 0;    // the labels of the first and the last step added
+  std::int64_t last_episode_ = 0;
+  std::size_t boundaries_ = 0;
   std::size_t block_steps_ = 0;
   std::vector<double> block_;  // a full buffer turned sense-major: block_[c * kBlockSteps + t]
 };

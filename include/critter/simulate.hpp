@@ -35,6 +35,9 @@ struct SimulateOptions {
   // Steps of the path drawn in the world figure.
   std::size_t figure_steps = 2000;
   Policy policy = Policy::uniform;
+  // Episodes the steps are split into, each from a start state of its own (a seed derived from
+  // seed); with more than one the history carries episode labels 0, 1, ...
+  std::size_t episodes = 1;
   friend bool operator==(const SimulateOptions&, const SimulateOptions&) = default;
 };
 
@@ -47,6 +50,9 @@ void for_each_field(O& o, Visit&& visit) {
   visit(OptionField{"policy",
                     "Actions: uniform (random wander) or forward (mostly forward, small turns)"},
         o.policy);
+  visit(
+      OptionField{"episodes", "Episodes, each from a new start state (steps split evenly)", 1, 1e9},
+      o.episodes);
 }
 
 struct SimulateResult {

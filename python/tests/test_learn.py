@@ -78,6 +78,29 @@ def test_the_same_model_json_as_the_command_line(tmp_path, cli, critter_history)
     assert ours.to_json() == (tmp_path / "cli" / "model.json").read_text()
 
 
+def test_episodes_from_arrays_from_files_and_from_simulate(tmp_path):
+    h = critter.simulate("critter", steps=4000, seed=6, episodes=2)
+    assert h.episodes is not None and h.episodes.dtype == np.int64
+    assert list(np.bincount(h.episodes)) == [2000, 2000]
+    again = critter.History(h.senses, h.actions, h.sense_names, h.action_names,
+                            episodes=h.episodes * 10 + 3)
+    one = critter.learn(h).to_json()
+    assert critter.learn(again).to_json() == one
+    assert json.loads(one)["episodes"] == 2
+    assert critter.learn(h.senses, h.actions).to_json() != one
+    # The two runs as files of their own: one history, the same model.
+    first = critter.History(h.senses[:2000], h.actions[:2000], h.sense_names, h.action_names)
+    second = critter.History(h.senses[2000:], h.actions[2000:], h.sense_names, h.action_names)
+    critter.write_history(first, tmp_path / "a.csv")
+    critter.write_history(second, tmp_path / "b_npy")
+    assert critter.learn([tmp_path / "a.csv", str(tmp_path / "b_npy")]).to_json() == one
+    critter.write_history(h, tmp_path / "h.csv")
+    assert critter.read_history(tmp_path / "h.csv").episodes.tolist() == h.episodes.tolist()
+    assert critter.learn(tmp_path / "h.csv").to_json() == one
+    with pytest.raises(ValueError, match="episodes must be 4000 integer labels"):
+        critter.History(h.senses, h.actions, episodes=h.episodes[:10])
+
+
 def test_save_and_load_give_the_same_model(tmp_path, critter_history, critter_model):
     critter_model.save(tmp_path / "out", history=critter_history)
     for name in ["model.json", "report.html", "formation_0.svg", "amvf_0.svg"]:

@@ -70,7 +70,8 @@ void AmvfAccumulator::credit(std::span<const double> previous, std::span<const d
   ++transitions_;
 }
 
-void AmvfAccumulator::add(std::span<const double> senses, std::span<const double> action) {
+void AmvfAccumulator::add(std::span<const double> senses, std::span<const double> action,
+                          std::int64_t episode) {
   if (action.size() != boxes_.action_count()) {
     throw InputError(fmt::format("a step has {} action components; the boxes are for {}",
                                  action.size(), boxes_.action_count()));
@@ -78,15 +79,19 @@ void AmvfAccumulator::add(std::span<const double> senses, std::span<const double
   // The change from the last step to this one was produced by the last step's action.
   if (last_senses_.empty()) {
     first_senses_.assign(senses.begin(), senses.end());
-  } else {
+    first_episode_ = episode;
+  } else if (episode == last_episode_) {
     credit(last_senses_, last_action_, senses);
   }
   last_senses_.assign(senses.begin(), senses.end());
   last_action_.assign(action.begin(), action.end());
+  last_episode_ = episode;
 }
 
 void AmvfAccumulator::add(const HistoryChunk& chunk) {
-  for (std::size_t row = 0; row < chunk.steps; ++row) add(chunk.sense(row), chunk.action(row));
+  for (std::size_t row = 0; row < chunk.steps; ++row) {
+    add(chunk.sense(row), chunk.action(row), chunk.episode(row));
+  }
 }
 
 void AmvfAccumulator::merge(const AmvfAccumulator& next) {
@@ -97,9 +102,11 @@ void AmvfAccumulator::merge(const AmvfAccumulator& next) {
     first_senses_ = next.first_senses_;
     last_senses_ = next.last_senses_;
     last_action_ = next.last_action_;
+    first_episode_ = next.first_episode_;
+    last_episode_ = next.last_episode_;
     return;
   }
-  credit(last_senses_, last_action_, next.first_senses_);
+  if (next.first_episode_ == last_episode_) credit(last_senses_, last_action_, next.first_senses_);
   for (const auto& [id, box] : next.sums_) {
     Box& mine = sums_[id];
     if (mine.sum.empty()) mine.sum.assign(box.sum.size(), 0.0);
@@ -110,6 +117,7 @@ void AmvfAccumulator::merge(const AmvfAccumulator& next) {
   transitions_ += next.transitions_;
   last_senses_ = next.last_senses_;
   last_action_ = next.last_action_;
+  last_episode_ = next.last_episode_;
 }
 
 std::vector<double> AmvfAccumulator::mean_field(std::size_t box) const {
@@ -152,6 +160,7 @@ std::vector<AmvfAccumulator> accumulate_amvf(
                               more.senses.begin() + static_cast<long>(more.steps * ns));
         segment.actions.insert(segment.actions.end(), more.actions.begin(),
                                more.actions.begin() + static_cast<long>(more.steps * action_count));
+        segment.episodes.insert(segment.episodes.end(), more.episodes.begin(), more.episodes.end());
         segment.steps += more.steps;
       }
     }

@@ -83,12 +83,13 @@ ColumnRole classify_column(std::string_view name, const std::filesystem::path& f
                                  column));
   }
   if (name == "t" || name == "time") return ColumnRole::ignored;
+  if (name == "episode") return ColumnRole::episode;
   const bool sense = name.starts_with("s_");
   const bool action = name.starts_with("a_");
   if (!sense && !action) {
     throw InputError(file, line, column,
                      fmt::format("header column {} '{}' is neither a sense ('s_<name>'), an action "
-                                 "('a_<name>') nor 't'/'time'; rename or remove it",
+                                 "('a_<name>'), 'episode' nor 't'/'time'; rename or remove it",
                                  column, name));
   }
   if (name.size() == 2) {
@@ -133,6 +134,85 @@ void HistoryReader::set_threads(std::size_t threads) {
 std::unique_ptr<HistoryReader> open_history(const std::filesystem::path& path) {
   if (history_format_of(path) == HistoryFormat::csv) return detail::open_csv_history(path);
   return detail::open_npy_history(path.extension() == ".npy" ? path.parent_path() : path);
+}
+
+namespace {
+
+// The first column where two headers differ, for the message; the headers must differ.
+std::string first_difference(const HistoryHeader& first, const HistoryHeader& other) {
+  std::vector<std::string> a = first.senses, b = other.senses;
+  a.insert(a.end(), first.actions.begin(), first.actions.end());
+  b.insert(b.end(), other.actions.begin(), other.actions.end());
+  std::size_t k = 0;
+  while (k < a.size() && k < b.size() && a[k] == b[k]) ++k;
+  if (k == a.size()) return fmt::format("it has {} more columns, from '{}'", b.size() - k, b[k]);
+  if (k == b.size()) return fmt::format("it lacks the columns from '{}' on", a[k]);
+  return fmt::format("its column {} is '{}' where the first file has '{}'", k + 1, b[k], a[k]);
+}
+
+// Files read one after the other; the labels count episodes from 0 over all of them.
+class ConcatenatedReader final : public HistoryReader {
+ public:
+  explicit ConcatenatedReader(std::span<const std::filesystem::path> paths)
+      : HistoryReader(paths.front()), paths_(paths.begin(), paths.end()) {
+    current_ = open_history(paths_.front());
+    header_ = current_->header();
+    header_.episodes = true;
+    // Every header is checked before any step is read.
+    for (std::size_t k = 1; k < paths_.size(); ++k) {
+      const HistoryHeader other = open_history(paths_[k])->header();
+      if (other.senses != header_.senses || other.actions != header_.actions) {
+        throw InputError(fmt::format(
+            "{}: its columns differ from those of {}, the first file: {}; every file of one "
+            "history needs the same sense and action names in the same order",
+            paths_[k].string(), paths_.front().string(), first_difference(header_, other)));
+      }
+    }
+  }
+
+  bool read(HistoryChunk& chunk, std::size_t max_steps) override {
+    current_->set_threads(threads_);
+    while (!current_->read(chunk, max_steps)) {
+      if (++file_ == paths_.size()) {
+        chunk.first = steps_read_;
+        chunk.episodes.clear();
+        return false;
+      }
+      current_ = open_history(paths_[file_]);
+      current_->set_threads(threads_);
+      new_file_ = true;
+    }
+    // Each file's labels, or its one episode, become the next ordinals.
+    chunk.episodes.resize(chunk.steps);
+    for (std::size_t r = 0; r < chunk.steps; ++r) {
+      const std::int64_t label = current_->header().episodes ? chunk.episodes[r] : 0;
+      if (new_file_ || label != label_) {
+        if (steps_read_ + r > 0) ++ordinal_;
+        label_ = label;
+        new_file_ = false;
+      }
+      chunk.episodes[r] = ordinal_;
+    }
+    chunk.first = steps_read_;
+    steps_read_ += chunk.steps;
+    return true;
+  }
+
+ private:
+  std::vector<std::filesystem::path> paths_;
+  std::unique_ptr<HistoryReader> current_;
+  std::size_t file_ = 0;
+  bool new_file_ = true;
+  std::int64_t label_ = 0;
+  std::int64_t ordinal_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<HistoryReader> open_histories(std::span<const std::filesystem::path> paths) {
+  if (paths.empty()) throw InputError("no history given");
+  if (paths.size() == 1) return open_history(paths.front());
+  return std::make_unique<ConcatenatedReader>(paths);
 }
 
 std::filesystem::path truth_path_for(const std::filesystem::path& history_path) {
@@ -219,6 +299,10 @@ class MemoryReader final : public HistoryReader {
           name, history.steps, history.steps * ns, history.steps, ns, history.steps * na,
           history.steps, na, history.senses.size(), history.actions.size()));
     }
+    if (header_.episodes && history.episodes.size() != history.steps) {
+      throw InputError(fmt::format("{}: {} steps need {} episode labels; got {}", name,
+                                   history.steps, history.steps, history.episodes.size()));
+    }
   }
 
   bool read(HistoryChunk& chunk, std::size_t max_steps) override {
@@ -248,6 +332,12 @@ class MemoryReader final : public HistoryReader {
     }
     chunk.senses.assign(senses.begin(), senses.end());
     chunk.actions.assign(actions.begin(), actions.end());
+    if (header_.episodes) {
+      const auto labels = history_.episodes.subspan(steps_read_, rows);
+      chunk.episodes.assign(labels.begin(), labels.end());
+    } else {
+      chunk.episodes.clear();
+    }
     steps_read_ += rows;
     if (rows == 0) check_length_at_end();
     return rows > 0;
@@ -271,6 +361,7 @@ History read_history(const std::filesystem::path& path) {
   while (reader->read(chunk)) {
     history.senses.insert(history.senses.end(), chunk.senses.begin(), chunk.senses.end());
     history.actions.insert(history.actions.end(), chunk.actions.begin(), chunk.actions.end());
+    history.episodes.insert(history.episodes.end(), chunk.episodes.begin(), chunk.episodes.end());
     history.steps += chunk.steps;
   }
   const auto truth = truth_path_for(path);
@@ -296,14 +387,17 @@ void write_history(const std::filesystem::path& path, const HistoryView& history
   auto writer = create_history_writer(path, *history.header, format);
   const std::size_t ns = history.header->sense_count();
   const std::size_t na = history.header->action_count();
-  if (history.senses.size() != history.steps * ns || history.actions.size() != history.steps * na) {
+  if (history.senses.size() != history.steps * ns || history.actions.size() != history.steps * na ||
+      history.episodes.size() != (history.header->episodes ? history.steps : 0)) {
     throw InputError(
         fmt::format("{}: the history's arrays do not hold {} steps of {} senses and "
-                    "{} actions",
-                    path.string(), history.steps, ns, na));
+                    "{} actions{}",
+                    path.string(), history.steps, ns, na,
+                    history.header->episodes ? " with their episode labels" : ""));
   }
   for (std::size_t t = 0; t < history.steps; ++t) {
-    writer->write(history.senses.subspan(t * ns, ns), history.actions.subspan(t * na, na));
+    writer->write(history.senses.subspan(t * ns, ns), history.actions.subspan(t * na, na),
+                  history.episodes.empty() ? 0 : history.episodes[t]);
   }
   std::optional<AtomicFile> truth_file;
   if (!truth.empty()) {
@@ -322,10 +416,12 @@ class MemoryWriter final : public HistoryWriter {
     header_ = history.header;
     path_ = "memory";
   }
-  void write(std::span<const double> senses, std::span<const double> actions) override {
+  void write(std::span<const double> senses, std::span<const double> actions,
+             std::int64_t episode) override {
     check_step(senses, actions);
     history_.senses.insert(history_.senses.end(), senses.begin(), senses.end());
     history_.actions.insert(history_.actions.end(), actions.begin(), actions.end());
+    if (header_.episodes) history_.episodes.push_back(episode);
     ++history_.steps;
     ++steps_written_;
   }

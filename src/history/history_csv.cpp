@@ -63,8 +63,10 @@ class CsvHistoryReader final : public HistoryReader {
     chunk.action_count = na;
     // Room for the rows grows as they come, so a wide file with few rows stays small.
     std::size_t room = std::min(max_steps, std::max<std::size_t>(1, (1u << 16) / (ns + na)));
+    const std::size_t ne = header_.episodes ? 1 : 0;
     chunk.senses.resize(room * ns);
     chunk.actions.resize(room * na);
+    chunk.episodes.resize(room * ne);
     std::size_t rows = 0;
     // The lines that lie whole in the buffer are gathered, then parsed (by several threads when
     // there are many), before the buffer is refilled.
@@ -88,8 +90,10 @@ class CsvHistoryReader final : public HistoryReader {
           room = std::min(max_steps, std::max(2 * room, rows + pending_.size()));
           chunk.senses.resize(room * ns);
           chunk.actions.resize(room * na);
+          chunk.episodes.resize(room * ne);
         }
-        parse_rows(chunk.senses.data() + rows * ns, chunk.actions.data() + rows * na);
+        parse_rows(chunk.senses.data() + rows * ns, chunk.actions.data() + rows * na,
+                   chunk.episodes.data() + rows * ne);
         rows += pending_.size();
       }
       if (blank_error != 0) {
@@ -104,6 +108,7 @@ class CsvHistoryReader final : public HistoryReader {
     chunk.steps = rows;
     chunk.senses.resize(rows * ns);
     chunk.actions.resize(rows * na);
+    chunk.episodes.resize(rows * ne);
     steps_read_ += rows;
     if (rows == 0) check_length_at_end();
     return rows > 0;
@@ -117,11 +122,12 @@ class CsvHistoryReader final : public HistoryReader {
 
   // Parses the pending lines into consecutive rows. With several threads, each parses a run of
   // lines; the first error in file order is the one thrown, as a single thread would.
-  void parse_rows(double* senses, double* actions) const {
+  void parse_rows(double* senses, double* actions, std::int64_t* episodes) const {
     const std::size_t n = pending_.size(), ns = header_.sense_count(), na = header_.action_count();
+    const std::size_t ne = header_.episodes ? 1 : 0;
     auto parse = [&](std::size_t first, std::size_t last) {
       for (std::size_t k = first; k < last; ++k) {
-        parse_row(pending_[k], senses + k * ns, actions + k * na);
+        parse_row(pending_[k], senses + k * ns, actions + k * na, episodes + k * ne);
       }
     };
     const std::size_t parts = std::min(threads_, n / 256);
@@ -218,6 +224,7 @@ class CsvHistoryReader final : public HistoryReader {
       names_.push_back(name);
       if (role == ColumnRole::sense) header_.senses.push_back(name);
       if (role == ColumnRole::action) header_.actions.push_back(name);
+      if (role == ColumnRole::episode) header_.episodes = true;
       if (comma == std::string_view::npos) break;
       line.remove_prefix(comma + 1);
     }
@@ -236,7 +243,7 @@ class CsvHistoryReader final : public HistoryReader {
                                  fields, roles_.size()));
   }
 
-  void parse_row(const Line& line, double* senses, double* actions) const {
+  void parse_row(const Line& line, double* senses, double* actions, std::int64_t* episode) const {
     const char* cursor = line.text.data();
     const char* const end = line.text.data() + line.text.size();
     const std::size_t columns = roles_.size();
@@ -246,7 +253,9 @@ class CsvHistoryReader final : public HistoryReader {
       const bool last = column + 1 == columns;
       if (last != (comma == nullptr)) ragged(line);
       const char* field_end = last ? end : comma;
-      if (roles_[column] != ColumnRole::ignored) {
+      if (roles_[column] == ColumnRole::episode) {
+        *episode = parse_label(cursor, field_end, column, line.number);
+      } else if (roles_[column] != ColumnRole::ignored) {
         const double value = parse_number(cursor, field_end, column, line.number);
         if (roles_[column] == ColumnRole::sense) {
           *senses++ = value;
@@ -260,6 +269,24 @@ class CsvHistoryReader final : public HistoryReader {
       }
       cursor = field_end + 1;
     }
+  }
+
+  // An episode label: an integer (of 64 bits).
+  std::int64_t parse_label(const char* first, const char* last, std::size_t column,
+                           std::size_t number) const {
+    const std::string_view field =
+        trim(std::string_view(first, static_cast<std::size_t>(last - first)));
+    std::int64_t label = 0;
+    const char* begin = field.data();
+    if (!field.empty() && *begin == '+') ++begin;
+    const auto [stop, error] = std::from_chars(begin, field.data() + field.size(), label);
+    if (field.empty() || error != std::errc() || stop != field.data() + field.size()) {
+      throw InputError(path_, number, column + 1,
+                       fmt::format("column 'episode': {} is not an integer label; episodes are "
+                                   "labelled by integers such as 0, 1, 2",
+                                   quoted(field)));
+    }
+    return label;
   }
 
   double parse_number(const char* first, const char* last, std::size_t column,
@@ -321,12 +348,14 @@ class CsvHistoryWriter final : public HistoryWriter {
         line += name;
       }
     }
+    if (header.episodes) line += ",episode";
     line += '\n';
     buffer_.reserve(kBlockBytes + 4096);
     buffer_ += line;
   }
 
-  void write(std::span<const double> senses, std::span<const double> actions) override {
+  void write(std::span<const double> senses, std::span<const double> actions,
+             std::int64_t episode) override {
     check_step(senses, actions);
     char number[32];
     bool first = true;
@@ -337,6 +366,10 @@ class CsvHistoryWriter final : public HistoryWriter {
         const auto result = std::to_chars(number, number + sizeof number, value);
         buffer_.append(number, result.ptr);
       }
+    }
+    if (header_.episodes) {
+      buffer_ += ',';
+      buffer_.append(number, std::to_chars(number, number + sizeof number, episode).ptr);
     }
     buffer_ += '\n';
     ++steps_written_;

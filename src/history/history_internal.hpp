@@ -11,7 +11,7 @@
 
 namespace critter::detail {
 
-enum class ColumnRole { sense, action, ignored };
+enum class ColumnRole { sense, action, episode, ignored };
 
 // The offset of the first byte of text that is not part of well-formed UTF-8, or npos.
 std::size_t invalid_utf8_at(std::string_view text);

@@ -29,10 +29,11 @@ static_assert(std::endian::native == std::endian::little,
 
 constexpr std::string_view kMagic = "\x93NUMPY";
 
-// One open .npy file of a 2-D float array.
+// One open .npy file: a 2-D float array, or (labels) a column of integers.
 class NpyArray {
  public:
-  explicit NpyArray(std::filesystem::path path) : path_(std::move(path)) {
+  explicit NpyArray(std::filesystem::path path, bool labels = false)
+      : path_(std::move(path)), labels_(labels) {
     file_.reset(std::fopen(path_.c_str(), "rb"));
     if (file_ == nullptr) {
       throw InputError(
@@ -48,6 +49,18 @@ class NpyArray {
   std::size_t rows() const { return rows_; }
   std::size_t columns() const { return columns_; }
   const std::filesystem::path& path() const { return path_; }
+
+  // Reads the next `count` labels (an array of integers).
+  void read_labels(std::size_t count, std::int64_t* out) {
+    if (count == 0) return;
+    if (item_size_ == 8) {
+      read_exact(out, count * 8);
+    } else {
+      narrow_.resize(count);
+      read_exact(narrow_.data(), count * 4);
+      for (std::size_t k = 0; k < count; ++k) out[k] = narrow_[k];
+    }
+  }
 
   // Reads the next `count` rows as doubles into out (count x columns).
   void read_rows(std::size_t count, double* out) {
@@ -125,7 +138,15 @@ class NpyArray {
       fail("the dtype is structured; save a plain 2-D float array");
     }
     descr = descr.substr(1, descr.find('\'', 1) - 1);
-    if (descr == "<f8" || descr == "<f4") {
+    if (labels_) {
+      if (descr != "<i8" && descr != "<i4") {
+        fail(
+            fmt::format("dtype '{}' is not supported for episode labels; save integers "
+                        "(numpy.asarray(labels, dtype=numpy.int64))",
+                        descr));
+      }
+      item_size_ = descr == "<i8" ? 8 : 4;
+    } else if (descr == "<f8" || descr == "<f4") {
       item_size_ = descr == "<f8" ? 8 : 4;
     } else if (descr == ">f8" || descr == ">f4") {
       fail(fmt::format("the data is big-endian ('{}'); convert it with a.astype('<f{}')", descr,
@@ -159,6 +180,14 @@ class NpyArray {
       if (error != std::errc()) fail("the NPY header's shape is malformed");
       dims.push_back(dim);
       shape.remove_prefix(static_cast<std::size_t>(stop - shape.data()));
+    }
+    if (labels_ && (dims.size() == 1 || (dims.size() == 2 && dims[1] == 1))) {
+      dims.resize(2, 1);
+    } else if (labels_) {
+      fail(
+          fmt::format("the array has shape ({}) but episode labels are one per step, shape "
+                      "(steps,)",
+                      fmt::join(dims, ", ")));
     }
     if (dims.size() != 2) {
       fail(
@@ -195,10 +224,12 @@ class NpyArray {
 
   std::filesystem::path path_;
   detail::UniqueFile file_;
+  bool labels_ = false;
   std::size_t item_size_ = 8;
   std::size_t rows_ = 0;
   std::size_t columns_ = 0;
   std::vector<float> scratch_;
+  std::vector<std::int32_t> narrow_;
 };
 
 std::vector<std::string> default_names(std::string_view prefix, std::size_t count) {
@@ -221,6 +252,16 @@ class NpyHistoryReader final : public HistoryReader {
     header_.actions = default_names("a_", actions_.columns());
     read_names(folder / "names.json");
     check_header(header_, folder);
+    if (std::filesystem::exists(folder / "episodes.npy")) {
+      episodes_.emplace(folder / "episodes.npy", true);
+      header_.episodes = true;
+      if (episodes_->rows() != senses_.rows()) {
+        throw InputError(
+            fmt::format("{}: senses.npy has {} steps but episodes.npy has {} labels; "
+                        "both need one per step",
+                        folder.string(), senses_.rows(), episodes_->rows()));
+      }
+    }
   }
 
   bool read(HistoryChunk& chunk, std::size_t max_steps) override {
@@ -235,6 +276,8 @@ class NpyHistoryReader final : public HistoryReader {
     chunk.actions.resize(rows * na);
     senses_.read_rows(rows, chunk.senses.data());
     actions_.read_rows(rows, chunk.actions.data());
+    chunk.episodes.resize(episodes_ ? rows : 0);
+    if (episodes_) episodes_->read_labels(rows, chunk.episodes.data());
     for (std::size_t r = 0; r < rows; ++r) {
       for (std::size_t c = 0; c < ns; ++c) {
         const double value = chunk.senses[r * ns + c];
@@ -293,21 +336,20 @@ class NpyHistoryReader final : public HistoryReader {
 
   NpyArray senses_;
   NpyArray actions_;
+  std::optional<NpyArray> episodes_;
 };
 
 // A float64 .npy file whose row count is patched into the header when the file is closed.
+// With labels, a column of int64 episode labels, shape (rows,).
 class NpyArrayWriter {
  public:
-  NpyArrayWriter(const std::filesystem::path& path, std::size_t columns)
-      : file_(path), columns_(columns) {
+  NpyArrayWriter(const std::filesystem::path& path, std::size_t columns, bool labels = false)
+      : file_(path), columns_(columns), labels_(labels) {
     file_.write(header(0));
   }
 
-  void append(std::span<const double> row) {
-    buffer_.insert(buffer_.end(), row.begin(), row.end());
-    ++rows_;
-    if (buffer_.size() >= (std::size_t{1} << 17)) flush();
-  }
+  void append(std::span<const double> row) { add(row.data(), row.size()); }
+  void append_label(std::int64_t label) { add(&label, 1); }
 
   void close() {
     flush();
@@ -319,8 +361,10 @@ class NpyArrayWriter {
  private:
   // A version 1.0 header padded to 128 bytes, enough for any shape.
   std::string header(std::size_t rows) const {
-    std::string dict = fmt::format(
-        "{{'descr': '<f8', 'fortran_order': False, 'shape': ({}, {}), }}", rows, columns_);
+    const std::string shape =
+        labels_ ? fmt::format("({},)", rows) : fmt::format("({}, {})", rows, columns_);
+    std::string dict = fmt::format("{{'descr': '{}', 'fortran_order': False, 'shape': {}, }}",
+                                   labels_ ? "<i8" : "<f8", shape);
     constexpr std::size_t kTotal = 128;
     dict.resize(kTotal - 10 - 1, ' ');
     dict += '\n';
@@ -332,15 +376,26 @@ class NpyArrayWriter {
     return text + dict;
   }
 
+  // Appends the bytes of one row (8-byte values, as the file holds them).
+  template <typename T>
+  void add(const T* values, std::size_t count) {
+    static_assert(sizeof(T) == 8);
+    const auto* bytes = reinterpret_cast<const char*>(values);
+    buffer_.insert(buffer_.end(), bytes, bytes + count * sizeof(T));
+    ++rows_;
+    if (buffer_.size() >= (std::size_t{1} << 20)) flush();
+  }
+
   void flush() {
-    file_.write(buffer_.data(), buffer_.size() * sizeof(double));
+    file_.write(buffer_.data(), buffer_.size());
     buffer_.clear();
   }
 
   AtomicFile file_;
   std::size_t columns_;
+  bool labels_;
   std::size_t rows_ = 0;
-  std::vector<double> buffer_;
+  std::vector<char> buffer_;
 };
 
 class NpyHistoryWriter final : public HistoryWriter {
@@ -351,12 +406,15 @@ class NpyHistoryWriter final : public HistoryWriter {
         actions_(folder / "actions.npy", header.action_count()) {
     header_ = header;
     path_ = folder;
+    if (header.episodes) episodes_.emplace(folder / "episodes.npy", 1, true);
   }
 
-  void write(std::span<const double> senses, std::span<const double> actions) override {
+  void write(std::span<const double> senses, std::span<const double> actions,
+             std::int64_t episode) override {
     check_step(senses, actions);
     senses_.append(senses);
     actions_.append(actions);
+    if (episodes_) episodes_->append_label(episode);
     ++steps_written_;
   }
 
@@ -366,6 +424,13 @@ class NpyHistoryWriter final : public HistoryWriter {
     names_file.write(names.dump(1) + "\n");
     senses_.close();
     actions_.close();
+    if (episodes_) {
+      episodes_->close();
+    } else {
+      // Labels left by an earlier history in the folder would be read as this one's.
+      std::error_code ignored;
+      std::filesystem::remove(path_ / "episodes.npy", ignored);
+    }
     names_file.commit();
     folder_.keep();
   }
@@ -374,6 +439,7 @@ class NpyHistoryWriter final : public HistoryWriter {
   OutputFolder folder_;  // created if missing, removed again when the writer fails
   NpyArrayWriter senses_;
   NpyArrayWriter actions_;
+  std::optional<NpyArrayWriter> episodes_;
 };
 
 }  // namespace

@@ -32,7 +32,8 @@ class PrefetchReader final : public HistoryReader {
   bool read(HistoryChunk& chunk, std::size_t max_steps) override {
     if (offset_ == current_.steps) {
       if (ended_ || !next(current_)) {
-        chunk = HistoryChunk{steps_read_, 0, header_.sense_count(), header_.action_count(), {}, {}};
+        chunk =
+            HistoryChunk{steps_read_, 0, header_.sense_count(), header_.action_count(), {}, {}, {}};
         return false;
       }
       offset_ = 0;
@@ -52,6 +53,11 @@ class PrefetchReader final : public HistoryReader {
                           current_.senses.begin() + to * static_cast<long>(ns));
       chunk.actions.assign(current_.actions.begin() + from * static_cast<long>(na),
                            current_.actions.begin() + to * static_cast<long>(na));
+      if (current_.episodes.empty()) {
+        chunk.episodes.clear();
+      } else {
+        chunk.episodes.assign(current_.episodes.begin() + from, current_.episodes.begin() + to);
+      }
       offset_ += rows;
     }
     steps_read_ += rows;

@@ -95,7 +95,9 @@ Model learn_structure(const HistoryHeader& header, const SenseStatistics& statis
                       const LearnOptions& options) {
   Model model;
   model.header = header;
+  model.header.episodes = false;  // a property of the history; the model counts them
   model.steps = statistics.steps();
+  model.episodes = statistics.episodes();
   model.options = options;
   const std::size_t n = statistics.sense_count();
   for (std::size_t c = 0; c < n; ++c) model.out_of_range.push_back(statistics.out_of_range(c));
@@ -180,7 +182,14 @@ Model learn(const History& history, const LearnOptions& options, const Progress&
 
 Model learn(const std::filesystem::path& history, const LearnOptions& options,
             const Progress& progress) {
-  const auto source = detail::file_source(history, options.spill, options.threads);
+  const auto source = detail::file_source({history}, options.spill, options.threads);
+  return learn_from(*source, options, progress);
+}
+
+Model learn(std::span<const std::filesystem::path> histories, const LearnOptions& options,
+            const Progress& progress) {
+  const auto source =
+      detail::file_source({histories.begin(), histories.end()}, options.spill, options.threads);
   return learn_from(*source, options, progress);
 }
 

@@ -183,6 +183,7 @@ json model_to_json(const Model& model) {
           {"senses", model.header.senses},
           {"actions", model.header.actions},
           {"steps", model.steps},
+          {"episodes", model.episodes},
           {"parameters", detail::options_json(model.options)},
           {"distance",
            {{"d1", matrix_json(model.distances.d1, n)},
@@ -222,6 +223,7 @@ Model model_from_json(const json& j, const std::string& where) {
   if (!model.header.senses.empty()) check_header(model.header, where);
   const std::size_t n = model.header.sense_count();
   model.steps = get_or<std::size_t>(j, "steps", 0);
+  model.episodes = get_or<std::size_t>(j, "episodes", 1);
   if (j.contains("parameters")) detail::options_from_json(j["parameters"], where, model.options);
   if (j.contains("distance")) {
     const auto& d = j["distance"];

@@ -9,6 +9,8 @@
 #include <thread>
 #include <vector>
 
+#include "critter/error.hpp"
+
 namespace critter::detail {
 namespace {
 
@@ -55,12 +57,20 @@ class Spill {
   bool ok() const { return file_ != nullptr && !failed_; }
   void write(const HistoryChunk& chunk) {
     if (!ok()) return;
-    row_.resize(chunk.sense_count + chunk.action_count);
+    const bool labelled = !chunk.episodes.empty();
+    row_.resize(chunk.sense_count + chunk.action_count + (labelled ? 1 : 0));
     for (std::size_t r = 0; r < chunk.steps; ++r) {
       const auto s = chunk.sense(r);
       const auto a = chunk.action(r);
       std::copy(s.begin(), s.end(), row_.begin());
       std::copy(a.begin(), a.end(), row_.begin() + static_cast<long>(s.size()));
+      if (labelled) {
+        // Labels are kept as episode ordinals, which a double holds exactly: only where the
+        // label changes matters.
+        if (steps_ + r > 0 && chunk.episodes[r] != label_) ordinal_ += 1.0;
+        label_ = chunk.episodes[r];
+        row_.back() = ordinal_;
+      }
       failed_ =
           failed_ || std::fwrite(row_.data(), sizeof(double), row_.size(), file_) != row_.size();
     }
@@ -78,6 +88,8 @@ class Spill {
   std::FILE* file_ = nullptr;
   std::vector<double> row_;
   std::size_t steps_ = 0;
+  std::int64_t label_ = 0;
+  double ordinal_ = 0.0;
   bool failed_ = false;
 };
 
@@ -90,6 +102,7 @@ class SpillReader final : public HistoryReader {
   }
   bool read(HistoryChunk& chunk, std::size_t max_steps) override {
     const std::size_t ns = header_.sense_count(), na = header_.action_count();
+    const std::size_t ne = header_.episodes ? 1 : 0, width = ns + na + ne;
     const std::size_t steps = std::min(max_steps, spill_.steps() - steps_read_);
     chunk.first = steps_read_;
     chunk.steps = steps;
@@ -97,16 +110,18 @@ class SpillReader final : public HistoryReader {
     chunk.action_count = na;
     chunk.senses.resize(steps * ns);
     chunk.actions.resize(steps * na);
+    chunk.episodes.resize(steps * ne);
     if (steps == 0) return false;
-    buffer_.resize(steps * (ns + na));
+    buffer_.resize(steps * width);
     if (std::fread(buffer_.data(), sizeof(double), buffer_.size(), spill_.file()) !=
         buffer_.size()) {
       throw std::runtime_error("the spill file of " + path_.string() + " could not be read back");
     }
     for (std::size_t r = 0; r < steps; ++r) {
-      const double* row = buffer_.data() + r * (ns + na);
+      const double* row = buffer_.data() + r * width;
       std::copy(row, row + ns, chunk.senses.begin() + static_cast<long>(r * ns));
       std::copy(row + ns, row + ns + na, chunk.actions.begin() + static_cast<long>(r * na));
+      if (ne == 1) chunk.episodes[r] = static_cast<std::int64_t>(row[ns + na]);
     }
     steps_read_ += steps;
     return true;
@@ -146,14 +161,18 @@ class SpillingReader final : public HistoryReader {
 
 class FileSource final : public HistorySource {
  public:
-  FileSource(std::filesystem::path path, bool spill, std::size_t threads)
-      : path_(std::move(path)),
+  FileSource(std::vector<std::filesystem::path> paths, bool spill, std::size_t threads)
+      : paths_(std::move(paths)),
         threads_(threads > 0 ? threads : std::thread::hardware_concurrency()) {
-    if (spill && history_format_of(path_) == HistoryFormat::csv) spill_ = std::make_unique<Spill>();
+    if (paths_.empty()) throw InputError("no history given");
+    any_csv_ = std::any_of(paths_.begin(), paths_.end(), [](const auto& path) {
+      return history_format_of(path) == HistoryFormat::csv;
+    });
+    if (spill && any_csv_) spill_ = std::make_unique<Spill>();
   }
 
   std::unique_ptr<HistoryReader> open() override {
-    if (complete_) return std::make_unique<SpillReader>(*spill_, header_, path_);
+    if (complete_) return std::make_unique<SpillReader>(*spill_, header_, paths_.front());
     auto reader = read_ahead();
     header_ = reader->header();
     // The first pass fills the spill; a later pass finds it complete, or parses again when the
@@ -170,15 +189,16 @@ class FileSource final : public HistorySource {
   // own while the pass works on the chunk before, in chunks of about 4 MB (2^19 values). Binary
   // files need neither.
   std::unique_ptr<HistoryReader> read_ahead() const {
-    std::unique_ptr<HistoryReader> reader = open_history(path_);
-    if (history_format_of(path_) != HistoryFormat::csv || threads_ <= 1) return reader;
+    std::unique_ptr<HistoryReader> reader = open_histories(paths_);
+    if (!any_csv_ || threads_ <= 1) return reader;
     reader->set_threads(threads_);
     const std::size_t width = reader->header().sense_count() + reader->header().action_count();
     return prefetch_history(std::move(reader),
                             std::clamp<std::size_t>((1u << 19) / width, 16, kDefaultChunkSteps));
   }
 
-  std::filesystem::path path_;
+  std::vector<std::filesystem::path> paths_;
+  bool any_csv_ = false;
   std::size_t threads_;
   std::unique_ptr<Spill> spill_;
   HistoryHeader header_;
@@ -192,9 +212,9 @@ std::unique_ptr<HistorySource> memory_source(const HistoryView& history) {
   return std::make_unique<MemorySource>(history);
 }
 
-std::unique_ptr<HistorySource> file_source(const std::filesystem::path& path, bool spill,
+std::unique_ptr<HistorySource> file_source(std::vector<std::filesystem::path> paths, bool spill,
                                            std::size_t threads) {
-  return std::make_unique<FileSource>(path, spill, threads);
+  return std::make_unique<FileSource>(std::move(paths), spill, threads);
 }
 
 }  // namespace critter::detail

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "critter/history.hpp"
 
@@ -23,11 +24,12 @@ class HistorySource {
 // A history in memory (which must outlive the source), checked as it is read.
 std::unique_ptr<HistorySource> memory_source(const HistoryView& history);
 
-// A history file. With threads > 1 a CSV is parsed by that many threads and read ahead on a
-// thread of its own (0: all cores). With spill, a CSV's first complete pass is kept in a
-// temporary file that later passes read; a spill that cannot be written (no temporary folder,
-// a full disk) is dropped and the file is parsed again.
-std::unique_ptr<HistorySource> file_source(const std::filesystem::path& path, bool spill,
+// History files, read in order as one history (open_histories). With threads > 1 a CSV is
+// parsed by that many threads and read ahead on a thread of its own (0: all cores). With spill,
+// the first complete pass over histories holding a CSV is kept in a temporary file that later
+// passes read; a spill that cannot be written (no temporary folder, a full disk) is dropped and
+// the files are parsed again.
+std::unique_ptr<HistorySource> file_source(std::vector<std::filesystem::path> paths, bool spill,
                                            std::size_t threads);
 
 }  // namespace critter::detail

@@ -55,6 +55,7 @@ SenseStatistics::SenseStatistics(std::size_t sense_count, SenseStatisticsOptions
   deltas_.assign(sense_count * options_.bins, 0);
   out_of_range_.assign(sense_count, 0);
   buffer_.assign(sense_count * kBlockSteps, 0.0);
+  starts_.assign(kBlockSteps, 0);
   block_.assign(sense_count * kBlockSteps, 0.0);
 }
 
@@ -78,16 +79,16 @@ void bin_delta(const SenseStatisticsOptions& o, double delta, std::uint64_t* del
 }
 
 // Bins the n values x[t * stride] of one component, and their derivatives, the first one taken
-// from previous when there is one.
+// from previous when there is one; a step t with starts[t] begins an episode: no derivative.
 void bin_series(const SenseStatisticsOptions& o, const double* x, std::size_t n, std::size_t stride,
-                const double* previous, std::uint64_t* values, std::uint64_t* deltas,
-                std::uint64_t& outside) {
+                const double* previous, const std::uint8_t* starts, std::uint64_t* values,
+                std::uint64_t* deltas, std::uint64_t& outside) {
   const double scale = static_cast<double>(o.bins) / (o.value_high - o.value_low);
   for (std::size_t t = 0; t < n; ++t) {
     const double v = x[t * stride];
     ++values[bin_of((v - o.value_low) * scale, o.bins, outside)];
     const double* before = t > 0 ? x + (t - 1) * stride : previous;
-    if (before != nullptr) bin_delta(o, v - *before, deltas, outside);
+    if (before != nullptr && starts[t] == 0) bin_delta(o, v - *before, deltas, outside);
   }
 }
 
@@ -107,8 +108,8 @@ void SenseStatistics::bin_buffered(std::size_t first, std::size_t last, std::uin
   for (std::size_t c = first; c < last; ++c) {
     const std::size_t row = c - first;
     bin_series(options_, buffer_.data() + c, block_steps_, sense_count_,
-               has_previous ? &last_[c] : nullptr, values + row * nb, deltas + row * nb,
-               outside[row]);
+               has_previous ? &last_[c] : nullptr, starts_.data(), values + row * nb,
+               deltas + row * nb, outside[row]);
   }
 }
 
@@ -128,19 +129,25 @@ void SenseStatistics::transpose_buffer(std::size_t first, std::size_t last, doub
   }
 }
 
-void SenseStatistics::add(std::span<const double> senses) {
+void SenseStatistics::add(std::span<const double> senses, std::int64_t episode) {
   if (senses.size() != sense_count_) {
     throw InputError(fmt::format("a step has {} senses; these statistics are for {}", senses.size(),
                                  sense_count_));
   }
-  if (steps_ == 0) first_.assign(senses.begin(), senses.end());
+  if (steps_ == 0) {
+    first_.assign(senses.begin(), senses.end());
+    first_episode_ = episode;
+  }
   std::copy(senses.begin(), senses.end(), buffer_.begin() + block_steps_ * sense_count_);
+  starts_[block_steps_] = steps_ > 0 && episode != last_episode_ ? 1 : 0;
+  boundaries_ += starts_[block_steps_];
+  last_episode_ = episode;
   ++steps_;
   if (++block_steps_ == kBlockSteps) flush_block();
 }
 
 void SenseStatistics::add(const HistoryChunk& chunk) {
-  for (std::size_t row = 0; row < chunk.steps; ++row) add(chunk.sense(row));
+  for (std::size_t row = 0; row < chunk.steps; ++row) add(chunk.sense(row), chunk.episode(row));
 }
 
 void SenseStatistics::flush_block() {
@@ -152,7 +159,7 @@ void SenseStatistics::flush_block() {
     transpose_buffer(first, last, block_.data() + first * kBlockSteps, kBlockSteps);
     for (std::size_t c = first; c < last; ++c) {
       bin_series(options_, block_.data() + c * kBlockSteps, block_steps_, 1,
-                 has_previous ? &last_[c] : nullptr, values_.data() + c * nb,
+                 has_previous ? &last_[c] : nullptr, starts_.data(), values_.data() + c * nb,
                  deltas_.data() + c * nb, out_of_range_[c]);
     }
   });
@@ -182,12 +189,19 @@ void SenseStatistics::merge(const SenseStatistics& next) {
   for (std::size_t k = 0; k < deltas_.size(); ++k) deltas_[k] += next.deltas_[k];
   for (std::size_t c = 0; c < ns; ++c) out_of_range_[c] += next.out_of_range_[c];
   next.bin_buffered(0, ns, values_.data(), deltas_.data(), out_of_range_.data());
-  // The derivative across the boundary: next's first step minus this one's last.
-  for (std::size_t c = 0; c < ns; ++c) {
-    bin_delta(options_, next.first_[c] - last_[c], deltas_.data() + c * options_.bins,
-              out_of_range_[c]);
+  // The derivative across the boundary: next's first step minus this one's last, when both are
+  // of one episode.
+  if (next.first_episode_ == last_episode_) {
+    for (std::size_t c = 0; c < ns; ++c) {
+      bin_delta(options_, next.first_[c] - last_[c], deltas_.data() + c * options_.bins,
+                out_of_range_[c]);
+    }
+  } else {
+    ++boundaries_;
   }
+  boundaries_ += next.boundaries_;
   steps_ += next.steps_;
+  last_episode_ = next.last_episode_;
   if (next.block_steps_ > 0) {
     last_.assign(next.buffer_.begin() + (next.block_steps_ - 1) * ns,
                  next.buffer_.begin() + next.block_steps_ * ns);

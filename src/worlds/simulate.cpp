@@ -33,6 +33,13 @@ void draw_forward(Rng& rng, std::vector<double>& action) {
   action[1] = std::clamp(0.6 + 0.25 * normal(rng), -1.0, 1.0);
 }
 
+// The header of the histories a run writes.
+HistoryHeader header_of(const World& world, const SimulateOptions& options) {
+  HistoryHeader header = world.header();
+  header.episodes = options.episodes > 1;
+  return header;
+}
+
 }  // namespace
 
 SimulateResult simulate_stream(World& world, const SimulateOptions& options, HistoryWriter* writer,
@@ -41,6 +48,11 @@ SimulateResult simulate_stream(World& world, const SimulateOptions& options, His
     throw InputError(fmt::format("steps must be at least 2, got {}", options.steps));
   }
   check_options(options);
+  if (options.episodes > options.steps / 2) {
+    throw InputError(
+        fmt::format("{} episodes of {} steps in all leave some with fewer than 2 steps",
+                    options.episodes, options.steps));
+  }
   const bool forward = options.policy == Policy::forward;
   if (forward && world.action_count() < 2) {
     throw InputError(
@@ -53,12 +65,18 @@ SimulateResult simulate_stream(World& world, const SimulateOptions& options, His
   std::vector<double> senses(world.sense_count());
   std::vector<double> action(world.action_count());
   SimulateResult result;
+  std::size_t episode = 0;
   for (std::size_t t = 0; t < options.steps; ++t) {
+    // Episode k holds steps [k T / K, (k + 1) T / K) and starts where a seed of its own puts it.
+    if (t == (episode + 1) * options.steps / options.episodes) {
+      ++episode;
+      world.reset(Rng(options.seed, 3 + episode).next());
+    }
     if (t < options.figure_steps) result.path.push_back(world.state());
     world.sense(senses);
     for (double& a : action) a = rng.uniform(-1.0, 1.0);
     if (forward) draw_forward(rng, action);
-    if (writer != nullptr) writer->write(senses, action);
+    if (writer != nullptr) writer->write(senses, action, static_cast<std::int64_t>(episode));
     world.act(action);
     if (progress && (t + 1) % 4096 == 0) progress(t + 1, options.steps);
   }
@@ -66,6 +84,7 @@ SimulateResult simulate_stream(World& world, const SimulateOptions& options, His
   nlohmann::json truth = nlohmann::json::parse(world.truth());
   truth["seed"] = options.seed;
   truth["steps"] = options.steps;
+  if (options.episodes > 1) truth["episodes"] = options.episodes;
   truth["policy"] =
       forward ? "forward: mostly forward with small turns, a turn in place on 1 step in 10"
               : "uniform random actions in [-1, 1] per component";
@@ -75,7 +94,7 @@ SimulateResult simulate_stream(World& world, const SimulateOptions& options, His
 
 History simulate(World& world, const SimulateOptions& options, const SimulateProgress& progress) {
   History history;
-  history.header = world.header();
+  history.header = header_of(world, options);
   const auto writer = create_memory_writer(history);
   SimulateOptions run = options;
   run.figure_steps = 0;
@@ -89,7 +108,7 @@ SimulateResult simulate_to_files(World& world, const SimulateOptions& options,
                                  const SimulateProgress& progress) {
   // Every file is opened before the run, so that a path that cannot be written fails at once,
   // and built before any is moved into place, so that a failure leaves none.
-  auto writer = create_history_writer(history, world.header(), format);
+  auto writer = create_history_writer(history, header_of(world, options), format);
   AtomicFile truth(truth_path_for(history));
   std::optional<AtomicFile> picture;
   if (figure) picture.emplace(*figure);
