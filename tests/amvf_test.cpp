@@ -67,6 +67,36 @@ double mean_x(const std::vector<double>& field) {
   return sum;
 }
 
+// A unit whose reading is missing (NaN, a sentinel made missing) sees a missing motion, and the
+// amvf of a box averages each unit over the steps it saw.
+TEST(Amvf, MissingMotionsAreLeftOutOfTheirUnitsMean) {
+  LineWorld world;
+  const auto h = world.history(3000, 3);
+  AmvfAccumulator whole(world.detectors, 2), holes(world.detectors, 2);
+  for (std::size_t t = 0; t < h.size(); ++t) {
+    whole.add(h[t].first, h[t].second);
+    std::vector<double> senses = h[t].first;
+    if (t % 7 == 0) senses[4] = std::nan("");
+    holes.add(senses, h[t].second);
+  }
+  std::vector<double> field(2 * 11);
+  std::vector<double> previous = h[0].first, current = h[1].first;
+  previous[4] = std::nan("");
+  world.detectors.field(previous, current, field);
+  EXPECT_TRUE(std::isnan(field[8]) && std::isnan(field[9]));
+  EXPECT_FALSE(std::isnan(field[6]) || std::isnan(field[10]));
+  EXPECT_EQ(holes.transitions(), whole.transitions());
+  const double right[2] = {0.9, 0.0};
+  const auto box = holes.boxes().box_of(right);
+  const auto with = whole.mean_field(box), without = holes.mean_field(box);
+  for (double v : without) EXPECT_FALSE(std::isnan(v));
+  // Unit 0, far from the holes, is the same; unit 4 still sees the edge move towards +x.
+  EXPECT_NEAR(without[0], with[0], 1e-12);
+  EXPECT_GT(without[8], 0.0);
+  EXPECT_FALSE(holes.sums().at(box).missing.empty());
+  EXPECT_TRUE(whole.sums().at(box).missing.empty());
+}
+
 TEST(Amvf, EachChangeIsCreditedToTheActionThatProducedIt) {
   LineWorld world;
   AmvfAccumulator amvf(world.detectors, 2);

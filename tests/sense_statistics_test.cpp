@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <numeric>
+#include <span>
 
 #include "critter/critter_world.hpp"
 #include "critter/simulate.hpp"
@@ -152,6 +155,83 @@ TEST(SenseStatistics, BadOptionsAreInputErrors) {
   const double two[2] = {0, 0};
   EXPECT_EQ(test::input_error_of([&] { s.add(std::span(two, 2)); }),
             "a step has 2 senses; these statistics are for 3");
+}
+
+// Missing readings (NaN) are counted by no sum: pair sums and joint counts against a direct loop,
+// histograms and extremes against a direct count, the same bits for any thread count and split.
+TEST(SenseStatistics, MissingReadingsAreCountedByNoStatistic) {
+  const std::size_t ns = 5, steps = 1300;
+  Rng rng(7);
+  History h;
+  for (std::size_t c = 0; c < ns; ++c) h.header.senses.push_back("s_" + std::to_string(c));
+  h.steps = steps;
+  for (std::size_t t = 0; t < steps; ++t) {
+    for (std::size_t c = 0; c < ns; ++c) {
+      const double v = rng.uniform(-1.0, 1.0);
+      // Sense 0 is never missing; the others on a share that grows with c.
+      h.senses.push_back(c > 0 && rng.uniform() < 0.1 * static_cast<double>(c)
+                             ? std::numeric_limits<double>::quiet_NaN()
+                             : v);
+    }
+  }
+  SenseStatistics a(ns, {}, 1), b(ns, {}, 2), first(ns, {}, 1), second(ns, {}, 1);
+  for (std::size_t t = 0; t < steps; ++t) {
+    const auto row = std::span(h.senses).subspan(t * ns, ns);
+    a.add(row);
+    b.add(row);
+    (t < 700 ? first : second).add(row);
+  }
+  first.merge(second);
+  ASSERT_TRUE(a.has_missing());
+  const auto sums = a.pair_sums(), counts = a.pair_counts();
+  EXPECT_EQ(sums, b.pair_sums());
+  EXPECT_EQ(counts, b.pair_counts());
+  EXPECT_EQ(counts, first.pair_counts());
+  for (std::size_t i = 0; i < ns; ++i) {
+    for (std::size_t j = i + 1; j < ns; ++j) {
+      double sum = 0.0, count = 0.0;
+      for (std::size_t t = 0; t < steps; ++t) {
+        const double x = h.senses[t * ns + i], y = h.senses[t * ns + j];
+        if (std::isnan(x) || std::isnan(y)) continue;
+        sum += std::abs(x - y);
+        count += 1.0;
+      }
+      EXPECT_NEAR(sums[i * ns + j], sum, 1e-9) << i << " " << j;
+      EXPECT_EQ(counts[i * ns + j], count) << i << " " << j;
+      EXPECT_EQ(counts[j * ns + i], count) << i << " " << j;
+      EXPECT_NEAR(first.pair_sums()[i * ns + j], sum, 1e-9);
+    }
+  }
+  for (std::size_t c = 0; c < ns; ++c) {
+    std::uint64_t present = 0, changes = 0;
+    double low = 1.0, high = -1.0;
+    for (std::size_t t = 0; t < steps; ++t) {
+      const double v = h.senses[t * ns + c];
+      if (std::isnan(v)) continue;
+      ++present;
+      low = std::min(low, v);
+      high = std::max(high, v);
+      changes += t > 0 && !std::isnan(h.senses[(t - 1) * ns + c]) ? 1 : 0;
+    }
+    const auto values = a.value_histogram(c), deltas = a.delta_histogram(c);
+    EXPECT_EQ(std::accumulate(values.begin(), values.end(), std::uint64_t{0}), present) << c;
+    EXPECT_EQ(std::accumulate(deltas.begin(), deltas.end(), std::uint64_t{0}), changes) << c;
+    EXPECT_EQ(a.minimum(c), low);
+    EXPECT_EQ(a.maximum(c), high);
+    EXPECT_EQ(first.minimum(c), low);
+    EXPECT_EQ(first.maximum(c), high);
+    EXPECT_EQ(first.value_histogram(c), values);
+    EXPECT_EQ(first.delta_histogram(c), deltas);
+  }
+  // Without a missing value the joint counts are not kept, and the extremes are exact.
+  SenseStatistics full(2);
+  full.add(std::vector<double>{0.5, -0.5});
+  full.add(std::vector<double>{0.25, -0.5});
+  EXPECT_FALSE(full.has_missing());
+  EXPECT_TRUE(full.pair_counts().empty());
+  EXPECT_EQ(full.minimum(0), 0.25);
+  EXPECT_EQ(full.maximum(0), 0.5);
+  EXPECT_EQ(full.minimum(1), full.maximum(1));
 }
 
 }  // namespace

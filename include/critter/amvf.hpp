@@ -62,6 +62,8 @@ class AmvfAccumulator {
     std::size_t count = 0;
     std::vector<double> sum;   // 2 * units values: sum of the motion fields
     double squared_norms = 0;  // sum of |field|^2, for the box's noise level
+    // Per unit, the steps at which its motion was missing (NaN); empty when none was.
+    std::vector<std::size_t> missing;
   };
 
   // detectors must outlive the accumulator. Throws InputError when boxes_per_component is 0 or
@@ -80,7 +82,8 @@ class AmvfAccumulator {
   std::size_t units() const { return detectors_->size(); }
   // Changes credited so far (steps - 1).
   std::size_t transitions() const { return transitions_; }
-  // The amvf of a box: its mean field, zeros for an empty box.
+  // The amvf of a box: its mean field, zeros for an empty box. A unit whose motion was missing at
+  // some steps (MotionDetectors) has the mean over the others.
   std::vector<double> mean_field(std::size_t box) const;
 
  private:

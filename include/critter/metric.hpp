@@ -60,8 +60,16 @@ void for_each_field(O& o, Visit&& visit) {
         o.histogram_scale);
 }
 
+// The metrics of every pair of sensors. `live` (one flag per sensor, or empty for all) says which
+// sensors count: the scale of each metric is set by the live pairs alone, so that a sensor that
+// never changes cannot compress the distances of the others, and every entry with a sensor that
+// is not live is capped at 1. Throws InputError when live has a size other than 0 or n. With
+// missing readings (SenseStatistics::pair_counts), d1 compares each pair's mean |difference| over
+// the steps at which both were present, and d2 and d3 compare distributions (counts over their
+// totals).
 SensorDistances sensor_distances(const SenseStatistics& statistics,
-                                 const MetricOptions& options = {});
+                                 const MetricOptions& options = {},
+                                 const std::vector<bool>& live = {});
 
 // Scales a non-negative matrix so that its largest entry is 1; an all-zero matrix stays zero.
 void normalize_to_unit_max(std::vector<double>& matrix);

@@ -13,7 +13,9 @@
 // is the paper's.
 //
 // Degenerate input: a unit with no neighbour within the radius sees no motion (a zero vector);
-// such units are counted in isolated().
+// such units are counted in isolated(). Missing readings (NaN): a link with a missing reading at
+// either of its units in either frame adds nothing, and a unit whose own reading is missing in
+// either frame, or whose every link is, sees a missing motion: both its values are NaN.
 #pragma once
 
 #include <cstddef>

@@ -13,6 +13,13 @@
 // apart. Values or derivatives outside their range fall into the end bins and are counted in
 // out_of_range(c), never dropped.
 //
+// Missing readings. A value may be NaN: a reading that is missing (a "no return" sentinel that
+// the learner was told to treat as missing, see LearnOptions::sentinel_mode). No statistic
+// counts it: a value histogram skips it, a derivative histogram skips every change from or to
+// it, and a pair sum skips the steps at which either sensor of the pair is missing; pair_counts()
+// then says how many steps each pair was summed over. A history without NaN is summed exactly as
+// before, by the same kernels.
+//
 // Determinism. Steps are processed in blocks of a fixed size whatever the chunks handed to
 // add(), and each pair's sum is computed by one thread in one order, so the result depends only
 // on the sequence of steps: not on chunking, nor on the thread count. A full block is binned and
@@ -80,6 +87,15 @@ class SenseStatistics {
   std::vector<std::uint64_t> delta_histogram(std::size_t c) const;
   // Values and derivatives of component c that lay outside their histogram range.
   std::uint64_t out_of_range(std::size_t c) const;
+  // The smallest and largest value of component c (missing readings left out; +inf and -inf
+  // when it has none). A component whose minimum equals its maximum never changed.
+  double minimum(std::size_t c) const;
+  double maximum(std::size_t c) const;
+  // Whether some value was missing (NaN).
+  bool has_missing() const;
+  // The steps at which both components of each pair were present, a symmetric matrix like
+  // pair_sums(); empty when no value was ever missing (then every pair has steps() of them).
+  std::vector<double> pair_counts() const;
 
  private:
   // Adds the counts of the buffered steps of components [first, last) to values, deltas and
@@ -90,6 +106,11 @@ class SenseStatistics {
   // out + (c - first) * stride.
   void transpose_buffer(std::size_t first, std::size_t last, double* out, std::size_t stride) const;
   void flush_block();
+  // Adds the pair sums of a block (sense-major rows at block + c * stride) to sums and, when the
+  // block holds a missing value, the joint counts to counts (allocated on first need) instead of
+  // adding its steps to full.
+  void accumulate(const double* block, std::size_t stride, std::size_t steps, double* sums,
+                  std::vector<double>& counts, std::size_t& full) const;
 
   std::size_t sense_count_;
   SenseStatisticsOptions options_;
@@ -99,6 +120,11 @@ class SenseStatistics {
   std::vector<std::uint64_t> values_;
   std::vector<std::uint64_t> deltas_;
   std::vector<std::uint64_t> out_of_range_;
+  std::vector<double> minimum_, maximum_;  // over the flushed blocks
+  // Joint counts of the pairs (upper triangle) over the blocks that held a missing value, and
+  // the steps of the blocks that did not; counts_ is empty until a missing value comes.
+  std::vector<double> counts_;
+  std::size_t full_steps_ = 0;
   std::vector<double> first_;   // the first step's senses, for merge
   std::vector<double> last_;    // the last step before the buffer, for the next derivative
   std::vector<double> buffer_;  // buffered steps as they came: buffer_[t * sense_count + c]

@@ -62,6 +62,12 @@ void AmvfAccumulator::credit(std::span<const double> previous, std::span<const d
   if (box.sum.empty()) box.sum.assign(scratch_.size(), 0.0);
   double norm = 0.0;
   for (std::size_t k = 0; k < scratch_.size(); ++k) {
+    // A unit whose motion is missing (NaN, both values) is counted as missing, not as still.
+    if (std::isnan(scratch_[k])) {
+      if (box.missing.empty()) box.missing.assign(scratch_.size() / 2, 0);
+      if (k % 2 == 0) ++box.missing[k / 2];
+      continue;
+    }
     box.sum[k] += scratch_[k];
     norm += scratch_[k] * scratch_[k];
   }
@@ -106,6 +112,10 @@ void AmvfAccumulator::merge(const AmvfAccumulator& next) {
     for (std::size_t k = 0; k < box.sum.size(); ++k) mine.sum[k] += box.sum[k];
     mine.squared_norms += box.squared_norms;
     mine.count += box.count;
+    if (!box.missing.empty()) {
+      if (mine.missing.empty()) mine.missing.assign(box.missing.size(), 0);
+      for (std::size_t u = 0; u < box.missing.size(); ++u) mine.missing[u] += box.missing[u];
+    }
   }
   transitions_ += next.transitions_;
   last_senses_ = next.last_senses_;
@@ -116,8 +126,17 @@ std::vector<double> AmvfAccumulator::mean_field(std::size_t box) const {
   const auto it = sums_.find(box);
   std::vector<double> out(2 * detectors_->size(), 0.0);
   if (it == sums_.end() || it->second.count == 0) return out;
-  const double scale = 1.0 / static_cast<double>(it->second.count);
-  for (std::size_t k = 0; k < out.size(); ++k) out[k] = it->second.sum[k] * scale;
+  const Box& sums = it->second;
+  if (sums.missing.empty()) {
+    const double scale = 1.0 / static_cast<double>(sums.count);
+    for (std::size_t k = 0; k < out.size(); ++k) out[k] = sums.sum[k] * scale;
+    return out;
+  }
+  // Each unit's mean over the steps at which its motion was seen.
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    const std::size_t seen = sums.count - sums.missing[k / 2];
+    out[k] = seen > 0 ? sums.sum[k] / static_cast<double>(seen) : 0.0;
+  }
   return out;
 }
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "critter/error.hpp"
 
@@ -41,20 +42,25 @@ MotionDetectors::MotionDetectors(const Formation& formation, const MotionOptions
 
 void MotionDetectors::field(std::span<const double> previous, std::span<const double> current,
                             std::span<double> field) const {
+  constexpr double kMissing = std::numeric_limits<double>::quiet_NaN();
   for (std::size_t i = 0; i < links_.size(); ++i) {
     const std::size_t si = sensors_[i];
     const double et = current[si] - previous[si];
     double vx = 0.0, vy = 0.0;
+    bool seen = links_[i].empty();
     for (const Link& link : links_[i]) {
       const std::size_t sj = sensors_[link.to];
       double difference = current[sj] - current[si];
       if (average_) difference = 0.5 * (difference + previous[sj] - previous[si]);
       const double v = -et * difference * link.inverse_distance * link.weight;
+      // A link with a missing reading at either end, at either frame, sees nothing.
+      if (std::isnan(v)) continue;
+      seen = true;
       vx += v * link.ux;
       vy += v * link.uy;
     }
-    field[2 * i] = vx;
-    field[2 * i + 1] = vy;
+    field[2 * i] = seen && !std::isnan(et) ? vx : kMissing;
+    field[2 * i + 1] = seen && !std::isnan(et) ? vy : kMissing;
   }
 }
 

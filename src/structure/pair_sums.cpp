@@ -203,4 +203,27 @@ void add_pair_sums(const double* block, std::size_t stride, std::size_t steps, s
   run_on_threads(threads, work);
 }
 
+void add_masked_pair_sums(const double* block, std::size_t stride, std::size_t steps,
+                          std::size_t ns, double* pairs, double* counts, std::size_t threads) {
+  threads = std::max<std::size_t>(1, std::min(threads, ns));
+  // Rows dealt round-robin, so that the long first rows and the short last ones mix.
+  run_on_threads(threads, [&](std::size_t k) {
+    for (std::size_t i = k; i < ns; i += threads) {
+      const double* a = block + i * stride;
+      for (std::size_t j = i + 1; j < ns; ++j) {
+        const double* b = block + j * stride;
+        double sum = 0.0, present = 0.0;
+        for (std::size_t t = 0; t < steps; ++t) {
+          const double d = a[t] - b[t];
+          const bool both = d == d;  // false when either is NaN
+          sum += both ? std::abs(d) : 0.0;
+          present += both ? 1.0 : 0.0;
+        }
+        pairs[i * ns + j] += sum;
+        counts[i * ns + j] += present;
+      }
+    }
+  });
+}
+
 }  // namespace critter::detail

@@ -34,6 +34,12 @@ PairKernel automatic_pair_kernel();
 void add_pair_sums(const double* block, std::size_t stride, std::size_t steps, std::size_t ns,
                    double* pairs, std::size_t threads, PairKernel kernel = PairKernel::automatic);
 
+// The same for a block that holds missing values (NaN): adds to pairs[i * ns + j] the sum of
+// |block[i * stride + t] - block[j * stride + t]| over the steps t at which neither is NaN, and
+// their number to counts[i * ns + j]. Each pair is summed by one thread in time order.
+void add_masked_pair_sums(const double* block, std::size_t stride, std::size_t steps,
+                          std::size_t ns, double* pairs, double* counts, std::size_t threads);
+
 // One pair, the same sum in the same order (the reference for the tiles, and the kernel for pairs
 // that do not fill a tile).
 double abs_difference_sum(const double* a, const double* b, std::size_t steps);

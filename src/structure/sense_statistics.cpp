@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <thread>
 
 #include "critter/error.hpp"
@@ -54,6 +55,8 @@ SenseStatistics::SenseStatistics(std::size_t sense_count, SenseStatisticsOptions
   values_.assign(sense_count * options_.bins, 0);
   deltas_.assign(sense_count * options_.bins, 0);
   out_of_range_.assign(sense_count, 0);
+  minimum_.assign(sense_count, std::numeric_limits<double>::infinity());
+  maximum_.assign(sense_count, -std::numeric_limits<double>::infinity());
   buffer_.assign(sense_count * kBlockSteps, 0.0);
   block_.assign(sense_count * kBlockSteps, 0.0);
 }
@@ -78,17 +81,33 @@ void bin_delta(const SenseStatisticsOptions& o, double delta, std::uint64_t* del
 }
 
 // Bins the n values x[t * stride] of one component, and their derivatives, the first one taken
-// from previous when there is one.
+// from previous when there is one. A missing value (NaN) is not binned, nor is a derivative from
+// or to it.
 void bin_series(const SenseStatisticsOptions& o, const double* x, std::size_t n, std::size_t stride,
                 const double* previous, std::uint64_t* values, std::uint64_t* deltas,
                 std::uint64_t& outside) {
   const double scale = static_cast<double>(o.bins) / (o.value_high - o.value_low);
   for (std::size_t t = 0; t < n; ++t) {
     const double v = x[t * stride];
-    ++values[bin_of((v - o.value_low) * scale, o.bins, outside)];
     const double* before = t > 0 ? x + (t - 1) * stride : previous;
-    if (before != nullptr) bin_delta(o, v - *before, deltas, outside);
+    if (std::isnan(v)) continue;
+    ++values[bin_of((v - o.value_low) * scale, o.bins, outside)];
+    if (before != nullptr && !std::isnan(*before)) bin_delta(o, v - *before, deltas, outside);
   }
+}
+
+// The extremes of n values x[t * stride], NaN left out, folded into low and high.
+void extremes(const double* x, std::size_t n, std::size_t stride, double& low, double& high) {
+  for (std::size_t t = 0; t < n; ++t) {
+    const double v = x[t * stride];
+    if (std::isnan(v)) continue;
+    low = std::min(low, v);
+    high = std::max(high, v);
+  }
+}
+
+bool any_missing(const double* x, std::size_t n) {
+  return std::any_of(x, x + n, [](double v) { return std::isnan(v); });
 }
 
 // Runs work(first, last) over [0, n) split into `parts` contiguous ranges, one thread each.
@@ -154,11 +173,29 @@ void SenseStatistics::flush_block() {
       bin_series(options_, block_.data() + c * kBlockSteps, block_steps_, 1,
                  has_previous ? &last_[c] : nullptr, values_.data() + c * nb,
                  deltas_.data() + c * nb, out_of_range_[c]);
+      extremes(block_.data() + c * kBlockSteps, block_steps_, 1, minimum_[c], maximum_[c]);
     }
   });
-  accumulate_block(block_.data(), kBlockSteps, block_steps_, ns, pairs_.data(), threads);
+  accumulate(block_.data(), kBlockSteps, block_steps_, pairs_.data(), counts_, full_steps_);
   last_.assign(buffer_.begin() + (block_steps_ - 1) * ns, buffer_.begin() + block_steps_ * ns);
   block_steps_ = 0;
+}
+
+void SenseStatistics::accumulate(const double* block, std::size_t stride, std::size_t steps,
+                                 double* sums, std::vector<double>& counts,
+                                 std::size_t& full) const {
+  const std::size_t ns = sense_count_;
+  bool missing = false;
+  for (std::size_t c = 0; c < ns && !missing; ++c) missing = any_missing(block + c * stride, steps);
+  if (!missing) {
+    accumulate_block(block, stride, steps, ns, sums, threads_);
+    full += steps;
+    return;
+  }
+  if (counts.empty()) counts.assign(ns * ns, 0.0);
+  const std::size_t work = ns * ns * steps / 2;
+  const std::size_t threads = std::min(threads_, std::max<std::size_t>(1, work / (1u << 20)));
+  detail::add_masked_pair_sums(block, stride, steps, ns, sums, counts.data(), threads);
 }
 
 void SenseStatistics::merge(const SenseStatistics& next) {
@@ -175,15 +212,26 @@ void SenseStatistics::merge(const SenseStatistics& next) {
   flush_block();
   const std::size_t ns = sense_count_;
   for (std::size_t k = 0; k < pairs_.size(); ++k) pairs_[k] += next.pairs_[k];
+  if (!next.counts_.empty()) {
+    if (counts_.empty()) counts_.assign(ns * ns, 0.0);
+    for (std::size_t k = 0; k < counts_.size(); ++k) counts_[k] += next.counts_[k];
+  }
+  full_steps_ += next.full_steps_;
   std::vector<double> rest(ns * next.block_steps_);
   next.transpose_buffer(0, ns, rest.data(), next.block_steps_);
-  accumulate_block(rest.data(), next.block_steps_, next.block_steps_, ns, pairs_.data(), threads_);
+  accumulate(rest.data(), next.block_steps_, next.block_steps_, pairs_.data(), counts_,
+             full_steps_);
+  for (std::size_t c = 0; c < ns; ++c) {
+    minimum_[c] = std::min(minimum_[c], next.minimum(c));
+    maximum_[c] = std::max(maximum_[c], next.maximum(c));
+  }
   for (std::size_t k = 0; k < values_.size(); ++k) values_[k] += next.values_[k];
   for (std::size_t k = 0; k < deltas_.size(); ++k) deltas_[k] += next.deltas_[k];
   for (std::size_t c = 0; c < ns; ++c) out_of_range_[c] += next.out_of_range_[c];
   next.bin_buffered(0, ns, values_.data(), deltas_.data(), out_of_range_.data());
   // The derivative across the boundary: next's first step minus this one's last.
   for (std::size_t c = 0; c < ns; ++c) {
+    if (std::isnan(next.first_[c]) || std::isnan(last_[c])) continue;
     bin_delta(options_, next.first_[c] - last_[c], deltas_.data() + c * options_.bins,
               out_of_range_[c]);
   }
@@ -198,13 +246,51 @@ void SenseStatistics::merge(const SenseStatistics& next) {
 
 std::vector<double> SenseStatistics::pair_sums() const {
   std::vector<double> sums = pairs_;
+  std::vector<double> counts = counts_;
+  std::size_t full = full_steps_;
   std::vector<double> rest(sense_count_ * block_steps_);
   transpose_buffer(0, sense_count_, rest.data(), block_steps_);
-  accumulate_block(rest.data(), block_steps_, block_steps_, sense_count_, sums.data(), threads_);
+  accumulate(rest.data(), block_steps_, block_steps_, sums.data(), counts, full);
   for (std::size_t i = 0; i < sense_count_; ++i) {
     for (std::size_t j = 0; j < i; ++j) sums[i * sense_count_ + j] = sums[j * sense_count_ + i];
   }
   return sums;
+}
+
+std::vector<double> SenseStatistics::pair_counts() const {
+  if (!has_missing()) return {};
+  // The buffered steps are counted as pair_sums() sums them (their sums are thrown away).
+  std::vector<double> sums(pairs_.size(), 0.0);
+  std::vector<double> counts = counts_;
+  std::size_t full = full_steps_;
+  std::vector<double> rest(sense_count_ * block_steps_);
+  transpose_buffer(0, sense_count_, rest.data(), block_steps_);
+  accumulate(rest.data(), block_steps_, block_steps_, sums.data(), counts, full);
+  const std::size_t ns = sense_count_;
+  for (std::size_t i = 0; i < ns; ++i) {
+    counts[i * ns + i] = 0.0;
+    for (std::size_t j = i + 1; j < ns; ++j) {
+      counts[i * ns + j] += static_cast<double>(full);
+      counts[j * ns + i] = counts[i * ns + j];
+    }
+  }
+  return counts;
+}
+
+bool SenseStatistics::has_missing() const {
+  return !counts_.empty() || any_missing(buffer_.data(), block_steps_ * sense_count_);
+}
+
+double SenseStatistics::minimum(std::size_t c) const {
+  double low = minimum_[c], high = maximum_[c];
+  extremes(buffer_.data() + c, block_steps_, sense_count_, low, high);
+  return low;
+}
+
+double SenseStatistics::maximum(std::size_t c) const {
+  double low = minimum_[c], high = maximum_[c];
+  extremes(buffer_.data() + c, block_steps_, sense_count_, low, high);
+  return high;
 }
 
 std::vector<std::uint64_t> SenseStatistics::value_histogram(std::size_t c) const {
