@@ -1,6 +1,7 @@
 // What the binding files share: keywords to options, arrays, progress.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <map>
 
 #include "bindings.hpp"
@@ -40,6 +41,20 @@ std::string option_text(const OptionField& field, const py::handle& value) {
   }
   if (py::isinstance<py::float_>(value) || py::hasattr(value, "__float__")) {
     return py::repr(py::float_(py::reinterpret_borrow<py::object>(value)));
+  }
+  // Indices (a list of beams): a sequence of integers, as "3,7,8".
+  if (py::isinstance<py::sequence>(value)) {
+    const auto items = value.cast<py::sequence>();
+    const bool indices = std::all_of(items.begin(), items.end(), [](const py::handle& item) {
+      return py::isinstance<py::int_>(item) && !py::isinstance<py::bool_>(item);
+    });
+    if (indices && py::len(items) > 0) {
+      std::string text;
+      for (const auto& item : items) {
+        text += (text.empty() ? "" : ",") + std::string(py::str(item));
+      }
+      return text;
+    }
   }
   // Rectangles: a sequence of (x0, y0, x1, y1).
   if (py::isinstance<py::sequence>(value)) {

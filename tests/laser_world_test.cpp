@@ -162,5 +162,66 @@ TEST(LaserWorld, TheLearnerFindsTheFanItsOrderAndTheTurnsAndAdvance) {
   }
 }
 
+TEST(LaserWorld, NoReturnReadsZeroWithTheZeroSentinelAndMaskedBeamsAlwaysZero) {
+  LaserWorldOptions o;
+  o.beams = 5;
+  o.max_range = 40.0;
+  o.sentinel = LaserSentinel::zero;
+  o.masked_beams.beams = {2};
+  o.body.obstacles.clear();
+  o.body.food_x = 2.0;
+  o.body.food_y = 98.0;
+  LaserWorld laser(o);
+  // As in the test above, facing east at (70, 50): right and left see nothing within 40, ahead
+  // is masked; the diagonals read 30 sqrt 2 > 40: nothing either.
+  laser.body().place(70.0, 50.0, 0.0);
+  std::vector<double> s(5);
+  laser.sense(s);
+  EXPECT_EQ(s, (std::vector<double>{0.0, 0.0, 0.0, 0.0, 0.0}));
+  laser.body().place(90.0, 50.0, 0.0);
+  laser.sense(s);
+  EXPECT_NEAR(s[1], 10.0 * std::sqrt(2.0), 1e-9);
+  EXPECT_EQ(s[2], 0.0);  // masked, though the wall is 10 ahead
+  EXPECT_TRUE(laser.masked(2));
+  EXPECT_FALSE(laser.masked(1));
+  const auto truth = nlohmann::json::parse(laser.truth());
+  EXPECT_EQ(truth["parameters"]["sentinel"], "zero");
+  EXPECT_EQ(truth["parameters"]["masked"], nlohmann::json::array({2}));
+  EXPECT_TRUE(truth["senses"][2]["dead"].get<bool>());
+  EXPECT_FALSE(truth["senses"][1].contains("dead"));
+  const auto parsed = parse_truth(laser.truth(), "laser");
+  ASSERT_TRUE(parsed);
+  EXPECT_TRUE(parsed->senses[2].dead);
+  EXPECT_FALSE(parsed->senses[1].dead);
+  // Masked at the ends and by index together.
+  o.masked = 3;
+  EXPECT_EQ(nlohmann::json::parse(LaserWorld(o).truth())["parameters"]["masked"],
+            nlohmann::json::array({0, 1, 2, 4}));
+  o.masked = 6;
+  EXPECT_EQ(test::input_error_of([&] { LaserWorld{o}; }),
+            "laser world option masked: cannot mask 6 beams of 5");
+  o.masked = 0;
+  o.masked_beams.beams = {5};
+  EXPECT_EQ(test::input_error_of([&] { LaserWorld{o}; }),
+            "laser world: masked beam 5 does not exist (5 beams: 0 to 4)");
+  EXPECT_EQ(masked_at_ends(5, 20), (std::vector<std::size_t>{0, 1, 2, 18, 19}));
+  EXPECT_TRUE(masked_at_ends(0, 20).empty());
+  // Beam lists as options.
+  const OptionField field{"masked_beams"};
+  BeamList list;
+  parse_option(field, "3,7-9", list);
+  EXPECT_EQ(list.beams, (std::vector<std::size_t>{3, 7, 8, 9}));
+  EXPECT_EQ(format_option(list), "3,7-9");
+  parse_option(field, "", list);
+  EXPECT_TRUE(list.beams.empty());
+  EXPECT_EQ(test::input_error_of([&] { parse_option(field, "3,x", list); }),
+            "option masked_beams: 'x' is neither a beam index nor a range such as 0-24");
+  EXPECT_EQ(test::input_error_of([&] { parse_option(field, "9-7", list); }),
+            "option masked_beams: the range '9-7' runs backwards");
+  LaserSentinel sentinel = LaserSentinel::max;
+  EXPECT_EQ(test::input_error_of([&] { parse_option(OptionField{"sentinel"}, "far", sentinel); }),
+            "sentinel 'far' is not one of: max, zero");
+}
+
 }  // namespace
 }  // namespace critter

@@ -29,6 +29,8 @@ struct TruthSense {
   std::optional<double> direction_deg;
   // A receptor's position in the robot's frame.
   std::optional<std::array<double, 2>> position;
+  // The sense never changes (a masked laser beam): no learner can group it.
+  bool dead = false;
   friend bool operator==(const TruthSense&, const TruthSense&) = default;
 };
 

@@ -33,6 +33,7 @@ Truth truth_from(const json& j) {
     }
     sense.name = s.value("name", "");
     sense.modality = s.value("modality", sense.name);
+    sense.dead = s.value("dead", false);
     if (s.contains("direction_deg")) sense.direction_deg = s["direction_deg"].get<double>();
     if (s.contains("position")) {
       const auto p = s["position"].get<std::vector<double>>();
