@@ -386,12 +386,14 @@ struct ImportCommand {
   fs::path log;
   fs::path output;
   CarmenImportOptions carmen;
+  DpslamImportOptions dpslam_options;
 
   void add_to(CLI::App& app) {
     auto* sub = app.add_subcommand("import", "Turn a real robot log into a history");
     auto* dpslam = sub->add_subcommand("dpslam", "A DP-SLAM log (Odometry and Laser lines)");
     add_files(*dpslam);
-    dpslam->callback([this] { report(import_dpslam(log, output)); });
+    add_options(*dpslam, dpslam_options, "DP-SLAM");
+    dpslam->callback([this] { report(import_dpslam(log, output, dpslam_options)); });
     auto* carmen_log =
         sub->add_subcommand("carmen", "A CARMEN log (FLASER or ROBOTLASER1 scans, ODOM lines)");
     add_files(*carmen_log);
@@ -409,11 +411,15 @@ struct ImportCommand {
   void report(const ImportResult& result) const {
     fmt::print("critter import: {} scans of {} beams from {}\n", result.steps, result.beams,
                log.string());
-    fmt::print(
-        "  history:  {}\n  metadata: {} (action scales: turn {:.4g} rad, advance {:.4g} m)\n",
-        output.string(), import_metadata_path_for(output).string(), result.turn_scale,
-        result.advance_scale);
     const auto metadata = nlohmann::json::parse(result.metadata);
+    const auto& actions = metadata["actions"];
+    fmt::print(
+        "  history:  {}\n  metadata: {} (action scales: turn {:.4g} rad, advance {:.4g} m, the "
+        "{:.3g} quantiles of their magnitudes; {} and {} steps clipped)\n",
+        output.string(), import_metadata_path_for(output).string(), result.turn_scale,
+        result.advance_scale, actions[0]["quantile"].get<double>(),
+        actions[0]["clipped_steps"].get<std::size_t>(),
+        actions[1]["clipped_steps"].get<std::size_t>());
     if (metadata.contains("time")) {
       const auto& time = metadata["time"];
       fmt::print("  time: median step {:.4g} s, {} of {} steps irregular\n",

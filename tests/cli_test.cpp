@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "test_util.hpp"
@@ -275,6 +276,13 @@ TEST(Cli, ImportDpslamThenLearnWithoutFlags) {
       run(dir, "import dpslam " + (dir / "log").string() + " -o " + (dir / "h.csv").string());
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(dir / "h.import.json"));
+  EXPECT_NE(r.out.find("the 0.98 quantiles of their magnitudes; 0 and 0 steps clipped"),
+            std::string::npos)
+      << r.out;
+  const Outcome q = run(dir, "import dpslam " + (dir / "log").string() + " -o " +
+                                 (dir / "q.csv").string() + " --action-quantile 0.5");
+  EXPECT_EQ(q.code, 0) << q.err;
+  EXPECT_EQ(nlohmann::json::parse(read_file(dir / "q.import.json"))["actions"][0]["quantile"], 0.5);
   const Outcome learned =
       run(dir, "learn " + (dir / "h.csv").string() + " -o " + (dir / "out").string());
   EXPECT_EQ(learned.code, 0) << learned.err;

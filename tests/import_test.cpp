@@ -263,5 +263,60 @@ TEST(ImportCarmen, BadLinesNameTheirLine) {
   EXPECT_FALSE(std::filesystem::exists(dir / "h.csv"));
 }
 
+// A DP-SLAM log of 101 scans of 2 beams whose motions grow step by step: turn 0.002 k rad and
+// advance 0.1 + 0.001 k m from scan k to k + 1.
+std::string growing_motion_log() {
+  std::string log;
+  double x = 0, y = 0, theta = 0;
+  for (std::size_t k = 0; k <= 100; ++k) {
+    log += fmt_pose(x, y, theta) + "Laser 2 1.0 2.0\n";
+    const double advance = 0.1 + 0.001 * static_cast<double>(k);
+    x += advance * std::cos(theta);
+    y += advance * std::sin(theta);
+    theta += 0.002 * static_cast<double>(k);
+  }
+  return log;
+}
+
+// Each motion is scaled by the 98th percentile of its magnitude (nearest rank), not its largest,
+// and clipped; the metadata says so.
+TEST(ImportDpslam, MotionsAreScaledByTheir98thPercentileAndClipped) {
+  TempDir dir;
+  write_file(dir / "log", growing_motion_log());
+  const ImportResult result = import_dpslam(dir / "log", dir / "h.csv");
+  const History h = read_history(dir / "h.csv");
+  const auto meta = nlohmann::json::parse(test::read_file(dir / "h.import.json"));
+  EXPECT_EQ(meta, nlohmann::json::parse(result.metadata));
+  // 100 motions: the 98th smallest turn is 0.002 * 97, the 98th advance 0.1 + 0.001 * 97.
+  const auto& turn = meta["actions"][0];
+  EXPECT_NEAR(turn["scale"].get<double>(), 0.194, 1e-9);
+  EXPECT_EQ(result.turn_scale, turn["scale"].get<double>());
+  EXPECT_EQ(turn["quantile"], 0.98);
+  EXPECT_NEAR(turn["largest"].get<double>(), 0.198, 1e-9);
+  EXPECT_EQ(turn["clipped_steps"], 2);
+  EXPECT_NEAR(meta["actions"][1]["scale"].get<double>(), 0.197, 1e-9);
+  EXPECT_EQ(meta["actions"][1]["clipped_steps"], 2);
+  EXPECT_NEAR(h.actions[2 * 50], 0.1 / 0.194, 1e-9);
+  EXPECT_EQ(h.actions[2 * 98], 1.0);
+  EXPECT_EQ(h.actions[2 * 99], 1.0);
+  EXPECT_EQ(h.actions[2 * 99 + 1], 1.0);
+  // The largest magnitude, as before, with action_quantile 1; the same in memory.
+  DpslamImportOptions largest;
+  largest.action_quantile = 1.0;
+  import_dpslam(dir / "log", dir / "max.csv", largest);
+  const auto max_meta = nlohmann::json::parse(test::read_file(dir / "max.import.json"));
+  EXPECT_NEAR(max_meta["actions"][0]["scale"].get<double>(), 0.198, 1e-9);
+  EXPECT_EQ(max_meta["actions"][0]["clipped_steps"], 0);
+  EXPECT_EQ(read_dpslam(dir / "log", largest).actions, read_history(dir / "max.csv").actions);
+  largest.action_quantile = 0.0;
+  EXPECT_EQ(input_error_of([&] { import_dpslam(dir / "log", dir / "bad.csv", largest); }),
+            "option action_quantile takes a number greater than 0 and of at most 1, got '0'");
+  CarmenImportOptions carmen;
+  carmen.action_quantile = 1.5;
+  EXPECT_EQ(input_error_of([&] { read_carmen(dir / "log", carmen); }),
+            "option action_quantile takes a number greater than 0 and of at most 1, got '1.5'");
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad.csv"));
+}
+
 }  // namespace
 }  // namespace critter

@@ -5,9 +5,15 @@
 // Every scan becomes a step: its beams are the senses s_beam_0 .. s_beam_<n-1>, in the scanner's
 // order and in metres (never clipped). The action of step t is the robot's own motion from scan
 // t to scan t+1 in its frame at t: the turn (radians, counterclockwise) and the forward advance
-// (metres), each divided by the largest magnitude it takes in the log so that it lies in
-// [-1, 1]. The last step's action is 0 (it is not used). The scales go to a metadata file beside
-// the history ("run.csv" -> "run.import.json").
+// (metres), each divided by its scale and clipped to [-1, 1]. The scale of a component is a high
+// quantile of its magnitude over the steps (action_quantile, nearest rank: 0.98 by default), not
+// its largest: a robot that mostly drives forward with small turns turns fast on a few steps,
+// and scaled by its fastest turn (the Duke log: |turn| >= 0.6 on 1.1% of steps) its turns would
+// leave the boxes of the learner's action space at fast turns nearly empty. With the 0.98
+// quantile, 2% of the steps reach the end of the range. A log whose quantile is 0 is scaled by
+// its largest magnitude. The last step's action is 0 (it is not used). The scales, the quantile,
+// the largest magnitudes and the steps clipped go to a metadata file beside the history
+// ("run.csv" -> "run.import.json").
 //
 // CARMEN (Montemerlo, Roy and Thrun): one message per line, "NAME fields... ipc_timestamp
 // ipc_hostname logger_timestamp". The scans are the FLASER lines ("FLASER n r_1..r_n x y theta
@@ -41,10 +47,27 @@ struct ImportResult {
   std::string metadata;
 };
 
+// The quantile of each motion component's magnitude that is scaled to 1.
+inline constexpr OptionField kActionQuantileField{
+    "action_quantile", "The quantile of each motion's magnitude scaled to 1 (then clipped)", 0, 1,
+    true};
+
+struct DpslamImportOptions {
+  double action_quantile = 0.98;
+  friend bool operator==(const DpslamImportOptions&, const DpslamImportOptions&) = default;
+};
+
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, DpslamImportOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(kActionQuantileField, o.action_quantile);
+}
+
 // Reads a DP-SLAM log and writes the history (CSV or NPY by the output path, as
 // history_format_of) and its metadata file. Bad or truncated lines raise InputError naming the
-// line.
-ImportResult import_dpslam(const std::filesystem::path& log, const std::filesystem::path& history);
+// line; options out of range raise InputError too.
+ImportResult import_dpslam(const std::filesystem::path& log, const std::filesystem::path& history,
+                           const DpslamImportOptions& options = {});
 
 // Where a scan's pose comes from: its own line, or the last ODOM line before it.
 enum class CarmenPose { scan, odom };
@@ -53,6 +76,7 @@ inline constexpr std::array<std::string_view, 2> enum_names<CarmenPose> = {"scan
 
 struct CarmenImportOptions {
   CarmenPose pose = CarmenPose::scan;
+  double action_quantile = 0.98;
   friend bool operator==(const CarmenImportOptions&, const CarmenImportOptions&) = default;
 };
 
@@ -62,6 +86,7 @@ void for_each_field(O& o, Visit&& visit) {
   visit(OptionField{"pose",
                     "A scan's pose: scan (its own line's odometry) or odom (the last ODOM line)"},
         o.pose);
+  visit(kActionQuantileField, o.action_quantile);
 }
 
 // Reads a CARMEN log (FLASER or ROBOTLASER1 scans, ODOM lines) the same way.
@@ -70,7 +95,8 @@ ImportResult import_carmen(const std::filesystem::path& log, const std::filesyst
 
 // The same logs read into memory: the history, and in `result` (when given) the action scales
 // and the metadata that the file importers write beside the history.
-History read_dpslam(const std::filesystem::path& log, ImportResult* result = nullptr);
+History read_dpslam(const std::filesystem::path& log, const DpslamImportOptions& options = {},
+                    ImportResult* result = nullptr);
 History read_carmen(const std::filesystem::path& log, const CarmenImportOptions& options = {},
                     ImportResult* result = nullptr);
 

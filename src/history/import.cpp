@@ -301,12 +301,27 @@ Destination to_memory(History& history) {
           std::nullopt};
 }
 
+// The scale of one motion component: the nearest-rank quantile q of its magnitudes (the last
+// step, which has no motion, left out), or the largest magnitude when that quantile is 0.
+double quantile_scale(const std::vector<double>& motion, double q) {
+  std::vector<double> magnitude;
+  for (std::size_t t = 0; t + 1 < motion.size(); ++t) magnitude.push_back(std::abs(motion[t]));
+  if (magnitude.empty()) return 0.0;
+  std::sort(magnitude.begin(), magnitude.end());
+  const auto n = magnitude.size();
+  const auto rank = std::clamp<std::size_t>(
+      static_cast<std::size_t>(std::ceil(q * static_cast<double>(n))), 1, n);
+  const double scale = magnitude[rank - 1];
+  return scale > 0.0 ? scale : magnitude.back();
+}
+
 // Imports the scans a walker hands out: pass 1 takes the poses and times, pass 2 writes the
 // history. The metadata is what describe() returns after pass 1, with the scans, beams, action
 // scales and times added.
 template <typename Walk, typename Describe>
 ImportResult import_scans(const std::filesystem::path& log, const Destination& destination,
-                          Walk&& walk, Describe&& describe) {
+                          double action_quantile, Walk&& walk, Describe&& describe) {
+  check_option(kActionQuantileField, action_quantile);
   std::vector<Pose> poses;
   std::vector<double> times;
   std::size_t beams = 0;
@@ -327,23 +342,33 @@ ImportResult import_scans(const std::filesystem::path& log, const Destination& d
   nlohmann::json metadata = describe();
   // The motion between scans, in the robot's frame at the earlier scan.
   std::vector<double> turn(poses.size(), 0.0), advance(poses.size(), 0.0);
-  double turn_scale = 0.0, advance_scale = 0.0;
+  double turn_largest = 0.0, advance_largest = 0.0;
   for (std::size_t t = 0; t + 1 < poses.size(); ++t) {
     const Pose& a = poses[t];
     const Pose& b = poses[t + 1];
     turn[t] = wrap_angle(b.theta - a.theta);
     advance[t] = (b.x - a.x) * std::cos(a.theta) + (b.y - a.y) * std::sin(a.theta);
-    turn_scale = std::max(turn_scale, std::abs(turn[t]));
-    advance_scale = std::max(advance_scale, std::abs(advance[t]));
+    turn_largest = std::max(turn_largest, std::abs(turn[t]));
+    advance_largest = std::max(advance_largest, std::abs(advance[t]));
   }
+  const double turn_scale = quantile_scale(turn, action_quantile);
+  const double advance_scale = quantile_scale(advance, action_quantile);
+  // A motion scaled into [-1, 1], and the steps that had to be clipped.
+  std::size_t turn_clipped = 0, advance_clipped = 0;
+  const auto scaled = [](double motion, double scale, std::size_t& clipped) {
+    if (!(scale > 0.0)) return 0.0;
+    const double v = motion / scale;
+    clipped += std::abs(v) > 1.0 ? 1 : 0;
+    return std::clamp(v, -1.0, 1.0);
+  };
   HistoryHeader header;
   for (std::size_t k = 0; k < beams; ++k) header.senses.push_back(fmt::format("s_beam_{}", k));
   header.actions = {"a_turn", "a_advance"};
   auto writer = destination.open(header);
   std::size_t t = 0;
   walk([&](const Scan& scan) {
-    const double action[2] = {turn_scale > 0 ? turn[t] / turn_scale : 0.0,
-                              advance_scale > 0 ? advance[t] / advance_scale : 0.0};
+    const double action[2] = {scaled(turn[t], turn_scale, turn_clipped),
+                              scaled(advance[t], advance_scale, advance_clipped)};
     writer->write(*scan.ranges, action);
     ++t;
   });
@@ -355,9 +380,18 @@ ImportResult import_scans(const std::filesystem::path& log, const Destination& d
   metadata["source"] = log.filename().string();
   metadata["scans"] = poses.size();
   metadata["beams"] = beams;
-  metadata["actions"] = {
-      {{"name", "a_turn"}, {"unit", "radians counterclockwise"}, {"scale", turn_scale}},
-      {{"name", "a_advance"}, {"unit", "metres forward"}, {"scale", advance_scale}}};
+  metadata["actions"] = {{{"name", "a_turn"},
+                          {"unit", "radians counterclockwise"},
+                          {"scale", turn_scale},
+                          {"quantile", action_quantile},
+                          {"largest", turn_largest},
+                          {"clipped_steps", turn_clipped}},
+                         {{"name", "a_advance"},
+                          {"unit", "metres forward"},
+                          {"scale", advance_scale},
+                          {"quantile", action_quantile},
+                          {"largest", advance_largest},
+                          {"clipped_steps", advance_clipped}}};
   // Irregular time steps are kept (a step is a scan) and described.
   if (std::none_of(times.begin(), times.end(), [](double v) { return std::isnan(v); })) {
     std::vector<double> steps;
@@ -395,16 +429,18 @@ ImportResult import_scans(const std::filesystem::path& log, const Destination& d
 
 namespace {
 
-ImportResult import_dpslam_to(const std::filesystem::path& log, const Destination& destination) {
+ImportResult import_dpslam_to(const std::filesystem::path& log, const Destination& destination,
+                              const DpslamImportOptions& options) {
   return import_scans(
-      log, destination, [&](auto&& scan) { walk_dpslam(log, scan); },
+      log, destination, options.action_quantile, [&](auto&& scan) { walk_dpslam(log, scan); },
       [] {
         return nlohmann::json{
             {"log_format", "dpslam"},
             {"senses", "laser ranges in metres, in scanner order"},
             {"note",
-             "action = motion to the next scan in the robot's frame, divided by scale; the "
-             "last step's action is 0. DP-SLAM logs have no timestamps."}};
+             "action = motion to the next scan in the robot's frame, divided by scale (the "
+             "quantile of its magnitude) and clipped to [-1, 1]; the last step's action is 0. "
+             "DP-SLAM logs have no timestamps."}};
       });
 }
 
@@ -427,16 +463,17 @@ ImportResult import_carmen_to(const std::filesystem::path& log, const Destinatio
         {"skipped_lines", skipped},
         {"senses", "laser ranges in metres, in scanner order"},
         {"note",
-         "action = motion to the next scan in the robot's frame, divided by scale; the last "
-         "step's action is 0."}};
+         "action = motion to the next scan in the robot's frame, divided by scale (the "
+         "quantile of its magnitude) and clipped to [-1, 1]; the last step's action is 0."}};
   };
-  return import_scans(log, destination, walk, describe);
+  return import_scans(log, destination, options.action_quantile, walk, describe);
 }
 
 }  // namespace
 
-ImportResult import_dpslam(const std::filesystem::path& log, const std::filesystem::path& history) {
-  return import_dpslam_to(log, to_file(history));
+ImportResult import_dpslam(const std::filesystem::path& log, const std::filesystem::path& history,
+                           const DpslamImportOptions& options) {
+  return import_dpslam_to(log, to_file(history), options);
 }
 
 ImportResult import_carmen(const std::filesystem::path& log, const std::filesystem::path& history,
@@ -444,9 +481,10 @@ ImportResult import_carmen(const std::filesystem::path& log, const std::filesyst
   return import_carmen_to(log, to_file(history), options);
 }
 
-History read_dpslam(const std::filesystem::path& log, ImportResult* result) {
+History read_dpslam(const std::filesystem::path& log, const DpslamImportOptions& options,
+                    ImportResult* result) {
   History history;
-  const ImportResult r = import_dpslam_to(log, to_memory(history));
+  const ImportResult r = import_dpslam_to(log, to_memory(history), options);
   if (result != nullptr) *result = r;
   return history;
 }
