@@ -123,6 +123,12 @@ void print_diagnosis(const Diagnosis& diagnosis) {
   }
 }
 
+void print_dead(const Model& model) {
+  if (model.dead.empty()) return;
+  fmt::print("  {} dead senses (never changed, in no group): {}\n", model.dead.size(),
+             fmt::join(model.dead, " "));
+}
+
 // The truth file beside a history, when it is critter's; another tool's file is noted and left.
 std::optional<Truth> truth_beside(const fs::path& history) {
   std::optional<Truth> truth = read_truth_for(history);
@@ -285,6 +291,7 @@ struct DemoCommand {
     fmt::print("  groups:  ");
     for (const auto& group : model.groups) fmt::print(" ({})", fmt::join(group, " "));
     fmt::print("\n");
+    print_dead(model);
     for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
       const auto& space = model.sensoria[k].action_space;
       fmt::print("  sensorium {}: {} senses, {} degrees of freedom\n", k,
@@ -338,6 +345,7 @@ struct LearnCommand {
     fmt::print("  {} groups:", model.groups.size());
     for (const auto& group : model.groups) fmt::print(" ({})", fmt::join(group, " "));
     fmt::print("\n");
+    print_dead(model);
     for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
       const Formation& f = model.sensoria[k].formation;
       fmt::print("  sensorium {}: {} senses, formation stress {:.4f} ({} neighbours)\n", k,

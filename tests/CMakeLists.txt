@@ -10,6 +10,7 @@ set(CRITTER_TESTS
   laser_world_test
   simulate_test
   sense_statistics_test
+  normalization_test
   pair_sums_test
   top_eigen_test
   grouping_test

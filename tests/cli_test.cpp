@@ -171,6 +171,50 @@ TEST(Cli, LearnWritesTheModelAndSaysWhatItFound) {
   EXPECT_EQ(read_file(dir / "out3" / "model.json"), read_file(dir / "out" / "model.json"));
 }
 
+// The laser world's sentinel and masks from the command line; learn says which senses are dead,
+// and its model (scaled, with sentinels, either sentinel mode) is the same bits for any thread
+// count and with or without the spill.
+TEST(Cli, ALaserWithZeroForNoReturnAndMaskedBeamsThroughSimulateAndLearn) {
+  TempDir dir;
+  const std::string h = (dir / "h.csv").string();
+  const Outcome simulated = run(dir,
+                                "simulate --world laser --beams 40 --max-range 25 --sentinel zero "
+                                "--masked 4 --masked-beams 20-21 --steps 3000 -o " +
+                                    h);
+  ASSERT_EQ(simulated.code, 0) << simulated.err;
+  const auto truth = nlohmann::json::parse(read_file(dir / "h.truth.json"));
+  EXPECT_EQ(truth["parameters"]["masked"], nlohmann::json::array({0, 1, 20, 21, 38, 39}));
+  const Outcome r = run(dir, "learn " + h + " -o " + (dir / "a").string() + " --threads 2");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("6 dead senses (never changed, in no group): 0 1 20 21 38 39"),
+            std::string::npos)
+      << r.out;
+  const Outcome one =
+      run(dir, "learn " + h + " -o " + (dir / "b").string() + " --threads 1 --spill false");
+  EXPECT_EQ(one.code, 0) << one.err;
+  EXPECT_EQ(read_file(dir / "a" / "model.json"), read_file(dir / "b" / "model.json"));
+  for (const char* threads : {"1", "2"}) {
+    const Outcome m = run(dir, "learn " + h + " -o " + (dir / "m").string() + threads +
+                                   " --sentinel-mode missing --threads " + threads);
+    EXPECT_EQ(m.code, 0) << m.err;
+  }
+  EXPECT_EQ(read_file(dir / "m1" / "model.json"), read_file(dir / "m2" / "model.json"));
+  const auto model = nlohmann::json::parse(read_file(dir / "m1" / "model.json"));
+  EXPECT_EQ(model["parameters"]["sentinel_mode"], "missing");
+  EXPECT_EQ(model["parameters"]["fence"], 1.5);
+  EXPECT_EQ(model["dead"], nlohmann::json::array({0, 1, 20, 21, 38, 39}));
+  EXPECT_EQ(model["normalization"][5]["sentinel"], 0.0);
+  EXPECT_EQ(model["normalization"][5]["kind"], "robust");
+  const Outcome fence = run(dir, "learn " + h + " -o " + (dir / "c").string() + " --fence -1");
+  EXPECT_EQ(fence.code, 2);
+  EXPECT_EQ(fence.err, "critter: option fence takes a number from 0 to 1000000, got '-1'\n");
+  EXPECT_FALSE(std::filesystem::exists(dir / "c"));
+  const Outcome masked = run(dir, "simulate --world laser --masked-beams 3,x -o " + h);
+  EXPECT_EQ(masked.code, 2);
+  EXPECT_NE(masked.err.find("'x' is neither a beam index nor a range"), std::string::npos)
+      << masked.err;
+}
+
 TEST(Cli, LearnOnBadInputExitsTwoAndWritesNothing) {
   TempDir dir;
   write_file(dir / "bad.csv", "s_a,s_b\n1,2\n3,4,5\n");

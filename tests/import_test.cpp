@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -103,18 +104,36 @@ TEST(Normalize, PhysicalUnitsAreScaledPerSensorAndRecorded) {
   LearnOptions o;
   o.grouping.min_group = 2;
   const Model m = learn(dir / "h.csv", o);
-  EXPECT_EQ(m.normalize_low, (std::vector<double>{0.5, 10, -0.1}));
-  EXPECT_EQ(m.normalize_high, (std::vector<double>{4.5, 40, 0.3}));
-  EXPECT_EQ(nlohmann::json::parse(model_json(m))["normalization"]["method"], "minmax");
+  // Every sense robustly scaled; a history this short has no sentinel, and its fences are its
+  // extremes.
+  const std::vector<double> low = {0.5, 10, -0.1}, high = {4.5, 40, 0.3};
+  ASSERT_EQ(m.normalization.size(), 3u);
+  for (std::size_t c = 0; c < 3; ++c) {
+    EXPECT_EQ(m.normalization[c].kind, ScalingKind::robust) << c;
+    EXPECT_EQ(m.normalization[c].low, low[c]) << c;
+    EXPECT_EQ(m.normalization[c].high, high[c]) << c;
+    EXPECT_FALSE(m.normalization[c].sentinel) << c;
+  }
+  // One record per sense in model.json (DESIGN.md).
+  const auto record = nlohmann::json::parse(model_json(m))["normalization"];
+  ASSERT_EQ(record.size(), 3u);
+  EXPECT_EQ(record[0]["kind"], "robust");
+  EXPECT_EQ(record[1]["low"], 10.0);
+  EXPECT_EQ(record[1]["high"], 40.0);
+  EXPECT_TRUE(record[2]["sentinel"].is_null());
   for (auto count : m.out_of_range) EXPECT_EQ(count, 0u);
+  const auto unscaled = [](const Model& model) {
+    return std::all_of(model.normalization.begin(), model.normalization.end(),
+                       [](const SenseScaling& s) { return s == SenseScaling{}; });
+  };
   // Senses already in [-1, 1] are left alone by auto, and none leaves physical units as they are.
   History unit = h;
   for (double& v : unit.senses) v = std::tanh(v);
   write_history(dir / "u.csv", unit, HistoryFormat::csv);
-  EXPECT_TRUE(learn(dir / "u.csv", o).normalize_low.empty());
+  EXPECT_TRUE(unscaled(learn(dir / "u.csv", o)));
   o.normalize = Normalize::none;
   const Model raw = learn(dir / "h.csv", o);
-  EXPECT_TRUE(raw.normalize_low.empty());
+  EXPECT_TRUE(unscaled(raw));
   EXPECT_GT(raw.out_of_range[1], 0u);
   EXPECT_EQ(input_error_of([&] { parse_option(OptionField{"normalize"}, "loud", o.normalize); }),
             "normalize 'loud' is not one of: auto, none, minmax");
@@ -129,9 +148,9 @@ TEST(ImportDpslam, TheDukeLogImportsAndLearnsWithDefaultFlags) {
   EXPECT_EQ(result.steps, 551u);
   EXPECT_EQ(result.beams, 181u);
   const Model m = learn(dir / "duke.csv", {});
-  EXPECT_FALSE(m.normalize_low.empty());
-  // One group of all 181 beams, laid out in beam order (measured: nearest-neighbour order 0.961,
-  // Spearman 0.948).
+  EXPECT_EQ(m.normalization.at(0).kind, ScalingKind::robust);
+  // One group of all 181 beams, laid out in beam order (measured: nearest-neighbour order 0.933,
+  // Spearman 0.957).
   ASSERT_EQ(m.groups.size(), 1u);
   ASSERT_EQ(m.sensoria.size(), 1u);
   const Sensorium& s = m.sensoria[0];
@@ -316,6 +335,80 @@ TEST(ImportDpslam, MotionsAreScaledByTheir98thPercentileAndClipped) {
   EXPECT_EQ(input_error_of([&] { read_carmen(dir / "log", carmen); }),
             "option action_quantile takes a number greater than 0 and of at most 1, got '1.5'");
   EXPECT_FALSE(std::filesystem::exists(dir / "bad.csv"));
+}
+
+// The real logs of ../shared/data, imported and learned with default flags. Every beam that ever
+// changes is in one group with nothing else and the others are dead; the layout keeps the beam
+// order (Spearman against beam-index distance, measured 0.957 to 0.995); every beam with a
+// sentinel has it at its largest reading, at least 8 m, and its upper fence below it: the
+// no-return sets no scale.
+struct RealLog {
+  const char* file;
+  std::size_t scans, beams;
+  std::vector<std::size_t> dead;
+  std::size_t least_sentinels;  // beams with a sentinel, at least (measured)
+};
+
+Model import_and_learn(const RealLog& log, const TempDir& dir, History& history) {
+  const std::filesystem::path path = std::filesystem::path(CRITTER_SHARED_DIR) / "data" / log.file;
+  const auto csv = dir / "h.csv";
+  const ImportResult result =
+      std::string(log.file).ends_with(".gz") ? import_carmen(path, csv) : import_dpslam(path, csv);
+  EXPECT_EQ(result.steps, log.scans);
+  EXPECT_EQ(result.beams, log.beams);
+  history = read_history(csv);
+  return learn(csv, {});
+}
+
+void expect_beams_found(const RealLog& log, const Model& m, const History& h) {
+  const std::size_t n = log.beams;
+  std::vector<std::size_t> changing, constant;
+  for (std::size_t k = 0; k < n; ++k) {
+    bool changes = false;
+    for (std::size_t t = 1; t < h.steps && !changes; ++t) {
+      changes = h.senses[t * n + k] != h.senses[k];
+    }
+    (changes ? changing : constant).push_back(k);
+  }
+  EXPECT_EQ(constant, log.dead) << log.file;
+  EXPECT_EQ(m.dead, log.dead) << log.file;
+  ASSERT_EQ(m.groups, Groups{changing}) << log.file;
+  ASSERT_EQ(m.sensoria.size(), 1u) << log.file;
+  const Formation& f = m.sensoria[0].formation;
+  std::vector<Point> order;
+  for (std::size_t k : f.sensors) order.push_back({static_cast<double>(k), 0.0});
+  EXPECT_GE(spearman(pairwise_distances(f.positions), pairwise_distances(order)), 0.9) << log.file;
+  std::size_t sentinels = 0;
+  for (std::size_t k : changing) {
+    const SenseScaling& s = m.normalization[k];
+    EXPECT_EQ(s.kind, ScalingKind::robust);
+    if (!s.sentinel) continue;
+    ++sentinels;
+    double largest = 0.0;
+    for (std::size_t t = 0; t < h.steps; ++t) largest = std::max(largest, h.senses[t * n + k]);
+    EXPECT_EQ(*s.sentinel, largest) << log.file << " beam " << k;
+    EXPECT_GE(*s.sentinel, 8.0) << log.file << " beam " << k;
+    EXPECT_LT(s.high, s.sentinel_edge) << log.file << " beam " << k;
+    EXPECT_GT(s.sentinel_share, 0.0);
+  }
+  EXPECT_GE(sentinels, log.least_sentinels) << log.file;
+}
+
+TEST(RealLogs, EveryChangingBeamIsOneGroupInBeamOrderAndNoReturnSetsNoScale) {
+  const RealLog logs[] = {{"duke_loop5.log", 551, 181, {}, 181},
+                          {"intel-corrected.log.gz", 910, 180, {}, 180},
+                          {"csail-corrected.log.gz", 406, 361, {}, 355},
+                          {"acapulco-corrected.log.gz", 861, 181, {180}, 175},
+                          {"aces-corrected.log.gz", 440, 180, {}, 100}};
+  if (!std::filesystem::exists(std::filesystem::path(CRITTER_SHARED_DIR) / "data")) {
+    GTEST_SKIP() << "no " << CRITTER_SHARED_DIR << "/data (../shared is absent)";
+  }
+  for (const RealLog& log : logs) {
+    TempDir dir;
+    History h;
+    const Model m = import_and_learn(log, dir, h);
+    expect_beams_found(log, m, h);
+  }
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -221,6 +222,104 @@ TEST(LaserWorld, NoReturnReadsZeroWithTheZeroSentinelAndMaskedBeamsAlwaysZero) {
   LaserSentinel sentinel = LaserSentinel::max;
   EXPECT_EQ(test::input_error_of([&] { parse_option(OptionField{"sentinel"}, "far", sentinel); }),
             "sentinel 'far' is not one of: max, zero");
+}
+
+// A 120-beam laser whose "no return" is its maximum range or 0, with 9 beams masked off (3 at
+// each end and 3 in the middle), driven forward, 8 000 steps, learned with default options.
+// Measured for seeds 1 to 3: the masked beams are exactly the dead senses, the other 111 are one
+// group (Spearman against the true directions 0.984 to 0.998), every live beam's sentinel is the
+// no-return value, and PC1 turns both ways while another component travels.
+TEST(LaserWorld, MaskedBeamsAreDeadAndTheFanIsFoundWithEitherSentinel) {
+  test::TempDir dir;
+  for (const LaserSentinel sentinel : {LaserSentinel::max, LaserSentinel::zero}) {
+    LaserWorldOptions o;
+    o.beams = 120;
+    o.max_range = 25.0;
+    o.sentinel = sentinel;
+    o.masked = 6;
+    o.masked_beams.beams = {60, 61, 62};
+    LaserWorld laser(o);
+    SimulateOptions run;
+    run.steps = 8000;
+    run.seed = 1;
+    run.policy = Policy::forward;
+    run.figure_steps = 0;
+    simulate_to_files(laser, run, dir / "laser.csv", HistoryFormat::csv, std::nullopt);
+    const Model model = learn(dir / "laser.csv", {});
+    const std::string where = "sentinel " + std::string(to_string(sentinel));
+    const std::vector<std::size_t> masked = {0, 1, 2, 60, 61, 62, 117, 118, 119};
+    std::vector<std::size_t> live;
+    for (std::size_t k = 0; k < 120; ++k) {
+      if (!std::binary_search(masked.begin(), masked.end(), k)) live.push_back(k);
+    }
+    EXPECT_EQ(model.dead, masked) << where;
+    ASSERT_EQ(model.groups, Groups{live}) << where;
+    ASSERT_EQ(model.sensoria.size(), 1u) << where;
+    const Sensorium& s = model.sensoria[0];
+    std::vector<Point> fan;
+    for (std::size_t k : s.formation.sensors) {
+      const double a = laser.beam_deg(k) * kPi / 180.0;
+      fan.push_back({std::cos(a), std::sin(a)});
+    }
+    EXPECT_GE(spearman(pairwise_distances(s.formation.positions), pairwise_distances(fan)), 0.95)
+        << where;
+    // The normalization records: masked beams constant at 0; every live beam robustly scaled,
+    // its sentinel the no-return value on the share of its readings at or beyond the edge.
+    const History h = read_history(dir / "laser.csv");
+    const double no_return = sentinel == LaserSentinel::zero ? 0.0 : 25.0;
+    ASSERT_EQ(model.normalization.size(), 120u);
+    for (std::size_t k = 0; k < 120; ++k) {
+      const SenseScaling& r = model.normalization[k];
+      EXPECT_EQ(r.kind, ScalingKind::robust);
+      if (std::binary_search(masked.begin(), masked.end(), k)) {
+        EXPECT_EQ(r.low, 0.0);
+        EXPECT_EQ(r.high, 0.0);
+        EXPECT_FALSE(r.sentinel);
+        continue;
+      }
+      ASSERT_TRUE(r.sentinel) << where << " beam " << k;
+      EXPECT_EQ(*r.sentinel, no_return) << where << " beam " << k;
+      std::size_t beyond = 0, exact = 0;
+      double nearest = 25.0;  // the nearest return
+      for (std::size_t t = 0; t < h.steps; ++t) {
+        const double v = h.senses[t * 120 + k];
+        beyond += r.is_sentinel(v) ? 1 : 0;
+        exact += v == no_return ? 1 : 0;
+        if (v != no_return) nearest = std::min(nearest, v);
+      }
+      EXPECT_DOUBLE_EQ(r.sentinel_share,
+                       static_cast<double>(beyond) / static_cast<double>(h.steps));
+      EXPECT_NEAR(r.sentinel_share, static_cast<double>(exact) / static_cast<double>(h.steps),
+                  0.01);
+      // The fences lie within what the beam ordinarily reads, and the no-return sets neither.
+      EXPECT_GE(r.low, nearest);
+      EXPECT_LT(r.high, 25.0);
+      EXPECT_LT(r.low, r.high);
+    }
+    ASSERT_TRUE(s.action_space) << where;
+    bool left = false, right = false, travel = false;
+    for (const auto& p : s.action_space->primitives) {
+      if (p.component == 0) (p.action[0] > 0 ? left : right) = true;
+      travel = travel || (p.component > 0 && p.action[0] == 0.0 && p.action[1] >= 0.7);
+    }
+    EXPECT_TRUE(left && right) << where;
+    EXPECT_TRUE(travel) << where;
+    // The report says which senses are dead, and that they are the truth's masked beams.
+    const auto truth = read_truth_for(dir / "laser.csv");
+    ASSERT_TRUE(truth);
+    bool dead_measure = false;
+    for (const auto& m : quality_measures(model, truth, std::nullopt)) {
+      if (m.name.find("dead senses") == std::string::npos) continue;
+      dead_measure = true;
+      EXPECT_TRUE(m.met) << m.value;
+      EXPECT_EQ(m.value, "9 found: 0-2 60-62 117-119");
+    }
+    EXPECT_TRUE(dead_measure) << where;
+    const std::string html = report_html(model, {"laser.csv", truth, std::nullopt, ""});
+    EXPECT_NE(html.find("Dead senses (never changed: in no group and no formation): 0-2 60-62 "
+                        "117-119."),
+              std::string::npos);
+  }
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -296,8 +297,57 @@ TEST(Learn, GivenThresholdIsUsed) {
   const Model m = learn(critter_history(1000, 1), o);
   EXPECT_EQ(m.threshold, 0.0);
   EXPECT_EQ(m.threshold_reason, "given");
-  EXPECT_EQ(m.groups.size(), 21u);  // nothing is below 0
+  // Nothing is below 0: every sense that changed is a group of its own. In 1 000 steps the
+  // critter never reaches the food, so at-food never changed: it is dead, in no group.
+  EXPECT_EQ(m.dead, (std::vector<std::size_t>{0}));
+  EXPECT_EQ(m.groups.size() + m.dead.size(), 21u);
   EXPECT_TRUE(m.sensoria.empty());
+}
+
+// A sense that never changes is dead: in no group, with an empty mcrt, and it does not change the
+// distances among the others (the same bits), nor the threshold.
+TEST(Learn, DeadSensesAreInNoGroupAndLeaveTheOthersAlone) {
+  Rng rng(8);
+  History live, with_dead;
+  for (std::size_t c = 0; c < 12; ++c) live.header.senses.push_back("s_" + std::to_string(c));
+  with_dead.header.senses = live.header.senses;
+  with_dead.header.senses.insert(with_dead.header.senses.begin() + 3, "s_dead_a");
+  with_dead.header.senses.push_back("s_dead_b");
+  live.steps = with_dead.steps = 3000;
+  for (std::size_t t = 0; t < 3000; ++t) {
+    // Twelve sensors along a line looking at a smooth pattern that moves.
+    std::vector<double> row;
+    const double phase = 0.01 * static_cast<double>(t) + 0.3 * rng.uniform();
+    for (std::size_t c = 0; c < 12; ++c) {
+      row.push_back(std::sin(phase + 0.4 * static_cast<double>(c)));
+    }
+    live.senses.insert(live.senses.end(), row.begin(), row.end());
+    row.insert(row.begin() + 3, 0.5);
+    row.push_back(-1.0);
+    with_dead.senses.insert(with_dead.senses.end(), row.begin(), row.end());
+  }
+  const Model a = learn(live);
+  const Model b = learn(with_dead);
+  EXPECT_TRUE(a.dead.empty());
+  EXPECT_EQ(b.dead, (std::vector<std::size_t>{3, 13}));
+  EXPECT_TRUE(b.mcrt[3].empty());
+  EXPECT_TRUE(b.mcrt[13].empty());
+  ASSERT_EQ(a.groups.size(), 1u);
+  ASSERT_EQ(b.groups.size(), 1u);
+  EXPECT_EQ(b.groups[0].size(), 12u);
+  EXPECT_EQ(std::count(b.groups[0].begin(), b.groups[0].end(), 3u), 0);
+  EXPECT_EQ(a.threshold, b.threshold);
+  // The live distances are the same bits with or without the dead senses.
+  const auto at = [](std::size_t k) { return k < 3 ? k : k + 1; };
+  for (std::size_t i = 0; i < 12; ++i) {
+    for (std::size_t j = 0; j < 12; ++j) {
+      EXPECT_EQ(a.distances.d[i * 12 + j], b.distances.d[at(i) * 14 + at(j)]) << i << " " << j;
+    }
+  }
+  const auto json = nlohmann::json::parse(model_json(b));
+  EXPECT_EQ(json["dead"], nlohmann::json::array({3, 13}));
+  EXPECT_EQ(json["normalization"].size(), 14u);
+  EXPECT_EQ(json["normalization"][3]["kind"], "none");
 }
 
 TEST(Learn, WritesModelAndFiguresOrNothing) {

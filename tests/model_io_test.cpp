@@ -46,7 +46,7 @@ TEST(ModelIo, SaveThenLoadGivesBackEveryField) {
   const std::vector<Model> models = {learn(critter_history(5000, 1)), learn(units, other),
                                      learn(simulate(eye, eye_run))};
   ASSERT_TRUE(models[0].sensoria.at(0).action_space.has_value());
-  ASSERT_FALSE(models[1].normalize_low.empty());
+  ASSERT_EQ(models[1].normalization.at(0).kind, ScalingKind::robust);
   ASSERT_FALSE(models[2].sensoria.at(0).action_space->rotated.empty());
   for (std::size_t k = 0; k < models.size(); ++k) {
     const auto folder = dir / ("m" + std::to_string(k));
@@ -60,6 +60,25 @@ TEST(ModelIo, SaveThenLoadGivesBackEveryField) {
   Model changed = as_saved(models[0]);
   changed.sensoria[0].action_space->primitives[0].cosine += 1e-12;
   EXPECT_FALSE(changed == load_model(dir / "m0" / "model.json"));
+}
+
+// Models written before the normalization records ({"method": ...}) are read as the same scaling.
+TEST(ModelIo, TheFirstFormOfTheNormalizationIsRead) {
+  const std::string head = R"({"format": "critter-model", "senses": ["s_a", "s_b"], )";
+  const Model none = parse_model(head + R"("normalization": {"method": "none"}})", "old");
+  EXPECT_EQ(none.normalization, std::vector<SenseScaling>(2));
+  const Model minmax = parse_model(
+      head + R"("normalization": {"method": "minmax", "low": [0, 1], "high": [4, 3]}})", "old");
+  ASSERT_EQ(minmax.normalization.size(), 2u);
+  EXPECT_EQ(minmax.normalization[1].kind, ScalingKind::minmax);
+  EXPECT_EQ(minmax.normalization[1].low, 1.0);
+  EXPECT_EQ(minmax.normalization[1].high, 3.0);
+  EXPECT_TRUE(parse_model(head + "\"steps\": 3}", "old").normalization ==
+              std::vector<SenseScaling>(2));
+  EXPECT_EQ(input_error_of([&] { parse_model(head + R"("normalization": [{}]})", "old"); }),
+            "old: the normalization must hold one record per sense (2), got [{}]");
+  EXPECT_EQ(input_error_of([&] { parse_model(head + R"("dead": [2]})", "old"); }),
+            "old: dead sense 2 is not a sense index");
 }
 
 TEST(ModelIo, SaveWritesTheModelItsFiguresAndTheReport) {
@@ -97,7 +116,7 @@ TEST(ModelIo, LearningFromMemoryEqualsLearningFromEveryFileFormat) {
   for (double& v : h.senses) v = 3.0 * v + 10.0;
   write_history(dir / "units.csv", h, HistoryFormat::csv);
   const Model scaled = learn(h);
-  ASSERT_FALSE(scaled.normalize_low.empty());
+  ASSERT_EQ(scaled.normalization.at(0).kind, ScalingKind::robust);
   EXPECT_TRUE(learn(dir / "units.csv") == scaled);
 }
 

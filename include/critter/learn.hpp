@@ -50,19 +50,36 @@ void for_each_field(O& o, Visit&& visit) {
   visit(OptionField{"sweep_high", "Highest threshold of the sweep", 0, 1e6}, o.sweep_high);
 }
 
-// How senses are scaled before pass 1: none (as they are), minmax (each sensor mapped from its
-// own [min, max] over the history to [-1, 1], a constant sensor to 0), or auto (minmax when any
-// value lies outside [-1, 1], as physical units do, none otherwise).
+// How senses are scaled before pass 1 and pass 2 (docs/method.md, "Scaling senses"): none (as
+// they are), minmax (each sensor mapped from its own [min, max] over the history to [-1, 1], a
+// constant sensor to 0), or auto (when any value lies outside [-1, 1], as physical units do,
+// each sensor's Tukey fences of what it ordinarily reads map to -1 and 1, values beyond
+// saturate and a sentinel such as a laser's "no return" is left out of the fences; none
+// otherwise).
 enum class Normalize { automatic, none, minmax };
 template <>
 inline constexpr std::array<std::string_view, 3> enum_names<Normalize> = {"auto", "none", "minmax"};
 
+// What a sentinel (a reading a sense repeats at an end of its range) becomes: the end of the
+// range, -1 or 1, as a sonar beyond its range saturates; or a missing reading that no statistic
+// counts.
+enum class SentinelMode { saturate, missing };
+template <>
+inline constexpr std::array<std::string_view, 2> enum_names<SentinelMode> = {"saturate", "missing"};
+
 struct LearnOptions {
-  // How senses are scaled before pass 1. minmax costs one more pass over the history, and so
-  // does auto when it scales (pass 1 finds out, and is repeated on the scaled values). A
-  // sentinel such as a laser's "no return" at its maximum range becomes 1.0, the same
-  // saturation a sonar shows beyond its range.
+  // How senses are scaled before pass 1. Pass 1 reads the values as they are and finds every
+  // sensor's range, keeping its statistics only while every value lies in [-1, 1]; scaling then
+  // costs two more passes over the history (or its spill): one for the fine histograms that give
+  // the sentinels and quartiles (auto), one for pass 1 on the scaled values. minmax needs no
+  // histograms.
   Normalize normalize = Normalize::automatic;
+  // Tukey's k of auto scaling: the fences are Q1 - k IQR and Q3 + k IQR (within the range of the
+  // ordinary readings).
+  double fence = 1.5;
+  // What a sentinel becomes. missing also finds sentinels when the senses are not scaled, at the
+  // cost of the histogram pass.
+  SentinelMode sentinel_mode = SentinelMode::saturate;
   // learn() on a CSV history parses it once: pass 1 also writes the values, as doubles, to a
   // file in the temporary directory, which the later passes read and which is removed at the
   // end (8 bytes per value: 184 MB for 10^6 critter steps). false parses the CSV every pass.
@@ -85,8 +102,17 @@ template <class O, class Visit>
 requires std::same_as<std::remove_const_t<O>, LearnOptions>
 void for_each_field(O& o, Visit&& visit) {
   visit(OptionField{"normalize",
-                    "Scale senses to [-1, 1] first: auto (if any lies outside), minmax or none"},
+                    "Scale senses to [-1, 1] first: auto (if any lies outside: each by the Tukey "
+                    "fences of what it ordinarily reads, sentinels left out), minmax or none"},
         o.normalize);
+  visit(OptionField{"fence",
+                    "auto scaling maps Q1 - fence IQR and Q3 + fence IQR of each sense to -1 and 1",
+                    0, 1e6},
+        o.fence);
+  visit(OptionField{"sentinel_mode",
+                    "A reading a sense repeats at an end of its range: saturate (the end of the "
+                    "range) or missing (no statistic counts it)"},
+        o.sentinel_mode);
   visit(OptionField{"spill",
                     "Parse a CSV history once, keeping it in a temporary binary file for pass 2",
                     -1, 1, false, false},
@@ -104,6 +130,35 @@ void for_each_field(O& o, Visit&& visit) {
   visit(OptionField{"amvf", "Average motion vector fields (§4.6)"}, o.amvf);
   visit(OptionField{"action", "Action space (§4.7)"}, o.action);
 }
+
+// How a sense was scaled: its kind (Normalize), the raw values mapped to -1 and 1, and its
+// sentinel.
+enum class ScalingKind { none, minmax, robust };
+template <>
+inline constexpr std::array<std::string_view, 3> enum_names<ScalingKind> = {"none", "minmax",
+                                                                            "robust"};
+
+// One record of model.json's "normalization": how a sense's raw values were scaled before pass 1
+// and pass 2. none: as they are; minmax: low -> -1, high -> 1 (a constant sense -> 0); robust:
+// the same, and values beyond clipped to -1 and 1.
+struct SenseScaling {
+  ScalingKind kind = ScalingKind::none;
+  double low = -1.0;  // the raw value mapped to -1
+  double high = 1.0;  // the raw value mapped to +1
+  // The sentinel: the end value (the sense's minimum or maximum) of a zone of readings that the
+  // sense repeats, and the zone's inner edge: raw readings from the edge to the sentinel
+  // (inclusive) are the sentinel. Unset when the sense has none.
+  std::optional<double> sentinel;
+  double sentinel_edge = 0.0;
+  double sentinel_share = 0.0;  // the share of all readings that are the sentinel
+  friend bool operator==(const SenseScaling&, const SenseScaling&) = default;
+
+  // Whether a raw reading is the sentinel.
+  bool is_sentinel(double value) const {
+    if (!sentinel) return false;
+    return *sentinel >= sentinel_edge ? value >= sentinel_edge : value <= sentinel_edge;
+  }
+};
 
 // One group with a formation: a sensorium, and what the actions do to it (set when the history
 // has action components).
@@ -137,9 +192,10 @@ struct Model {
   Groups groups;
   std::vector<Sensorium> sensoria;
   std::vector<std::uint64_t> out_of_range;  // per sense: values outside the histogram range
-  // The scaling applied to the senses before pass 1 (and pass 2): empty when none, else
-  // value -> 2 (value - low) / (high - low) - 1 per sense.
-  std::vector<double> normalize_low, normalize_high;
+  // The scaling of every sense before pass 1 and pass 2, one record per sense.
+  std::vector<SenseScaling> normalization;
+  // Senses that never changed (in pass 1's values): in no mcrt, group or formation.
+  std::vector<std::size_t> dead;
   StageTimings timings;
   friend bool operator==(const Model&, const Model&) = default;
 };
@@ -163,8 +219,10 @@ Model learn(const std::filesystem::path& history, const LearnOptions& options = 
             const Progress& progress = {});
 
 // The stages on their own, for tests and benchmarks: the sensor structure from pass 1
-// statistics, and pass 2 with the action spaces over a reader of the same history (does nothing
-// when the history has no action component).
+// statistics (its normalization records are kind none: the statistics are of the values as
+// they were scaled, if at all; a sense whose minimum equals its maximum is dead, in no mcrt and
+// no group, and the metrics are scaled among the live senses), and pass 2 with the action spaces
+// over a reader of the same history (does nothing when the history has no action component).
 Model learn_structure(const HistoryHeader& header, const SenseStatistics& statistics,
                       const LearnOptions& options);
 void learn_actions(Model& model, HistoryReader& history, const Progress& progress = {});

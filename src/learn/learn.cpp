@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 
 #include "critter/error.hpp"
 #include "learn/normalization.hpp"
@@ -33,51 +34,106 @@ void check_learn_options(const LearnOptions& options) {
   }
 }
 
-struct PassOne {
-  HistoryHeader header;
-  SenseStatistics statistics;
-  detail::SenseRanges ranges;
-};
-
-// One pass over the history: every sensor's range, and pass 1's statistics of the senses scaled
-// by [low, high] (as they are when low is empty).
-PassOne pass_one(detail::HistorySource& source, const LearnOptions& options,
-                 const std::vector<double>& low, const std::vector<double>& high, const char* stage,
-                 const Progress& progress) {
+// Reads the whole history once, handing every chunk to work and telling progress the stage.
+template <class Work>
+HistoryHeader read_pass(detail::HistorySource& source, const char* stage, const Progress& progress,
+                        Work&& work) {
   const auto reader = source.open();
-  const std::size_t ns = reader->header().sense_count();
-  PassOne out{reader->header(), SenseStatistics(ns, options.statistics, options.threads),
-              detail::SenseRanges(ns)};
   HistoryChunk chunk;
   while (reader->read(chunk)) {
-    out.ranges.add(chunk);
-    detail::scale_senses(low, high, chunk);
-    out.statistics.add(chunk);
+    work(chunk);
     if (progress) progress(stage, reader->steps_read(), 0);
   }
-  return out;
+  return reader->header();
 }
 
-// Pass 1 and the sensor structure. With "auto" pass 1 runs on the values as they are and is
-// repeated on scaled values only if some value turned out to lie outside [-1, 1]; with "minmax"
-// a first pass finds the ranges.
+// The scaling of every sense (docs/method.md, "Scaling senses"): its kind, then its sentinel and
+// fences from the fine histograms (one more pass) when it is scaled robustly or its sentinels
+// are to be missing.
+std::vector<SenseScaling> choose_scaling(detail::HistorySource& source, const LearnOptions& options,
+                                         const detail::SenseRanges& ranges,
+                                         const Progress& progress) {
+  const std::size_t ns = ranges.sense_count();
+  ScalingKind kind = ScalingKind::none;
+  if (options.normalize == Normalize::minmax) kind = ScalingKind::minmax;
+  if (options.normalize == Normalize::automatic && ranges.outside_unit_range()) {
+    kind = ScalingKind::robust;
+  }
+  std::vector<SenseScaling> scaling(ns);
+  if (kind == ScalingKind::minmax) {
+    for (std::size_t c = 0; c < ns; ++c) {
+      scaling[c].kind = kind;
+      scaling[c].low = ranges.low()[c];
+      scaling[c].high = ranges.high()[c];
+    }
+  }
+  if (kind != ScalingKind::robust && options.sentinel_mode != SentinelMode::missing) {
+    return scaling;
+  }
+  detail::SenseHistograms histograms(ranges);
+  read_pass(source, "sentinels", progress, [&](const HistoryChunk& c) { histograms.add(c); });
+  std::vector<SenseScaling> found = detail::find_sentinels(histograms);
+  if (kind == ScalingKind::robust) return detail::robust_scaling(histograms, found, options.fence);
+  for (std::size_t c = 0; c < ns; ++c) {
+    scaling[c].sentinel = found[c].sentinel;
+    scaling[c].sentinel_edge = found[c].sentinel_edge;
+    scaling[c].sentinel_share = found[c].sentinel_share;
+  }
+  return scaling;
+}
+
+// Pass 1 and the sensor structure. Pass 1 runs on the values as they are and finds every
+// sensor's range; its statistics are kept while they may be the final ones (with auto, until a
+// value lies outside [-1, 1]; never with minmax). When the senses are scaled, pass 1 is repeated
+// on the scaled values, after the histogram pass that finds the sentinels and fences.
 Model learn_structure_from(detail::HistorySource& source, const LearnOptions& options,
                            const Progress& progress) {
   const auto start = std::chrono::steady_clock::now();
-  const bool minmax = options.normalize == Normalize::minmax;
-  std::vector<double> low, high;
-  PassOne first = pass_one(source, options, low, high, minmax ? "ranges" : "pass 1", progress);
-  if (minmax || (options.normalize == Normalize::automatic && first.ranges.outside_unit_range())) {
-    low = first.ranges.low();
-    high = first.ranges.high();
-    first = pass_one(source, options, low, high, "pass 1", progress);
+  std::optional<detail::SenseRanges> ranges;
+  std::optional<SenseStatistics> statistics;
+  bool raw_usable = options.normalize != Normalize::minmax;
+  const HistoryHeader header =
+      read_pass(source, raw_usable ? "pass 1" : "ranges", progress, [&](const HistoryChunk& c) {
+        if (!ranges) {
+          ranges.emplace(c.sense_count);
+          statistics.emplace(c.sense_count, options.statistics, options.threads);
+        }
+        ranges->add(c);
+        if (raw_usable && options.normalize == Normalize::automatic &&
+            ranges->outside_unit_range()) {
+          raw_usable = false;
+        }
+        if (raw_usable) statistics->add(c);
+      });
+  const std::size_t ns = header.sense_count();
+  if (!ranges) {
+    ranges.emplace(ns);
+    statistics.emplace(ns, options.statistics, options.threads);
+  }
+  std::vector<SenseScaling> scaling = choose_scaling(source, options, *ranges, progress);
+  if (!raw_usable || detail::scaling_changes_values(scaling, options.sentinel_mode)) {
+    statistics.emplace(ns, options.statistics, options.threads);
+    read_pass(source, "pass 1", progress, [&](HistoryChunk& c) {
+      detail::apply_scaling(scaling, options.sentinel_mode, c);
+      statistics->add(c);
+    });
   }
   const double pass_seconds = seconds_since(start);
-  Model model = learn_structure(first.header, first.statistics, options);
+  Model model = learn_structure(header, *statistics, options);
   model.timings.stages.insert(model.timings.stages.begin(), {"pass 1", pass_seconds});
-  model.normalize_low = std::move(low);
-  model.normalize_high = std::move(high);
+  model.normalization = std::move(scaling);
   return model;
+}
+
+// Groups of the live senses (indices into `senses`) in the indices of all senses.
+Groups in_senses(const Groups& groups, const std::vector<std::size_t>& senses) {
+  Groups out;
+  for (const auto& group : groups) {
+    std::vector<std::size_t> members;
+    for (std::size_t k : group) members.push_back(senses[k]);
+    out.push_back(std::move(members));
+  }
+  return out;
 }
 
 Model learn_from(detail::HistorySource& source, const LearnOptions& options,
@@ -100,24 +156,42 @@ Model learn_structure(const HistoryHeader& header, const SenseStatistics& statis
   const std::size_t n = statistics.sense_count();
   for (std::size_t c = 0; c < n; ++c) model.out_of_range.push_back(statistics.out_of_range(c));
 
-  // §4.2 the metrics, §4.3 the groups.
+  model.normalization.assign(n, SenseScaling{});
+  // Senses that never changed carry no information: they take no part in the grouping.
+  std::vector<bool> live(n, true);
+  std::vector<std::size_t> alive;  // the live senses, in order
+  for (std::size_t c = 0; c < n; ++c) {
+    live[c] = statistics.minimum(c) < statistics.maximum(c);
+    (live[c] ? alive : model.dead).push_back(c);
+  }
+
+  // §4.2 the metrics, §4.3 the groups, among the live senses.
   auto start = std::chrono::steady_clock::now();
-  model.distances = sensor_distances(statistics, options.metric);
+  model.distances =
+      sensor_distances(statistics, options.metric, model.dead.empty() ? std::vector<bool>{} : live);
+  const std::size_t m = alive.size();
+  std::vector<double> d(m * m);
+  for (std::size_t i = 0; i < m; ++i) {
+    for (std::size_t j = 0; j < m; ++j) d[i * m + j] = model.distances.d[alive[i] * n + alive[j]];
+  }
   const auto& g = options.grouping;
-  model.sweep = threshold_sweep(model.distances.d, n, g.sweep_low, g.sweep_high);
+  model.sweep = threshold_sweep(d, m, g.sweep_low, g.sweep_high);
   if (g.threshold) {
     model.threshold = *g.threshold;
     model.threshold_reason = "given";
   } else {
-    const double diameter = model.distances.d.empty() ? 0.0
-                                                      : *std::max_element(model.distances.d.begin(),
-                                                                          model.distances.d.end());
-    const ThresholdChoice choice = choose_threshold(model.sweep, n, g.min_group, diameter);
+    const double diameter = d.empty() ? 0.0 : *std::max_element(d.begin(), d.end());
+    const ThresholdChoice choice = choose_threshold(model.sweep, m, g.min_group, diameter);
     model.threshold = choice.threshold;
     model.threshold_reason = choice.reason;
   }
-  model.mcrt = mcrt(model.distances.d, n, model.threshold);
-  model.groups = closure(model.mcrt);
+  for (auto& interval : model.sweep) interval.groups = in_senses(interval.groups, alive);
+  const Groups related = mcrt(d, m, model.threshold);
+  model.mcrt.assign(n, {});
+  for (std::size_t i = 0; i < m; ++i) {
+    for (std::size_t j : related[i]) model.mcrt[alive[i]].push_back(alive[j]);
+  }
+  model.groups = in_senses(closure(related), alive);
   model.timings.stages.emplace_back("metrics and groups", seconds_since(start));
 
   // §4.4 a formation for every group big enough.
@@ -138,9 +212,11 @@ void learn_actions(Model& model, HistoryReader& history, const Progress& progres
   std::vector<MotionDetectors> detectors;
   for (const auto& s : model.sensoria) detectors.emplace_back(s.formation, model.options.motion);
   auto start = std::chrono::steady_clock::now();
+  const bool scaled =
+      detail::scaling_changes_values(model.normalization, model.options.sentinel_mode);
   auto read = [&](HistoryChunk& chunk, std::size_t max_steps) {
     if (!history.read(chunk, max_steps)) return false;
-    detail::scale_senses(model.normalize_low, model.normalize_high, chunk);
+    if (scaled) detail::apply_scaling(model.normalization, model.options.sentinel_mode, chunk);
     if (progress) progress("pass 2", history.steps_read(), model.steps);
     return true;
   };

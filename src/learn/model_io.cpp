@@ -159,6 +159,68 @@ ActionSpace action_space_from(const json& j, std::size_t action_count) {
   return space;
 }
 
+// One record per sense: how it was scaled, and its sentinel (null when it has none).
+json normalization_json(const std::vector<SenseScaling>& normalization) {
+  json out = json::array();
+  for (const SenseScaling& s : normalization) {
+    json record = {{"kind", std::string(to_string(s.kind))},
+                   {"low", s.low},
+                   {"high", s.high},
+                   {"sentinel", nullptr},
+                   {"sentinel_share", s.sentinel_share}};
+    if (s.sentinel) {
+      record["sentinel"] = *s.sentinel;
+      record["sentinel_edge"] = s.sentinel_edge;
+    }
+    out.push_back(std::move(record));
+  }
+  return out;
+}
+
+// The records of "normalization": an array of them, or as version 1 first wrote it, an object
+// {"method": "none"} or {"method": "minmax", "low": [...], "high": [...]}. A model without it
+// had its senses as they were.
+std::vector<SenseScaling> normalization_from(const json& j, std::size_t n) {
+  std::vector<SenseScaling> out(n);
+  if (j.is_null()) return out;
+  if (j.is_object()) {
+    const std::string method = j.value("method", "none");
+    if (method == "none") return out;
+    if (method != "minmax") {
+      throw InputError(
+          fmt::format("normalization method '{}' is not one of: none, minmax", method));
+    }
+    const auto low = j.at("low").get<std::vector<double>>();
+    const auto high = j.at("high").get<std::vector<double>>();
+    if (low.size() != n || high.size() != n) {
+      throw InputError("the normalization has not one range per sense");
+    }
+    for (std::size_t c = 0; c < n; ++c) {
+      out[c].kind = ScalingKind::minmax;
+      out[c].low = low[c];
+      out[c].high = high[c];
+    }
+    return out;
+  }
+  if (!j.is_array() || j.size() != n) {
+    throw InputError(fmt::format("the normalization must hold one record per sense ({}), got {}", n,
+                                 j.dump().substr(0, 80)));
+  }
+  for (std::size_t c = 0; c < n; ++c) {
+    const json& r = j[c];
+    SenseScaling& s = out[c];
+    s.kind = parse_enum<ScalingKind>(get_or<std::string>(r, "kind", "none"), "normalization kind");
+    s.low = get_or<double>(r, "low", -1.0);
+    s.high = get_or<double>(r, "high", 1.0);
+    if (r.contains("sentinel") && !r["sentinel"].is_null()) {
+      s.sentinel = r["sentinel"].get<double>();
+      s.sentinel_edge = get_or<double>(r, "sentinel_edge", *s.sentinel);
+    }
+    s.sentinel_share = get_or<double>(r, "sentinel_share", 0.0);
+  }
+  return out;
+}
+
 json model_to_json(const Model& model) {
   const std::size_t n = model.distances.n;
   json sweep = json::array();
@@ -195,10 +257,8 @@ json model_to_json(const Model& model) {
           {"groups", model.groups},
           {"sensoria", sensoria},
           {"out_of_range", model.out_of_range},
-          {"normalization", model.normalize_low.empty() ? json{{"method", "none"}}
-                                                        : json{{"method", "minmax"},
-                                                               {"low", model.normalize_low},
-                                                               {"high", model.normalize_high}}}};
+          {"dead", model.dead},
+          {"normalization", normalization_json(model.normalization)}};
 }
 
 Model model_from_json(const json& j, const std::string& where) {
@@ -269,14 +329,11 @@ Model model_from_json(const json& j, const std::string& where) {
     model.sensoria.push_back(std::move(sensorium));
   }
   model.out_of_range = get_or<std::vector<std::uint64_t>>(j, "out_of_range", {});
-  const json scaling = get_or<json>(j, "normalization", json::object());
-  if (scaling.value("method", "none") == "minmax") {
-    model.normalize_low = scaling.at("low").get<std::vector<double>>();
-    model.normalize_high = scaling.at("high").get<std::vector<double>>();
-    if (model.normalize_low.size() != n || model.normalize_high.size() != n) {
-      throw InputError("the normalization has not one range per sense");
-    }
+  model.dead = get_or<std::vector<std::size_t>>(j, "dead", {});
+  for (std::size_t s : model.dead) {
+    if (s >= n) throw InputError(fmt::format("dead sense {} is not a sense index", s));
   }
+  model.normalization = normalization_from(get_or<json>(j, "normalization", json()), n);
   return model;
 }
 

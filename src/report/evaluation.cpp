@@ -40,10 +40,15 @@ Groups sorted_groups(Groups groups) {
   return groups;
 }
 
-// The true modalities of a truth file: senses that share a "modality" form one group.
-Groups true_modalities(const Truth& truth) {
+// The true modalities of a truth file: senses that share a "modality" form one group. Senses
+// that are dead by the truth (a masked beam) or that never changed in the history (`dead`, the
+// model's: no learner can group them) are left out.
+Groups true_modalities(const Truth& truth, const std::vector<std::size_t>& dead) {
   std::map<std::string, std::vector<std::size_t>> by;
-  for (const auto& s : truth.senses) by[s.modality].push_back(s.index);
+  for (const auto& s : truth.senses) {
+    if (s.dead || std::find(dead.begin(), dead.end(), s.index) != dead.end()) continue;
+    by[s.modality].push_back(s.index);
+  }
   Groups out;
   for (auto& [name, members] : by) out.push_back(members);
   return sorted_groups(out);
@@ -350,6 +355,20 @@ void add_translating_measures(std::vector<QualityMeasure>& out, const Model& mod
 
 }  // namespace
 
+// Sense indices as "0-24 657-681": runs written as ranges.
+std::string index_list(const std::vector<std::size_t>& indices) {
+  if (indices.empty()) return "none";
+  std::vector<std::string> parts;
+  for (std::size_t k = 0; k < indices.size();) {
+    std::size_t last = k;
+    while (last + 1 < indices.size() && indices[last + 1] == indices[last] + 1) ++last;
+    parts.push_back(last == k ? std::to_string(indices[k])
+                              : fmt::format("{}-{}", indices[k], indices[last]));
+    k = last + 1;
+  }
+  return fmt::format("{}", fmt::join(parts, " "));
+}
+
 double adjusted_rand_index(const Groups& a, const Groups& b, std::size_t n) {
   std::vector<std::size_t> la(n, 0), lb(n, 0);
   for (std::size_t g = 0; g < a.size(); ++g) {
@@ -373,6 +392,38 @@ double adjusted_rand_index(const Groups& a, const Groups& b, std::size_t n) {
   const double maximum = 0.5 * (sum_rows + sum_cols);
   return maximum == expected ? 1.0 : (index - expected) / (maximum - expected);
 }
+
+namespace {
+
+// The adjusted Rand index over the senses in either partition (senses below n); a sense missing
+// from one of them is a group of its own there.
+double adjusted_rand_index_among(const Groups& a, const Groups& b, std::size_t n) {
+  std::vector<std::size_t> index(n, n);
+  std::size_t m = 0;
+  for (const Groups* p : {&a, &b}) {
+    for (const auto& g : *p) {
+      for (std::size_t k : g) index[k] = index[k] == n ? m++ : index[k];
+    }
+  }
+  const auto renumber = [&](const Groups& p) {
+    Groups out;
+    std::vector<bool> seen(m, false);
+    for (const auto& g : p) {
+      out.emplace_back();
+      for (std::size_t k : g) {
+        out.back().push_back(index[k]);
+        seen[index[k]] = true;
+      }
+    }
+    for (std::size_t k = 0; k < m; ++k) {
+      if (!seen[k]) out.push_back({k});
+    }
+    return out;
+  };
+  return adjusted_rand_index(renumber(a), renumber(b), m);
+}
+
+}  // namespace
 
 std::vector<QualityMeasure> quality_measures(const Model& model, const std::optional<Truth>& truth,
                                              const std::optional<Diagnosis>& diagnosis) {
@@ -440,12 +491,27 @@ std::vector<QualityMeasure> quality_measures(const Model& model, const std::opti
          "the same", false, true});
     return out;
   }
-  // Grouping against the true modalities.
-  const Groups expected = true_modalities(*truth);
+  // Dead senses: every sense the truth calls dead (a masked beam) must be found dead.
+  std::vector<std::size_t> truly_dead;
+  for (const auto& s : truth->senses) {
+    if (s.dead) truly_dead.push_back(s.index);
+  }
+  if (!truly_dead.empty() || !model.dead.empty()) {
+    const bool found = std::all_of(truly_dead.begin(), truly_dead.end(), [&](std::size_t k) {
+      return std::find(model.dead.begin(), model.dead.end(), k) != model.dead.end();
+    });
+    out.push_back(
+        {"grouping", "dead senses (never changed; in no group)",
+         fmt::format("{} found: {}", model.dead.size(), index_list(model.dead)),
+         fmt::format("the truth's {} dead: {}", truly_dead.size(), index_list(truly_dead)), found,
+         true});
+  }
+  // Grouping against the true modalities, among the senses that are not dead.
+  const Groups expected = true_modalities(*truth, model.dead);
   const Groups learned = sorted_groups(model.groups);
   out.push_back({"grouping", "closure groups equal the true modalities",
                  learned == expected ? "yes" : "no", "yes", learned == expected, true});
-  const double ari = adjusted_rand_index(learned, expected, n);
+  const double ari = adjusted_rand_index_among(learned, expected, n);
   out.push_back({"grouping", "adjusted Rand index", fmt::format("{:.3f}", ari), "1.000",
                  ari >= 1.0 - 1e-12, true});
 

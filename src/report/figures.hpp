@@ -22,6 +22,8 @@ std::string formation_figure(const Model& model, std::size_t sensorium);
 
 // An action as figures and reports show it: "(0.91, -0.91)".
 std::string format_action(const std::vector<double>& action);
+// Sense indices as reports show them: "0-24 300 657-681" (runs as ranges), "none" for none.
+std::string index_list(const std::vector<std::size_t>& indices);
 
 // Figures of a sensorium's action space (it must have one): Figure 4 of the paper (the amvf of
 // six boxes, or of the primitives' boxes when the motor does not have two components), Figure 6

@@ -4,10 +4,66 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
+#include <map>
+
 #include "report/figures.hpp"
 #include "util/svg.hpp"
 
 namespace critter {
+namespace {
+
+// How the senses were scaled and which readings were sentinels: a summary line, and a table of
+// every sense when there are few.
+std::string scaling_html(const Model& model) {
+  const std::size_t n = model.header.sense_count();
+  if (model.normalization.size() != n) return "";
+  std::map<std::string_view, std::size_t> kinds;
+  std::size_t at_top = 0, at_bottom = 0;
+  double least = 1.0, most = 0.0;
+  for (const SenseScaling& s : model.normalization) {
+    ++kinds[to_string(s.kind)];
+    if (!s.sentinel) continue;
+    (*s.sentinel >= s.sentinel_edge ? at_top : at_bottom) += 1;
+    least = std::min(least, s.sentinel_share);
+    most = std::max(most, s.sentinel_share);
+  }
+  std::vector<std::string> parts;
+  for (const auto& [kind, count] : kinds) parts.push_back(fmt::format("{} {}", count, kind));
+  std::string html = fmt::format(
+      "<p>Scaling: {} (robust: Tukey's fences Q1 &minus; {:.3g} IQR and Q3 + {:.3g} IQR of what "
+      "the sense ordinarily reads map to &minus;1 and 1; beyond them it saturates). ",
+      fmt::join(parts, ", "), model.options.fence, model.options.fence);
+  if (at_top + at_bottom == 0) {
+    html += "No sense repeats a sentinel reading at an end of its range.";
+  } else {
+    html += fmt::format(
+        "{} senses repeat a sentinel reading at their maximum and {} at their minimum, on "
+        "{:.2f}% to {:.2f}% of their readings; it is {}.",
+        at_top, at_bottom, 100 * least, 100 * most,
+        model.options.sentinel_mode == SentinelMode::missing
+            ? "treated as missing (no statistic counts it)"
+            : "left out of the quartiles and saturates at the end of the range");
+  }
+  html += "</p>\n";
+  if (n > 40) return html;
+  html +=
+      "<table><tr><th>sense</th><th>kind</th><th>low</th><th>high</th><th>sentinel</th>"
+      "<th>share</th></tr>\n";
+  for (std::size_t c = 0; c < n; ++c) {
+    const SenseScaling& s = model.normalization[c];
+    const bool dead = std::find(model.dead.begin(), model.dead.end(), c) != model.dead.end();
+    html += fmt::format(
+        "<tr><td>{} {}</td><td>{}{}</td><td>{:.4g}</td><td>{:.4g}</td><td>{}</td><td>{}</td>"
+        "</tr>\n",
+        c, xml_escape(model.header.senses[c]), to_string(s.kind), dead ? " (dead)" : "", s.low,
+        s.high, s.sentinel ? fmt::format("{:.6g}", *s.sentinel) : "&mdash;",
+        s.sentinel ? fmt::format("{:.2f}%", 100 * s.sentinel_share) : "&mdash;");
+  }
+  return html + "</table>\n";
+}
+
+}  // namespace
 
 std::string report_html(const Model& model, const ReportInputs& inputs) {
   std::string body;
@@ -52,6 +108,9 @@ std::string report_html(const Model& model, const ReportInputs& inputs) {
                       xml_escape(model.threshold_reason));
   for (const auto& g : model.groups) body += fmt::format(" ({})", fmt::join(g, " "));
   body += "</p>\n";
+  body += fmt::format("<p>Dead senses (never changed: in no group and no formation): {}.</p>\n",
+                      index_list(model.dead));
+  body += scaling_html(model);
   figure(sweep_figure(model),
          "Number of groups and size of the largest group against the "
          "threshold; the chosen interval is shaded.");
