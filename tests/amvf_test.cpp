@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -65,6 +66,75 @@ double mean_x(const std::vector<double>& field) {
   double sum = 0.0;
   for (std::size_t i = 0; i < field.size(); i += 2) sum += field[i];
   return sum;
+}
+
+TEST(ActionBoxes, BoxesOverARangeSpanIt) {
+  const ActionBoxes boxes(2, 11, {0.5, 1.0});
+  EXPECT_DOUBLE_EQ(boxes.center(0)[0], -0.5 * 10.0 / 11.0);
+  EXPECT_EQ(boxes.center(0)[1], ActionBoxes(2, 11).center(0)[1]);
+  EXPECT_DOUBLE_EQ(boxes.width(0), 1.0 / 11.0);
+  EXPECT_EQ(boxes.ranges(), (std::vector<double>{0.5, 1.0}));
+  EXPECT_EQ(ActionBoxes(2, 11).ranges(), (std::vector<double>{1.0, 1.0}));
+  // Beyond the range: the end interval.
+  const double beyond[2] = {0.8, 0.0}, inside[2] = {0.24, 0.0};
+  EXPECT_EQ(boxes.intervals(boxes.box_of(beyond)), (std::vector<std::size_t>{10, 5}));
+  EXPECT_EQ(boxes.intervals(boxes.box_of(inside)), (std::vector<std::size_t>{8, 5}));
+  // Every box's centre lies in it.
+  for (std::size_t b = 0; b < boxes.count(); ++b) EXPECT_EQ(boxes.box_of(boxes.center(b)), b);
+  EXPECT_EQ(test::input_error_of([] { ActionBoxes b(2, 11, {0.5}); }),
+            "1 box ranges for 2 action components");
+  EXPECT_EQ(test::input_error_of([] { ActionBoxes b(1, 11, {0.0}); }),
+            "box range 0 is not in (0, 1]");
+}
+
+// The box ranges of AmvfOptions::box_range auto: the paper's [-1, 1] when 2% of the steps reach
+// the last box, else the 98th percentile of |a|; the last step's action never counts, and the
+// magnitudes of two parts merge into those of the whole.
+TEST(ActionMagnitudes, BoxesSpanWhatTheRobotDid) {
+  Rng rng(9);
+  HistoryChunk chunk;
+  chunk.steps = 5000;
+  chunk.sense_count = 0;
+  chunk.action_count = 3;
+  std::vector<double> small;
+  for (std::size_t t = 0; t < chunk.steps; ++t) {
+    const double u = rng.uniform(-1.0, 1.0);
+    // 0: uniform in [-1, 1]; 1: the same shrunk to [-0.3, 0.3]; 2: 0.85 on 2.5% of the steps.
+    const double s = 0.3 * rng.uniform(-1.0, 1.0);
+    if (t + 1 < chunk.steps) small.push_back(std::abs(s));
+    chunk.actions.insert(chunk.actions.end(), {u, s, t % 40 == 0 ? 0.85 : 0.1 * u});
+  }
+  ActionMagnitudes magnitudes(3);
+  magnitudes.add(chunk);
+  const auto ranges = magnitudes.box_ranges(11);
+  EXPECT_EQ(ranges[0], 1.0);
+  EXPECT_EQ(ranges[2], 1.0);
+  std::sort(small.begin(), small.end());
+  const double q98 =
+      small[static_cast<std::size_t>(std::ceil(0.98 * static_cast<double>(small.size()))) - 1];
+  // The upper edge of the 1/4096 bin that holds it.
+  EXPECT_GE(ranges[1], q98);
+  EXPECT_LT(ranges[1], q98 + 1.0 / 4096.0);
+  EXPECT_LT(ranges[1], 0.3);
+  // Two parts, merged.
+  HistoryChunk first = chunk, second = chunk;
+  first.steps = 1234;
+  first.actions.resize(1234 * 3);
+  second.steps = chunk.steps - 1234;
+  second.actions.erase(second.actions.begin(), second.actions.begin() + 1234 * 3);
+  ActionMagnitudes a(3), b(3);
+  a.add(first);
+  b.add(second);
+  a.merge(b);
+  EXPECT_EQ(a.box_ranges(11), ranges);
+  // The last step's action produced nothing: two steps, 0.1 then 1, span 0.1 (its bin's edge).
+  HistoryChunk two;
+  two.steps = 2;
+  two.action_count = 1;
+  two.actions = {0.1, 1.0};
+  ActionMagnitudes last(1);
+  last.add(two);
+  EXPECT_DOUBLE_EQ(last.box_ranges(11)[0], std::ceil(0.1 * 4096.0) / 4096.0);
 }
 
 // A unit whose reading is missing (NaN, a sentinel made missing) sees a missing motion, and the

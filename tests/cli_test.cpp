@@ -202,6 +202,7 @@ TEST(Cli, ALaserWithZeroForNoReturnAndMaskedBeamsThroughSimulateAndLearn) {
   const auto model = nlohmann::json::parse(read_file(dir / "m1" / "model.json"));
   EXPECT_EQ(model["parameters"]["sentinel_mode"], "missing");
   EXPECT_EQ(model["parameters"]["fence"], 1.5);
+  EXPECT_EQ(model["parameters"]["box_range"], "auto");
   EXPECT_EQ(model["dead"], nlohmann::json::array({0, 1, 20, 21, 38, 39}));
   EXPECT_EQ(model["normalization"][5]["sentinel"], 0.0);
   EXPECT_EQ(model["normalization"][5]["kind"], "robust");

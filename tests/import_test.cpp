@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <numbers>
+#include <set>
 
 #include "critter/history.hpp"
 #include "critter/learn.hpp"
@@ -409,6 +410,55 @@ TEST(RealLogs, EveryChangingBeamIsOneGroupInBeamOrderAndNoReturnSetsNoScale) {
     const Model m = import_and_learn(log, dir, h);
     expect_beams_found(log, m, h);
   }
+}
+
+// The Duke log's robot mostly drives forward and turns in place: imported with default flags,
+// it yields a turning primitive (|turn| >= 0.6, |advance| <= 0.3) and a travelling one
+// (|turn| <= 0.2, advance >= 0.25) on different components (measured: (-0.73, 0) and (0.91, 0)
+// on PC1, (0, 0.91) on PC2). Imported with its motions scaled by their largest (|turn| >= 0.6
+// on 1.1% of the steps), the learner's boxes span what the robot did instead (the 98th
+// percentile of |turn|, 0.464): its turning primitives are then at the ends of that range.
+TEST(RealLogs, TheDukeRobotTurnsAndTravelsAtTheExtremesOfWhatItDid) {
+  const std::filesystem::path log =
+      std::filesystem::path(CRITTER_SHARED_DIR) / "data" / "duke_loop5.log";
+  if (!std::filesystem::exists(log)) GTEST_SKIP() << "no " << log << " (../shared is absent)";
+  TempDir dir;
+  const auto primitives_of = [](const Model& m) {
+    EXPECT_EQ(m.sensoria.size(), 1u);
+    EXPECT_TRUE(m.sensoria.at(0).action_space);
+    return m.sensoria.at(0).action_space->primitives;
+  };
+  import_dpslam(log, dir / "duke.csv");
+  const Model m = learn(dir / "duke.csv", {});
+  EXPECT_TRUE(m.box_ranges.empty());
+  std::set<std::size_t> turning, travelling;
+  for (const auto& p : primitives_of(m)) {
+    if (std::abs(p.action[0]) >= 0.6 && std::abs(p.action[1]) <= 0.3) turning.insert(p.component);
+    if (std::abs(p.action[0]) <= 0.2 && p.action[1] >= 0.25) travelling.insert(p.component);
+  }
+  bool apart = false;
+  for (std::size_t a : turning) {
+    for (std::size_t b : travelling) apart = apart || a != b;
+  }
+  EXPECT_TRUE(apart) << "turning on " << turning.size() << ", travelling on " << travelling.size();
+  DpslamImportOptions largest;
+  largest.action_quantile = 1.0;
+  import_dpslam(log, dir / "max.csv", largest);
+  const Model max = learn(dir / "max.csv", {});
+  ASSERT_EQ(max.box_ranges.size(), 2u);
+  EXPECT_LT(max.box_ranges[0], 0.5);
+  bool extreme = false;
+  for (const auto& p : primitives_of(max)) {
+    extreme = extreme || (std::abs(p.action[0]) >= 0.7 * max.box_ranges[0] && p.action[1] == 0.0);
+  }
+  EXPECT_TRUE(extreme);
+  const auto json = nlohmann::json::parse(model_json(max));
+  EXPECT_EQ(json["sensoria"][0]["action_space"]["box_range"][0], max.box_ranges[0]);
+  EXPECT_EQ(json["box_range"], nlohmann::json(max.box_ranges));
+  // The paper's boxes, when asked for.
+  LearnOptions full;
+  full.amvf.box_range = BoxRange::full;
+  EXPECT_TRUE(learn(dir / "max.csv", full).box_ranges.empty());
 }
 
 }  // namespace

@@ -319,6 +319,7 @@ TEST(LaserWorld, MaskedBeamsAreDeadAndTheFanIsFoundWithEitherSentinel) {
     EXPECT_NE(html.find("Dead senses (never changed: in no group and no formation): 0-2 60-62 "
                         "117-119."),
               std::string::npos);
+    EXPECT_NE(html.find("Steps per action box"), std::string::npos);
   }
 }
 

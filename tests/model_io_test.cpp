@@ -62,6 +62,49 @@ TEST(ModelIo, SaveThenLoadGivesBackEveryField) {
   EXPECT_FALSE(changed == load_model(dir / "m0" / "model.json"));
 }
 
+// The records of issue 13 round-trip too: a laser whose no-return is 0, with masked beams (dead
+// senses, robust scaling, sentinels), learned with sentinels saturated and missing; and a
+// history whose actions never reach the last boxes (box ranges).
+TEST(ModelIo, DeadSensesSentinelsAndBoxRangesRoundTrip) {
+  TempDir dir;
+  LaserWorldOptions o;
+  o.beams = 30;
+  o.max_range = 20.0;
+  o.sentinel = LaserSentinel::zero;
+  o.masked = 2;
+  o.masked_beams.beams = {15};
+  LaserWorld laser(o);
+  SimulateOptions run;
+  run.steps = 3000;
+  run.policy = Policy::forward;
+  const History h = simulate(laser, run);
+  LearnOptions missing;
+  missing.sentinel_mode = SentinelMode::missing;
+  History slow = critter_history(4000, 6);
+  for (double& a : slow.actions) a *= 0.4;
+  const std::vector<Model> models = {learn(h), learn(h, missing), learn(slow)};
+  EXPECT_EQ(models[0].dead, (std::vector<std::size_t>{0, 15, 29}));
+  EXPECT_TRUE(models[0].normalization.at(5).sentinel.has_value());
+  EXPECT_EQ(models[1].options.sentinel_mode, SentinelMode::missing);
+  ASSERT_EQ(models[2].box_ranges.size(), 2u);
+  EXPECT_LT(models[2].box_ranges[0], 0.5);
+  ASSERT_TRUE(models[2].sensoria.at(0).action_space);
+  EXPECT_EQ(models[2].sensoria[0].action_space->box_ranges, models[2].box_ranges);
+  for (std::size_t k = 0; k < models.size(); ++k) {
+    const auto folder = dir / ("m" + std::to_string(k));
+    save_model(models[k], folder);
+    const Model loaded = load_model(folder / "model.json");
+    EXPECT_TRUE(loaded == as_saved(models[k])) << "model " << k;
+    EXPECT_EQ(loaded.normalization, models[k].normalization) << "model " << k;
+    EXPECT_EQ(loaded.dead, models[k].dead) << "model " << k;
+    EXPECT_EQ(loaded.box_ranges, models[k].box_ranges) << "model " << k;
+    EXPECT_EQ(model_json(loaded), test::read_file(folder / "model.json")) << "model " << k;
+  }
+  Model changed = as_saved(models[0]);
+  changed.normalization[5].sentinel_edge += 1e-9;
+  EXPECT_FALSE(changed == load_model(dir / "m0" / "model.json"));
+}
+
 // Models written before the normalization records ({"method": ...}) are read as the same scaling.
 TEST(ModelIo, TheFirstFormOfTheNormalizationIsRead) {
   const std::string head = R"({"format": "critter-model", "senses": ["s_a", "s_b"], )";
@@ -79,6 +122,8 @@ TEST(ModelIo, TheFirstFormOfTheNormalizationIsRead) {
             "old: the normalization must hold one record per sense (2), got [{}]");
   EXPECT_EQ(input_error_of([&] { parse_model(head + R"("dead": [2]})", "old"); }),
             "old: dead sense 2 is not a sense index");
+  EXPECT_EQ(input_error_of([&] { parse_model(head + R"("box_range": [0.5]})", "old"); }),
+            "old: 1 box ranges for 0 action components");
 }
 
 TEST(ModelIo, SaveWritesTheModelItsFiguresAndTheReport) {

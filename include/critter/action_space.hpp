@@ -172,6 +172,8 @@ struct Primitive {
 
 struct ActionSpace {
   std::size_t boxes_per_component = 0;
+  // What the boxes of each action component span, [-r, r] (ActionBoxes).
+  std::vector<double> box_ranges;
   std::vector<BoxField> amvf;  // every box that any step fell into, by box id
   std::vector<double> mean_field;
   std::vector<PrincipalComponent> components;

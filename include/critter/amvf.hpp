@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <span>
@@ -22,9 +23,21 @@
 
 namespace critter {
 
+// What the boxes of each action component span. auto (the default): [-1, 1], unless fewer than
+// 2% of the steps reach its last box on either side (|a| >= 1 - 2 / boxes_per_component), and the
+// boxes then span [-r, r], r the 98th percentile of |a| (ActionMagnitudes): a robot that mostly
+// drives forward with small turns, its motions scaled by their largest, fills the boxes of what
+// it did instead of leaving its fastest turns in a handful of steps. full: always [-1, 1], the
+// paper's.
+enum class BoxRange { automatic, full };
+template <>
+inline constexpr std::array<std::string_view, 2> enum_names<BoxRange> = {"auto", "full"};
+
 struct AmvfOptions {
   // Intervals per action component.
   std::size_t boxes_per_component = 11;
+  // What the boxes of each action component span (BoxRange).
+  BoxRange box_range = BoxRange::automatic;
   friend bool operator==(const AmvfOptions&, const AmvfOptions&) = default;
 };
 
@@ -34,26 +47,66 @@ void for_each_field(O& o, Visit&& visit) {
   visit(OptionField{"boxes_per_component", "Action boxes per action component (the paper: 11)", 1,
                     1001},
         o.boxes_per_component);
+  visit(OptionField{"box_range",
+                    "What the action boxes span: auto (what the robot did, when fewer than 2% of "
+                    "the steps reach the last box) or full ([-1, 1], the paper's)"},
+        o.box_range);
 }
 
-// The boxes of [-1, 1]^na: box ids are in lexicographic order of their centres, component 0
-// varying slowest.
+// The boxes of the action space: along component k, per_component equal intervals of
+// [-r_k, r_k] (r_k = ranges[k], 1 when ranges is empty: [-1, 1]); actions beyond belong to the
+// end intervals. Box ids are in lexicographic order of their centres, component 0 varying
+// slowest.
 class ActionBoxes {
  public:
-  ActionBoxes(std::size_t action_count, std::size_t per_component);
+  // Throws InputError when per_component is 0, the box count exceeds 10^7, or a range is not
+  // in (0, 1] or ranges has a size other than action_count (or 0).
+  ActionBoxes(std::size_t action_count, std::size_t per_component, std::vector<double> ranges = {});
   std::size_t action_count() const { return action_count_; }
   std::size_t per_component() const { return per_component_; }
   // per_component^action_count.
   std::size_t count() const { return count_; }
-  // The box holding an action (values in [-1, 1]; 1 belongs to the last interval).
+  // r_k of every component.
+  const std::vector<double>& ranges() const { return ranges_; }
+  // The box holding an action (r_k belongs to the last interval).
   std::size_t box_of(std::span<const double> action) const;
-  // The centre of a box: -1 + (2k + 1) / per_component for interval k of each component.
+  // The centre of a box: r_k (-1 + (2i + 1) / per_component) for interval i of component k.
   std::vector<double> center(std::size_t box) const;
+  // The interval of each component that a box lies in.
+  std::vector<std::size_t> intervals(std::size_t box) const;
+  // The width of one interval of component k.
+  double width(std::size_t k) const {
+    return 2.0 * ranges_[k] / static_cast<double>(per_component_);
+  }
 
  private:
   std::size_t action_count_;
   std::size_t per_component_;
   std::size_t count_;
+  std::vector<double> ranges_;
+};
+
+// The magnitudes of every action component over a history (the last step's action, which
+// produced nothing, left out), in 4096 bins over [0, 1]: exact counts, mergeable, for the box
+// ranges of AmvfOptions::box_range.
+class ActionMagnitudes {
+ public:
+  static constexpr std::size_t kBins = 4096;
+  explicit ActionMagnitudes(std::size_t action_count);
+  // Adds the actions of a chunk, which follows the chunks added so far.
+  void add(const HistoryChunk& chunk);
+  // Adds the magnitudes of the steps that come right after this one's.
+  void merge(const ActionMagnitudes& next);
+  // The box range of every component for `per_component` boxes (AmvfOptions::box_range
+  // "auto"): 1, or the upper edge of the bin holding the 98th percentile (nearest rank) of |a|
+  // when fewer than 2% of the actions reach the last box.
+  std::vector<double> box_ranges(std::size_t per_component) const;
+
+ private:
+  void count(std::span<const double> action);
+  std::size_t action_count_;
+  std::vector<std::uint64_t> bins_;  // action_count x kBins
+  std::vector<double> pending_;      // the last action seen, counted when another follows
 };
 
 class AmvfAccumulator {
@@ -67,9 +120,9 @@ class AmvfAccumulator {
   };
 
   // detectors must outlive the accumulator. Throws InputError when boxes_per_component is 0 or
-  // the box count exceeds 10^7.
+  // the box count exceeds 10^7. box_ranges: ActionBoxes' ranges (empty: [-1, 1]).
   AmvfAccumulator(const MotionDetectors& detectors, std::size_t action_count,
-                  AmvfOptions options = {});
+                  AmvfOptions options = {}, std::vector<double> box_ranges = {});
 
   // Adds one step of the history (all senses, the action taken after them), in order.
   void add(std::span<const double> senses, std::span<const double> action);
@@ -105,11 +158,12 @@ class AmvfAccumulator {
 // false at the end, as HistoryReader::read does. The history is cut into
 // segments whose length depends only on its width; each segment is credited by accumulators of
 // its own, `threads` segments at once (0: as many as cores), and they are merged in history order,
-// so the result is the same for any thread count. Throws InputError when a chunk's width differs
+// so the result is the same for any thread count. box_ranges: what the boxes of each action
+// component span (ActionBoxes; empty: [-1, 1]). Throws InputError when a chunk's width differs
 // from the detectors'.
 std::vector<AmvfAccumulator> accumulate_amvf(
     std::span<const MotionDetectors> detectors, std::size_t sense_count, std::size_t action_count,
     const AmvfOptions& options, const std::function<bool(HistoryChunk&, std::size_t)>& read,
-    std::size_t threads = 0);
+    std::size_t threads = 0, const std::vector<double>& box_ranges = {});
 
 }  // namespace critter

@@ -196,6 +196,9 @@ struct Model {
   std::vector<SenseScaling> normalization;
   // Senses that never changed (in pass 1's values): in no mcrt, group or formation.
   std::vector<std::size_t> dead;
+  // What the action boxes of each action component span, [-r, r] (AmvfOptions::box_range), from
+  // the actions of pass 1; empty: every component spans [-1, 1].
+  std::vector<double> box_ranges;
   StageTimings timings;
   friend bool operator==(const Model&, const Model&) = default;
 };

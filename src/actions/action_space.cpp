@@ -160,6 +160,7 @@ void smooth_over_neighbours(const std::vector<BoxField>& amvf, const std::vector
 ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOptions& options) {
   ActionSpace out;
   out.boxes_per_component = accumulator.boxes().per_component();
+  out.box_ranges = accumulator.boxes().ranges();
   const std::size_t width = 2 * accumulator.units();
 
   // The amvf of every box.
@@ -325,7 +326,6 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
                    counts.end());
   const double enough =
       options.min_primitive_fraction * static_cast<double>(counts[counts.size() / 2]);
-  const std::size_t per = accumulator.boxes().per_component();
   std::map<std::size_t, std::size_t> index_of;  // box id -> index into amvf, used boxes
   for (std::size_t b : used) index_of[out.amvf[b].box] = b;
   std::vector<bool> has_primitive(out.components.size(), false);
@@ -429,7 +429,7 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
         for (std::size_t c = 0; c < center.size(); ++c) {
           if (center[c] == reference[c] || inert[best][c] || inert[b][c]) continue;
           std::vector<double> back = center;
-          back[c] += (reference[c] > center[c] ? 2.0 : -2.0) / static_cast<double>(per);
+          back[c] += (reference[c] > center[c] ? 1.0 : -1.0) * accumulator.boxes().width(c);
           const auto found = index_of.find(accumulator.boxes().box_of(back));
           same = same && found != index_of.end() && inert[found->second][c];
         }

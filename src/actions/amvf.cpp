@@ -11,9 +11,21 @@
 
 namespace critter {
 
-ActionBoxes::ActionBoxes(std::size_t action_count, std::size_t per_component)
-    : action_count_(action_count), per_component_(per_component), count_(1) {
+ActionBoxes::ActionBoxes(std::size_t action_count, std::size_t per_component,
+                         std::vector<double> ranges)
+    : action_count_(action_count),
+      per_component_(per_component),
+      count_(1),
+      ranges_(std::move(ranges)) {
   if (per_component == 0) throw InputError("boxes_per_component must be at least 1");
+  if (ranges_.empty()) ranges_.assign(action_count, 1.0);
+  if (ranges_.size() != action_count) {
+    throw InputError(
+        fmt::format("{} box ranges for {} action components", ranges_.size(), action_count));
+  }
+  for (double r : ranges_) {
+    if (!(r > 0.0 && r <= 1.0)) throw InputError(fmt::format("box range {} is not in (0, 1]", r));
+  }
   for (std::size_t k = 0; k < action_count; ++k) {
     count_ *= per_component;
     if (count_ > 10'000'000) {
@@ -29,7 +41,8 @@ std::size_t ActionBoxes::box_of(std::span<const double> action) const {
   std::size_t box = 0;
   const auto n = static_cast<double>(per_component_);
   for (std::size_t k = 0; k < action_count_; ++k) {
-    const double position = (action[k] + 1.0) * 0.5 * n;
+    const double a = ranges_[k] == 1.0 ? action[k] : action[k] / ranges_[k];
+    const double position = (a + 1.0) * 0.5 * n;
     std::size_t index = position <= 0.0 ? 0 : static_cast<std::size_t>(position);
     if (index >= per_component_) index = per_component_ - 1;
     box = box * per_component_ + index;
@@ -44,15 +57,78 @@ std::vector<double> ActionBoxes::center(std::size_t box) const {
     const std::size_t index = box % per_component_;
     box /= per_component_;
     // (2k + 1 - n) / n: exactly symmetric about 0, and exactly 0 in the middle.
-    out[k] = (2.0 * static_cast<double>(index) + 1.0 - n) / n;
+    out[k] = ranges_[k] * ((2.0 * static_cast<double>(index) + 1.0 - n) / n);
+  }
+  return out;
+}
+
+std::vector<std::size_t> ActionBoxes::intervals(std::size_t box) const {
+  std::vector<std::size_t> out(action_count_);
+  for (std::size_t k = action_count_; k-- > 0;) {
+    out[k] = box % per_component_;
+    box /= per_component_;
+  }
+  return out;
+}
+
+ActionMagnitudes::ActionMagnitudes(std::size_t action_count)
+    : action_count_(action_count), bins_(action_count * kBins, 0) {}
+
+void ActionMagnitudes::count(std::span<const double> action) {
+  for (std::size_t k = 0; k < action_count_; ++k) {
+    const double position = std::abs(action[k]) * static_cast<double>(kBins);
+    ++bins_[k * kBins + std::min(kBins - 1, static_cast<std::size_t>(position))];
+  }
+}
+
+void ActionMagnitudes::add(const HistoryChunk& chunk) {
+  for (std::size_t r = 0; r < chunk.steps; ++r) {
+    if (!pending_.empty()) count(pending_);
+    const auto a = chunk.action(r);
+    pending_.assign(a.begin(), a.end());
+  }
+}
+
+void ActionMagnitudes::merge(const ActionMagnitudes& next) {
+  if (next.pending_.empty()) return;
+  // This part's last action produced next's first step.
+  if (!pending_.empty()) count(pending_);
+  for (std::size_t k = 0; k < bins_.size(); ++k) bins_[k] += next.bins_[k];
+  pending_ = next.pending_;
+}
+
+std::vector<double> ActionMagnitudes::box_ranges(std::size_t per_component) const {
+  std::vector<double> out(action_count_, 1.0);
+  if (per_component == 0) return out;
+  // The last box begins at 1 - 2 / per_component: bins from there on.
+  const double edge = 1.0 - 2.0 / static_cast<double>(per_component);
+  const auto first_last = static_cast<std::size_t>(std::ceil(edge * static_cast<double>(kBins)));
+  for (std::size_t k = 0; k < action_count_; ++k) {
+    const std::uint64_t* bins = bins_.data() + k * kBins;
+    std::uint64_t total = 0, reaching = 0;
+    for (std::size_t b = 0; b < kBins; ++b) {
+      total += bins[b];
+      reaching += b >= first_last ? bins[b] : 0;
+    }
+    // At least 2% reach the last box (reaching / total >= 1 / 50): the paper's boxes.
+    if (total == 0 || 50 * reaching >= total) continue;
+    const auto rank = static_cast<std::uint64_t>(std::ceil(0.98 * static_cast<double>(total)));
+    std::uint64_t seen = 0;
+    for (std::size_t b = 0; b < kBins; ++b) {
+      seen += bins[b];
+      if (seen >= rank) {
+        out[k] = static_cast<double>(b + 1) / static_cast<double>(kBins);
+        break;
+      }
+    }
   }
   return out;
 }
 
 AmvfAccumulator::AmvfAccumulator(const MotionDetectors& detectors, std::size_t action_count,
-                                 AmvfOptions options)
+                                 AmvfOptions options, std::vector<double> box_ranges)
     : detectors_(&detectors),
-      boxes_(action_count, options.boxes_per_component),
+      boxes_(action_count, options.boxes_per_component, std::move(box_ranges)),
       scratch_(2 * detectors.size()) {}
 
 void AmvfAccumulator::credit(std::span<const double> previous, std::span<const double> action,
@@ -143,9 +219,9 @@ std::vector<double> AmvfAccumulator::mean_field(std::size_t box) const {
 std::vector<AmvfAccumulator> accumulate_amvf(
     std::span<const MotionDetectors> detectors, std::size_t sense_count, std::size_t action_count,
     const AmvfOptions& options, const std::function<bool(HistoryChunk&, std::size_t)>& read,
-    std::size_t threads) {
+    std::size_t threads, const std::vector<double>& box_ranges) {
   std::vector<AmvfAccumulator> whole;
-  for (const auto& d : detectors) whole.emplace_back(d, action_count, options);
+  for (const auto& d : detectors) whole.emplace_back(d, action_count, options, box_ranges);
   if (detectors.empty()) return whole;
   const std::size_t ns = sense_count;
   // The segment length depends on the history's width alone, never on the threads.
@@ -180,7 +256,7 @@ std::vector<AmvfAccumulator> accumulate_amvf(
   auto credit = [&](std::size_t k) {
     parts[k].clear();
     for (const auto& d : detectors) {
-      parts[k].emplace_back(d, action_count, options);
+      parts[k].emplace_back(d, action_count, options, box_ranges);
       parts[k].back().add(segments[k]);
     }
   };

@@ -91,14 +91,17 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
   const auto start = std::chrono::steady_clock::now();
   std::optional<detail::SenseRanges> ranges;
   std::optional<SenseStatistics> statistics;
+  std::optional<ActionMagnitudes> magnitudes;
   bool raw_usable = options.normalize != Normalize::minmax;
   const HistoryHeader header =
       read_pass(source, raw_usable ? "pass 1" : "ranges", progress, [&](const HistoryChunk& c) {
         if (!ranges) {
           ranges.emplace(c.sense_count);
           statistics.emplace(c.sense_count, options.statistics, options.threads);
+          magnitudes.emplace(c.action_count);
         }
         ranges->add(c);
+        magnitudes->add(c);
         if (raw_usable && options.normalize == Normalize::automatic &&
             ranges->outside_unit_range()) {
           raw_usable = false;
@@ -122,6 +125,12 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
   Model model = learn_structure(header, *statistics, options);
   model.timings.stages.insert(model.timings.stages.begin(), {"pass 1", pass_seconds});
   model.normalization = std::move(scaling);
+  if (magnitudes && options.amvf.box_range == BoxRange::automatic) {
+    const auto box_ranges = magnitudes->box_ranges(options.amvf.boxes_per_component);
+    if (std::any_of(box_ranges.begin(), box_ranges.end(), [](double r) { return r != 1.0; })) {
+      model.box_ranges = box_ranges;
+    }
+  }
   return model;
 }
 
@@ -222,7 +231,7 @@ void learn_actions(Model& model, HistoryReader& history, const Progress& progres
   };
   const auto accumulators =
       accumulate_amvf(detectors, model.header.sense_count(), model.header.action_count(),
-                      model.options.amvf, read, model.options.threads);
+                      model.options.amvf, read, model.options.threads, model.box_ranges);
   model.timings.stages.emplace_back("pass 2", seconds_since(start));
   start = std::chrono::steady_clock::now();
   for (std::size_t k = 0; k < model.sensoria.size(); ++k) {

@@ -98,6 +98,7 @@ json action_space_json(const ActionSpace& space) {
                           {"strength", p.strength}});
   }
   return {{"boxes_per_component", space.boxes_per_component},
+          {"box_range", space.box_ranges},
           {"amvf", amvf},
           {"mean_field", space.mean_field},
           {"components", components},
@@ -111,7 +112,8 @@ json action_space_json(const ActionSpace& space) {
 ActionSpace action_space_from(const json& j, std::size_t action_count) {
   ActionSpace space;
   space.boxes_per_component = get_or<std::size_t>(j, "boxes_per_component", 11);
-  const ActionBoxes boxes(action_count, space.boxes_per_component);
+  space.box_ranges = get_or<std::vector<double>>(j, "box_range", {});
+  const ActionBoxes boxes(action_count, space.boxes_per_component, space.box_ranges);
   for (const auto& b : get_or<json>(j, "amvf", json::array())) {
     BoxField box;
     box.center = b.at("center").get<std::vector<double>>();
@@ -258,6 +260,7 @@ json model_to_json(const Model& model) {
           {"sensoria", sensoria},
           {"out_of_range", model.out_of_range},
           {"dead", model.dead},
+          {"box_range", model.box_ranges},
           {"normalization", normalization_json(model.normalization)}};
 }
 
@@ -334,6 +337,11 @@ Model model_from_json(const json& j, const std::string& where) {
     if (s >= n) throw InputError(fmt::format("dead sense {} is not a sense index", s));
   }
   model.normalization = normalization_from(get_or<json>(j, "normalization", json()), n);
+  model.box_ranges = get_or<std::vector<double>>(j, "box_range", {});
+  if (!model.box_ranges.empty()) {
+    // ActionBoxes checks the ranges: their number and that each lies in (0, 1].
+    ActionBoxes(model.header.action_count(), 1, model.box_ranges);
+  }
   return model;
 }
 

@@ -70,18 +70,19 @@ std::string format_action(const std::vector<double>& action) {
 std::string amvf_figure(const Model& model, std::size_t sensorium) {
   const Sensorium& s = model.sensoria.at(sensorium);
   const ActionSpace& space = *s.action_space;
-  const ActionBoxes boxes(model.header.action_count(), space.boxes_per_component);
-  // The paper's six boxes for a two-component motor; otherwise the primitives' boxes.
-  std::vector<std::vector<double>> wanted;
-  const double e = 1.0 - 1.0 / static_cast<double>(space.boxes_per_component);
+  // The paper's six boxes for a two-component motor (the end and middle intervals of the first
+  // against the end intervals of the second); otherwise the primitives' boxes.
+  std::vector<std::size_t> wanted;
+  const std::size_t per = space.boxes_per_component;
   if (model.header.action_count() == 2) {
-    wanted = {{-e, -e}, {0, -e}, {e, -e}, {-e, e}, {0, e}, {e, e}};
+    for (std::size_t j : {std::size_t{0}, per - 1}) {
+      for (std::size_t i : {std::size_t{0}, per / 2, per - 1}) wanted.push_back(i * per + j);
+    }
   } else {
-    for (const auto& p : space.primitives) wanted.push_back(p.action);
+    for (const auto& p : space.primitives) wanted.push_back(p.box);
   }
   std::vector<const BoxField*> shown;
-  for (const auto& center : wanted) {
-    const std::size_t id = boxes.box_of(center);
+  for (std::size_t id : wanted) {
     for (const auto& b : space.amvf) {
       if (b.box == id) shown.push_back(&b);
     }
@@ -161,16 +162,16 @@ std::string coefficient_figure(const Model& model, std::size_t sensorium) {
     const double left = 30 + static_cast<double>(k) * (side + 60);
     svg.text(left, 40, fmt::format("b{}", k + 1), "font-family:sans-serif;font-size:12px");
     svg.rect(left, 48, side, na >= 2 ? side : cell, "fill:#eee;stroke:#bbb");
+    const ActionBoxes boxes(na, n, space.box_ranges);
     for (const auto& b : space.amvf) {
       if (!b.used) continue;
       // Only boxes whose components beyond the first two sit in their middle interval.
+      const auto at = boxes.intervals(b.box);
       bool middle = true;
-      for (std::size_t c = 2; c < na; ++c)
-        middle = middle && std::abs(b.center[c]) < 1.0 / static_cast<double>(n);
+      for (std::size_t c = 2; c < na; ++c) middle = middle && at[c] == n / 2;
       if (!middle) continue;
-      const double i = std::round((b.center[0] + 1.0) * 0.5 * static_cast<double>(n) - 0.5);
-      const double j =
-          na >= 2 ? std::round((b.center[1] + 1.0) * 0.5 * static_cast<double>(n) - 0.5) : 0.0;
+      const auto i = static_cast<double>(at[0]);
+      const double j = na >= 2 ? static_cast<double>(at[1]) : 0.0;
       const double y = na >= 2 ? 48 + side - (j + 1) * cell : 48;
       svg.rect(left + i * cell, y, cell, cell,
                "stroke:none;fill:" + diverging(largest > 0 ? b.coefficients[k] / largest : 0));

@@ -326,7 +326,7 @@ void add_translating_measures(std::vector<QualityMeasure>& out, const Model& mod
        fmt::format(">= {} each", kMinTranslationCosine), worst >= kMinTranslationCosine, true});
   // The expected primitives: every box that moves one motor component only, at its extreme,
   // and is a pure turn or a pure travel.
-  const ActionBoxes boxes(model.header.action_count(), space.boxes_per_component);
+  const ActionBoxes boxes(model.header.action_count(), space.boxes_per_component, space.box_ranges);
   std::vector<std::vector<double>> expected, learned;
   const double extreme = boxes.center(boxes.count() - 1)[0];
   for (std::size_t b = 0; b < boxes.count(); ++b) {
@@ -542,13 +542,16 @@ std::vector<QualityMeasure> quality_measures(const Model& model, const std::opti
     const bool every_box =
         std::all_of(s.action_space->amvf.begin(), s.action_space->amvf.end(),
                     [](const BoxField& b) { return b.used; }) &&
-        s.action_space->amvf.size() ==
-            ActionBoxes(model.header.action_count(), s.action_space->boxes_per_component).count();
+        s.action_space->amvf.size() == ActionBoxes(model.header.action_count(),
+                                                   s.action_space->boxes_per_component,
+                                                   s.action_space->box_ranges)
+                                           .count();
     if (motion && !every_box) {
       add_visited_primitive_measure(out, *s.action_space, *motion);
     } else if (motion) {
       // The pure turns and pure travels, from the truth's motion coefficients.
-      const ActionBoxes boxes(model.header.action_count(), s.action_space->boxes_per_component);
+      const ActionBoxes boxes(model.header.action_count(), s.action_space->boxes_per_component,
+                              s.action_space->box_ranges);
       const auto [turns, travels] = pure_actions(*motion, boxes);
       std::vector<std::vector<double>> pc1, pc2;
       for (const auto& p : s.action_space->primitives) {

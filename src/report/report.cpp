@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <map>
 
+#include "critter/amvf.hpp"
 #include "report/figures.hpp"
 #include "util/svg.hpp"
 
@@ -59,6 +60,58 @@ std::string scaling_html(const Model& model) {
         c, xml_escape(model.header.senses[c]), to_string(s.kind), dead ? " (dead)" : "", s.low,
         s.high, s.sentinel ? fmt::format("{:.6g}", *s.sentinel) : "&mdash;",
         s.sentinel ? fmt::format("{:.2f}%", 100 * s.sentinel_share) : "&mdash;");
+  }
+  return html + "</table>\n";
+}
+
+// How many steps each action box got: a grid over the first two action components (rows the
+// first, columns the second) summed over any others, boxes with min_count steps or more in
+// bold, the primitives' boxes in brackets.
+std::string box_count_html(const Model& model, const ActionSpace& space) {
+  const std::size_t na = model.header.action_count();
+  const std::size_t per = space.boxes_per_component;
+  const std::size_t columns = na >= 2 ? per : 1;
+  const ActionBoxes boxes(na, per, space.box_ranges);
+  std::vector<std::size_t> grid(per * columns, 0);
+  std::vector<bool> primitive(per * columns, false);
+  std::size_t total = 0;
+  const auto cell = [&](std::size_t box) {
+    const auto at = boxes.intervals(box);
+    return na >= 2 ? at[0] * per + at[1] : at[0];
+  };
+  for (const auto& b : space.amvf) {
+    grid[cell(b.box)] += b.count;
+    total += b.count;
+  }
+  for (const auto& p : space.primitives) primitive[cell(p.box)] = true;
+  std::string html = fmt::format(
+      "<p>Steps per action box ({} steps; rows: {}{}; bold: at least min_count = {} steps, in the "
+      "SVD; [brackets]: a primitive's box).</p>\n<table><tr><th></th>",
+      total, xml_escape(model.header.actions[0]),
+      na >= 2 ? fmt::format(", columns: {}", xml_escape(model.header.actions[1])) : "",
+      model.options.action.min_count);
+  // The centre of interval i of component k.
+  const auto centre = [&](std::size_t k, std::size_t i) {
+    std::vector<std::size_t> at(na, per / 2);
+    at[k] = i;
+    std::size_t box = 0;
+    for (std::size_t c = 0; c < na; ++c) box = box * per + at[c];
+    return fmt::format("{:.2f}", boxes.center(box)[k]);
+  };
+  for (std::size_t j = 0; j < columns; ++j) {
+    html += fmt::format("<th>{}</th>", na >= 2 ? centre(1, j) : "steps");
+  }
+  html += "</tr>\n";
+  for (std::size_t i = 0; i < per; ++i) {
+    html += fmt::format("<tr><th>{}</th>", centre(0, i));
+    for (std::size_t j = 0; j < columns; ++j) {
+      const std::size_t count = grid[i * columns + j];
+      std::string text = count == 0 ? "" : std::to_string(count);
+      if (count >= model.options.action.min_count) text = "<b>" + text + "</b>";
+      if (primitive[i * columns + j]) text = "[" + text + "]";
+      html += "<td>" + text + "</td>";
+    }
+    html += "</tr>\n";
   }
   return html + "</table>\n";
 }
@@ -124,6 +177,7 @@ std::string report_html(const Model& model, const ReportInputs& inputs) {
     figure(components_figure(model, k), "Principal fields (Figure 6, §4.7).");
     figure(spectrum_figure(model, k), "Singular value spectrum.");
     figure(coefficient_figure(model, k), "Coefficients of every box on b1 and b2.");
+    body += box_count_html(model, *s.action_space);
     body +=
         "<table><tr><th>component</th><th>sign</th><th>action</th><th>cosine</th>"
         "<th>share</th></tr>\n";
