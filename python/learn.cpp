@@ -84,7 +84,27 @@ void bind_learn(py::module_& m) {
       .def_readonly("dof", &ActionSpace::dof)
       .def_readonly("significant", &ActionSpace::significant)
       .def_readonly("noise_singular_value", &ActionSpace::noise_singular_value)
-      .def_readonly("boxes_per_component", &ActionSpace::boxes_per_component);
+      .def_readonly("boxes_per_component", &ActionSpace::boxes_per_component)
+      .def_property_readonly(
+          "box_range", [](const ActionSpace& a) { return array_of(a.box_ranges); },
+          "What the boxes of each action component span, [-r, r]: r per component.");
+
+  py::class_<SenseScaling>(m, "SenseScaling",
+                           "How a sense's raw values were scaled before pass 1 and pass 2 (a "
+                           "record of model.json's normalization).")
+      .def_property_readonly("kind",
+                             [](const SenseScaling& s) { return std::string(to_string(s.kind)); })
+      .def_readonly("low", &SenseScaling::low, "The raw value mapped to -1.")
+      .def_readonly("high", &SenseScaling::high, "The raw value mapped to +1.")
+      .def_readonly("sentinel", &SenseScaling::sentinel,
+                    "The reading the sense repeats at an end of its range, or None.")
+      .def_readonly("sentinel_edge", &SenseScaling::sentinel_edge)
+      .def_readonly("sentinel_share", &SenseScaling::sentinel_share)
+      .def("is_sentinel", &SenseScaling::is_sentinel, py::arg("value"))
+      .def("__repr__", [](const SenseScaling& s) {
+        return fmt::format("<critter.SenseScaling {} [{:.6g}, {:.6g}]{}>", to_string(s.kind), s.low,
+                           s.high, s.sentinel ? fmt::format(", sentinel {:.6g}", *s.sentinel) : "");
+      });
 
   py::class_<Sensorium>(m, "Sensorium", "A group of at least min_group senses with its layout.")
       .def_property_readonly("sensors",
@@ -112,6 +132,11 @@ void bind_learn(py::module_& m) {
       .def_readonly("threshold", &Model::threshold)
       .def_readonly("threshold_reason", &Model::threshold_reason)
       .def_readonly("sensoria", &Model::sensoria, py::return_value_policy::reference_internal)
+      .def_readonly("dead", &Model::dead, "Senses that never changed: in no group.")
+      .def_readonly("normalization", &Model::normalization,
+                    "How every sense was scaled: one SenseScaling per sense.")
+      .def_readonly("box_ranges", &Model::box_ranges,
+                    "What the action boxes of each component span, [-r, r] (empty: [-1, 1]).")
       .def_property_readonly(
           "distance",
           [](const Model& model) {

@@ -185,3 +185,48 @@ def test_real_logs_import(shared_data):
     intel = critter.import_carmen(shared_data / "intel-corrected.log.gz")
     assert intel.senses.shape == (910, 180)
     assert intel.metadata["log_format"] == "carmen"
+
+
+def test_dead_senses_sentinels_and_box_ranges(tmp_path):
+    # A laser whose no-return reads 0, with masked beams (a list of indices, or text).
+    h = critter.simulate(
+        "laser", steps=3000, policy="forward", beams=30, max_range=20, sentinel="zero",
+        masked=2, masked_beams=[15],
+    )
+    assert h.truth["parameters"]["masked"] == [0, 15, 29]
+    assert critter.simulate("laser", steps=10, beams=30, masked_beams="3,7-8").truth[
+        "parameters"]["masked"] == [3, 7, 8]
+    m = critter.learn(h)
+    assert m.dead == [0, 15, 29]
+    assert all(15 not in g for g in m.groups)
+    assert len(m.normalization) == 30
+    live = m.normalization[5]
+    assert live.kind == "robust" and live.sentinel == 0.0 and live.is_sentinel(0.0)
+    assert 0 < live.sentinel_share < 1 and live.low < live.high < 20
+    assert m.normalization[15].sentinel is None and m.normalization[15].low == 0.0
+    assert m.parameters["sentinel_mode"] == "saturate" and m.parameters["fence"] == 1.5
+    missing = critter.learn(h, sentinel_mode="missing")
+    assert missing.parameters["sentinel_mode"] == "missing"
+    with pytest.raises(ValueError, match="sentinel_mode 'never' is not one of: saturate, missing"):
+        critter.learn(h, sentinel_mode="never")
+    # Actions that never reach the last boxes: the boxes span what the robot did.
+    slow = critter.simulate("critter", steps=4000, seed=6)
+    small = critter.learn(slow.senses, 0.4 * slow.actions)
+    assert len(small.box_ranges) == 2 and small.box_ranges[0] < 0.5
+    assert list(small.sensoria[0].action_space.box_range) == small.box_ranges
+    assert critter.learn(slow.senses, 0.4 * slow.actions, box_range="full").box_ranges == []
+    # The model round-trips.
+    m.save(tmp_path / "laser")
+    back = critter.load_model(tmp_path / "laser" / "model.json")
+    assert back == m and back.dead == m.dead
+
+
+def test_import_dpslam_takes_the_action_quantile(shared_data):
+    duke = critter.import_dpslam(shared_data / "duke_loop5.log", action_quantile=1.0)
+    assert duke.metadata["actions"][0]["quantile"] == 1.0
+    assert duke.metadata["actions"][0]["clipped_steps"] == 0
+    default = critter.import_dpslam(shared_data / "duke_loop5.log")
+    assert default.metadata["actions"][0]["quantile"] == 0.98
+    assert default.metadata["actions"][0]["clipped_steps"] > 0
+    with pytest.raises(ValueError, match="option action_quantile takes a number greater than 0"):
+        critter.import_dpslam(shared_data / "duke_loop5.log", action_quantile=0)
