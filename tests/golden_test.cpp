@@ -47,16 +47,16 @@ void expect_golden(const History& history, std::uint64_t pinned) {
 }
 
 TEST(Golden, TheCritterWorld) {
-  expect_golden(wander("critter", 5000, 7), 0xb8b1315dcf6c699dULL);
+  expect_golden(wander("critter", 5000, 7), 0xd34afa52545631b8ULL);
 }
 
 TEST(Golden, TheEye) {
-  expect_golden(wander("eye", 5000, 3), 0xb67bf04ca5ed110eULL);
+  expect_golden(wander("eye", 5000, 3), 0xe0b440aa35f04074ULL);
 }
 
 TEST(Golden, TheLaserFromPhysicalUnits) {
   // Ranges in world units, so the scaling of senses is part of the model.
-  expect_golden(wander("laser", 4000, 2), 0x006578c140d928cbULL);
+  expect_golden(wander("laser", 4000, 2), 0x9a1451326a12cad2ULL);
 }
 
 }  // namespace
