@@ -198,7 +198,9 @@ std::vector<SenseScaling> robust_scaling(const SenseHistograms& histograms,
     }
     Zone without = Zone::none;
     if (out.sentinel) without = *out.sentinel >= out.sentinel_edge ? Zone::top : Zone::bottom;
-    const auto [first, last] = extremes_without(s, without);
+    // Named, not a structured binding: the lambdas below use them (clang 14 cannot capture one).
+    const auto ends = extremes_without(s, without);
+    const double first = ends.first, last = ends.second;
     // The ordinary readings as cells (count, from, to): the bottom zone, the bins, the top zone.
     struct Cell {
       std::uint64_t count;
