@@ -1,5 +1,6 @@
-// parse_double against std::from_chars, its reference: the same value bit for bit, the same end
-// and the same error, on random and adversarial text.
+// parse_double and parse_double_padded against std::from_chars, their reference: the same value
+// bit for bit, the same end and the same error, on random and adversarial text. The padded
+// parser sees each text followed by digits that it may read but must not count.
 #include "util/decimal.hpp"
 
 #include <fmt/format.h>
@@ -24,26 +25,43 @@ class Agreement {
   void check(const std::string& text) {
     const char* first = text.data();
     const char* last = first + text.size();
-    double expected = -7.25, got = -7.25;  // what an error leaves
+    double expected = -7.25;  // what an error leaves
     const auto reference = std::from_chars(first, last, expected);
-    const auto result = detail::parse_double(first, last, got);
     ++checked_;
     if (reference.ec == std::errc()) ++numbers_;
-    if (result.ec != reference.ec || result.ptr != reference.ptr ||
-        std::bit_cast<std::uint64_t>(got) != std::bit_cast<std::uint64_t>(expected)) {
-      if (++failures_ <= 20) {
-        ADD_FAILURE() << "'" << text << "': from_chars " << fmt::format("{}", expected) << " ec "
-                      << static_cast<int>(reference.ec) << " end " << (reference.ptr - first)
-                      << ", parse_double " << fmt::format("{}", got) << " ec "
-                      << static_cast<int>(result.ec) << " end " << (result.ptr - first);
-      }
-    }
+    double got = -7.25;
+    const auto result = detail::parse_double(first, last, got);
+    compare(text, "parse_double", reference, expected, result, got, first);
+    padded_.assign(text);
+    padded_.append(detail::kDecimalPadding, checked_ % 2 == 0 ? '9' : '0');
+    padded_[text.size() + checked_ % 3] = checked_ % 5 == 0 ? 'e' : '.';
+    double padded_got = -7.25;
+    const char* padded_first = padded_.data();
+    const auto padded_result =
+        detail::parse_double_padded(padded_first, padded_first + text.size(), padded_got);
+    compare(text, "parse_double_padded", reference, expected, padded_result, padded_got,
+            padded_first);
   }
   std::size_t checked() const { return checked_; }
   std::size_t numbers() const { return numbers_; }
 
  private:
+  void compare(const std::string& text, const char* name, std::from_chars_result reference,
+               double expected, std::from_chars_result result, double got, const char* first) {
+    const auto reference_end = reference.ptr - text.data();
+    if (result.ec != reference.ec || result.ptr - first != reference_end ||
+        std::bit_cast<std::uint64_t>(got) != std::bit_cast<std::uint64_t>(expected)) {
+      if (++failures_ <= 20) {
+        ADD_FAILURE() << "'" << text << "': from_chars " << fmt::format("{}", expected) << " ec "
+                      << static_cast<int>(reference.ec) << " end " << reference_end << ", " << name
+                      << " " << fmt::format("{}", got) << " ec " << static_cast<int>(result.ec)
+                      << " end " << (result.ptr - first);
+      }
+    }
+  }
+
   std::size_t checked_ = 0, numbers_ = 0, failures_ = 0;
+  std::string padded_;
 };
 
 // A double of random bits: every exponent, subnormals, zeros, inf and nan alike.

@@ -1,5 +1,6 @@
 // History CSV reading and writing. Reading is a hot path: the file is read in large blocks, lines
-// and fields are found with memchr and numbers parsed with std::from_chars, never iostreams.
+// and fields are found with memchr and numbers parsed with parse_double (util/decimal.hpp, a fast
+// std::from_chars), never iostreams.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 #include "critter/error.hpp"
 #include "history/history_internal.hpp"
 #include "util/atomic_file.hpp"
+#include "util/decimal.hpp"
 #include "util/file.hpp"
 #include "util/threads.hpp"
 
@@ -47,9 +49,9 @@ class CsvHistoryReader final : public HistoryReader {
     // A small file needs no more than its size (the buffer grows for a line longer than it).
     std::error_code unknown;
     const std::uintmax_t size = std::filesystem::file_size(path, unknown);
-    buffer_.resize(unknown ? kBlockBytes
-                           : static_cast<std::size_t>(std::clamp<std::uintmax_t>(
-                                 size + 1, std::uintmax_t{4096}, kBlockBytes)));
+    buffer_.resize(kDecimalPadding + (unknown ? kBlockBytes
+                                              : static_cast<std::size_t>(std::clamp<std::uintmax_t>(
+                                                    size + 1, std::uintmax_t{4096}, kBlockBytes))));
     read_header();
   }
   CsvHistoryReader(const CsvHistoryReader&) = delete;
@@ -185,9 +187,9 @@ class CsvHistoryReader final : public HistoryReader {
     if (begin_ > 0) std::memmove(buffer_.data(), buffer_.data() + begin_, tail);
     begin_ = 0;
     end_ = tail;
-    if (end_ == buffer_.size()) buffer_.resize(buffer_.size() * 2);
+    if (end_ + kDecimalPadding == buffer_.size()) buffer_.resize(2 * buffer_.size());
     const std::size_t got =
-        std::fread(buffer_.data() + end_, 1, buffer_.size() - end_, file_.get());
+        std::fread(buffer_.data() + end_, 1, buffer_.size() - kDecimalPadding - end_, file_.get());
     end_ += got;
     if (got == 0) {
       if (std::ferror(file_.get()) != 0) {
@@ -248,9 +250,29 @@ class CsvHistoryReader final : public HistoryReader {
     const char* const end = line.text.data() + line.text.size();
     const std::size_t columns = roles_.size();
     for (std::size_t column = 0; column < columns; ++column) {
+      const bool last = column + 1 == columns;
+      const ColumnRole role = roles_[column];
+      if (role == ColumnRole::sense || role == ColumnRole::action) {
+        // The usual field: a number that ends at the separator, with nothing to trim. Any other
+        // field takes the general way below, which says what is wrong with it.
+        double value = 0.0;
+        const auto [stop, error] = parse_double_padded(cursor, end, value);
+        if (error == std::errc() && (last ? stop == end : stop != end && *stop == ',') &&
+            std::isfinite(value)) {
+          if (role == ColumnRole::sense) {
+            *senses++ = value;
+            cursor = stop + 1;
+            continue;
+          }
+          if (value >= -1.0 && value <= 1.0) {
+            *actions++ = value;
+            cursor = stop + 1;
+            continue;
+          }
+        }
+      }
       const char* comma = static_cast<const char*>(
           std::memchr(cursor, ',', static_cast<std::size_t>(end - cursor)));
-      const bool last = column + 1 == columns;
       if (last != (comma == nullptr)) ragged(line);
       const char* field_end = last ? end : comma;
       if (roles_[column] == ColumnRole::episode) {
@@ -297,7 +319,7 @@ class CsvHistoryReader final : public HistoryReader {
     while (end > begin && (end[-1] == ' ' || end[-1] == '\t')) --end;
     if (begin < end && *begin == '+') ++begin;
     double value = 0.0;
-    const auto [stop, error] = std::from_chars(begin, end, value);
+    const auto [stop, error] = parse_double(begin, end, value);
     const std::string_view field(first, static_cast<std::size_t>(last - first));
     if (begin == end) {
       throw InputError(path_, number, column + 1,
@@ -325,7 +347,7 @@ class CsvHistoryReader final : public HistoryReader {
   }
 
   detail::UniqueFile file_;
-  std::vector<char> buffer_;
+  std::vector<char> buffer_;  // text in [begin_, end_), then at least kDecimalPadding bytes
   std::size_t begin_ = 0;
   std::size_t end_ = 0;
   bool eof_ = false;

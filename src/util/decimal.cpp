@@ -11,6 +11,7 @@
 // What neither decides goes to std::from_chars, the reference this file must agree with.
 #include "util/decimal.hpp"
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cstdint>
@@ -140,28 +141,55 @@ bool is_digit(char c) {
   return static_cast<unsigned char>(c - '0') < 10;
 }
 
-// Eight ASCII digits at text as their value, or -1 when they are not all digits.
-inline std::int64_t eight_digits(const char* text) {
+constexpr std::array<std::uint64_t, 9> kPowersOfTen = {1,      10,      100,      1000,     10000,
+                                                       100000, 1000000, 10000000, 100000000};
+
+// The eight bytes at text as a little-endian word: the first byte is the lowest.
+inline std::uint64_t load_word(const char* text) {
   std::uint64_t word;
   std::memcpy(&word, text, 8);
   if constexpr (std::endian::native != std::endian::little) word = __builtin_bswap64(word);
-  // A byte is a digit when its high nibble is 3 and adding 6 leaves it 3 (a carry out of a byte
-  // can only come from one that is no digit).
-  constexpr std::uint64_t kHigh = 0xF0F0F0F0F0F0F0F0u, kThrees = 0x3030303030303030u;
-  if ((word & kHigh) != kThrees || ((word + 0x0606060606060606u) & kHigh) != kThrees) return -1;
-  word -= 0x3030303030303030u;
-  word = (word * 10 + (word >> 8)) & 0x00FF00FF00FF00FFu;                         // pairs
-  word = (word * 100 + (word >> 16)) & 0x0000FFFF0000FFFFu;                       // fours
-  return static_cast<std::int64_t>((word * 10000 + (word >> 32)) & 0xFFFFFFFFu);  // eight
+  return word;
 }
 
-// Appends the digits at p to w, advancing p past them.
-inline void read_digits(const char*& p, const char* last, std::uint64_t& w) {
-  while (last - p >= 8) {
-    const std::int64_t value = eight_digits(p);
-    if (value < 0) break;
-    w = w * 100000000u + static_cast<std::uint64_t>(value);
-    p += 8;
+// How many of the word's bytes, from the lowest, are ASCII digits before the first that is not.
+// A byte is a digit when its high nibble is 3 and adding 6 leaves it 3; a carry out of a byte
+// comes only from one that is no digit, so it cannot hide the first such byte.
+inline int leading_digits(std::uint64_t word) {
+  constexpr std::uint64_t kHigh = 0xF0F0F0F0F0F0F0F0u, kThrees = 0x3030303030303030u;
+  const std::uint64_t odd =
+      ((word & kHigh) ^ kThrees) | (((word + 0x0606060606060606u) & kHigh) ^ kThrees);
+  return odd == 0 ? 8 : std::countr_zero(odd) / 8;
+}
+
+// The value of the first n (0 to 8) digit bytes of word, the lowest byte the leading digit.
+inline std::uint64_t digits_value(std::uint64_t word, int n) {
+  word -= 0x3030303030303030u;
+  // The digits to the top, zeros (leading zeros of the number) below; in two steps, as a shift
+  // by 64 would be undefined.
+  word = (word << (4 * (8 - n))) << (4 * (8 - n));
+  word = (word * 10 + (word >> 8)) & 0x00FF00FF00FF00FFu;    // pairs
+  word = (word * 100 + (word >> 16)) & 0x0000FFFF0000FFFFu;  // fours
+  return (word * 10000 + (word >> 32)) & 0xFFFFFFFFu;        // eight
+}
+
+// Appends the run of digits at p to w (modulo 2^64 past 19 digits), advancing p past it. Words
+// are read within [first, last) only: near the end, the last eight bytes shifted down.
+inline void read_digits(const char* first, const char*& p, const char* last, std::uint64_t& w) {
+  for (;;) {
+    std::uint64_t word;
+    if (last - p >= 8) {
+      word = load_word(p);
+    } else if (last - first >= 8 && p != last) {
+      word = load_word(last - 8) >> (8 * (8 - (last - p)));  // zero bytes past the end
+    } else {
+      break;
+    }
+    const int n = leading_digits(word);
+    if (n == 0) return;
+    w = w * kPowersOfTen[static_cast<std::size_t>(n)] + digits_value(word, n);
+    p += n;
+    if (n < 8) return;
   }
   while (p != last && is_digit(*p)) {
     w = w * 10 + static_cast<std::uint64_t>(*p - '0');
@@ -171,7 +199,7 @@ inline void read_digits(const char*& p, const char* last, std::uint64_t& w) {
 
 // Eisel-Lemire: the double nearest w * 10^q (w > 0), or false when undecided or when it is
 // subnormal or out of range.
-bool eisel_lemire(std::uint64_t w, int q, bool negative, double& value) {
+inline bool eisel_lemire(std::uint64_t w, int q, bool negative, double& value) {
   if (q < kMinPower || q > kMaxPower) return false;
   const Power& power = powers()[static_cast<std::size_t>(q - kMinPower)];
   const int shift = std::countl_zero(w);
@@ -210,20 +238,58 @@ bool eisel_lemire(std::uint64_t w, int q, bool negative, double& value) {
   return true;
 }
 
-}  // namespace
+// The digits of a run at p that lie before last and within the word loaded there.
+inline int digits_in(std::uint64_t word, std::ptrdiff_t room) {
+  return static_cast<int>(
+      std::min<std::ptrdiff_t>(leading_digits(word), std::clamp<std::ptrdiff_t>(room, 0, 8)));
+}
 
-std::from_chars_result parse_double(const char* first, const char* last, double& value) noexcept {
+// read_digits for text followed by readable padding: the first 24 digits from three words
+// without a branch, which is where a shortest double's 15 to 18 decimals fall.
+inline void read_digits_padded(const char* first, const char*& p, const char* last,
+                               std::uint64_t& w) {
+  const std::ptrdiff_t room = last - p;
+  const std::uint64_t a = load_word(p), b = load_word(p + 8), c = load_word(p + 16);
+  const int na = digits_in(a, room);
+  const int nb = digits_in(b, room - 8) & -static_cast<int>(na == 8);
+  const int nc = digits_in(c, room - 16) & -static_cast<int>(nb == 8);
+  w = w * kPowersOfTen[static_cast<std::size_t>(na)] + digits_value(a, na);
+  w = w * kPowersOfTen[static_cast<std::size_t>(nb)] + digits_value(b, nb);
+  w = w * kPowersOfTen[static_cast<std::size_t>(nc)] + digits_value(c, nc);
+  p += na + nb + nc;
+  if (nc == 8) read_digits(first, p, last, w);
+}
+
+template <bool kPadded>
+std::from_chars_result parse(const char* first, const char* last, double& value) noexcept {
   const char* p = first;
   const bool negative = p != last && *p == '-';
   if (negative) ++p;
   const char* const digits = p;
   std::uint64_t w = 0;
-  read_digits(p, last, w);
+  if constexpr (kPadded) {
+    if (last - p >= 2 && is_digit(p[0]) && !is_digit(p[1])) {  // one digit, the usual case
+      w = static_cast<std::uint64_t>(p[0] - '0');
+      ++p;
+    } else {
+      const std::uint64_t word = load_word(p);
+      const int n = digits_in(word, last - p);
+      w = digits_value(word, n);
+      p += n;
+      if (n == 8) read_digits(first, p, last, w);
+    }
+  } else {
+    read_digits(first, p, last, w);
+  }
   std::size_t count = static_cast<std::size_t>(p - digits);
   std::int64_t fraction = 0;
   if (p != last && *p == '.') {
     const char* const start = ++p;
-    read_digits(p, last, w);
+    if constexpr (kPadded) {
+      read_digits_padded(first, p, last, w);
+    } else {
+      read_digits(first, p, last, w);
+    }
     fraction = p - start;
     count += static_cast<std::size_t>(fraction);
   }
@@ -245,22 +311,38 @@ std::from_chars_result parse_double(const char* first, const char* last, double&
     exponent = negative_exponent ? -exponent : exponent;
     p = e;
   }
+  const std::int64_t q = exponent - fraction;
+  if (q == 0 && w <= (std::uint64_t{1} << 53)) {  // an integer, zero included
+    const auto magnitude = static_cast<double>(w);
+    value = negative ? -magnitude : magnitude;
+    return {p, std::errc()};
+  }
   if (w == 0) {
     value = negative ? -0.0 : 0.0;
     return {p, std::errc()};
   }
-  const std::int64_t q = exponent - fraction;
-  if (w <= (std::uint64_t{1} << 53) && q >= -22 && q <= 22) {
+  if (q >= kMinPower && q <= kMaxPower && eisel_lemire(w, static_cast<int>(q), negative, value)) {
+    return {p, std::errc()};
+  }
+  if (w <= (std::uint64_t{1} << 53) && q >= -22 && q <= 22) {  // near a halfway point
     const auto exact = static_cast<double>(w);
     const double magnitude = q >= 0 ? exact * kExactPowers[static_cast<std::size_t>(q)]
                                     : exact / kExactPowers[static_cast<std::size_t>(-q)];
     value = negative ? -magnitude : magnitude;
     return {p, std::errc()};
   }
-  if (q >= kMinPower && q <= kMaxPower && eisel_lemire(w, static_cast<int>(q), negative, value)) {
-    return {p, std::errc()};
-  }
   return std::from_chars(first, last, value);
+}
+
+}  // namespace
+
+std::from_chars_result parse_double(const char* first, const char* last, double& value) noexcept {
+  return parse<false>(first, last, value);
+}
+
+std::from_chars_result parse_double_padded(const char* first, const char* last,
+                                           double& value) noexcept {
+  return parse<true>(first, last, value);
 }
 
 }  // namespace critter::detail

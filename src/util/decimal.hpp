@@ -7,9 +7,18 @@
 #pragma once
 
 #include <charconv>
+#include <cstddef>
 
 namespace critter::detail {
 
 std::from_chars_result parse_double(const char* first, const char* last, double& value) noexcept;
+
+// The bytes parse_double_padded may read past last.
+inline constexpr std::size_t kDecimalPadding = 32;
+
+// parse_double for text followed by kDecimalPadding readable bytes: it reads whole words, also
+// past last, and never lets a byte past last count. Faster, and the same results.
+std::from_chars_result parse_double_padded(const char* first, const char* last,
+                                           double& value) noexcept;
 
 }  // namespace critter::detail
