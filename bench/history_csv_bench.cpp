@@ -1,12 +1,22 @@
-// CSV history reading throughput, MB/s, on a critter-world history of 200 000 steps (about
-// 75 MB) written once to the temporary folder. BM_CsvRead's argument is the parsing threads.
+// CSV history reading throughput on a critter-world history of 200 000 steps (about 73 MB) written
+// once to the temporary folder, against its ceiling in the same run: BM_PageCacheRead reads the
+// file as `cat file > /dev/null` does (read(2) into one buffer, from the page cache). BM_CsvRead's
+// argument is the parsing threads; its CPU time is the whole process's. BM_ParseDouble and
+// BM_FromChars parse the file's fields alone, with critter's parser and with std::from_chars.
 #include <benchmark/benchmark.h>
+#include <fcntl.h>
+#include <unistd.h>
 
+#include <charconv>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <vector>
 
 #include "critter/critter_world.hpp"
 #include "critter/history.hpp"
 #include "critter/simulate.hpp"
+#include "util/decimal.hpp"
 
 namespace {
 
@@ -23,9 +33,29 @@ const std::filesystem::path& history_file() {
   return path;
 }
 
+std::int64_t file_bytes() {
+  return static_cast<std::int64_t>(std::filesystem::file_size(history_file()));
+}
+
+void BM_PageCacheRead(benchmark::State& state) {
+  const auto& path = history_file();
+  std::vector<char> buffer(std::size_t{1} << 17);  // cat's buffer size
+  for (auto _ : state) {
+    const int fd = ::open(path.c_str(), O_RDONLY);
+    if (fd < 0) state.SkipWithError("cannot open the history");
+    std::size_t total = 0;
+    for (ssize_t got; (got = ::read(fd, buffer.data(), buffer.size())) > 0;) {
+      total += static_cast<std::size_t>(got);
+    }
+    ::close(fd);
+    benchmark::DoNotOptimize(total);
+  }
+  state.SetBytesProcessed(state.iterations() * file_bytes());
+}
+BENCHMARK(BM_PageCacheRead)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_CsvRead(benchmark::State& state) {
   const auto& path = history_file();
-  const auto bytes = static_cast<std::int64_t>(std::filesystem::file_size(path));
   critter::HistoryChunk chunk;
   for (auto _ : state) {
     auto reader = critter::open_history(path);
@@ -34,9 +64,70 @@ void BM_CsvRead(benchmark::State& state) {
     while (reader->read(chunk)) sum += chunk.senses[0];
     benchmark::DoNotOptimize(sum);
   }
-  state.SetBytesProcessed(state.iterations() * bytes);
+  state.SetBytesProcessed(state.iterations() * file_bytes());
 }
-BENCHMARK(BM_CsvRead)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CsvRead)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
+
+// The file's text and where each field of its rows begins and ends.
+struct Fields {
+  std::string text;
+  std::vector<std::pair<std::size_t, std::size_t>> spans;
+};
+
+const Fields& fields() {
+  static const Fields result = [] {
+    Fields f;
+    std::ifstream in(history_file(), std::ios::binary);
+    std::stringstream whole;
+    whole << in.rdbuf();
+    f.text = whole.str();
+    const std::size_t end = f.text.size();
+    f.text.append(critter::detail::kDecimalPadding, '\0');
+    for (std::size_t start = f.text.find('\n') + 1; start < end;) {
+      std::size_t stop = start;
+      while (stop < end && f.text[stop] != ',' && f.text[stop] != '\n') ++stop;
+      f.spans.emplace_back(start, stop);
+      start = stop + 1;
+    }
+    return f;
+  }();
+  return result;
+}
+
+template <typename Parse>
+void parse_fields(benchmark::State& state, const Parse& parse) {
+  const Fields& f = fields();
+  for (auto _ : state) {
+    double sum = 0;
+    for (const auto& [start, stop] : f.spans) {
+      double value = 0;
+      parse(f.text.data() + start, f.text.data() + stop, value);
+      sum += value;
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetBytesProcessed(state.iterations() * file_bytes());
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(f.spans.size()));
+}
+
+void BM_ParseDouble(benchmark::State& state) {
+  parse_fields(state, [](const char* first, const char* last, double& value) {
+    critter::detail::parse_double_padded(first, last, value);
+  });
+}
+BENCHMARK(BM_ParseDouble)->Unit(benchmark::kMillisecond);
+
+void BM_FromChars(benchmark::State& state) {
+  parse_fields(state, [](const char* first, const char* last, double& value) {
+    std::from_chars(first, last, value);
+  });
+}
+BENCHMARK(BM_FromChars)->Unit(benchmark::kMillisecond);
 
 void BM_CsvWrite(benchmark::State& state) {
   const auto source = critter::read_history(history_file());

@@ -6,7 +6,8 @@
 //   (scaled into [2^127, 2^128)) is a 192-bit z whose top 54 bits are the rounded mantissa and
 //   its rounding bit. Since T is at most 1 below the true scaled power, the true product lies in
 //   [z, z + 2^64); when no rounding boundary (a point halfway between two doubles) lies within
-//   that range, every value in it rounds alike and z decides. For 0 <= q <= 55 the table is exact
+//   that range, every value in it rounds alike and z decides. (Most often the product with T's
+//   high word alone decides, by the same argument with 2^128.) For 0 <= q <= 55 the table is exact
 //   and so is z, and ties are broken to even as they should.
 // What neither decides goes to std::from_chars, the reference this file must agree with.
 #include "util/decimal.hpp"
@@ -17,6 +18,10 @@
 #include <cstdint>
 #include <cstring>
 #include <vector>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace critter::detail {
 namespace {
@@ -204,23 +209,32 @@ inline bool eisel_lemire(std::uint64_t w, int q, bool negative, double& value) {
   const Power& power = powers()[static_cast<std::size_t>(q - kMinPower)];
   const int shift = std::countl_zero(w);
   const std::uint64_t wide = w << shift;
+  // z = high:middle:low lies in [2^190, 2^192); its round bit is bit `cut` of high. The product
+  // with the table's high word alone is at most 2^128 below z, which matters only when the bits
+  // below the round bit are all ones or it is a tie in the making: then the low word is added.
   const u128 upper = u128{wide} * power.high;
-  const u128 lower = u128{wide} * power.low;
-  const u128 middle_sum = static_cast<std::uint64_t>(upper) + (lower >> 64);
-  const auto low = static_cast<std::uint64_t>(lower);
-  const auto middle = static_cast<std::uint64_t>(middle_sum);
-  const std::uint64_t high =
-      static_cast<std::uint64_t>(upper >> 64) + static_cast<std::uint64_t>(middle_sum >> 64);
-  // z = high:middle:low lies in [2^190, 2^192); its round bit is bit `cut` of high.
-  const int cut = static_cast<int>(high >> 63) + 9;
-  const std::uint64_t rest = high & ((std::uint64_t{2} << cut) - 1);  // round bit and below
-  const std::uint64_t half = std::uint64_t{1} << cut;
+  std::uint64_t high = static_cast<std::uint64_t>(upper >> 64);
+  std::uint64_t middle = static_cast<std::uint64_t>(upper), low = 0;
+  int cut = static_cast<int>(high >> 63) + 9;
+  std::uint64_t half = std::uint64_t{1} << cut;
+  std::uint64_t rest = high & (2 * half - 1);  // round bit and below
+  const bool refine = power.exact || rest == half - 1 || rest == half;
+  if (refine) {
+    const u128 lower = u128{wide} * power.low;
+    const u128 middle_sum = u128{middle} + (lower >> 64);
+    low = static_cast<std::uint64_t>(lower);
+    middle = static_cast<std::uint64_t>(middle_sum);
+    high += static_cast<std::uint64_t>(middle_sum >> 64);
+    cut = static_cast<int>(high >> 63) + 9;
+    half = std::uint64_t{1} << cut;
+    rest = high & (2 * half - 1);
+  }
   std::uint64_t mantissa = high >> (cut + 1);
   bool up = (rest & half) != 0;
   if (power.exact) {
     if (up && rest == half && middle == 0 && low == 0) up = (mantissa & 1) != 0;  // a tie
-  } else if ((rest == half - 1 && middle == ~std::uint64_t{0}) ||
-             (rest == half && middle == 0 && low == 0)) {
+  } else if (refine && ((rest == half - 1 && middle == ~std::uint64_t{0}) ||
+                        (rest == half && middle == 0 && low == 0))) {
     return false;  // a halfway point may lie between z and the true product
   }
   mantissa += up ? 1 : 0;
@@ -260,6 +274,60 @@ inline void read_digits_padded(const char* first, const char*& p, const char* la
   if (nc == 8) read_digits(first, p, last, w);
 }
 
+#if defined(__SSE2__)
+// The value of sixteen digit lanes (0 to 9 each), lane 0 the leading digit.
+inline std::uint64_t sixteen_digits(__m128i digits) {
+  const __m128i zero = _mm_setzero_si128();
+  const __m128i tens = _mm_setr_epi16(10, 1, 10, 1, 10, 1, 10, 1);
+  const __m128i pairs = _mm_packs_epi32(_mm_madd_epi16(_mm_unpacklo_epi8(digits, zero), tens),
+                                        _mm_madd_epi16(_mm_unpackhi_epi8(digits, zero), tens));
+  const __m128i fours = _mm_madd_epi16(pairs, _mm_setr_epi16(100, 1, 100, 1, 100, 1, 100, 1));
+  const __m128i eights = _mm_madd_epi16(_mm_packs_epi32(fours, fours),
+                                        _mm_setr_epi16(10000, 1, 10000, 1, 10000, 1, 10000, 1));
+  const auto both = static_cast<std::uint64_t>(_mm_cvtsi128_si64(eights));
+  return (both & 0xFFFFFFFFu) * 100000000u + (both >> 32);
+}
+
+// The decimals after the point at p appended to w, which holds `held` digits, with SSE2: the run
+// of digits is found in 32 bytes at once and its first 16 converted at once (a shorter run as if
+// followed by zeros, which the returned shift of the point makes up for). With more than 3 digits
+// held, or more than 19 in all, the decimals are read the general way.
+inline std::int64_t read_decimals_padded(const char* first, const char*& p, const char* last,
+                                         std::uint64_t& w, std::size_t held) {
+  const __m128i zeros = _mm_set1_epi8('0'), nine = _mm_set1_epi8(9);
+  const __m128i low = _mm_sub_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)), zeros);
+  const __m128i high =
+      _mm_sub_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16)), zeros);
+  const auto digit_lanes = [&](__m128i lanes) {  // bytes 0 to 9 are digits
+    return static_cast<std::uint32_t>(
+        _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_min_epu8(lanes, nine), lanes)));
+  };
+  const std::uint32_t mask = digit_lanes(low) | (digit_lanes(high) << 16);
+  const auto run = std::min<std::ptrdiff_t>(std::countr_one(mask), last - p);
+  if (held > 3 || static_cast<std::size_t>(run) + held > 19) {
+    const char* const start = p;
+    read_digits(first, p, last, w);
+    return p - start;
+  }
+  const __m128i keep =
+      _mm_cmpgt_epi8(_mm_set1_epi8(static_cast<char>(std::min<std::ptrdiff_t>(run, 16))),
+                     _mm_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
+  const int tail = run > 16 ? static_cast<int>(run) - 16 : 0;  // at most 3
+  w = (w * 10000000000000000u + sixteen_digits(_mm_and_si128(low, keep))) *
+          kPowersOfTen[static_cast<std::size_t>(tail)] +
+      digits_value(load_word(p + 16), tail);
+  p += run;
+  return 16 + tail;
+}
+#else
+inline std::int64_t read_decimals_padded(const char* first, const char*& p, const char* last,
+                                         std::uint64_t& w, std::size_t) {
+  const char* const start = p;
+  read_digits_padded(first, p, last, w);
+  return p - start;
+}
+#endif
+
 template <bool kPadded>
 std::from_chars_result parse(const char* first, const char* last, double& value) noexcept {
   const char* p = first;
@@ -282,16 +350,16 @@ std::from_chars_result parse(const char* first, const char* last, double& value)
     read_digits(first, p, last, w);
   }
   std::size_t count = static_cast<std::size_t>(p - digits);
-  std::int64_t fraction = 0;
+  std::int64_t shift = 0;  // the number is w * 10^(exponent - shift)
   if (p != last && *p == '.') {
     const char* const start = ++p;
     if constexpr (kPadded) {
-      read_digits_padded(first, p, last, w);
+      shift = read_decimals_padded(first, p, last, w, count);
     } else {
       read_digits(first, p, last, w);
+      shift = p - start;
     }
-    fraction = p - start;
-    count += static_cast<std::size_t>(fraction);
+    count += static_cast<std::size_t>(p - start);
   }
   if (count == 0) return std::from_chars(first, last, value);  // inf, nan, or not a number
   if (count > 19) {
@@ -311,7 +379,7 @@ std::from_chars_result parse(const char* first, const char* last, double& value)
     exponent = negative_exponent ? -exponent : exponent;
     p = e;
   }
-  const std::int64_t q = exponent - fraction;
+  const std::int64_t q = exponent - shift;
   if (q == 0 && w <= (std::uint64_t{1} << 53)) {  // an integer, zero included
     const auto magnitude = static_cast<double>(w);
     value = negative ? -magnitude : magnitude;
