@@ -1,11 +1,14 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <charconv>
 #include <cmath>
 #include <utility>
 
 #include "critter/history.hpp"
 #include "test_util.hpp"
+#include "util/rng.hpp"
 
 namespace critter {
 namespace {
@@ -145,6 +148,91 @@ std::vector<double> steps_of(HistoryReader& reader, std::size_t most) {
     }
   }
   return out;
+}
+
+// The value std::from_chars gives for a field as the reader takes it: spaces and tabs trimmed,
+// one leading '+' dropped. The reader's own parser must give the same bits.
+double reference_value(std::string_view field) {
+  while (!field.empty() && (field.front() == ' ' || field.front() == '\t')) field.remove_prefix(1);
+  while (!field.empty() && (field.back() == ' ' || field.back() == '\t')) field.remove_suffix(1);
+  if (!field.empty() && field.front() == '+') field.remove_prefix(1);
+  double value = std::nan("");
+  const auto result = std::from_chars(field.data(), field.data() + field.size(), value);
+  EXPECT_TRUE(result.ec == std::errc() && result.ptr == field.data() + field.size()) << field;
+  return value;
+}
+
+TEST(HistoryCsv, ValuesAreWhatStdFromCharsReadsOnEveryThreadCount) {
+  // 60 000 rows (more than one 4 MB block, so that lines cross refills) of every way to write a
+  // number: shortest, 17 digits, exponents, '+', padding, integers, subnormals, long mantissas;
+  // with an episode and an ignored column between them.
+  TempDir dir;
+  Rng rng(18);
+  std::string text = "s_a,t,s_b,episode,s_c,a_d\n";
+  std::vector<double> expected;
+  for (int row = 0; row < 60000; ++row) {
+    const double a = rng.uniform(-1.0, 1.0) * std::pow(10.0, rng.uniform(-8.0, 8.0));
+    const std::string fa = fmt::format("{}", a);
+    const double b = rng.uniform(-1e3, 1e3);
+    std::string fb;
+    switch (row % 6) {
+      case 0:
+        fb = fmt::format("{:.17g}", b);
+        break;
+      case 1:
+        fb = fmt::format("{:.3e}", b);
+        break;
+      case 2:
+        fb = fmt::format("+{}", std::abs(b));
+        break;
+      case 3:
+        fb = fmt::format(" {}\t", b);
+        break;
+      case 4:
+        fb = fmt::format("{:.25f}", b);
+        break;
+      default:
+        fb = fmt::format("{:E}", b);
+        break;
+    }
+    const std::string fc = row % 5 == 0   ? "-0"
+                           : row % 5 == 1 ? fmt::format("{}", row)
+                           : row % 5 == 2 ? "1e-310"
+                           : row % 5 == 3 ? "0.000000000000000000000012345678901234567890123"
+                                          : fmt::format("{}", rng.uniform());
+    const std::string fd = fmt::format("{}", rng.uniform(-1.0, 1.0));
+    text += fmt::format("{},{},{},{},{},{}{}", fa, row * 3, fb, row / 1000, fc, fd,
+                        row % 2 == 0 ? "\n" : "\r\n");
+    for (const std::string_view field :
+         {std::string_view(fa), std::string_view(fb), std::string_view(fc), std::string_view(fd)})
+      expected.push_back(reference_value(field));
+  }
+  write_file(dir / "h.csv", text);
+  std::vector<double> senses, actions;  // each row's fourth value is its action
+  for (std::size_t k = 0; k < expected.size(); ++k) {
+    (k % 4 == 3 ? actions : senses).push_back(expected[k]);
+  }
+  const auto bits_differ = [](const std::vector<double>& got, const std::vector<double>& want) {
+    std::size_t count = 0;
+    for (std::size_t k = 0; k < want.size(); ++k) {
+      count += std::bit_cast<std::uint64_t>(got[k]) != std::bit_cast<std::uint64_t>(want[k]);
+    }
+    return count;
+  };
+  for (std::size_t threads : {1u, 2u, 3u}) {
+    std::vector<double> got_senses, got_actions;
+    HistoryChunk chunk;
+    auto reader = open_history(dir / "h.csv");
+    reader->set_threads(threads);
+    while (reader->read(chunk)) {
+      got_senses.insert(got_senses.end(), chunk.senses.begin(), chunk.senses.end());
+      got_actions.insert(got_actions.end(), chunk.actions.begin(), chunk.actions.end());
+    }
+    ASSERT_EQ(got_senses.size(), senses.size());
+    ASSERT_EQ(got_actions.size(), actions.size());
+    EXPECT_EQ(bits_differ(got_senses, senses), 0u) << threads << " threads";
+    EXPECT_EQ(bits_differ(got_actions, actions), 0u) << threads << " threads";
+  }
 }
 
 TEST(HistoryCsv, ReadingAheadHandsOutTheSameStepsAndErrors) {
