@@ -58,22 +58,24 @@ class Spill {
   void write(const HistoryChunk& chunk) {
     if (!ok()) return;
     const bool labelled = !chunk.episodes.empty();
-    row_.resize(chunk.sense_count + chunk.action_count + (labelled ? 1 : 0));
+    const std::size_t width = chunk.sense_count + chunk.action_count + (labelled ? 1 : 0);
+    rows_.resize(chunk.steps * width);  // the whole chunk, written at once
     for (std::size_t r = 0; r < chunk.steps; ++r) {
       const auto s = chunk.sense(r);
       const auto a = chunk.action(r);
-      std::copy(s.begin(), s.end(), row_.begin());
-      std::copy(a.begin(), a.end(), row_.begin() + static_cast<long>(s.size()));
+      const auto row = rows_.begin() + static_cast<long>(r * width);
+      std::copy(s.begin(), s.end(), row);
+      std::copy(a.begin(), a.end(), row + static_cast<long>(s.size()));
       if (labelled) {
         // Labels are kept as episode ordinals, which a double holds exactly: only where the
         // label changes matters.
         if (steps_ + r > 0 && chunk.episodes[r] != label_) ordinal_ += 1.0;
         label_ = chunk.episodes[r];
-        row_.back() = ordinal_;
+        row[static_cast<long>(width) - 1] = ordinal_;
       }
-      failed_ =
-          failed_ || std::fwrite(row_.data(), sizeof(double), row_.size(), file_) != row_.size();
     }
+    failed_ =
+        failed_ || std::fwrite(rows_.data(), sizeof(double), rows_.size(), file_) != rows_.size();
     steps_ += chunk.steps;
   }
   // Whether the whole history went in.
@@ -86,7 +88,7 @@ class Spill {
 
  private:
   std::FILE* file_ = nullptr;
-  std::vector<double> row_;
+  std::vector<double> rows_;
   std::size_t steps_ = 0;
   std::int64_t label_ = 0;
   double ordinal_ = 0.0;
