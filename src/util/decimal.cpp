@@ -258,22 +258,6 @@ inline int digits_in(std::uint64_t word, std::ptrdiff_t room) {
       std::min<std::ptrdiff_t>(leading_digits(word), std::clamp<std::ptrdiff_t>(room, 0, 8)));
 }
 
-// read_digits for text followed by readable padding: the first 24 digits from three words
-// without a branch, which is where a shortest double's 15 to 18 decimals fall.
-inline void read_digits_padded(const char* first, const char*& p, const char* last,
-                               std::uint64_t& w) {
-  const std::ptrdiff_t room = last - p;
-  const std::uint64_t a = load_word(p), b = load_word(p + 8), c = load_word(p + 16);
-  const int na = digits_in(a, room);
-  const int nb = digits_in(b, room - 8) & -static_cast<int>(na == 8);
-  const int nc = digits_in(c, room - 16) & -static_cast<int>(nb == 8);
-  w = w * kPowersOfTen[static_cast<std::size_t>(na)] + digits_value(a, na);
-  w = w * kPowersOfTen[static_cast<std::size_t>(nb)] + digits_value(b, nb);
-  w = w * kPowersOfTen[static_cast<std::size_t>(nc)] + digits_value(c, nc);
-  p += na + nb + nc;
-  if (nc == 8) read_digits(first, p, last, w);
-}
-
 #if defined(__SSE2__)
 // The value of sixteen digit lanes (0 to 9 each), lane 0 the leading digit.
 inline std::uint64_t sixteen_digits(__m128i digits) {
@@ -320,6 +304,22 @@ inline std::int64_t read_decimals_padded(const char* first, const char*& p, cons
   return 16 + tail;
 }
 #else
+// read_digits for text followed by readable padding: the first 24 digits from three words
+// without a branch, which is where a shortest double's 15 to 18 decimals fall.
+inline void read_digits_padded(const char* first, const char*& p, const char* last,
+                               std::uint64_t& w) {
+  const std::ptrdiff_t room = last - p;
+  const std::uint64_t a = load_word(p), b = load_word(p + 8), c = load_word(p + 16);
+  const int na = digits_in(a, room);
+  const int nb = digits_in(b, room - 8) & -static_cast<int>(na == 8);
+  const int nc = digits_in(c, room - 16) & -static_cast<int>(nb == 8);
+  w = w * kPowersOfTen[static_cast<std::size_t>(na)] + digits_value(a, na);
+  w = w * kPowersOfTen[static_cast<std::size_t>(nb)] + digits_value(b, nb);
+  w = w * kPowersOfTen[static_cast<std::size_t>(nc)] + digits_value(c, nc);
+  p += na + nb + nc;
+  if (nc == 8) read_digits(first, p, last, w);
+}
+
 inline std::int64_t read_decimals_padded(const char* first, const char*& p, const char* last,
                                          std::uint64_t& w, std::size_t) {
   const char* const start = p;
