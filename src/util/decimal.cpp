@@ -19,7 +19,7 @@
 #include <cstring>
 #include <vector>
 
-#if defined(__SSE2__)
+#if defined(__SSE2__) && defined(__x86_64__)
 #include <emmintrin.h>
 #endif
 
@@ -258,7 +258,7 @@ inline int digits_in(std::uint64_t word, std::ptrdiff_t room) {
       std::min<std::ptrdiff_t>(leading_digits(word), std::clamp<std::ptrdiff_t>(room, 0, 8)));
 }
 
-#if defined(__SSE2__)
+#if defined(__SSE2__) && defined(__x86_64__)
 // The value of sixteen digit lanes (0 to 9 each), lane 0 the leading digit.
 inline std::uint64_t sixteen_digits(__m128i digits) {
   const __m128i zero = _mm_setzero_si128();
