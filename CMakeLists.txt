@@ -62,7 +62,6 @@ add_library(critter
   src/util/cleanup.cpp
   src/util/svg.cpp
   src/util/options.cpp
-  src/util/decimal.cpp
   src/history/history.cpp
   src/history/history_csv.cpp
   src/history/history_npy.cpp

@@ -1,8 +1,8 @@
 // CSV history reading throughput on a critter-world history of 200 000 steps (about 73 MB) written
 // once to the temporary folder, against its ceiling in the same run: BM_PageCacheRead reads the
 // file as `cat file > /dev/null` does (read(2) into one buffer, from the page cache). BM_CsvRead's
-// argument is the parsing threads; its CPU time is the whole process's. BM_ParseDouble and
-// BM_FromChars parse the file's fields alone, with critter's parser and with std::from_chars.
+// argument is the parsing threads; its CPU time is the whole process's. BM_FromChars parses the
+// file's fields alone with std::from_chars, the reader's parser.
 #include <benchmark/benchmark.h>
 #include <fcntl.h>
 #include <unistd.h>
@@ -16,7 +16,6 @@
 #include "critter/critter_world.hpp"
 #include "critter/history.hpp"
 #include "critter/simulate.hpp"
-#include "util/decimal.hpp"
 
 namespace {
 
@@ -87,7 +86,6 @@ const Fields& fields() {
     whole << in.rdbuf();
     f.text = whole.str();
     const std::size_t end = f.text.size();
-    f.text.append(critter::detail::kDecimalPadding, '\0');
     for (std::size_t start = f.text.find('\n') + 1; start < end;) {
       std::size_t stop = start;
       while (stop < end && f.text[stop] != ',' && f.text[stop] != '\n') ++stop;
@@ -114,13 +112,6 @@ void parse_fields(benchmark::State& state, const Parse& parse) {
   state.SetBytesProcessed(state.iterations() * file_bytes());
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(f.spans.size()));
 }
-
-void BM_ParseDouble(benchmark::State& state) {
-  parse_fields(state, [](const char* first, const char* last, double& value) {
-    critter::detail::parse_double_padded(first, last, value);
-  });
-}
-BENCHMARK(BM_ParseDouble)->Unit(benchmark::kMillisecond);
 
 void BM_FromChars(benchmark::State& state) {
   parse_fields(state, [](const char* first, const char* last, double& value) {

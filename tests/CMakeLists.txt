@@ -3,7 +3,6 @@ include(GoogleTest)
 
 # One test program per source module, named after it.
 set(CRITTER_TESTS
-  decimal_test
   history_csv_test
   history_npy_test
   critter_world_test

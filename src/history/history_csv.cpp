@@ -1,6 +1,5 @@
 // History CSV reading and writing. Reading is a hot path: the file is read in large blocks, lines
-// and fields are found with memchr and numbers parsed with parse_double (util/decimal.hpp, a fast
-// std::from_chars), never iostreams.
+// and fields are found with memchr and numbers parsed with std::from_chars, never iostreams.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -17,7 +16,6 @@
 #include "critter/error.hpp"
 #include "history/history_internal.hpp"
 #include "util/atomic_file.hpp"
-#include "util/decimal.hpp"
 #include "util/file.hpp"
 #include "util/threads.hpp"
 
@@ -49,9 +47,9 @@ class CsvHistoryReader final : public HistoryReader {
     // A small file needs no more than its size (the buffer grows for a line longer than it).
     std::error_code unknown;
     const std::uintmax_t size = std::filesystem::file_size(path, unknown);
-    buffer_.resize(kDecimalPadding + (unknown ? kBlockBytes
-                                              : static_cast<std::size_t>(std::clamp<std::uintmax_t>(
-                                                    size + 1, std::uintmax_t{4096}, kBlockBytes))));
+    buffer_.resize(unknown ? kBlockBytes
+                           : static_cast<std::size_t>(std::clamp<std::uintmax_t>(
+                                 size + 1, std::uintmax_t{4096}, kBlockBytes)));
     read_header();
   }
   CsvHistoryReader(const CsvHistoryReader&) = delete;
@@ -187,9 +185,9 @@ class CsvHistoryReader final : public HistoryReader {
     if (begin_ > 0) std::memmove(buffer_.data(), buffer_.data() + begin_, tail);
     begin_ = 0;
     end_ = tail;
-    if (end_ + kDecimalPadding == buffer_.size()) buffer_.resize(2 * buffer_.size());
+    if (end_ == buffer_.size()) buffer_.resize(2 * buffer_.size());
     const std::size_t got =
-        std::fread(buffer_.data() + end_, 1, buffer_.size() - kDecimalPadding - end_, file_.get());
+        std::fread(buffer_.data() + end_, 1, buffer_.size() - end_, file_.get());
     end_ += got;
     if (got == 0) {
       if (std::ferror(file_.get()) != 0) {
@@ -256,7 +254,7 @@ class CsvHistoryReader final : public HistoryReader {
         // The usual field: a number that ends at the separator, with nothing to trim. Any other
         // field takes the general way below, which says what is wrong with it.
         double value = 0.0;
-        const auto [stop, error] = parse_double_padded(cursor, end, value);
+        const auto [stop, error] = std::from_chars(cursor, end, value);
         if (error == std::errc() && (last ? stop == end : stop != end && *stop == ',') &&
             std::isfinite(value)) {
           if (role == ColumnRole::sense) {
@@ -319,7 +317,7 @@ class CsvHistoryReader final : public HistoryReader {
     while (end > begin && (end[-1] == ' ' || end[-1] == '\t')) --end;
     if (begin < end && *begin == '+') ++begin;
     double value = 0.0;
-    const auto [stop, error] = parse_double(begin, end, value);
+    const auto [stop, error] = std::from_chars(begin, end, value);
     const std::string_view field(first, static_cast<std::size_t>(last - first));
     if (begin == end) {
       throw InputError(path_, number, column + 1,
@@ -347,7 +345,7 @@ class CsvHistoryReader final : public HistoryReader {
   }
 
   detail::UniqueFile file_;
-  std::vector<char> buffer_;  // text in [begin_, end_), then at least kDecimalPadding bytes
+  std::vector<char> buffer_;  // text in [begin_, end_)
   std::size_t begin_ = 0;
   std::size_t end_ = 0;
   bool eof_ = false;
