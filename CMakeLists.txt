@@ -26,6 +26,12 @@ if(CRITTER_BUILD_CLI)
   find_package(CLI11 REQUIRED)
 endif()
 
+# MPI for `mpirun -n K critter learn` (docs/commands.md), by default whenever it is found. Only
+# the command line links it; the library and the Python module do not.
+find_package(MPI COMPONENTS CXX QUIET)
+option(CRITTER_MPI "Let critter learn share its work among the ranks of mpirun (needs MPI)"
+       ${MPI_CXX_FOUND})
+
 # The Python module, by default whenever pybind11 is found. Debian's interpreter, whose numpy
 # the module uses, goes before one that comes first on PATH (a pyenv shim).
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
@@ -84,6 +90,7 @@ add_library(critter
   src/actions/diagnosis.cpp
   src/learn/normalization.cpp
   src/learn/sources.cpp
+  src/learn/team.cpp
   src/learn/learn.cpp
   src/learn/model_io.cpp
   src/report/scoring.cpp
@@ -127,6 +134,13 @@ if(CRITTER_BUILD_CLI)
   set_target_properties(critter_cli PROPERTIES OUTPUT_NAME critter)
   target_link_libraries(critter_cli PRIVATE critter::critter nlohmann_json::nlohmann_json fmt::fmt
                                             CLI11::CLI11 critter_warnings)
+  if(CRITTER_MPI)
+    find_package(MPI REQUIRED COMPONENTS CXX)
+    target_sources(critter_cli PRIVATE apps/mpi_team.cpp)
+    target_link_libraries(critter_cli PRIVATE MPI::MPI_CXX)
+  else()
+    target_sources(critter_cli PRIVATE apps/no_team.cpp)
+  endif()
   target_include_directories(critter_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   install(TARGETS critter_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

@@ -18,7 +18,9 @@
 #include <string>
 
 #include "critter/critter.hpp"
+#include "learn/team.hpp"
 #include "report/figures.hpp"
+#include "team.hpp"
 #include "util/atomic_file.hpp"
 #include "util/cleanup.hpp"
 
@@ -338,10 +340,34 @@ struct LearnCommand {
     sub->callback([this] { run(); });
   }
 
+  // The MPI job this process is a rank of, if any (set by main).
+  detail::Team* team = nullptr;
+
   void run() {
+    if (team != nullptr && team->size() > 1) {
+      run_together(*team);
+      return;
+    }
     ProgressLine progress(quiet);
     const Model model = learn(std::span<const fs::path>(inputs), options, progress.callback());
     progress.finish();
+    report(model);
+  }
+
+  // Under mpirun: every rank learns its share; rank 0 prints and writes, and an error there
+  // (an unwritable folder) ends every rank as one in the learning does.
+  void run_together(detail::Team& ranks) {
+    const bool first = ranks.rank() == 0;
+    ProgressLine progress(quiet || !first);
+    const Model model = detail::learn_together(std::span<const fs::path>(inputs), options,
+                                               progress.callback(), ranks);
+    progress.finish();
+    detail::agree(ranks, [&] {
+      if (first) report(model);
+    });
+  }
+
+  void report(const Model& model) {
     fmt::print("critter learn: {} steps, {} senses, {} actions\n", model.steps,
                model.header.sense_count(), model.header.action_count());
     fmt::print("  threshold {:.4f} ({})\n", model.threshold, model.threshold_reason);
@@ -490,6 +516,9 @@ struct InfoCommand {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Under mpirun, this process is a rank of the job until main returns; only rank 0 speaks.
+  const std::unique_ptr<detail::Team> team = join_team(argc, argv);
+  const bool speaks = team == nullptr || team->rank() == 0;
   // A command ended by Ctrl-C or SIGTERM leaves no partial file and no folder it created.
   detail::install_signal_cleanup();
   // A file size limit (ulimit -f) is a write error, not the end of the process.
@@ -506,6 +535,7 @@ int main(int argc, char** argv) {
   simulate.add_to(app);
   import.add_to(app);
   learn.add_to(app);
+  learn.team = team.get();
   diagnose.add_to(app);
   demo.add_to(app);
   convert.add_to(app);
@@ -522,10 +552,10 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "critter: {}; see 'critter --help'\n", message);
     return 2;
   } catch (const InputError& e) {
-    fmt::print(stderr, "critter: {}\n", e.what());
+    if (speaks) fmt::print(stderr, "critter: {}\n", e.what());
     return 2;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "critter: internal error: {}\n", e.what());
+    if (speaks) fmt::print(stderr, "critter: internal error: {}\n", e.what());
     return 1;
   }
   return 0;

@@ -1,7 +1,8 @@
 // The golden models: fixed histories learn to model.json texts whose hashes are pinned, for every
 // thread count. A change of the learner that changes a model must change the pin on purpose (the
 // failure prints the new hash); a change that should not (a refactoring, a faster kernel) is
-// caught here bit for bit.
+// caught here bit for bit. (Pinned anew when the passes came to add their segments in the
+// canonical tree of learn/segments.hpp, the same for every thread and MPI rank count.)
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -47,16 +48,16 @@ void expect_golden(const History& history, std::uint64_t pinned) {
 }
 
 TEST(Golden, TheCritterWorld) {
-  expect_golden(wander("critter", 5000, 7), 0xd34afa52545631b8ULL);
+  expect_golden(wander("critter", 5000, 7), 0xf787a644bb7121dbULL);
 }
 
 TEST(Golden, TheEye) {
-  expect_golden(wander("eye", 5000, 3), 0xe0b440aa35f04074ULL);
+  expect_golden(wander("eye", 5000, 3), 0x30f865c2cd014820ULL);
 }
 
 TEST(Golden, TheLaserFromPhysicalUnits) {
   // Ranges in world units, so the scaling of senses is part of the model.
-  expect_golden(wander("laser", 4000, 2), 0x9a1451326a12cad2ULL);
+  expect_golden(wander("laser", 4000, 2), 0xa02e31fe979345f0ULL);
 }
 
 }  // namespace

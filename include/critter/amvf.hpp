@@ -97,6 +97,9 @@ class ActionMagnitudes {
   void add(const HistoryChunk& chunk);
   // Adds the magnitudes of the steps that come right after this one's.
   void merge(const ActionMagnitudes& next);
+  // The state as bytes and back (see SenseStatistics::pack).
+  void pack(std::vector<std::byte>& out) const;
+  void unpack(std::span<const std::byte> in);
   // The box range of every component for `per_component` boxes (AmvfOptions::box_range
   // "auto"): 1, or the upper edge of the bin holding the 98th percentile (nearest rank) of |a|
   // when fewer than 2% of the actions reach the last box.
@@ -132,6 +135,10 @@ class AmvfAccumulator {
   void add(const HistoryChunk& chunk);
   // Adds the accumulator of the steps right after this one's.
   void merge(const AmvfAccumulator& next);
+  // The sums as bytes and back (see SenseStatistics::pack), into an accumulator made with the
+  // same detectors, action count, options and box ranges.
+  void pack(std::vector<std::byte>& out) const;
+  void unpack(std::span<const std::byte> in);
 
   const ActionBoxes& boxes() const { return boxes_; }
   const std::map<std::size_t, Box>& sums() const { return sums_; }

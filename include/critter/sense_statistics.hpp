@@ -77,6 +77,11 @@ class SenseStatistics {
   // the boundary is counted when both sides are of one episode). Both must have the same sense
   // count and options.
   void merge(const SenseStatistics& next);
+  // The whole state as bytes, and a state set from such bytes, for another process of a
+  // distributed run (the same build). unpack() keeps this object's thread count and throws
+  // std::runtime_error when the bytes are not statistics of this sense count and binning.
+  void pack(std::vector<std::byte>& out) const;
+  void unpack(std::span<const std::byte> in);
 
   std::size_t sense_count() const { return sense_count_; }
   std::size_t steps() const { return steps_; }

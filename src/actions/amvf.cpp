@@ -6,7 +6,9 @@
 #include <cmath>
 #include <thread>
 
+#include "actions/amvf_tree.hpp"
 #include "critter/error.hpp"
+#include "util/pack.hpp"
 #include "util/threads.hpp"
 
 namespace critter {
@@ -95,6 +97,22 @@ void ActionMagnitudes::merge(const ActionMagnitudes& next) {
   if (!pending_.empty()) count(pending_);
   for (std::size_t k = 0; k < bins_.size(); ++k) bins_[k] += next.bins_[k];
   pending_ = next.pending_;
+}
+
+void ActionMagnitudes::pack(std::vector<std::byte>& out) const {
+  detail::Packer p(out);
+  p.put(bins_);
+  p.put(pending_);
+}
+
+void ActionMagnitudes::unpack(std::span<const std::byte> in) {
+  detail::Unpacker u(in);
+  u.get(bins_);
+  u.get(pending_);
+  if (bins_.size() != action_count_ * kBins ||
+      (!pending_.empty() && pending_.size() != action_count_) || !u.done()) {
+    throw std::runtime_error("packed action magnitudes are malformed");
+  }
 }
 
 std::vector<double> ActionMagnitudes::box_ranges(std::size_t per_component) const {
@@ -206,6 +224,51 @@ void AmvfAccumulator::merge(const AmvfAccumulator& next) {
   last_episode_ = next.last_episode_;
 }
 
+void AmvfAccumulator::pack(std::vector<std::byte>& out) const {
+  detail::Packer p(out);
+  p.put(static_cast<std::uint64_t>(transitions_));
+  p.put(first_senses_);
+  p.put(last_senses_);
+  p.put(last_action_);
+  p.put(first_episode_);
+  p.put(last_episode_);
+  p.put(static_cast<std::uint64_t>(sums_.size()));
+  for (const auto& [id, box] : sums_) {
+    p.put(static_cast<std::uint64_t>(id));
+    p.put(static_cast<std::uint64_t>(box.count));
+    p.put(box.sum);
+    p.put(box.squared_norms);
+    p.put(box.missing);
+  }
+}
+
+void AmvfAccumulator::unpack(std::span<const std::byte> in) {
+  detail::Unpacker u(in);
+  transitions_ = u.get<std::uint64_t>();
+  u.get(first_senses_);
+  u.get(last_senses_);
+  u.get(last_action_);
+  first_episode_ = u.get<std::int64_t>();
+  last_episode_ = u.get<std::int64_t>();
+  sums_.clear();
+  const auto boxes = u.get<std::uint64_t>();
+  for (std::uint64_t k = 0; k < boxes; ++k) {
+    const auto id = u.get<std::uint64_t>();
+    Box& box = sums_[id];
+    box.count = u.get<std::uint64_t>();
+    u.get(box.sum);
+    u.get(box.squared_norms);
+    u.get(box.missing);
+    if (id >= boxes_.count() || box.sum.size() != scratch_.size() ||
+        (!box.missing.empty() && box.missing.size() != scratch_.size() / 2)) {
+      throw std::runtime_error("packed motion field sums are malformed");
+    }
+  }
+  if (last_action_.size() != (last_senses_.empty() ? 0 : boxes_.action_count()) || !u.done()) {
+    throw std::runtime_error("packed motion field sums are malformed");
+  }
+}
+
 std::vector<double> AmvfAccumulator::mean_field(std::size_t box) const {
   const auto it = sums_.find(box);
   std::vector<double> out(2 * detectors_->size(), 0.0);
@@ -224,17 +287,40 @@ std::vector<double> AmvfAccumulator::mean_field(std::size_t box) const {
   return out;
 }
 
-std::vector<AmvfAccumulator> accumulate_amvf(
-    std::span<const MotionDetectors> detectors, std::size_t sense_count, std::size_t action_count,
-    const AmvfOptions& options, const std::function<bool(HistoryChunk&, std::size_t)>& read,
-    std::size_t threads, const std::vector<double>& box_ranges) {
-  std::vector<AmvfAccumulator> whole;
-  for (const auto& d : detectors) whole.emplace_back(d, action_count, options, box_ranges);
-  if (detectors.empty()) return whole;
+namespace detail {
+
+void AmvfParts::merge(const AmvfParts& next) {
+  for (std::size_t a = 0; a < parts.size(); ++a) parts[a].merge(next.parts[a]);
+}
+
+void AmvfParts::pack(std::vector<std::byte>& out) const {
+  Packer p(out);
+  for (const auto& part : parts) {
+    Bytes bytes;
+    part.pack(bytes);
+    p.put(bytes);
+  }
+}
+
+void AmvfParts::unpack(std::span<const std::byte> in) {
+  Unpacker u(in);
+  for (auto& part : parts) {
+    Bytes bytes;
+    u.get(bytes);
+    part.unpack(bytes);
+  }
+  if (!u.done()) throw std::runtime_error("packed motion field sums are malformed");
+}
+
+SegmentTree<AmvfParts> amvf_tree(std::span<const MotionDetectors> detectors,
+                                 std::size_t sense_count, std::size_t action_count,
+                                 const AmvfOptions& options,
+                                 const std::function<bool(HistoryChunk&, std::size_t)>& read,
+                                 std::size_t threads, const std::vector<double>& box_ranges,
+                                 std::size_t first_segment, std::size_t segment_steps) {
+  SegmentTree<AmvfParts> tree;
+  if (detectors.empty()) return tree;
   const std::size_t ns = sense_count;
-  // The segment length depends on the history's width alone, never on the threads.
-  const std::size_t segment_steps =
-      std::max<std::size_t>(256, (std::size_t{1} << 19) / (ns + action_count));
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   std::vector<HistoryChunk> segments(threads);
   // Fills a segment with the next segment_steps steps (fewer at the end of the history); a read
@@ -261,14 +347,15 @@ std::vector<AmvfAccumulator> accumulate_amvf(
     }
     return segment.steps;
   };
-  std::vector<std::vector<AmvfAccumulator>> parts(threads);
+  std::vector<AmvfParts> parts(threads);
   auto credit = [&](std::size_t k) {
-    parts[k].clear();
+    parts[k].parts.clear();
     for (const auto& d : detectors) {
-      parts[k].emplace_back(d, action_count, options, box_ranges);
-      parts[k].back().add(segments[k]);
+      parts[k].parts.emplace_back(d, action_count, options, box_ranges);
+      parts[k].parts.back().add(segments[k]);
     }
   };
+  std::size_t index = first_segment;
   for (bool more_to_read = true; more_to_read;) {
     std::size_t used = 0;  // segments of this batch
     while (more_to_read && used < threads) {
@@ -276,12 +363,25 @@ std::vector<AmvfAccumulator> accumulate_amvf(
       if (steps > 0) ++used;
       more_to_read = steps == segment_steps;
     }
-    detail::run_on_threads(used, credit);
-    for (std::size_t k = 0; k < used; ++k) {
-      for (std::size_t a = 0; a < whole.size(); ++a) whole[a].merge(parts[k][a]);
-    }
+    run_on_threads(used, credit);
+    for (std::size_t k = 0; k < used; ++k) tree.push(index++, 1, std::move(parts[k]));
   }
-  return whole;
+  return tree;
+}
+
+}  // namespace detail
+
+std::vector<AmvfAccumulator> accumulate_amvf(
+    std::span<const MotionDetectors> detectors, std::size_t sense_count, std::size_t action_count,
+    const AmvfOptions& options, const std::function<bool(HistoryChunk&, std::size_t)>& read,
+    std::size_t threads, const std::vector<double>& box_ranges) {
+  auto whole = detail::amvf_tree(detectors, sense_count, action_count, options, read, threads,
+                                 box_ranges, 0, detail::segment_steps(sense_count + action_count))
+                   .result();
+  if (whole) return std::move(whole->parts);
+  std::vector<AmvfAccumulator> empty;
+  for (const auto& d : detectors) empty.emplace_back(d, action_count, options, box_ranges);
+  return empty;
 }
 
 }  // namespace critter

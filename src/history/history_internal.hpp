@@ -30,6 +30,8 @@ std::string action_range_message(std::string_view name, double value);
 
 std::unique_ptr<HistoryReader> open_csv_history(const std::filesystem::path& path);
 std::unique_ptr<HistoryReader> open_npy_history(const std::filesystem::path& folder);
+// The steps of an NPY history, from the header of its senses.npy.
+std::size_t npy_history_steps(const std::filesystem::path& folder);
 std::unique_ptr<HistoryWriter> create_csv_writer(const std::filesystem::path& path,
                                                  const HistoryHeader& header);
 std::unique_ptr<HistoryWriter> create_npy_writer(const std::filesystem::path& folder,

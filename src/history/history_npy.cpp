@@ -444,6 +444,10 @@ class NpyHistoryWriter final : public HistoryWriter {
 
 }  // namespace
 
+std::size_t npy_history_steps(const std::filesystem::path& folder) {
+  return NpyArray(folder / "senses.npy").rows();
+}
+
 std::unique_ptr<HistoryReader> open_npy_history(const std::filesystem::path& folder) {
   return std::make_unique<NpyHistoryReader>(folder);
 }

@@ -6,11 +6,16 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <optional>
 
+#include "actions/amvf_tree.hpp"
 #include "critter/error.hpp"
+#include "critter/model_io.hpp"
 #include "learn/normalization.hpp"
+#include "learn/segments.hpp"
 #include "learn/sources.hpp"
+#include "learn/team.hpp"
 
 namespace critter {
 namespace {
@@ -34,25 +39,160 @@ void check_learn_options(const LearnOptions& options) {
   }
 }
 
-// Reads the whole history once, handing every chunk to work and telling progress the stage.
-template <class Work>
-HistoryHeader read_pass(detail::HistorySource& source, const char* stage, const Progress& progress,
-                        Work&& work) {
+// One pass over the steps of a source that begin at first_step (a multiple of the segment
+// length), cut into segments of segment_steps(width) counted from the history's first step:
+// each segment is accumulated from zero into make(header) by add(state, chunk), then pushed
+// into the segment tree (learn/segments.hpp), whose nodes are returned.
+template <class State>
+struct Pass {
+  HistoryHeader header;
+  detail::SegmentTree<State> tree;
+};
+
+template <class State, class Make, class Add>
+Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step, const char* stage,
+                           const Progress& progress, Make&& make, Add&& add) {
   const auto reader = source.open();
+  Pass<State> pass{reader->header(), {}};
+  const std::size_t steps =
+      detail::segment_steps(pass.header.sense_count() + pass.header.action_count());
+  std::size_t index = first_step / steps, filled = 0;
+  std::optional<State> current;
   HistoryChunk chunk;
-  while (reader->read(chunk)) {
-    work(chunk);
+  while (reader->read(chunk, steps - filled)) {
+    if (!current) current.emplace(make(pass.header));
+    add(*current, chunk);
+    filled += chunk.steps;
+    if (filled == steps) {
+      pass.tree.push(index++, 1, std::move(*current));
+      current.reset();
+      filled = 0;
+    }
     if (progress) progress(stage, reader->steps_read(), 0);
   }
-  return reader->header();
+  if (current) pass.tree.push(index, 1, std::move(*current));
+  return pass;
 }
+
+// The state of the whole history from every rank's nodes: rank 0 completes the tree; with
+// everyone, every rank receives the result, else only rank 0 has it. make() gives an empty
+// state to unpack into.
+template <class State, class Make>
+std::optional<State> combine(detail::Team& team, detail::SegmentTree<State> tree, bool everyone,
+                             Make&& make) {
+  if (team.size() == 1) return std::move(tree).result();
+  detail::Bytes mine;
+  {
+    detail::Packer p(mine);
+    p.put(static_cast<std::uint64_t>(tree.nodes().size()));
+    for (const auto& node : tree.nodes()) {
+      detail::Bytes state;
+      node.state.pack(state);
+      p.put(static_cast<std::uint64_t>(node.first));
+      p.put(static_cast<std::uint64_t>(node.count));
+      p.put(state);
+    }
+  }
+  const std::vector<detail::Bytes> all = team.gather(mine);
+  std::optional<State> whole;
+  detail::Bytes result;
+  detail::agree(team, [&] {
+    if (team.rank() != 0) return;
+    detail::SegmentTree<State> complete;
+    for (const auto& bytes : all) {
+      detail::Unpacker u(bytes);
+      const auto nodes = u.get<std::uint64_t>();
+      for (std::uint64_t k = 0; k < nodes; ++k) {
+        const auto first = u.get<std::uint64_t>(), count = u.get<std::uint64_t>();
+        detail::Bytes state;
+        u.get(state);
+        State s = make();
+        s.unpack(state);
+        complete.push(first, count, std::move(s));
+      }
+    }
+    whole = std::move(complete).result();
+    if (everyone && whole) whole->pack(result);
+  });
+  if (everyone) {
+    team.broadcast(result);
+    detail::agree(team, [&] {
+      if (team.rank() == 0 || result.empty()) return;
+      whole.emplace(make());
+      whole->unpack(result);
+    });
+  }
+  return whole;
+}
+
+// The states of the passes.
+struct StatisticsState {
+  SenseStatistics statistics;
+  void merge(const StatisticsState& next) { statistics.merge(next.statistics); }
+  void pack(detail::Bytes& out) const { statistics.pack(out); }
+  void unpack(std::span<const std::byte> in) { statistics.unpack(in); }
+};
+
+struct HistogramsState {
+  detail::SenseHistograms histograms;
+  void merge(const HistogramsState& next) { histograms.merge(next.histograms); }
+  void pack(detail::Bytes& out) const { histograms.pack(out); }
+  void unpack(std::span<const std::byte> in) { histograms.unpack(in); }
+};
+
+// The first pass: every sensor's range, the action magnitudes and, while they may be the final
+// ones, the statistics of the raw values.
+struct FirstState {
+  detail::SenseRanges ranges;
+  ActionMagnitudes magnitudes;
+  std::optional<SenseStatistics> statistics;
+  void merge(const FirstState& next) {
+    ranges.merge(next.ranges);
+    magnitudes.merge(next.magnitudes);
+    if (statistics && next.statistics) {
+      statistics->merge(*next.statistics);
+    } else {
+      statistics.reset();
+    }
+  }
+  void pack(detail::Bytes& out) const {
+    detail::Packer p(out);
+    detail::Bytes part;
+    ranges.pack(part);
+    p.put(part);
+    part.clear();
+    magnitudes.pack(part);
+    p.put(part);
+    part.clear();
+    if (statistics) statistics->pack(part);
+    p.put(static_cast<std::uint8_t>(statistics ? 1 : 0));
+    p.put(part);
+  }
+  void unpack(std::span<const std::byte> in) {
+    detail::Unpacker u(in);
+    detail::Bytes part;
+    u.get(part);
+    ranges.unpack(part);
+    u.get(part);
+    magnitudes.unpack(part);
+    const auto has = u.get<std::uint8_t>();
+    u.get(part);
+    if (has && !statistics) throw std::runtime_error("packed raw statistics with no room");
+    if (has) {
+      statistics->unpack(part);
+    } else {
+      statistics.reset();
+    }
+  }
+};
 
 // The scaling of every sense (docs/method.md, "Scaling senses"): its kind, then its sentinel and
 // fences from the fine histograms (one more pass) when it is scaled robustly or its sentinels
-// are to be missing.
+// are to be missing. Every rank chooses the same from the same histograms.
 std::vector<SenseScaling> choose_scaling(detail::HistorySource& source, const LearnOptions& options,
                                          const detail::SenseRanges& ranges,
-                                         const Progress& progress) {
+                                         const Progress& progress, detail::Team& team,
+                                         std::size_t first_step) {
   const std::size_t ns = ranges.sense_count();
   ScalingKind kind = ScalingKind::none;
   if (options.normalize == Normalize::minmax) kind = ScalingKind::minmax;
@@ -70,10 +210,19 @@ std::vector<SenseScaling> choose_scaling(detail::HistorySource& source, const Le
   if (kind != ScalingKind::robust && options.sentinel_mode != SentinelMode::missing) {
     return scaling;
   }
-  detail::SenseHistograms histograms(ranges);
-  read_pass(source, "sentinels", progress, [&](const HistoryChunk& c) { histograms.add(c); });
-  std::vector<SenseScaling> found = detail::find_sentinels(histograms);
-  if (kind == ScalingKind::robust) return detail::robust_scaling(histograms, found, options.fence);
+  const auto make = [&] { return HistogramsState{detail::SenseHistograms(ranges)}; };
+  std::optional<Pass<HistogramsState>> pass;
+  detail::agree(team, [&] {
+    pass = segmented_pass<HistogramsState>(
+        source, first_step, "sentinels", progress, [&](const HistoryHeader&) { return make(); },
+        [](HistogramsState& s, const HistoryChunk& c) { s.histograms.add(c); });
+  });
+  std::optional<HistogramsState> histograms = combine(team, std::move(pass->tree), true, make);
+  if (!histograms) histograms.emplace(make());
+  std::vector<SenseScaling> found = detail::find_sentinels(histograms->histograms);
+  if (kind == ScalingKind::robust) {
+    return detail::robust_scaling(histograms->histograms, found, options.fence);
+  }
   for (std::size_t c = 0; c < ns; ++c) {
     scaling[c].sentinel = found[c].sentinel;
     scaling[c].sentinel_edge = found[c].sentinel_edge;
@@ -85,54 +234,130 @@ std::vector<SenseScaling> choose_scaling(detail::HistorySource& source, const Le
 // Pass 1 and the sensor structure. Pass 1 runs on the values as they are and finds every
 // sensor's range; its statistics are kept while they may be the final ones (with auto, until a
 // value lies outside [-1, 1]; never with minmax). When the senses are scaled, pass 1 is repeated
-// on the scaled values, after the histogram pass that finds the sentinels and fences.
+// on the scaled values, after the histogram pass that finds the sentinels and fences. On a team,
+// every rank reads its own steps (from first_step) and rank 0 learns the structure; the other
+// ranks receive it as model.json's text.
 Model learn_structure_from(detail::HistorySource& source, const LearnOptions& options,
-                           const Progress& progress) {
+                           const Progress& progress, detail::Team& team, std::size_t first_step) {
   const auto start = std::chrono::steady_clock::now();
-  std::optional<detail::SenseRanges> ranges;
-  std::optional<SenseStatistics> statistics;
-  std::optional<ActionMagnitudes> magnitudes;
+  const bool solo = team.size() == 1;
   bool raw_usable = options.normalize != Normalize::minmax;
-  const HistoryHeader header =
-      read_pass(source, raw_usable ? "pass 1" : "ranges", progress, [&](const HistoryChunk& c) {
-        if (!ranges) {
-          ranges.emplace(c.sense_count);
-          statistics.emplace(c.sense_count, options.statistics, options.threads);
-          magnitudes.emplace(c.action_count);
-        }
-        ranges->add(c);
-        magnitudes->add(c);
-        if (raw_usable && options.normalize == Normalize::automatic &&
-            ranges->outside_unit_range()) {
-          raw_usable = false;
-        }
-        if (raw_usable) statistics->add(c);
-      });
-  const std::size_t ns = header.sense_count();
-  if (!ranges) {
-    ranges.emplace(ns);
-    statistics.emplace(ns, options.statistics, options.threads);
+  // Whether this rank still keeps raw statistics (it stops once its values leave [-1, 1]).
+  bool keep_raw = raw_usable;
+  std::optional<detail::SenseRanges> seen;  // the ranges of this rank's steps so far
+  HistoryHeader header;
+  std::optional<FirstState> first;
+  std::size_t ns = 0, na = 0;
+  const auto make_first = [&] {
+    FirstState state{detail::SenseRanges(ns), ActionMagnitudes(na), std::nullopt};
+    if (keep_raw) state.statistics.emplace(ns, options.statistics, options.threads);
+    return state;
+  };
+  std::optional<Pass<FirstState>> pass;
+  detail::agree(team, [&] {
+    pass = segmented_pass<FirstState>(
+        source, first_step, raw_usable ? "pass 1" : "ranges", progress,
+        [&](const HistoryHeader& h) {
+          ns = h.sense_count();
+          na = h.action_count();
+          if (!seen) seen.emplace(ns);
+          return make_first();
+        },
+        [&](FirstState& s, const HistoryChunk& c) {
+          s.ranges.add(c);
+          s.magnitudes.add(c);
+          seen->add(c);
+          if (keep_raw && options.normalize == Normalize::automatic && seen->outside_unit_range()) {
+            keep_raw = false;
+          }
+          if (!keep_raw) s.statistics.reset();
+          if (s.statistics) s.statistics->add(c);
+        });
+  });
+  header = pass->header;
+  ns = header.sense_count();
+  na = header.action_count();
+  // The states unpacked on rank 0 have room for statistics; a rank that stopped keeping them
+  // sends states without, and merge keeps statistics only when both sides have them.
+  keep_raw = raw_usable;
+  first = combine(team, std::move(pass->tree), false, make_first);
+  // The ranges of the whole history on every rank.
+  detail::SenseRanges ranges(ns);
+  {
+    detail::Bytes bytes;
+    if (team.rank() == 0 && first) first->ranges.pack(bytes);
+    if (!solo) team.broadcast(bytes);
+    if (team.rank() == 0) {
+      if (first) ranges = first->ranges;
+    } else if (!bytes.empty()) {
+      ranges.unpack(bytes);
+    }
   }
-  std::vector<SenseScaling> scaling = choose_scaling(source, options, *ranges, progress);
+  if (raw_usable && options.normalize == Normalize::automatic && ranges.outside_unit_range()) {
+    raw_usable = false;
+  }
+  std::vector<SenseScaling> scaling =
+      choose_scaling(source, options, ranges, progress, team, first_step);
+  std::optional<SenseStatistics> statistics;
+  if (raw_usable && first && first->statistics) statistics = std::move(first->statistics);
   if (!raw_usable || detail::scaling_changes_values(scaling, options.sentinel_mode)) {
-    statistics.emplace(ns, options.statistics, options.threads);
-    read_pass(source, "pass 1", progress, [&](HistoryChunk& c) {
-      detail::apply_scaling(scaling, options.sentinel_mode, c);
-      statistics->add(c);
+    statistics.reset();
+    const auto make = [&] {
+      return StatisticsState{SenseStatistics(ns, options.statistics, options.threads)};
+    };
+    std::optional<Pass<StatisticsState>> scaled;
+    detail::agree(team, [&] {
+      scaled = segmented_pass<StatisticsState>(
+          source, first_step, "pass 1", progress, [&](const HistoryHeader&) { return make(); },
+          [&](StatisticsState& s, HistoryChunk& c) {
+            detail::apply_scaling(scaling, options.sentinel_mode, c);
+            s.statistics.add(c);
+          });
     });
+    auto whole = combine(team, std::move(scaled->tree), false, make);
+    if (whole) statistics = std::move(whole->statistics);
   }
   const double pass_seconds = seconds_since(start);
-  Model model = learn_structure(header, *statistics, options);
-  model.timings.stages.insert(model.timings.stages.begin(), {"pass 1", pass_seconds});
-  model.normalization = std::move(scaling);
-  if (magnitudes && options.amvf.box_range == BoxRange::automatic) {
-    const auto box_ranges = magnitudes->box_ranges(options.amvf.boxes_per_component);
-    if (std::any_of(box_ranges.begin(), box_ranges.end(), [](double r) { return r != 1.0; })) {
-      model.box_ranges = box_ranges;
+  Model model;
+  detail::Bytes structure;
+  detail::agree(team, [&] {
+    if (team.rank() != 0) return;
+    if (!statistics) statistics.emplace(ns, options.statistics, options.threads);
+    model = learn_structure(header, *statistics, options);
+    model.timings.stages.insert(model.timings.stages.begin(), {"pass 1", pass_seconds});
+    model.normalization = std::move(scaling);
+    if (first && options.amvf.box_range == BoxRange::automatic) {
+      const auto box_ranges = first->magnitudes.box_ranges(options.amvf.boxes_per_component);
+      if (std::any_of(box_ranges.begin(), box_ranges.end(), [](double r) { return r != 1.0; })) {
+        model.box_ranges = box_ranges;
+      }
+    }
+    if (!solo) {
+      const std::string text = model_json(model);
+      const auto* p = reinterpret_cast<const std::byte*>(text.data());
+      structure.assign(p, p + text.size());
+    }
+  });
+  if (!solo) {
+    team.broadcast(structure);
+    if (team.rank() != 0) {
+      detail::agree(team, [&] {
+        model = parse_model(
+            std::string_view(reinterpret_cast<const char*>(structure.data()), structure.size()),
+            "the structure from rank 0");
+        model.options.threads = options.threads;
+        model.options.spill = options.spill;
+      });
+    } else {
+      detail::agree(team, [] {});
     }
   }
   return model;
 }
+
+// Pass 2 over the steps that begin at first_step, and on rank 0 the action spaces.
+void learn_actions_from(Model& model, const std::function<bool(HistoryChunk&, std::size_t)>& read,
+                        detail::Team& team, std::size_t first_step);
 
 // Groups of the live senses (indices into `senses`) in the indices of all senses.
 Groups in_senses(const Groups& groups, const std::vector<std::size_t>& senses) {
@@ -145,12 +370,28 @@ Groups in_senses(const Groups& groups, const std::vector<std::size_t>& senses) {
   return out;
 }
 
+// The reader of pass 2: scaled as pass 1 was, telling progress.
+std::function<bool(HistoryChunk&, std::size_t)> pass_two_reader(const Model& model,
+                                                                HistoryReader& history,
+                                                                const Progress& progress) {
+  const bool scaled =
+      detail::scaling_changes_values(model.normalization, model.options.sentinel_mode);
+  return [&model, &history, progress, scaled](HistoryChunk& chunk, std::size_t max_steps) {
+    if (!history.read(chunk, max_steps)) return false;
+    if (scaled) detail::apply_scaling(model.normalization, model.options.sentinel_mode, chunk);
+    if (progress) progress("pass 2", history.steps_read(), model.steps);
+    return true;
+  };
+}
+
 Model learn_from(detail::HistorySource& source, const LearnOptions& options,
-                 const Progress& progress) {
-  check_learn_options(options);
-  Model model = learn_structure_from(source, options, progress);
-  const auto reader = source.open();
-  learn_actions(model, *reader, progress);
+                 const Progress& progress, detail::Team& team = detail::solo_team(),
+                 std::size_t first_step = 0) {
+  detail::agree(team, [&] { check_learn_options(options); });
+  Model model = learn_structure_from(source, options, progress, team, first_step);
+  std::unique_ptr<HistoryReader> reader;
+  detail::agree(team, [&] { reader = source.open(); });
+  learn_actions_from(model, pass_two_reader(model, *reader, progress), team, first_step);
   return model;
 }
 
@@ -219,21 +460,35 @@ Model learn_structure(const HistoryHeader& header, const SenseStatistics& statis
 }
 
 void learn_actions(Model& model, HistoryReader& history, const Progress& progress) {
+  learn_actions_from(model, pass_two_reader(model, history, progress), detail::solo_team(), 0);
+}
+
+namespace {
+
+void learn_actions_from(Model& model, const std::function<bool(HistoryChunk&, std::size_t)>& read,
+                        detail::Team& team, std::size_t first_step) {
   if (model.header.action_count() == 0 || model.sensoria.empty()) return;
   std::vector<MotionDetectors> detectors;
   for (const auto& s : model.sensoria) detectors.emplace_back(s.formation, model.options.motion);
   auto start = std::chrono::steady_clock::now();
-  const bool scaled =
-      detail::scaling_changes_values(model.normalization, model.options.sentinel_mode);
-  auto read = [&](HistoryChunk& chunk, std::size_t max_steps) {
-    if (!history.read(chunk, max_steps)) return false;
-    if (scaled) detail::apply_scaling(model.normalization, model.options.sentinel_mode, chunk);
-    if (progress) progress("pass 2", history.steps_read(), model.steps);
-    return true;
+  const std::size_t ns = model.header.sense_count(), na = model.header.action_count();
+  const auto make = [&] {
+    detail::AmvfParts parts;
+    for (const auto& d : detectors) {
+      parts.parts.emplace_back(d, na, model.options.amvf, model.box_ranges);
+    }
+    return parts;
   };
-  const auto accumulators =
-      accumulate_amvf(detectors, model.header.sense_count(), model.header.action_count(),
-                      model.options.amvf, read, model.options.threads, model.box_ranges);
+  std::optional<detail::SegmentTree<detail::AmvfParts>> tree;
+  detail::agree(team, [&] {
+    tree = detail::amvf_tree(detectors, ns, na, model.options.amvf, read, model.options.threads,
+                             model.box_ranges, first_step / detail::segment_steps(ns + na),
+                             detail::segment_steps(ns + na));
+  });
+  std::optional<detail::AmvfParts> whole = combine(team, std::move(*tree), false, make);
+  if (team.rank() != 0) return;
+  if (!whole) whole.emplace(make());
+  const auto& accumulators = whole->parts;
   model.timings.stages.emplace_back("pass 2", seconds_since(start));
   start = std::chrono::steady_clock::now();
   for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
@@ -256,6 +511,8 @@ void learn_actions(Model& model, HistoryReader& history, const Progress& progres
   model.timings.stages.emplace_back("action space", seconds_since(start));
 }
 
+}  // namespace
+
 Model learn(const HistoryView& history, const LearnOptions& options, const Progress& progress) {
   const auto source = detail::memory_source(history);
   return learn_from(*source, options, progress);
@@ -277,5 +534,29 @@ Model learn(std::span<const std::filesystem::path> histories, const LearnOptions
       detail::file_source({histories.begin(), histories.end()}, options.spill, options.threads);
   return learn_from(*source, options, progress);
 }
+
+namespace detail {
+
+Model learn_together(std::span<const std::filesystem::path> paths, const LearnOptions& options,
+                     const Progress& progress, Team& team) {
+  if (team.size() == 1) return learn(paths, options, progress);
+  // Rank r takes the segments [n r / K, n (r + 1) / K) of the n the files hold (the last rank
+  // reads to the end, whatever the estimate said).
+  std::size_t first = 0, count = std::numeric_limits<std::size_t>::max();
+  agree(team, [&] {
+    if (paths.empty()) throw InputError("no history given");
+    const HistoryHeader header = open_histories(paths)->header();
+    const std::size_t steps = segment_steps(header.sense_count() + header.action_count());
+    const std::size_t segments = (estimate_steps(paths) + steps - 1) / steps;
+    const std::size_t r = team.rank(), k = team.size();
+    first = segments * r / k * steps;
+    if (r + 1 < k) count = segments * (r + 1) / k * steps - first;
+  });
+  const auto source =
+      file_source_range({paths.begin(), paths.end()}, options.spill, options.threads, first, count);
+  return learn_from(*source, options, progress, team, first);
+}
+
+}  // namespace detail
 
 }  // namespace critter

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "critter/error.hpp"
+#include "util/pack.hpp"
 
 namespace critter::detail {
 
@@ -30,6 +31,22 @@ void SenseRanges::merge(const SenseRanges& other) {
   for (std::size_t c = 0; c < low_.size(); ++c) {
     low_[c] = std::min(low_[c], other.low_[c]);
     high_[c] = std::max(high_[c], other.high_[c]);
+  }
+}
+
+void SenseRanges::pack(std::vector<std::byte>& out) const {
+  Packer p(out);
+  p.put(low_);
+  p.put(high_);
+}
+
+void SenseRanges::unpack(std::span<const std::byte> in) {
+  const std::size_t ns = low_.size();
+  Unpacker u(in);
+  u.get(low_);
+  u.get(high_);
+  if (low_.size() != ns || high_.size() != ns || !u.done()) {
+    throw std::runtime_error("packed sense ranges are malformed");
   }
 }
 
@@ -110,6 +127,30 @@ void SenseHistograms::merge(const SenseHistograms& other) {
     fold(s.top, o.top);
     for (std::size_t k = 0; k < s.bins.size(); ++k) s.bins[k] += o.bins[k];
   }
+}
+
+void SenseHistograms::pack(std::vector<std::byte>& out) const {
+  Packer p(out);
+  for (const Sense& s : senses_) {
+    p.put(s.bottom);
+    p.put(s.inner);
+    p.put(s.top);
+    p.put(s.bins);
+  }
+}
+
+void SenseHistograms::unpack(std::span<const std::byte> in) {
+  // The edges come from the ranges this object was made with; only the counts travel.
+  Unpacker u(in);
+  for (Sense& s : senses_) {
+    const std::size_t bins = s.bins.size();
+    u.get(s.bottom);
+    u.get(s.inner);
+    u.get(s.top);
+    u.get(s.bins);
+    if (s.bins.size() != bins) throw std::runtime_error("packed histograms are malformed");
+  }
+  if (!u.done()) throw std::runtime_error("packed histograms are malformed");
 }
 
 namespace {

@@ -49,6 +49,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "critter/history.hpp"
@@ -63,6 +64,9 @@ class SenseRanges {
   void add(const HistoryChunk& chunk);
   // Adds the ranges of other steps (in any order: the result is the same).
   void merge(const SenseRanges& other);
+  // The state as bytes and back (see SenseStatistics::pack).
+  void pack(std::vector<std::byte>& out) const;
+  void unpack(std::span<const std::byte> in);
   std::size_t sense_count() const { return low_.size(); }
   const std::vector<double>& low() const { return low_; }
   const std::vector<double>& high() const { return high_; }
@@ -85,6 +89,8 @@ class SenseHistograms {
   explicit SenseHistograms(const SenseRanges& ranges);
   void add(const HistoryChunk& chunk);
   void merge(const SenseHistograms& other);
+  void pack(std::vector<std::byte>& out) const;
+  void unpack(std::span<const std::byte> in);
 
   struct Region {
     std::uint64_t count = 0;

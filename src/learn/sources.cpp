@@ -5,11 +5,15 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
+#include <limits>
+#include <memory>
 #include <stdexcept>
 #include <thread>
 #include <vector>
 
 #include "critter/error.hpp"
+#include "history/history_internal.hpp"
 
 namespace critter::detail {
 namespace {
@@ -24,7 +28,8 @@ class MemorySource final : public HistorySource {
 };
 
 // A history parsed once and kept in a binary file, each step's senses then its actions as
-// doubles, so that later passes need not parse text again. The file is anonymous, in the
+// doubles (then the 8 bytes of its episode label when it has one), so that later passes need not
+// parse text again. The file is anonymous, in the
 // temporary directory: nothing is left of it when the process ends, however it ends.
 class Spill {
  public:
@@ -65,11 +70,9 @@ class Spill {
       std::copy(s.begin(), s.end(), row_.begin());
       std::copy(a.begin(), a.end(), row_.begin() + static_cast<long>(s.size()));
       if (labelled) {
-        // Labels are kept as episode ordinals, which a double holds exactly: only where the
-        // label changes matters.
-        if (steps_ + r > 0 && chunk.episodes[r] != label_) ordinal_ += 1.0;
-        label_ = chunk.episodes[r];
-        row_.back() = ordinal_;
+        // The label's bits, exactly: the ranks of a distributed run each spill their own steps,
+        // and their labels must stay those of the whole history.
+        std::memcpy(&row_.back(), &chunk.episodes[r], sizeof(std::int64_t));
       }
       failed_ =
           failed_ || std::fwrite(row_.data(), sizeof(double), row_.size(), file_) != row_.size();
@@ -88,8 +91,6 @@ class Spill {
   std::FILE* file_ = nullptr;
   std::vector<double> row_;
   std::size_t steps_ = 0;
-  std::int64_t label_ = 0;
-  double ordinal_ = 0.0;
   bool failed_ = false;
 };
 
@@ -121,7 +122,7 @@ class SpillReader final : public HistoryReader {
       const double* row = buffer_.data() + r * width;
       std::copy(row, row + ns, chunk.senses.begin() + static_cast<long>(r * ns));
       std::copy(row + ns, row + ns + na, chunk.actions.begin() + static_cast<long>(r * na));
-      if (ne == 1) chunk.episodes[r] = static_cast<std::int64_t>(row[ns + na]);
+      if (ne == 1) std::memcpy(&chunk.episodes[r], row + ns + na, sizeof(std::int64_t));
     }
     steps_read_ += steps;
     return true;
@@ -159,11 +160,45 @@ class SpillingReader final : public HistoryReader {
   bool& complete_;
 };
 
+// The steps [first, first + count) of a reader's history.
+class RangeReader final : public HistoryReader {
+ public:
+  RangeReader(std::unique_ptr<HistoryReader> reader, std::size_t first, std::size_t count)
+      : HistoryReader(reader->path()), reader_(std::move(reader)), skip_(first), count_(count) {
+    header_ = reader_->header();
+  }
+  bool read(HistoryChunk& chunk, std::size_t max_steps) override {
+    while (skip_ > 0) {
+      if (!reader_->read(chunk, std::min(skip_, kDefaultChunkSteps))) return false;
+      skip_ -= chunk.steps;
+    }
+    const std::size_t left = count_ - steps_read_;
+    if (left == 0 || !reader_->read(chunk, std::min(max_steps, left))) {
+      chunk.steps = 0;
+      chunk.senses.clear();
+      chunk.actions.clear();
+      chunk.episodes.clear();
+      return false;
+    }
+    chunk.first = steps_read_;
+    steps_read_ += chunk.steps;
+    return true;
+  }
+
+ private:
+  std::unique_ptr<HistoryReader> reader_;
+  std::size_t skip_;
+  std::size_t count_;
+};
+
 class FileSource final : public HistorySource {
  public:
-  FileSource(std::vector<std::filesystem::path> paths, bool spill, std::size_t threads)
+  FileSource(std::vector<std::filesystem::path> paths, bool spill, std::size_t threads,
+             std::size_t first = 0, std::size_t count = std::numeric_limits<std::size_t>::max())
       : paths_(std::move(paths)),
-        threads_(threads > 0 ? threads : std::thread::hardware_concurrency()) {
+        threads_(threads > 0 ? threads : std::thread::hardware_concurrency()),
+        first_(first),
+        count_(count) {
     if (paths_.empty()) throw InputError("no history given");
     any_csv_ = std::any_of(paths_.begin(), paths_.end(), [](const auto& path) {
       return history_format_of(path) == HistoryFormat::csv;
@@ -190,17 +225,21 @@ class FileSource final : public HistorySource {
   // files need neither.
   std::unique_ptr<HistoryReader> read_ahead() const {
     std::unique_ptr<HistoryReader> reader = open_histories(paths_);
-    if (!any_csv_ || threads_ <= 1) return reader;
-    reader->set_threads(threads_);
-    const std::size_t width = reader->header().sense_count() + reader->header().action_count();
-    return prefetch_history(std::move(reader),
-                            std::clamp<std::size_t>((1u << 19) / width, 16, kDefaultChunkSteps));
+    if (any_csv_ && threads_ > 1) {
+      reader->set_threads(threads_);
+      const std::size_t width = reader->header().sense_count() + reader->header().action_count();
+      reader = prefetch_history(
+          std::move(reader), std::clamp<std::size_t>((1u << 19) / width, 16, kDefaultChunkSteps));
+    }
+    if (first_ == 0 && count_ == std::numeric_limits<std::size_t>::max()) return reader;
+    return std::make_unique<RangeReader>(std::move(reader), first_, count_);
   }
 
   std::vector<std::filesystem::path> paths_;
   bool any_csv_ = false;
   std::size_t threads_;
   std::unique_ptr<Spill> spill_;
+  std::size_t first_, count_;
   HistoryHeader header_;
   bool started_ = false;
   bool complete_ = false;
@@ -215,6 +254,49 @@ std::unique_ptr<HistorySource> memory_source(const HistoryView& history) {
 std::unique_ptr<HistorySource> file_source(std::vector<std::filesystem::path> paths, bool spill,
                                            std::size_t threads) {
   return std::make_unique<FileSource>(std::move(paths), spill, threads);
+}
+
+std::unique_ptr<HistorySource> file_source_range(std::vector<std::filesystem::path> paths,
+                                                 bool spill, std::size_t threads, std::size_t first,
+                                                 std::size_t count) {
+  return std::make_unique<FileSource>(std::move(paths), spill, threads, first, count);
+}
+
+namespace {
+
+// The non-empty lines of a text file, but the first (the header): a CSV history's rows.
+std::size_t csv_rows(const std::filesystem::path& path) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"), std::fclose);
+  if (file == nullptr) return 0;  // reading it will say why
+  std::vector<char> block(1 << 20);
+  std::size_t lines = 0;
+  bool in_line = false;
+  for (std::size_t n; (n = std::fread(block.data(), 1, block.size(), file.get())) > 0;) {
+    for (std::size_t k = 0; k < n; ++k) {
+      if (block[k] == '\n') {
+        lines += in_line ? 1 : 0;
+        in_line = false;
+      } else if (block[k] != '\r') {
+        in_line = true;
+      }
+    }
+  }
+  lines += in_line ? 1 : 0;
+  return lines > 0 ? lines - 1 : 0;
+}
+
+}  // namespace
+
+std::size_t estimate_steps(std::span<const std::filesystem::path> paths) {
+  std::size_t steps = 0;
+  for (const auto& path : paths) {
+    if (history_format_of(path) == HistoryFormat::csv) {
+      steps += csv_rows(path);
+    } else {
+      steps += npy_history_steps(path.extension() == ".npy" ? path.parent_path() : path);
+    }
+  }
+  return steps;
 }
 
 }  // namespace critter::detail

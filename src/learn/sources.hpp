@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -31,5 +32,17 @@ std::unique_ptr<HistorySource> memory_source(const HistoryView& history);
 // the files are parsed again.
 std::unique_ptr<HistorySource> file_source(std::vector<std::filesystem::path> paths, bool spill,
                                            std::size_t threads);
+
+// Steps [first, first + count) of the history files, read in order as one history: the steps
+// before are read and dropped (so the episode labels are those of the whole history), and the
+// spill keeps the range alone. The reader stops after count steps, or at the end of the history.
+std::unique_ptr<HistorySource> file_source_range(std::vector<std::filesystem::path> paths,
+                                                 bool spill, std::size_t threads, std::size_t first,
+                                                 std::size_t count);
+
+// About how many steps the history files hold, to share them out: an NPY folder's from its
+// header, a CSV file's from its non-empty lines (less the header). Exact for well-formed files;
+// a malformed one is found when it is read.
+std::size_t estimate_steps(std::span<const std::filesystem::path> paths);
 
 }  // namespace critter::detail

@@ -11,6 +11,7 @@
 
 #include "critter/error.hpp"
 #include "structure/pair_sums.hpp"
+#include "util/pack.hpp"
 #include "util/threads.hpp"
 
 namespace critter {
@@ -226,10 +227,12 @@ void SenseStatistics::merge(const SenseStatistics& next) {
     for (std::size_t k = 0; k < counts_.size(); ++k) counts_[k] += next.counts_[k];
   }
   full_steps_ += next.full_steps_;
-  std::vector<double> rest(ns * next.block_steps_);
-  next.transpose_buffer(0, ns, rest.data(), next.block_steps_);
-  accumulate(rest.data(), next.block_steps_, next.block_steps_, pairs_.data(), counts_,
-             full_steps_);
+  if (next.block_steps_ > 0) {
+    std::vector<double> rest(ns * next.block_steps_);
+    next.transpose_buffer(0, ns, rest.data(), next.block_steps_);
+    accumulate(rest.data(), next.block_steps_, next.block_steps_, pairs_.data(), counts_,
+               full_steps_);
+  }
   for (std::size_t c = 0; c < ns; ++c) {
     minimum_[c] = std::min(minimum_[c], next.minimum(c));
     maximum_[c] = std::max(maximum_[c], next.maximum(c));
@@ -258,6 +261,102 @@ void SenseStatistics::merge(const SenseStatistics& next) {
   } else {
     last_ = next.last_;
   }
+}
+
+namespace {
+
+// The upper triangle (i < j) of an ns x ns matrix, row by row, and back.
+std::vector<double> upper_triangle(const std::vector<double>& m, std::size_t ns) {
+  std::vector<double> out;
+  if (m.empty()) return out;
+  out.reserve(ns * (ns - 1) / 2);
+  for (std::size_t i = 0; i < ns; ++i) {
+    out.insert(out.end(), m.begin() + static_cast<long>(i * ns + i + 1),
+               m.begin() + static_cast<long>((i + 1) * ns));
+  }
+  return out;
+}
+
+std::vector<double> from_upper_triangle(const std::vector<double>& t, std::size_t ns) {
+  std::vector<double> m;
+  if (t.empty()) return m;
+  if (t.size() != ns * (ns - 1) / 2) throw std::runtime_error("a packed triangle has a bad size");
+  m.assign(ns * ns, 0.0);
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < ns; ++i) {
+    for (std::size_t j = i + 1; j < ns; ++j) m[i * ns + j] = t[k++];
+  }
+  return m;
+}
+
+}  // namespace
+
+void SenseStatistics::pack(std::vector<std::byte>& out) const {
+  detail::Packer p(out);
+  p.put(static_cast<std::uint64_t>(sense_count_));
+  p.put(static_cast<std::uint64_t>(options_.bins));
+  p.put(options_.value_low);
+  p.put(options_.value_high);
+  p.put(static_cast<std::uint64_t>(steps_));
+  p.put(upper_triangle(pairs_, sense_count_));
+  p.put(values_);
+  p.put(deltas_);
+  p.put(out_of_range_);
+  p.put(minimum_);
+  p.put(maximum_);
+  p.put(upper_triangle(counts_, sense_count_));
+  p.put(static_cast<std::uint64_t>(full_steps_));
+  p.put(first_);
+  p.put(last_);
+  p.put(std::vector<double>(buffer_.begin(),
+                            buffer_.begin() + static_cast<long>(block_steps_ * sense_count_)));
+  p.put(std::vector<std::uint8_t>(starts_.begin(),
+                                  starts_.begin() + static_cast<long>(block_steps_)));
+  p.put(first_episode_);
+  p.put(last_episode_);
+  p.put(static_cast<std::uint64_t>(boundaries_));
+}
+
+void SenseStatistics::unpack(std::span<const std::byte> in) {
+  detail::Unpacker u(in);
+  const auto ns = u.get<std::uint64_t>(), bins = u.get<std::uint64_t>();
+  const auto low = u.get<double>(), high = u.get<double>();
+  if (ns != sense_count_ || bins != options_.bins || low != options_.value_low ||
+      high != options_.value_high) {
+    throw std::runtime_error("packed statistics of another sense count or binning");
+  }
+  steps_ = u.get<std::uint64_t>();
+  std::vector<double> triangle;
+  u.get(triangle);
+  pairs_ = from_upper_triangle(triangle, ns);
+  if (pairs_.empty()) pairs_.assign(ns * ns, 0.0);
+  u.get(values_);
+  u.get(deltas_);
+  u.get(out_of_range_);
+  u.get(minimum_);
+  u.get(maximum_);
+  u.get(triangle);
+  counts_ = from_upper_triangle(triangle, ns);
+  full_steps_ = u.get<std::uint64_t>();
+  u.get(first_);
+  u.get(last_);
+  std::vector<double> buffered;
+  std::vector<std::uint8_t> starts;
+  u.get(buffered);
+  u.get(starts);
+  first_episode_ = u.get<std::int64_t>();
+  last_episode_ = u.get<std::int64_t>();
+  boundaries_ = u.get<std::uint64_t>();
+  block_steps_ = starts.size();
+  if (values_.size() != ns * bins || deltas_.size() != ns * bins || out_of_range_.size() != ns ||
+      minimum_.size() != ns || maximum_.size() != ns || block_steps_ >= kBlockSteps ||
+      buffered.size() != block_steps_ * ns || !u.done()) {
+    throw std::runtime_error("packed statistics are malformed");
+  }
+  buffer_.assign(ns * kBlockSteps, 0.0);
+  std::copy(buffered.begin(), buffered.end(), buffer_.begin());
+  starts_.assign(kBlockSteps, 0);
+  std::copy(starts.begin(), starts.end(), starts_.begin());
 }
 
 std::vector<double> SenseStatistics::pair_sums() const {

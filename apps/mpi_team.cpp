@@ -1,0 +1,81 @@
+// The MPI team (learn/team.hpp): the ranks of MPI_COMM_WORLD.
+#include <mpi.h>
+
+#include <climits>
+#include <cstdint>
+#include <cstdlib>
+#include <stdexcept>
+
+#include "team.hpp"
+
+namespace critter {
+namespace {
+
+int checked(std::size_t bytes) {
+  if (bytes > static_cast<std::size_t>(INT_MAX)) {
+    throw std::runtime_error("a state of more than 2 GB cannot be sent in one MPI message");
+  }
+  return static_cast<int>(bytes);
+}
+
+class MpiTeam final : public detail::Team {
+ public:
+  MpiTeam(int& argc, char**& argv) {
+    MPI_Init(&argc, &argv);
+    int rank = 0, size = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    rank_ = static_cast<std::size_t>(rank);
+    size_ = static_cast<std::size_t>(size);
+  }
+  ~MpiTeam() override { MPI_Finalize(); }
+  MpiTeam(const MpiTeam&) = delete;
+  MpiTeam& operator=(const MpiTeam&) = delete;
+
+  std::size_t rank() const override { return rank_; }
+  std::size_t size() const override { return size_; }
+
+  std::vector<detail::Bytes> gather(const detail::Bytes& mine) override {
+    const int length = checked(mine.size());
+    std::vector<int> lengths(rank_ == 0 ? size_ : 0);
+    MPI_Gather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+    std::vector<int> offsets(lengths.size());
+    std::size_t total = 0;
+    for (std::size_t r = 0; r < lengths.size(); ++r) {
+      offsets[r] = checked(total);
+      total += static_cast<std::size_t>(lengths[r]);
+    }
+    detail::Bytes all(total);
+    MPI_Gatherv(mine.data(), length, MPI_BYTE, all.data(), lengths.data(), offsets.data(), MPI_BYTE,
+                0, MPI_COMM_WORLD);
+    std::vector<detail::Bytes> out;
+    for (std::size_t r = 0; r < lengths.size(); ++r) {
+      const auto from = all.begin() + offsets[r];
+      out.emplace_back(from, from + lengths[r]);
+    }
+    return out;
+  }
+
+  void broadcast(detail::Bytes& bytes) override {
+    std::uint64_t length = bytes.size();
+    MPI_Bcast(&length, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+    bytes.resize(length);
+    MPI_Bcast(bytes.data(), checked(length), MPI_BYTE, 0, MPI_COMM_WORLD);
+  }
+
+ private:
+  std::size_t rank_ = 0, size_ = 1;
+};
+
+}  // namespace
+
+std::unique_ptr<detail::Team> join_team(int& argc, char**& argv) {
+  // mpirun (Open MPI) tells its processes their rank; without it this is a process of its own,
+  // which must not start MPI at all (a singleton MPI_Init is slow and may print warnings).
+  if (std::getenv("OMPI_COMM_WORLD_SIZE") == nullptr && std::getenv("PMIX_RANK") == nullptr) {
+    return nullptr;
+  }
+  return std::make_unique<MpiTeam>(argc, argv);
+}
+
+}  // namespace critter

@@ -1,0 +1,70 @@
+#include "learn/team.hpp"
+
+#include <cstdint>
+#include <string>
+
+#include "critter/error.hpp"
+
+namespace critter::detail {
+namespace {
+
+class SoloTeam final : public Team {
+ public:
+  std::size_t rank() const override { return 0; }
+  std::size_t size() const override { return 1; }
+  std::vector<Bytes> gather(const Bytes& mine) override { return {mine}; }
+  void broadcast(Bytes&) override {}
+};
+
+enum class Failure : std::uint8_t { none, input, internal };
+
+}  // namespace
+
+Team& solo_team() {
+  static SoloTeam team;
+  return team;
+}
+
+void agree(Team& team, const std::function<void()>& work) {
+  if (team.size() == 1) {
+    work();
+    return;
+  }
+  Failure failure = Failure::none;
+  std::string message;
+  try {
+    work();
+  } catch (const InputError& e) {
+    failure = Failure::input;
+    message = e.what();
+  } catch (const std::exception& e) {
+    failure = Failure::internal;
+    message = e.what();
+  }
+  Bytes mine;
+  {
+    Packer p(mine);
+    p.put(failure);
+    p.put(std::vector<char>(message.begin(), message.end()));
+  }
+  const std::vector<Bytes> all = team.gather(mine);
+  Bytes verdict;
+  if (team.rank() == 0) {
+    verdict = all.front();
+    for (const Bytes& bytes : all) {
+      if (Unpacker(bytes).get<Failure>() != Failure::none) {
+        verdict = bytes;
+        break;
+      }
+    }
+  }
+  team.broadcast(verdict);
+  Unpacker u(verdict);
+  const auto found = u.get<Failure>();
+  std::vector<char> text;
+  u.get(text);
+  if (found == Failure::input) throw InputError(std::string(text.begin(), text.end()));
+  if (found == Failure::internal) throw std::runtime_error(std::string(text.begin(), text.end()));
+}
+
+}  // namespace critter::detail
