@@ -25,6 +25,7 @@ set(CRITTER_TESTS
   model_io_test
   golden_test
   episodes_test
+  segments_test
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
   add_executable(${name} ${name}.cpp)
@@ -35,6 +36,15 @@ foreach(name IN LISTS CRITTER_TESTS)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
 add_dependencies(cli_test critter_cli)
+
+# critter learn under mpirun (tests/mpi_test.sh), in every build with MPI.
+if(CRITTER_MPI)
+  add_test(NAME mpi_learn
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh $<TARGET_FILE:critter_cli>
+                   ${MPIEXEC_EXECUTABLE} ${CMAKE_BINARY_DIR}/mpi_test)
+  # Open MPI keeps some allocations to the end of the process, which LeakSanitizer would report.
+  set_tests_properties(mpi_learn PROPERTIES TIMEOUT 120 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+endif()
 
 # The formatting check: every C++ file must be as clang-format writes it.
 find_program(CLANG_FORMAT clang-format)
