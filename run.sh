@@ -13,8 +13,10 @@ cd "$(dirname "${BASH_SOURCE[0]}")"
 packages=(cmake g++ ninja-build libeigen3-dev libcli11-dev nlohmann-json3-dev libfmt-dev
           libgtest-dev libbenchmark-dev clang-format zlib1g-dev
           python3-dev pybind11-dev python3-numpy)
-# The test command also runs the Python tests, opens the report in a browser and fuzzes.
-test_packages=(chromium python3-pytest python3-matplotlib clang libclang-rt-14-dev)
+# The test command also runs the Python tests, opens the report in a browser, fuzzes and runs
+# critter learn under mpirun.
+test_packages=(chromium python3-pytest python3-matplotlib clang libclang-rt-14-dev
+               libopenmpi-dev openmpi-bin)
 jobs=$(nproc 2>/dev/null || echo 2)
 
 install_missing() {

@@ -1,10 +1,13 @@
 // The MPI team (learn/team.hpp): the ranks of MPI_COMM_WORLD.
 #include <mpi.h>
 
+#include <algorithm>
+#include <chrono>
 #include <climits>
 #include <cstdint>
 #include <cstdlib>
 #include <stdexcept>
+#include <thread>
 
 #include "team.hpp"
 
@@ -16,6 +19,18 @@ int checked(std::size_t bytes) {
     throw std::runtime_error("a state of more than 2 GB cannot be sent in one MPI message");
   }
   return static_cast<int>(bytes);
+}
+
+// Waits for a collective to complete without spinning: a rank that waits (for rank 0's formation,
+// say) sleeps instead of taking a core from the ranks that work. Polled every 0.1 to 5 ms.
+void wait(MPI_Request& request) {
+  auto pause = std::chrono::microseconds(100);
+  for (int done = 0;;) {
+    MPI_Test(&request, &done, MPI_STATUS_IGNORE);
+    if (done != 0) return;
+    std::this_thread::sleep_for(pause);
+    pause = std::min<std::chrono::microseconds>(2 * pause, std::chrono::milliseconds(5));
+  }
 }
 
 class MpiTeam final : public detail::Team {
@@ -38,7 +53,9 @@ class MpiTeam final : public detail::Team {
   std::vector<detail::Bytes> gather(const detail::Bytes& mine) override {
     const int length = checked(mine.size());
     std::vector<int> lengths(rank_ == 0 ? size_ : 0);
-    MPI_Gather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+    MPI_Request request;
+    MPI_Igather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, 0, MPI_COMM_WORLD, &request);
+    wait(request);
     std::vector<int> offsets(lengths.size());
     std::size_t total = 0;
     for (std::size_t r = 0; r < lengths.size(); ++r) {
@@ -58,9 +75,12 @@ class MpiTeam final : public detail::Team {
 
   void broadcast(detail::Bytes& bytes) override {
     std::uint64_t length = bytes.size();
-    MPI_Bcast(&length, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+    MPI_Request request;
+    MPI_Ibcast(&length, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD, &request);
+    wait(request);
     bytes.resize(length);
-    MPI_Bcast(bytes.data(), checked(length), MPI_BYTE, 0, MPI_COMM_WORLD);
+    MPI_Ibcast(bytes.data(), checked(length), MPI_BYTE, 0, MPI_COMM_WORLD, &request);
+    wait(request);
   }
 
  private:

@@ -52,12 +52,12 @@ TEST(Golden, TheCritterWorld) {
 }
 
 TEST(Golden, TheEye) {
-  expect_golden(wander("eye", 5000, 3), 0x30f865c2cd014820ULL);
+  expect_golden(wander("eye", 5000, 3), 0xa87afbd8f979258aULL);
 }
 
 TEST(Golden, TheLaserFromPhysicalUnits) {
   // Ranges in world units, so the scaling of senses is part of the model.
-  expect_golden(wander("laser", 4000, 2), 0xa02e31fe979345f0ULL);
+  expect_golden(wander("laser", 4000, 2), 0xa3a3200158fc47a7ULL);
 }
 
 }  // namespace

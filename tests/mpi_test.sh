@@ -34,7 +34,7 @@ same() {
 
 "$critter" simulate --world critter --steps 20000 --seed 5 -o critter.csv -q >/dev/null
 same critter critter.csv
-"$critter" simulate --world eye --steps 6000 --seed 3 -o eye -q >/dev/null
+"$critter" simulate --world eye --steps 12000 --seed 3 -o eye -q >/dev/null
 same eye eye
 
 # Four files, cut at steps 4096 and 8192 (where 3 and 2 ranks cut the history: 4096-step

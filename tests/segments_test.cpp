@@ -64,12 +64,14 @@ TEST(SegmentTree, EverySplitMakesTheSameMerges) {
 }
 
 TEST(SegmentTree, SegmentsAreWholeBlocksOfPassOne) {
-  for (std::size_t width : {1u, 13u, 24u, 66u, 1026u, 100000u}) {
+  for (std::size_t width : {1u, 13u, 24u, 66u, 1026u, 5000u, 100000u}) {
     const std::size_t s = detail::segment_steps(width);
     EXPECT_EQ(s % SenseStatistics::kBlockSteps, 0u) << width;
     EXPECT_GE(s, 512u);
     EXPECT_LE(s, 4096u);
   }
+  EXPECT_EQ(detail::segment_steps(1026), 4096u);  // the 32 x 32 eye
+  EXPECT_EQ(detail::segment_steps(100000), 512u);
 }
 
 History wander(const std::string& world, std::size_t steps, std::size_t episodes = 1) {

@@ -11,7 +11,6 @@
 
 #include "actions/amvf_tree.hpp"
 #include "critter/error.hpp"
-#include "critter/model_io.hpp"
 #include "learn/normalization.hpp"
 #include "learn/segments.hpp"
 #include "learn/sources.hpp"
@@ -325,7 +324,7 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
     if (!statistics) statistics.emplace(ns, options.statistics, options.threads);
     model = learn_structure(header, *statistics, options);
     model.timings.stages.insert(model.timings.stages.begin(), {"pass 1", pass_seconds});
-    model.normalization = std::move(scaling);
+    model.normalization = scaling;
     if (first && options.amvf.box_range == BoxRange::automatic) {
       const auto box_ranges = first->magnitudes.box_ranges(options.amvf.boxes_per_component);
       if (std::any_of(box_ranges.begin(), box_ranges.end(), [](double r) { return r != 1.0; })) {
@@ -333,24 +332,43 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
       }
     }
     if (!solo) {
-      const std::string text = model_json(model);
-      const auto* p = reinterpret_cast<const std::byte*>(text.data());
-      structure.assign(p, p + text.size());
+      // What pass 2 needs that the other ranks lack: the formations and the box ranges (the
+      // options and the scaling they have).
+      detail::Packer p(structure);
+      p.put(static_cast<std::uint64_t>(model.sensoria.size()));
+      for (const auto& s : model.sensoria) {
+        p.put(s.formation.sensors);
+        p.put(s.formation.initial);
+        p.put(s.formation.positions);
+        p.put(s.formation.stress);
+        p.put(static_cast<std::uint64_t>(s.formation.iterations));
+        p.put(static_cast<std::uint64_t>(s.formation.neighbours));
+      }
+      p.put(model.box_ranges);
+      p.put(static_cast<std::uint64_t>(model.steps));
     }
   });
   if (!solo) {
     team.broadcast(structure);
-    if (team.rank() != 0) {
-      detail::agree(team, [&] {
-        model = parse_model(
-            std::string_view(reinterpret_cast<const char*>(structure.data()), structure.size()),
-            "the structure from rank 0");
-        model.options.threads = options.threads;
-        model.options.spill = options.spill;
-      });
-    } else {
-      detail::agree(team, [] {});
-    }
+    detail::agree(team, [&] {
+      if (team.rank() == 0) return;
+      model.header = header;
+      model.header.episodes = false;
+      model.options = options;
+      model.normalization = scaling;
+      detail::Unpacker u(structure);
+      model.sensoria.resize(u.get<std::uint64_t>());
+      for (auto& s : model.sensoria) {
+        u.get(s.formation.sensors);
+        u.get(s.formation.initial);
+        u.get(s.formation.positions);
+        u.get(s.formation.stress);
+        s.formation.iterations = u.get<std::uint64_t>();
+        s.formation.neighbours = u.get<std::uint64_t>();
+      }
+      u.get(model.box_ranges);
+      model.steps = u.get<std::uint64_t>();
+    });
   }
   return model;
 }

@@ -21,11 +21,14 @@
 
 namespace critter::detail {
 
-// The steps of a segment for a history of `width` numbers per step (senses and actions): a
-// power-of-two multiple of 512 (SenseStatistics' block) from 512 to 4096, about 1 MB of values.
+// The steps of a segment for a history of `width` numbers per step (senses and actions): 4096, a
+// multiple of SenseStatistics' block, or for a very wide history the largest of 2048, 1024 and
+// 512 whose values fit in 64 MB (pass 2 holds one segment per thread). Starting a segment
+// costs a fresh state (a 1024-sense pass 1 allocates about 18 MB): long segments keep that cost
+// small against the work of their steps.
 constexpr std::size_t segment_steps(std::size_t width) {
-  std::size_t steps = 512;
-  while (steps < 4096 && 2 * steps * width <= (std::size_t{1} << 17)) steps *= 2;
+  std::size_t steps = 4096;
+  while (steps > 512 && steps * width * sizeof(double) > (std::size_t{64} << 20)) steps /= 2;
   return steps;
 }
 

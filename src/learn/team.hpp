@@ -7,8 +7,8 @@
 // the files hold. Every pass accumulates each segment from zero; each rank sends rank 0 the nodes
 // of the canonical segment tree over its range, and rank 0 completes the tree: the same merges a
 // single process does, so the same model bit for bit for every K. Rank 0 learns the structure
-// from pass 1 and sends it (model.json's text) to every rank for pass 2; only rank 0's model is
-// complete.
+// from pass 1 and sends every rank what pass 2 needs (the formations, the box ranges); only rank
+// 0's model is complete.
 #pragma once
 
 #include <cstddef>
