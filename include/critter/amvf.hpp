@@ -169,10 +169,11 @@ class AmvfAccumulator {
 // read(chunk, max_steps) replaces chunk with the next steps, at most max_steps of them, and returns
 // false at the end, as HistoryReader::read does. The history is cut into
 // segments whose length depends only on its width; each segment is credited by accumulators of
-// its own, `threads` segments at once (0: as many as cores), and they are merged in history order,
-// so the result is the same for any thread count. box_ranges: what the boxes of each action
-// component span (ActionBoxes; empty: [-1, 1]). Throws InputError when a chunk's width differs
-// from the detectors'.
+// its own, `threads` segments at once (0: as many as cores), and they are merged in one canonical
+// tree of the segment indices (pairwise; docs/commands.md, "The order of the sums"), so the
+// result is the same for any thread count and any split among processes. box_ranges: what the boxes
+// of each action component span (ActionBoxes; empty: [-1, 1]). Throws InputError when a chunk's
+// width differs from the detectors'.
 std::vector<AmvfAccumulator> accumulate_amvf(
     std::span<const MotionDetectors> detectors, std::size_t sense_count, std::size_t action_count,
     const AmvfOptions& options, const std::function<bool(HistoryChunk&, std::size_t)>& read,
