@@ -96,6 +96,12 @@ void bind_learn(py::module_& m) {
                              [](const Sensorium& s) { return positions(s.formation.initial); })
       .def_property_readonly("stress", [](const Sensorium& s) { return s.formation.stress; })
       .def_property_readonly(
+          "neighbours_chosen_by", [](const Sensorium& s) { return s.formation.graph; },
+          "Which distances chose the formation graph's neighbours: d1 or scaled.")
+      .def_property_readonly(
+          "kept_nearest", [](const Sensorium& s) { return s.formation.kept_nearest; },
+          "Sensors whose two nearest in the layout are their two nearest by the distances.")
+      .def_property_readonly(
           "action_space",
           [](const Sensorium& s) -> const std::optional<ActionSpace>& { return s.action_space; },
           py::return_value_policy::reference_internal)

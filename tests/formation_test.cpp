@@ -126,6 +126,7 @@ TEST(Formation, TheSameLayoutForAnyThreadCount) {
   EXPECT_EQ(a.positions, b.positions);
   EXPECT_EQ(a.neighbours, b.neighbours);
   EXPECT_EQ(a.stress, b.stress);
+  EXPECT_TRUE(a == b);
 }
 
 TEST(Formation, IsDeterministicAndRandomInitIsSeeded) {
@@ -160,6 +161,95 @@ TEST(Formation, DegenerateGroups) {
   EXPECT_LT(std::hypot(twins.positions[0][0] - twins.positions[12][0],
                        twins.positions[0][1] - twins.positions[12][1]),
             0.02);
+}
+
+// Whether points lie about their centroid in index order (either way round), gaps allowed.
+bool in_cyclic_order(const std::vector<Point>& positions) {
+  const std::size_t m = positions.size();
+  double cx = 0.0, cy = 0.0;
+  for (const Point& p : positions) {
+    cx += p[0] / static_cast<double>(m);
+    cy += p[1] / static_cast<double>(m);
+  }
+  std::vector<std::pair<double, std::size_t>> by_angle;
+  for (std::size_t k = 0; k < m; ++k) {
+    by_angle.emplace_back(std::atan2(positions[k][1] - cy, positions[k][0] - cx), k);
+  }
+  std::sort(by_angle.begin(), by_angle.end());
+  std::size_t steps_of_one = 0;
+  for (std::size_t t = 0; t < m; ++t) {
+    const std::size_t a = by_angle[t].second, b = by_angle[(t + 1) % m].second;
+    steps_of_one += (a + 1) % m == b || (b + 1) % m == a ? 1 : 0;
+  }
+  return steps_of_one == m;
+}
+
+TEST(Formation, LocalScalingMeasuresEachPairInItsSensorsSpacing) {
+  // Four sensors on a line at 0, 1, 3 and 7: their second nearest are 3, 2, 3 and 6 away, so
+  // pair (i, j) becomes d / sqrt(scale_i scale_j), then all over the largest, (1, 7): 6/sqrt(12).
+  const std::vector<double> x = {0, 1, 3, 7};
+  std::vector<double> d(16);
+  for (std::size_t i = 0; i < 4; ++i) {
+    for (std::size_t j = 0; j < 4; ++j) d[i * 4 + j] = std::abs(x[i] - x[j]);
+  }
+  const std::vector<double> scale = {3, 2, 3, 6};
+  const double largest = 6.0 / std::sqrt(12.0);
+  const auto scaled = locally_scaled(d, 4);
+  for (std::size_t i = 0; i < 4; ++i) {
+    for (std::size_t j = 0; j < 4; ++j) {
+      EXPECT_NEAR(scaled[i * 4 + j], d[i * 4 + j] / std::sqrt(scale[i] * scale[j]) / largest, 1e-12)
+          << i << ", " << j;
+    }
+  }
+  // Three identical sensors and a fourth: the identical ones take their smallest positive
+  // distance as their scale, and nothing is NaN.
+  const std::vector<double> same = {0, 0, 0, 2, 0, 0, 0, 2, 0, 0, 0, 2, 2, 2, 2, 0};
+  for (double v : locally_scaled(same, 4)) EXPECT_TRUE(std::isfinite(v));
+  EXPECT_NEAR(locally_scaled(same, 4)[3], 1.0, 1e-12);
+  // Fewer than three sensors: unchanged.
+  EXPECT_EQ(locally_scaled({0, 5, 5, 0}, 2), (std::vector<double>{0, 5, 5, 0}));
+}
+
+TEST(Formation, KeptNearestCountsTheSensorsWhoseTwoNearestStay) {
+  // A ring of 8 laid out as it is keeps all; with sensors 0 and 4 swapped, 0 and 4 lose both
+  // their neighbours and 1, 3, 5, 7 one each: only 2 and 6 keep theirs.
+  const auto ring = ring_positions(8);
+  const auto d = euclidean_matrix(ring);
+  EXPECT_EQ(kept_nearest(ring, d), 8u);
+  auto swapped = ring;
+  std::swap(swapped[0], swapped[4]);
+  EXPECT_EQ(kept_nearest(swapped, d), 2u);
+  EXPECT_EQ(kept_nearest({Point{0, 0}, Point{1, 0}}, {0, 1, 1, 0}), 2u);
+}
+
+TEST(Formation, ARingWithGapsIsLaidOutInItsOrder) {
+  // A ring of 24 sensors over a field with a correlation length of 0.3, with sensors 5, 11, 12
+  // and 19 missing: over five fields the 20 left keep their cyclic order (Spearman against the
+  // true distances measured 0.927 to 0.962), and the layout says which distances chose its
+  // graph and how many sensors keep their two nearest. With d1 as it is (local_scale false)
+  // two of the five break the ring at its double gap into a line (Spearman 0.796).
+  const auto full = ring_positions(24);
+  std::vector<Point> truth;
+  for (std::size_t k = 0; k < 24; ++k) {
+    if (k != 5 && k != 11 && k != 12 && k != 19) truth.push_back(full[k]);
+  }
+  const std::size_t m = truth.size();
+  FormationOptions plain;
+  plain.local_scale = false;
+  std::size_t broken_before = 0;
+  for (std::uint64_t seed = 21; seed <= 25; ++seed) {
+    const auto d1 = measured_d1(random_field_history(truth, 3000, 0.3, seed));
+    const Formation f = formation(d1, m, all(m));
+    EXPECT_TRUE(f.graph == "d1" || f.graph == "scaled") << f.graph;
+    EXPECT_GE(f.kept_nearest, m - 1) << "seed " << seed;
+    EXPECT_TRUE(in_cyclic_order(f.positions)) << "seed " << seed;
+    EXPECT_GE(spearman(pairwise_distances(f.positions), pairwise_distances(truth)), 0.9)
+        << "seed " << seed;
+    const Formation before = formation(d1, m, all(m), plain);
+    EXPECT_EQ(before.graph, "d1");
+    broken_before += in_cyclic_order(before.positions) ? 0 : 1;
+  }
+  EXPECT_GE(broken_before, 1u);
 }
 
 TEST(Formation, BadOptionsAreInputErrors) {

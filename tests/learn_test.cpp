@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -66,6 +67,101 @@ TEST(Learn, FewestStepsForTheRingHoldForFiveSeeds) {
     EXPECT_EQ(model.sensoria[0].formation.sensors, sonars()) << "seed " << seed;
     EXPECT_EQ(ring_score(model.sensoria[0].formation), 1.0) << "seed " << seed;
   }
+}
+
+// A tank-drive history ((left, right) track speeds) in memory.
+History tank_history(std::size_t steps, std::uint64_t seed) {
+  CritterWorldOptions w;
+  w.motor = Motor::tank;
+  CritterWorld world(w);
+  SimulateOptions o;
+  o.steps = steps;
+  o.seed = seed;
+  return simulate(world, o);
+}
+
+TEST(Learn, TheTanksSonarRingIsExactOverFiveSeeds) {
+  // Driving back and forth, the tank's front and back sonars change most, so that d1 puts side
+  // sonars two apart (0.24) nearer than front sonars one apart (0.27). Scaled by each sonar's
+  // own spacing, every sonar's two nearest are its ring neighbours on 5 seeds of 5; with d1 as
+  // it is (local_scale false, the formation before) on none (measured 0.75 to 0.94).
+  std::size_t exact_before = 0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const History h = tank_history(20000, seed);
+    const Model model = learn(h);
+    ASSERT_EQ(model.sensoria.size(), 1u) << "seed " << seed;
+    const Formation& f = model.sensoria[0].formation;
+    EXPECT_EQ(f.sensors, sonars()) << "seed " << seed;
+    EXPECT_EQ(ring_score(f), 1.0) << "seed " << seed;
+    EXPECT_EQ(f.kept_nearest, 16u) << "seed " << seed;
+    LearnOptions plain;
+    plain.formation.local_scale = false;
+    const Model before = learn(h, plain);
+    EXPECT_EQ(before.sensoria.at(0).formation.graph, "d1");
+    exact_before += ring_score(before.sensoria.at(0).formation) == 1.0 ? 1 : 0;
+  }
+  EXPECT_EQ(exact_before, 0u);
+}
+
+// Whether the sensors of a formation lie about its centroid in the cyclic order `ring` (either
+// way round): a ring, gaps allowed.
+bool in_ring_order(const Formation& f, const std::vector<std::size_t>& ring) {
+  double cx = 0.0, cy = 0.0;
+  for (const Point& p : f.positions) {
+    cx += p[0] / static_cast<double>(f.positions.size());
+    cy += p[1] / static_cast<double>(f.positions.size());
+  }
+  std::vector<std::pair<double, std::size_t>> by_angle;
+  for (std::size_t k = 0; k < f.sensors.size(); ++k) {
+    by_angle.emplace_back(std::atan2(f.positions[k][1] - cy, f.positions[k][0] - cx), f.sensors[k]);
+  }
+  std::sort(by_angle.begin(), by_angle.end());
+  const std::size_t n = ring.size();
+  if (by_angle.size() != n) return false;
+  const std::size_t start = static_cast<std::size_t>(
+      std::find(ring.begin(), ring.end(), by_angle[0].second) - ring.begin());
+  bool forward = start < n, backward = start < n;
+  for (std::size_t t = 0; t < n && start < n; ++t) {
+    forward = forward && by_angle[t].second == ring[(start + t) % n];
+    backward = backward && by_angle[t].second == ring[(start + n - t) % n];
+  }
+  return forward || backward;
+}
+
+TEST(Learn, ThreeDeadSonarsLeaveARingWithGaps) {
+  // Sonars 4, 9 and 13 (senses 5, 10, 14) read one value throughout. The 13 live sonars are one
+  // group, laid out in their order around the ring with the gaps where the dead ones were
+  // (Spearman of layout distance against true angle measured 0.959 to 0.965). With d1 as it is
+  // (local_scale false) seeds 1 and 2 fold the ring (Spearman 0.75).
+  const std::vector<std::size_t> dead = {5, 10, 14};
+  std::vector<std::size_t> live;
+  for (std::size_t s : sonars()) {
+    if (std::find(dead.begin(), dead.end(), s) == dead.end()) live.push_back(s);
+  }
+  std::size_t folded_before = 0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    History h = critter_history(20000, seed);
+    const std::size_t n = h.header.sense_count();
+    for (std::size_t t = 0; t < h.steps; ++t) {
+      for (std::size_t s : dead) h.senses[t * n + s] = h.senses[s];
+    }
+    const Model model = learn(h);
+    ASSERT_EQ(model.sensoria.size(), 1u) << "seed " << seed;
+    const Formation& f = model.sensoria[0].formation;
+    EXPECT_EQ(f.sensors, live) << "seed " << seed;
+    EXPECT_TRUE(in_ring_order(f, live)) << "seed " << seed;
+    std::vector<Point> truth;
+    for (std::size_t s : f.sensors) {
+      const double a = -2.0 * 3.141592653589793 * static_cast<double>(s - 1) / 16.0;
+      truth.push_back({std::cos(a), std::sin(a)});
+    }
+    EXPECT_GE(spearman(pairwise_distances(f.positions), pairwise_distances(truth)), 0.9)
+        << "seed " << seed;
+    LearnOptions plain;
+    plain.formation.local_scale = false;
+    folded_before += in_ring_order(learn(h, plain).sensoria.at(0).formation, live) ? 0 : 1;
+  }
+  EXPECT_GE(folded_before, 1u);
 }
 
 // PC1 and PC2 of the sonar sensorium against the ideal rotation and translation fields.

@@ -48,6 +48,9 @@ TEST(ModelIo, SaveThenLoadGivesBackEveryField) {
   ASSERT_TRUE(models[0].sensoria.at(0).action_space.has_value());
   ASSERT_FALSE(models[1].normalize_low.empty());
   ASSERT_FALSE(models[2].sensoria.at(0).action_space->rotated.empty());
+  // The formation's graph and kept nearest are set, so that the round trip checks them.
+  ASSERT_FALSE(models[0].sensoria.at(0).formation.graph.empty());
+  ASSERT_GT(models[0].sensoria.at(0).formation.kept_nearest, 0u);
   for (std::size_t k = 0; k < models.size(); ++k) {
     const auto folder = dir / ("m" + std::to_string(k));
     save_model(models[k], folder);
@@ -60,6 +63,20 @@ TEST(ModelIo, SaveThenLoadGivesBackEveryField) {
   Model changed = as_saved(models[0]);
   changed.sensoria[0].action_space->primitives[0].cosine += 1e-12;
   EXPECT_FALSE(changed == load_model(dir / "m0" / "model.json"));
+  for (const auto& change :
+       {+[](Formation& f) { f.graph += "x"; }, +[](Formation& f) { f.kept_nearest += 1; }}) {
+    changed = as_saved(models[0]);
+    change(changed.sensoria[0].formation);
+    EXPECT_FALSE(changed == load_model(dir / "m0" / "model.json"));
+  }
+  // A model written before the formation said how it chose reads with empty defaults.
+  auto old = nlohmann::json::parse(test::read_file(dir / "m0" / "model.json"));
+  old["sensoria"][0].erase("neighbours_chosen_by");
+  old["sensoria"][0].erase("kept_nearest");
+  test::write_file(dir / "old.json", old.dump());
+  const Model before = load_model(dir / "old.json");
+  EXPECT_EQ(before.sensoria.at(0).formation.graph, "");
+  EXPECT_EQ(before.sensoria.at(0).formation.kept_nearest, 0u);
 }
 
 TEST(ModelIo, SaveWritesTheModelItsFiguresAndTheReport) {

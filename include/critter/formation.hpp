@@ -5,15 +5,39 @@
 // 16 sonars, but folds long arcs and grids: d1 saturates for sensors far apart (their values
 // are unrelated, whatever the distance), so far pairs all ask for the same length. critter
 // therefore trusts only near pairs:
-//   1. a neighbourhood graph joins each sensor to its `neighbours` nearest by d1, and geodesic
-//      distances along it replace d1 (as in Isomap);
+//   0. with local_scale (the default), each pair's d1 is divided by the geometric mean of its two
+//      sensors' local scales, a sensor's scale being its d1 to its second nearest in the group
+//      (local scaling, as in self-tuning spectral clustering). d1 grows with how much sensors
+//      vary as well as with how far apart they are: on the tank, driving back and forth, the
+//      front and back sonars change most, so their ring neighbours sit at d1 0.27 while side
+//      sonars two apart sit at 0.24. Measured in each sensor's own spacing, every sonar's two
+//      nearest are its ring neighbours again; and a sensor beside a gap (a dead sensor of a
+//      ring) has a far second nearest, so the sensor across the gap comes nearer than the one
+//      two along on its own side;
+//   1. a neighbourhood graph joins each sensor to its `neighbours` nearest, and geodesic
+//      distances along it (edge lengths the distances of step 0) replace d1, as in Isomap. With
+//      local_scale there are two graphs per size: neighbours chosen by d1, and chosen by the
+//      scaled distances (the second closes a ring across its gaps; the first keeps a sensor that
+//      is far from all others, such as a glitching beam, from joining two far parts of an arc);
 //   2. classical MDS of the geodesic distances gives the initial layout (or, with
 //      init = "random", seeded random positions as in the paper);
 //   3. stress majorization (weighted SMACOF) refines it, each pair weighted by
 //      geodesic^-weight_power, so near pairs count most;
-//   4. the layout is centred and scaled so that its largest distance is 1.
-// With neighbours = 0 (the default) steps 1-3 run for several neighbourhood sizes and the layout
-// with the least stress is kept.
+//   4. with local_scale, the graphs are laid out again with d1's own edge lengths, and such a
+//      layout replaces the chosen one when it keeps about as many sensors' two nearest (all but
+//      2% of the sensors, rounded down): the motion detectors divide by layout distances, which
+//      then follow d1, how far apart the sensors' readings are (the critter's ring comes out as
+//      the formation of d1 itself; the Duke log's advance is a primitive only so);
+//   5. the layout is centred and scaled so that its largest distance is 1.
+// With neighbours = 0 (the default) steps 1-3 run for several neighbourhood sizes. With
+// local_scale, layouts that keep every sensor's two nearest (by the distances of step 0) come
+// first, graphs chosen by d1 before those chosen by the scaled distances; then the least stress
+// wins. Least stress alone cannot choose for a chain: a graph that breaks a gapped ring into a
+// line embeds with no stress at all, and a ring with more neighbours fits its geodesics well
+// but bends. Keeping the two nearest cannot choose for a 2-D array, whose two nearest are a
+// pair of several about equally near, which a chain through them keeps best. Without
+// local_scale (the formation before 2026-12-15) d1 is used as it is, with the graphs d1
+// chooses, and the layout with the least stress is kept.
 // The result is deterministic: no random draw unless init = "random", and then from `seed`.
 //
 // Degenerate input: a group of 1 sensor sits at the origin; a group whose d1 distances are all
@@ -39,9 +63,13 @@ inline constexpr std::array<std::string_view, 2> enum_names<FormationInit> = {"g
 
 struct FormationOptions {
   // Nearest neighbours per sensor in the neighbourhood graph. 0 chooses: layouts are made for
-  // 2, 3, 4, 6, 8 and 12 neighbours and the one with the least normalized stress is kept (a
-  // ring wants few, whose geodesics run along it; a grid more, whose geodesics cut across).
+  // 2, 3, 4, 6, 8 and 12 neighbours and one is kept as above (a ring wants few, whose geodesics
+  // run along it; a grid more, whose geodesics cut across).
   std::size_t neighbours = 0;
+  // Local scaling of d1 before the layout, the choice by kept nearest neighbours and the
+  // layout again with d1's lengths (steps 0, 1 and 4 above); false: the formation before
+  // 2026-12-15.
+  bool local_scale = true;
   // Initial layout.
   FormationInit init = FormationInit::geodesic;
   // Each pair's weight in the refinement is geodesic^-weight_power: larger trusts near pairs
@@ -61,6 +89,11 @@ void for_each_field(O& o, Visit&& visit) {
   visit(
       OptionField{"neighbours", "Neighbours per sensor in the formation graph (0: choose)", 0, 1e6},
       o.neighbours);
+  visit(
+      OptionField{"local_scale",
+                  "Formation: scale d1 by each sensor's local spacing and prefer layouts that keep "
+                  "every sensor's two nearest"},
+      o.local_scale);
   visit(OptionField{"init", "Initial formation: geodesic (MDS) or random"}, o.init);
   visit(OptionField{"iterations", "Formation refinement iterations, at most", 1, 1e7},
         o.iterations);
@@ -82,6 +115,11 @@ struct Formation {
   double stress = 0.0;
   std::size_t iterations = 0;  // majorization iterations run
   std::size_t neighbours = 0;  // neighbours per sensor of the graph used
+  // Which distances chose the graph's neighbours: "d1" or "scaled" (empty for degenerate groups).
+  std::string graph;
+  // Sensors whose two nearest in the layout are their two nearest by the distances laid out
+  // (scaled or not; ties by index).
+  std::size_t kept_nearest = 0;
   friend bool operator==(const Formation&, const Formation&) = default;
 };
 
@@ -96,5 +134,15 @@ Formation formation(const std::vector<double>& d1, std::size_t n,
 // Infinite between unconnected sensors.
 std::vector<double> geodesic_distances(const std::vector<double>& distances, std::size_t m,
                                        std::size_t neighbours);
+
+// A distance matrix (m x m) locally scaled: each pair divided by the geometric mean of its two
+// sensors' scales, a sensor's scale being its distance to its second nearest (if that is 0, its
+// smallest positive distance; if none, 1), then the whole scaled to a largest entry of 1.
+// Fewer than 3 sensors: unchanged.
+std::vector<double> locally_scaled(const std::vector<double>& distances, std::size_t m);
+
+// How many of the points have as their two nearest points (ties by index) their two nearest by
+// `distances` (m x m, ties by index). All of them when there are fewer than 3.
+std::size_t kept_nearest(const std::vector<Point>& positions, const std::vector<double>& distances);
 
 }  // namespace critter

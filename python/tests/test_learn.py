@@ -33,6 +33,8 @@ def test_the_papers_results(critter_model):
     assert s.sensors.dtype == np.int64 and list(s.sensors) == list(range(1, 17))
     assert s.positions.shape == (16, 2)
     assert ring_neighbours_exact(s.positions)
+    assert s.neighbours_chosen_by in ("d1", "scaled") and s.kept_nearest == 16
+    assert m.parameters["local_scale"] is True
     a = s.action_space
     assert a.dof == 2
     assert a.components[0].variance_fraction > a.components[1].variance_fraction
@@ -121,11 +123,15 @@ def test_every_error_class(critter_history):
 def test_keywords_are_the_command_lines(critter_history, critter_model):
     doc = critter.learn.__doc__
     for name in ["bins=100", "threshold=None", "normalize=auto", "radius=0.3", "threads=0",
-                 "min_primitive_fraction=0.25", "spatial_gradient=average"]:
+                 "min_primitive_fraction=0.25", "spatial_gradient=average",
+                 "local_scale=true"]:
         assert name in doc, name
     m = critter.learn(critter_history, threshold=0.6, threads=1, smooth=False, min_group=10)
     assert m.threshold == 0.6 and m.threshold_reason == "given"
     assert m.parameters["smooth"] is False
+    plain = critter.learn(critter_history, local_scale=False)
+    assert plain.parameters["local_scale"] is False
+    assert plain.sensoria[0].neighbours_chosen_by == "d1"
     # The thread count changes nothing.
     assert critter.learn(critter_history, threads=1).to_json() == critter_model.to_json()
 

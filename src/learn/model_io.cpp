@@ -173,6 +173,8 @@ json model_to_json(const Model& model) {
                         {"stress", f.stress},
                         {"initial_positions", points_json(f.initial)},
                         {"neighbours", f.neighbours},
+                        {"neighbours_chosen_by", f.graph},
+                        {"kept_nearest", f.kept_nearest},
                         {"iterations", f.iterations},
                         {"isolated_units", s.isolated_units}});
     if (s.action_space) sensoria.back()["action_space"] = action_space_json(*s.action_space);
@@ -260,6 +262,8 @@ Model model_from_json(const json& j, const std::string& where) {
     }
     f.stress = get_or<double>(s, "stress", 0.0);
     f.neighbours = get_or<std::size_t>(s, "neighbours", 0);
+    f.graph = get_or<std::string>(s, "neighbours_chosen_by", "");
+    f.kept_nearest = get_or<std::size_t>(s, "kept_nearest", 0);
     f.iterations = get_or<std::size_t>(s, "iterations", 0);
     sensorium.isolated_units = get_or<std::size_t>(s, "isolated_units", 0);
     if (s.contains("action_space")) {

@@ -9,8 +9,10 @@
 #include <limits>
 #include <numbers>
 #include <numeric>
+#include <optional>
 #include <queue>
 #include <thread>
+#include <tuple>
 
 #include "critter/error.hpp"
 #include "structure/top_eigen.hpp"
@@ -137,26 +139,52 @@ std::vector<Point> normalized(const Layout& x) {
 
 }  // namespace
 
-std::vector<double> geodesic_distances(const std::vector<double>& distances, std::size_t m,
-                                       std::size_t neighbours) {
-  // The symmetric k-nearest-neighbour graph, ties broken by index.
-  std::vector<std::vector<std::pair<std::size_t, double>>> edges(m);
+namespace {
+
+// The edges of the symmetric k-nearest-neighbour graph whose neighbours are chosen by `choose`
+// (ties broken by index) and whose edges have the lengths of `lengths` (both m x m): for every
+// sensor, its neighbours with the length of each edge, in a fixed order.
+using Graph = std::vector<std::vector<std::pair<std::size_t, double>>>;
+Graph neighbour_graph(const std::vector<double>& choose, const std::vector<double>& lengths,
+                      std::size_t m, std::size_t neighbours) {
+  Graph edges(m);
   std::vector<std::size_t> order(m);
   for (std::size_t i = 0; i < m; ++i) {
     std::iota(order.begin(), order.end(), std::size_t{0});
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-      return distances[i * m + a] < distances[i * m + b];
+      return choose[i * m + a] < choose[i * m + b];
     });
     std::size_t taken = 0;
     for (std::size_t j : order) {
       if (taken == neighbours) break;
       if (j == i) continue;
-      edges[i].emplace_back(j, distances[i * m + j]);
-      edges[j].emplace_back(i, distances[i * m + j]);
+      edges[i].emplace_back(j, lengths[i * m + j]);
+      edges[j].emplace_back(i, lengths[i * m + j]);
       ++taken;
     }
   }
-  // Dijkstra from every sensor.
+  return edges;
+}
+
+// Whether two graphs join the same pairs.
+bool same_pairs(const Graph& a, const Graph& b) {
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    std::vector<std::size_t> x, y;
+    for (const auto& e : a[i]) x.push_back(e.first);
+    for (const auto& e : b[i]) y.push_back(e.first);
+    std::sort(x.begin(), x.end());
+    std::sort(y.begin(), y.end());
+    x.erase(std::unique(x.begin(), x.end()), x.end());
+    y.erase(std::unique(y.begin(), y.end()), y.end());
+    if (x != y) return false;
+  }
+  return true;
+}
+
+// Shortest path lengths over a graph (Dijkstra from every sensor); infinite between sensors it
+// does not connect.
+std::vector<double> shortest_paths(const Graph& edges) {
+  const std::size_t m = edges.size();
   std::vector<double> out(m * m, kInfinity);
   using Entry = std::pair<double, std::size_t>;
   for (std::size_t source = 0; source < m; ++source) {
@@ -179,15 +207,91 @@ std::vector<double> geodesic_distances(const std::vector<double>& distances, std
   return out;
 }
 
+// The two sensors nearest to i by dist(j), ties broken by index, as an ordered pair.
+template <typename Distance>
+std::pair<std::size_t, std::size_t> two_nearest(std::size_t i, std::size_t m, Distance dist) {
+  std::size_t a = m, b = m;
+  for (std::size_t j = 0; j < m; ++j) {
+    if (j == i) continue;
+    const double d = dist(j);
+    if (a == m || d < dist(a)) {
+      b = a;
+      a = j;
+    } else if (b == m || d < dist(b)) {
+      b = j;
+    }
+  }
+  return {std::min(a, b), std::max(a, b)};
+}
+
+}  // namespace
+
+std::vector<double> geodesic_distances(const std::vector<double>& distances, std::size_t m,
+                                       std::size_t neighbours) {
+  return shortest_paths(neighbour_graph(distances, distances, m, neighbours));
+}
+
+std::vector<double> locally_scaled(const std::vector<double>& distances, std::size_t m) {
+  if (m < 3) return distances;
+  // Each sensor's scale: its distance to its second nearest; when that is 0 (three or more
+  // identical sensors), its smallest positive distance; with none, 1.
+  std::vector<double> scale(m, 1.0);
+  std::vector<double> row;
+  for (std::size_t i = 0; i < m; ++i) {
+    row.clear();
+    for (std::size_t j = 0; j < m; ++j) {
+      if (j != i) row.push_back(distances[i * m + j]);
+    }
+    std::nth_element(row.begin(), row.begin() + 1, row.end());
+    double sigma = row[1];
+    if (!(sigma > 0.0)) {
+      sigma = kInfinity;
+      for (double v : row) {
+        if (v > 0.0) sigma = std::min(sigma, v);
+      }
+      if (!std::isfinite(sigma)) sigma = 1.0;
+    }
+    scale[i] = sigma;
+  }
+  std::vector<double> out(m * m);
+  double largest = 0.0;
+  for (std::size_t i = 0; i < m; ++i) {
+    for (std::size_t j = 0; j < m; ++j) {
+      out[i * m + j] = distances[i * m + j] / std::sqrt(scale[i] * scale[j]);
+      largest = std::max(largest, out[i * m + j]);
+    }
+  }
+  if (largest > 0.0) {
+    for (double& v : out) v /= largest;
+  }
+  return out;
+}
+
+std::size_t kept_nearest(const std::vector<Point>& positions,
+                         const std::vector<double>& distances) {
+  const std::size_t m = positions.size();
+  if (m < 3) return m;
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < m; ++i) {
+    const Point& p = positions[i];
+    const auto laid = two_nearest(i, m, [&](std::size_t j) {
+      return std::hypot(p[0] - positions[j][0], p[1] - positions[j][1]);
+    });
+    const auto measured = two_nearest(i, m, [&](std::size_t j) { return distances[i * m + j]; });
+    kept += laid == measured ? 1 : 0;
+  }
+  return kept;
+}
+
 namespace {
 
-// The formation of m sensors with distances `local` (largest 1) over the k-nearest-neighbour
-// graph; stress is infinite when that graph is not connected.
-Formation layout(const std::vector<double>& local, std::size_t m, std::size_t k,
+// The formation of m sensors over a neighbourhood graph (with k neighbours per sensor); stress
+// is infinite when the graph is not connected.
+Formation layout(const Graph& graph, std::size_t m, std::size_t k,
                  const FormationOptions& options) {
   Formation out;
   out.neighbours = k;
-  const std::vector<double> geodesic = geodesic_distances(local, m, k);
+  const std::vector<double> geodesic = shortest_paths(graph);
   if (!std::all_of(geodesic.begin(), geodesic.end(), [](double v) { return std::isfinite(v); })) {
     out.stress = kInfinity;
     return out;
@@ -231,6 +335,66 @@ Formation layout(const std::vector<double>& local, std::size_t m, std::size_t k,
 
 }  // namespace
 
+namespace {
+
+// A candidate neighbourhood graph: k neighbours per sensor, chosen by "d1" or "scaled".
+struct Candidate {
+  Graph graph;
+  std::size_t k;
+  std::string chosen_by;
+};
+
+// The layout of every candidate, with its kept_nearest against `scaled`. The candidates are
+// independent: they run on up to `threads` threads, and any choice among them is made in
+// candidate order afterwards, so the result is the same for any count.
+std::vector<Formation> lay_out(const std::vector<Candidate>& candidates, std::size_t m,
+                               const std::vector<double>& scaled, const FormationOptions& options,
+                               std::size_t threads) {
+  std::vector<Formation> trials(candidates.size());
+  if (candidates.empty()) return trials;
+  std::atomic<std::size_t> next{0};
+  detail::run_on_threads(std::clamp<std::size_t>(threads, 1, candidates.size()), [&](std::size_t) {
+    for (std::size_t c; (c = next.fetch_add(1)) < candidates.size();) {
+      trials[c] = layout(candidates[c].graph, m, candidates[c].k, options);
+      trials[c].graph = candidates[c].chosen_by;
+      if (std::isfinite(trials[c].stress)) {
+        trials[c].kept_nearest = kept_nearest(trials[c].positions, scaled);
+      }
+    }
+  });
+  return trials;
+}
+
+// The choice among the candidates' layouts, in candidate order; none when no graph was
+// connected. With local_scale, layouts that keep every sensor's two nearest (by the scaled
+// distances) come first: the sensors form a chain (a ring or an arc) that those layouts follow.
+// Among them, graphs chosen by d1 come before those chosen by the scaled distances (which are
+// there to close a ring across its gaps, and whose longer edges bend a ring when the sensors'
+// scales differ, as on the tank). Then, as without local_scale, the layout whose geodesic
+// distances a plane fits best (least normalized stress) wins, the earlier candidate on ties.
+// Least stress alone cannot choose for a chain: a graph that breaks a gapped ring into a line
+// embeds with no stress at all, and the tank's ring with 3 neighbours fits its geodesics better
+// than with 2 but bends (Spearman 0.83 against 0.99). Keeping the two nearest cannot choose for
+// a 2-D array, whose two nearest are a pair of several about equally near: on the 8 x 8 eye a
+// chain through them keeps 58 of 64 receptors' two nearest, the grid of 8 neighbours 30.
+std::optional<std::size_t> choose(const std::vector<Candidate>& candidates,
+                                  const std::vector<Formation>& trials, std::size_t m,
+                                  bool local_scale) {
+  const auto rank = [&](std::size_t c) {
+    const bool exact = local_scale && trials[c].kept_nearest == m;
+    const bool scaled_graph = exact && candidates[c].chosen_by != "d1";
+    return std::tuple(!exact, scaled_graph, trials[c].stress);
+  };
+  std::optional<std::size_t> best;
+  for (std::size_t c = 0; c < trials.size(); ++c) {
+    if (!std::isfinite(trials[c].stress)) continue;  // the graph was not connected
+    if (!best || rank(c) < rank(*best)) best = c;
+  }
+  return best;
+}
+
+}  // namespace
+
 Formation formation(const std::vector<double>& d1, std::size_t n,
                     const std::vector<std::size_t>& group, const FormationOptions& options,
                     std::size_t threads) {
@@ -263,44 +427,82 @@ Formation formation(const std::vector<double>& d1, std::size_t n,
   }
   for (double& v : local) v /= largest;
 
-  // One layout per candidate neighbourhood size; the one whose geodesic distances a plane
-  // layout fits best (least normalized stress) wins, the smaller size on ties.
-  std::vector<std::size_t> candidates;
+  // The distances laid out: d1 itself, or d1 scaled locally (see the header).
+  const std::vector<double> scaled = options.local_scale ? locally_scaled(local, m) : local;
+
+  // Candidate neighbourhood sizes.
+  std::vector<std::size_t> sizes;
   if (options.neighbours > 0) {
-    candidates.push_back(std::min(options.neighbours, m - 1));
+    sizes.push_back(std::min(options.neighbours, m - 1));
   } else {
     for (std::size_t k : {2u, 3u, 4u, 6u, 8u, 12u}) {
-      if (k <= m - 1) candidates.push_back(k);
+      if (k <= m - 1) sizes.push_back(k);
     }
-    if (candidates.empty()) candidates.push_back(m - 1);
+    if (sizes.empty()) sizes.push_back(m - 1);
   }
-  // The candidates are independent: they run on up to `threads` threads, and the choice among
-  // them is made in candidate order afterwards, so the result is the same for any count.
-  std::vector<Formation> trials(candidates.size());
+  // One candidate graph per size whose neighbours d1 chooses and, with local_scale, one whose
+  // neighbours the scaled distances choose (left out where it joins the same pairs); both with
+  // the edge lengths of the scaled distances.
+  std::vector<Candidate> candidates;
+  for (std::size_t k : sizes) {
+    candidates.push_back({neighbour_graph(local, scaled, m, k), k, "d1"});
+    if (options.local_scale) {
+      Graph by_scaled = neighbour_graph(scaled, scaled, m, k);
+      if (!same_pairs(by_scaled, candidates.back().graph)) {
+        candidates.push_back({std::move(by_scaled), k, "scaled"});
+      }
+    }
+  }
   if (threads == 0) threads = std::thread::hardware_concurrency();
-  threads = std::clamp<std::size_t>(threads, 1, candidates.size());
-  std::atomic<std::size_t> next{0};
-  detail::run_on_threads(threads, [&](std::size_t) {
-    for (std::size_t c; (c = next.fetch_add(1)) < candidates.size();) {
-      trials[c] = layout(local, m, candidates[c], options);
-    }
-  });
-  bool found = false;
-  for (Formation& trial : trials) {
-    if (!std::isfinite(trial.stress)) continue;  // the graph was not connected
-    if (!found || trial.stress < out.stress) {
-      trial.sensors = out.sensors;
-      out = std::move(trial);
-      found = true;
-    }
-  }
-  if (!found) {
+  std::vector<Formation> trials = lay_out(candidates, m, scaled, options, threads);
+  const std::optional<std::size_t> best = choose(candidates, trials, m, options.local_scale);
+  if (!best) {
     // No candidate graph was connected: use every pair.
-    Formation trial = layout(local, m, m - 1, options);
+    Formation trial = layout(neighbour_graph(local, scaled, m, m - 1), m, m - 1, options);
+    trial.graph = "d1";
+    trial.kept_nearest = kept_nearest(trial.positions, scaled);
     trial.sensors = out.sensors;
-    out = std::move(trial);
+    return trial;
   }
-  return out;
+  Formation chosen = std::move(trials[*best]);
+  if (options.local_scale) {
+    // The motion detectors divide by layout distances, and distances that follow d1 calibrate
+    // them (d1 is how far apart two sensors' readings are). So the graphs are laid out again
+    // with d1's own edge lengths, and the one with the least stress (graphs d1 chose first)
+    // among those that keep about as many sensors' two nearest (all but 2% of the sensors
+    // fewer, rounded down) replaces the chosen layout: the graphs of up to the chosen size when
+    // the chosen layout keeps every sensor's two nearest (a chain, whose shorter edges carry d1
+    // best), otherwise the chosen graph alone. Measured: on the critter's ring this gives the
+    // formation of d1 itself, and PC2's cosine with the ideal translation field stays 0.94-0.98
+    // (seeds 1-5, 15 000 steps) where the scaled lengths give 0.89-0.97 and the true positions
+    // 0.89-0.96; on the Duke log the advance (0, 0.91) is a primitive with d1's lengths
+    // (179 of 181 beams keep their two nearest) and is not with the scaled ones (181 of 181);
+    // the tank's ring, 16 sonars, may lose none and keeps the scaled lengths on seed 1.
+    const std::size_t slack = m / 50;
+    std::vector<Candidate> again;
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
+      const bool take =
+          chosen.kept_nearest == m ? candidates[c].k <= candidates[*best].k : c == *best;
+      if (!take) continue;
+      const auto& chooser = candidates[c].chosen_by == "d1" ? local : scaled;
+      again.push_back({neighbour_graph(chooser, local, m, candidates[c].k), candidates[c].k,
+                       candidates[c].chosen_by});
+    }
+    std::vector<Formation> plain = lay_out(again, m, scaled, options, threads);
+    std::optional<std::size_t> pick;
+    for (std::size_t c = 0; c < plain.size(); ++c) {
+      if (!std::isfinite(plain[c].stress) || plain[c].kept_nearest + slack < chosen.kept_nearest) {
+        continue;
+      }
+      const auto key = [&](std::size_t q) {
+        return std::pair(again[q].chosen_by != "d1", plain[q].stress);
+      };
+      if (!pick || key(c) < key(*pick)) pick = c;
+    }
+    if (pick) chosen = std::move(plain[*pick]);
+  }
+  chosen.sensors = out.sensors;
+  return chosen;
 }
 
 }  // namespace critter
