@@ -198,6 +198,48 @@ TEST(Learn, CritterActionSpaceIsThePapersOverFiveSeeds) {
   }
 }
 
+// The primitives of each of PC1 and PC2, sorted.
+std::pair<std::vector<std::vector<double>>, std::vector<std::vector<double>>> primitives_of(
+    const ActionSpace& space) {
+  std::vector<std::vector<double>> pc1, pc2;
+  for (const Primitive& p : space.primitives) {
+    if (p.component == 0) pc1.push_back(p.action);
+    if (p.component == 1) pc2.push_back(p.action);
+  }
+  std::sort(pc1.begin(), pc1.end());
+  std::sort(pc2.begin(), pc2.end());
+  return {pc1, pc2};
+}
+
+TEST(Learn, CritterPrimitivesAtFewStepsOverFifteenSeeds) {
+  // At 3 500 steps (29 a box) the boxes' shares are noisy enough that the purest of the
+  // strongest is a coin toss among boxes equally pure within noise; taking each of them as a
+  // reference gives the paper's primitives on all 15 seeds (with the purest alone as the
+  // reference, 13 of 15: seeds 6 and 14 miss).
+  const double e = 10.0 / 11.0;
+  for (std::uint64_t seed = 1; seed <= 15; ++seed) {
+    const Model model = learn(critter_history(3500, seed));
+    ASSERT_EQ(model.sensoria.size(), 1u) << "seed " << seed;
+    const auto [pc1, pc2] = primitives_of(*model.sensoria[0].action_space);
+    EXPECT_EQ(pc1, (std::vector<std::vector<double>>{{-e, -e}, {e, -e}})) << "seed " << seed;
+    EXPECT_EQ(pc2, (std::vector<std::vector<double>>{{0.0, e}})) << "seed " << seed;
+  }
+}
+
+TEST(Learn, TheTanksPrimitivesAreItsFullSpeedTurnsAndTravelsOverFiveSeeds) {
+  // PC1: the turns in place (-+0.91, +-0.91); PC2: forward and backward travel (+-0.91, +-0.91),
+  // although the travels at full speed turn a little (they meet walls more) and the travels
+  // beside them, (0.91, 0.73) or (-0.73, -0.91), turn as little the other way.
+  const double e = 10.0 / 11.0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const Model model = learn(tank_history(20000, seed));
+    ASSERT_EQ(model.sensoria.size(), 1u) << "seed " << seed;
+    const auto [pc1, pc2] = primitives_of(*model.sensoria[0].action_space);
+    EXPECT_EQ(pc1, (std::vector<std::vector<double>>{{-e, e}, {e, -e}})) << "seed " << seed;
+    EXPECT_EQ(pc2, (std::vector<std::vector<double>>{{-e, -e}, {e, e}})) << "seed " << seed;
+  }
+}
+
 TEST(Learn, AveragedSpatialGradientKeepsTranslationOutOfTheRadialField) {
   // With E_x from the current frame only, turning adds a radial field that mixes into PC2.
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {

@@ -28,23 +28,29 @@
 // components are inert near the box (fitted slopes 0 within noise, chi-square test at 1%).
 //
 // A primitive for component k (sign s) is a box used at least min_primitive_fraction times the
-// median count, with share >= min_share, with s c_k at least
-// min_strength times the largest |c_k| of any box (which keeps the near-zero boxes out), and at
-// least `significance` standard errors from 0. Of these candidates, those whose share is within
-// 0.05 of the purest are kept; of these, the purest of the strongest (within two standard
-// errors or 5% of the strongest) is the reference. While a kept box is the reference with one
-// action component that is not inert near the reference set to 0, at least 90% as strong and
-// with no larger projections on the other components (beyond noise), it becomes the reference:
-// the roving eye's shift with a small turn added has a few percent more strength along the
-// shift than the pure shift. A kept box then does the same as the reference when it is not
-// weaker along the component beyond two standard errors and either its action is a multiple of
-// the reference's (more of the same action: the tank's backward travel at full speed, no
-// stronger than at 0.73 because it meets walls more) or its own mean projections on the
-// significant components equal the reference's within noise (chi-square test at 1%) and every
-// action component in which they differ is inert near one of them (the critter's negative
-// advances). Of those the most extreme action (largest sum of |centre|) is taken, as the
-// paper's (+-0.91, -0.91). A component with no candidate has no primitive: "no action
-// corresponds well". dof counts the components that have at least one primitive.
+// median count, with share >= min_share, with s c_k at least min_strength times the largest |c_k|
+// of any box (which keeps the near-zero boxes out), and at least `significance` standard errors
+// from 0. Of these candidates, those whose share is within 0.05 of the purest are kept; of these,
+// the purest of the strongest (within two standard errors or 5% of the strongest) is the reference.
+// Shares are noisy: the tank's travels at (0.91, 0.73) and (0.91, 0.91) turn slightly, one each
+// way, and which of them is the purer changes with the seed and the layout (shares 0.948 and 0.946
+// on seed 1, measured). So every other box among the strongest whose share, within noise (its
+// projections on the other components shrunk towards 0 by two standard errors), reaches the
+// reference's is a reference too; each leads to a primitive as below, and the most extreme of those
+// is taken (then the strongest). While a kept box is a reference with one action component that is
+// not inert near the reference set to 0, at least 90% as strong and with no larger projections on
+// the other components (beyond noise), it becomes the reference: the roving eye's shift with a
+// small turn added has a few percent more strength along the shift than the pure shift. A box then
+// does the same as the reference when it is not weaker along the component beyond two standard
+// errors and either its action is a multiple of the reference's (more of the same action: the
+// tank's backward travel at full speed, no stronger than at 0.73 because it meets walls more, and
+// so turning a little more: such a box need only be kept within noise, its share counted as above)
+// or it is kept, its own mean projections on the significant components equal the reference's
+// within noise (chi-square test at 1%) and every action component in which they differ is inert
+// near one of them (the critter's negative advances). Of those the most extreme action (largest sum
+// of |centre|) is taken, as the paper's (+-0.91, -0.91). A component with no candidate has no
+// primitive: "no action corresponds well". dof counts the components that have at least one
+// primitive.
 #pragma once
 
 #include <cstddef>

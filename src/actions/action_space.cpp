@@ -329,6 +329,99 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
   std::map<std::size_t, std::size_t> index_of;  // box id -> index into amvf, used boxes
   for (std::size_t b : used) index_of[out.amvf[b].box] = b;
   std::vector<bool> has_primitive(out.components.size(), false);
+  // The share box b could have within noise: its projections on the other significant
+  // components shrunk towards 0 by two standard errors.
+  const auto share_within_noise = [&](std::size_t b, std::size_t k) {
+    const double own = projection[b][k] * projection[b][k];
+    double energy = own;
+    for (std::size_t j = 0; j < projection[b].size(); ++j) {
+      if (j == k) continue;
+      const double rest = std::max(0.0, std::abs(projection[b][j]) - 2.0 * error[b]);
+      energy += rest * rest;
+    }
+    return energy > 0.0 ? own / energy : 0.0;
+  };
+  // The primitive a reference box leads to for component k and sign (see the header): the
+  // reference made simpler while no worse, then the most extreme of the boxes that do the same
+  // as it: boxes of `pure` with the same field, or boxes of `wide` (pure within noise) whose
+  // action is a multiple of the reference's.
+  const auto primitive_from = [&](std::size_t best, std::size_t k, int sign,
+                                  const std::vector<std::size_t>& pure,
+                                  const std::vector<std::size_t>& wide) {
+    // Simpler when no worse: a kept box that is the reference with one action component that
+    // is not inert near the reference set to 0, at least 90% as strong, and whose other
+    // projections are no larger beyond noise, becomes the reference. (The roving eye's shift with
+    // a small turn added has a few percent more strength along the shift than the pure shift, and
+    // about as much purity.)
+    for (bool simpler = true; simpler;) {
+      simpler = false;
+      for (std::size_t b : pure) {
+        const auto& center = out.amvf[b].center;
+        const auto& reference = out.amvf[best].center;
+        std::size_t zeroed = 0, differ = 0;
+        for (std::size_t c = 0; c < center.size(); ++c) {
+          if (center[c] == reference[c]) continue;
+          ++differ;
+          zeroed += std::abs(center[c]) < 1e-12 && !inert[best][c] ? 1 : 0;
+        }
+        if (differ != 1 || zeroed != 1) continue;
+        const double noise = 2.0 * std::hypot(error[best], error[b]);
+        bool cleaner = sign * projection[b][k] >= 0.9 * sign * projection[best][k];
+        for (std::size_t j = 0; j < significant; ++j) {
+          if (j == k) continue;
+          cleaner = cleaner && std::abs(projection[b][j]) <= std::abs(projection[best][j]) + noise;
+        }
+        if (cleaner) {
+          best = b;
+          simpler = true;
+          break;
+        }
+      }
+    }
+    std::size_t chosen = best;
+    const auto& reference = out.amvf[best].center;
+    for (std::size_t b : wide) {
+      const bool in_pure = std::find(pure.begin(), pure.end(), b) != pure.end();
+      const auto& center = out.amvf[b].center;
+      const double noise = 2.0 * std::hypot(error[best], error[b]);
+      // Not weaker along the component than the reference, beyond noise.
+      if (sign * (projection[best][k] - projection[b][k]) > noise) continue;
+      // More of the reference's own action: the centre is a multiple of it (the tank's travel at
+      // full speed, which meets walls more and so turns a little more, may be less pure by
+      // noise).
+      bool scaled = dot(center, reference) > 0.0;
+      for (std::size_t i = 0; i < center.size(); ++i) {
+        for (std::size_t j = i + 1; j < center.size(); ++j) {
+          scaled = scaled && std::abs(center[i] * reference[j] - center[j] * reference[i]) < 1e-9;
+        }
+      }
+      // Or the same field: equal mean projections on every significant component, within
+      // noise. The boxes' own means, not the smoothed ones: a local linear fit is biased where
+      // an action component starts to act (the critter's advance at 0), next to the boxes
+      // that do the same.
+      const double variance = out.amvf[best].standard_error * out.amvf[best].standard_error +
+                              out.amvf[b].standard_error * out.amvf[b].standard_error;
+      double squares = 0.0;
+      for (std::size_t j = 0; j < significant; ++j) {
+        squares += (raw[best][j] - raw[b][j]) * (raw[best][j] - raw[b][j]);
+      }
+      bool same = squares <= chi_square_99(significant) * variance;
+      // And every action component in which they differ is inert near one of them, or near
+      // the box one step from b towards the reference (a corner box's own fit is poor).
+      for (std::size_t c = 0; c < center.size(); ++c) {
+        if (center[c] == reference[c] || inert[best][c] || inert[b][c]) continue;
+        std::vector<double> back = center;
+        back[c] += (reference[c] > center[c] ? 2.0 : -2.0) / static_cast<double>(per);
+        const auto found = index_of.find(accumulator.boxes().box_of(back));
+        same = same && found != index_of.end() && inert[found->second][c];
+      }
+      if ((scaled || (same && in_pure)) &&
+          action_extent(center) > action_extent(out.amvf[chosen].center)) {
+        chosen = b;
+      }
+    }
+    return chosen;
+  };
   for (std::size_t k = 0; k < significant; ++k) {
     double strongest = 0.0;
     for (std::size_t b : used) strongest = std::max(strongest, std::abs(projection[b][k]));
@@ -343,98 +436,42 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
         }
       }
       if (candidates.empty()) continue;
-      // The purest boxes (share within 0.05 of the purest); of those, the strongest and every
-      // one within two standard errors or 5% of it; of these, the purest is the reference. A pure
-      // box does the same as the reference when its projections on all significant components lie
-      // within two standard errors of the reference's and every action component in which they
-      // differ is inert near it; of these the most extreme action is taken (then the lowest box
-      // id).
+      // The purest boxes (share within 0.05 of the purest), and those that are so within noise
+      // (wide); of the purest, the strongest and every one within two standard errors or 5% of
+      // it (near); of these, the purest is a reference, and so is every one as pure within
+      // noise. Each reference leads to a primitive; the most extreme action of those is taken
+      // (then the strongest, then the first).
       double purest = 0.0;
       for (std::size_t b : candidates) purest = std::max(purest, share_of(b, k));
-      std::vector<std::size_t> pure;
+      std::vector<std::size_t> pure, wide;
       for (std::size_t b : candidates) {
         if (share_of(b, k) >= purest - 0.05) pure.push_back(b);
+        if (share_within_noise(b, k) >= purest - 0.05) wide.push_back(b);
       }
       std::size_t strong = pure.front();
       for (std::size_t b : pure) {
         if (sign * projection[b][k] > sign * projection[strong][k]) strong = b;
       }
-      std::size_t best = strong;
+      std::vector<std::size_t> near;
       for (std::size_t b : pure) {
         const double gap = sign * (projection[strong][k] - projection[b][k]);
         const double close = std::max(2.0 * std::hypot(error[strong], error[b]),
                                       0.05 * sign * projection[strong][k]);
-        if (gap <= close && share_of(b, k) > share_of(best, k)) {
-          best = b;
-        }
+        if (gap <= close) near.push_back(b);
       }
-      // Simpler when no worse: a kept box that is the reference with one action component that
-      // is not inert near the reference set to 0, at least 90% as strong, and whose other
-      // projections are no larger beyond noise, becomes the reference. (The roving eye's shift with
-      // a small turn added has a few percent more strength along the shift than the pure shift, and
-      // about as much purity.)
-      for (bool simpler = true; simpler;) {
-        simpler = false;
-        for (std::size_t b : pure) {
-          const auto& center = out.amvf[b].center;
-          const auto& reference = out.amvf[best].center;
-          std::size_t zeroed = 0, differ = 0;
-          for (std::size_t c = 0; c < center.size(); ++c) {
-            if (center[c] == reference[c]) continue;
-            ++differ;
-            zeroed += std::abs(center[c]) < 1e-12 && !inert[best][c] ? 1 : 0;
-          }
-          if (differ != 1 || zeroed != 1) continue;
-          const double noise = 2.0 * std::hypot(error[best], error[b]);
-          bool cleaner = sign * projection[b][k] >= 0.9 * sign * projection[best][k];
-          for (std::size_t j = 0; j < significant; ++j) {
-            if (j == k) continue;
-            cleaner =
-                cleaner && std::abs(projection[b][j]) <= std::abs(projection[best][j]) + noise;
-          }
-          if (cleaner) {
-            best = b;
-            simpler = true;
-            break;
-          }
-        }
+      std::size_t best = strong;
+      for (std::size_t b : near) {
+        if (share_of(b, k) > share_of(best, k)) best = b;
       }
-      std::size_t chosen = best;
-      const auto& reference = out.amvf[best].center;
-      for (std::size_t b : pure) {
-        const auto& center = out.amvf[b].center;
-        const double noise = 2.0 * std::hypot(error[best], error[b]);
-        // Not weaker along the component than the reference, beyond noise.
-        if (sign * (projection[best][k] - projection[b][k]) > noise) continue;
-        // More of the reference's own action: the centre is a multiple of it.
-        bool scaled = dot(center, reference) > 0.0;
-        for (std::size_t i = 0; i < center.size(); ++i) {
-          for (std::size_t j = i + 1; j < center.size(); ++j) {
-            scaled = scaled && std::abs(center[i] * reference[j] - center[j] * reference[i]) < 1e-9;
-          }
-        }
-        // Or the same field: equal mean projections on every significant component, within
-        // noise. The boxes' own means, not the smoothed ones: a local linear fit is biased where
-        // an action component starts to act (the critter's advance at 0), next to the boxes
-        // that do the same.
-        const double variance = out.amvf[best].standard_error * out.amvf[best].standard_error +
-                                out.amvf[b].standard_error * out.amvf[b].standard_error;
-        double squares = 0.0;
-        for (std::size_t j = 0; j < significant; ++j) {
-          squares += (raw[best][j] - raw[b][j]) * (raw[best][j] - raw[b][j]);
-        }
-        bool same = squares <= chi_square_99(significant) * variance;
-        // And every action component in which they differ is inert near one of them, or near
-        // the box one step from b towards the reference (a corner box's own fit is poor).
-        for (std::size_t c = 0; c < center.size(); ++c) {
-          if (center[c] == reference[c] || inert[best][c] || inert[b][c]) continue;
-          std::vector<double> back = center;
-          back[c] += (reference[c] > center[c] ? 2.0 : -2.0) / static_cast<double>(per);
-          const auto found = index_of.find(accumulator.boxes().box_of(back));
-          same = same && found != index_of.end() && inert[found->second][c];
-        }
-        if ((scaled || same) && action_extent(center) > action_extent(out.amvf[chosen].center)) {
-          chosen = b;
+      std::size_t chosen = primitive_from(best, k, sign, pure, wide);
+      for (std::size_t b : near) {
+        if (b == best || share_within_noise(b, k) < share_of(best, k)) continue;
+        const std::size_t from_b = primitive_from(b, k, sign, pure, wide);
+        const double more =
+            action_extent(out.amvf[from_b].center) - action_extent(out.amvf[chosen].center);
+        if (more > 1e-9 ||
+            (more > -1e-9 && sign * projection[from_b][k] > sign * projection[chosen][k])) {
+          chosen = from_b;
         }
       }
       const BoxField& box = out.amvf[chosen];
