@@ -123,6 +123,12 @@ void print_diagnosis(const Diagnosis& diagnosis) {
   }
 }
 
+void print_dead(const Model& model) {
+  if (model.dead.empty()) return;
+  fmt::print("  {} dead senses (never changed, in no group): {}\n", model.dead.size(),
+             fmt::join(model.dead, " "));
+}
+
 // The truth file beside a history, when it is critter's; another tool's file is noted and left.
 std::optional<Truth> truth_beside(const fs::path& history) {
   std::optional<Truth> truth = read_truth_for(history);
@@ -203,7 +209,7 @@ struct ConvertCommand {
     HistoryChunk chunk;
     while (reader->read(chunk)) {
       for (std::size_t row = 0; row < chunk.steps; ++row) {
-        writer->write(chunk.sense(row), chunk.action(row));
+        writer->write(chunk.sense(row), chunk.action(row), chunk.episode(row));
       }
     }
     writer->close();
@@ -285,6 +291,7 @@ struct DemoCommand {
     fmt::print("  groups:  ");
     for (const auto& group : model.groups) fmt::print(" ({})", fmt::join(group, " "));
     fmt::print("\n");
+    print_dead(model);
     for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
       const auto& space = model.sensoria[k].action_space;
       fmt::print("  sensorium {}: {} senses, {} degrees of freedom\n", k,
@@ -305,7 +312,7 @@ struct DemoCommand {
 };
 
 struct LearnCommand {
-  fs::path input;
+  std::vector<fs::path> inputs;
   fs::path output;
   LearnOptions options;
   WorldChoice diagnose_world;
@@ -317,7 +324,10 @@ struct LearnCommand {
   void add_to(CLI::App& app) {
     auto* sub = app.add_subcommand(
         "learn", "Learn a history: metrics, groups, formation, motion fields, primitive actions");
-    sub->add_option("input", input, "History to learn from: FILE.csv or an NPY folder")->required();
+    sub->add_option("input", inputs,
+                    "History to learn from: FILE.csv or an NPY folder; several are one history, "
+                    "each file an episode of its own")
+        ->required();
     sub->add_option("-o,--output", output, "Folder for model.json and the figures")->required();
     add_options(*sub, options, "Learning");
     sub->add_flag("-q,--quiet", quiet, "No progress on stderr");
@@ -330,7 +340,7 @@ struct LearnCommand {
 
   void run() {
     ProgressLine progress(quiet);
-    const Model model = learn(input, options, progress.callback());
+    const Model model = learn(std::span<const fs::path>(inputs), options, progress.callback());
     progress.finish();
     fmt::print("critter learn: {} steps, {} senses, {} actions\n", model.steps,
                model.header.sense_count(), model.header.action_count());
@@ -338,6 +348,7 @@ struct LearnCommand {
     fmt::print("  {} groups:", model.groups.size());
     for (const auto& group : model.groups) fmt::print(" ({})", fmt::join(group, " "));
     fmt::print("\n");
+    print_dead(model);
     for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
       const Formation& f = model.sensoria[k].formation;
       fmt::print("  sensorium {}: {} senses, formation stress {:.4f} ({} neighbours)\n", k,
@@ -371,7 +382,12 @@ struct LearnCommand {
       const auto w = diagnose_world.make();
       result = diagnose(*w, model, diagnosis);
     }
-    save_model(model, output, {input.string(), truth_beside(input), result, ""});
+    // Several files: the report names them all and compares with the first one's truth.
+    std::vector<std::string> names;
+    for (const auto& input : inputs) names.push_back(input.string());
+    save_model(
+        model, output,
+        {fmt::format("{}", fmt::join(names, " ")), truth_beside(inputs.front()), result, ""});
     fmt::print("  wrote {}\n", (output / "model.json").string());
     if (result) {
       save_diagnosis(*result, output / "diagnosis.json");
@@ -386,12 +402,14 @@ struct ImportCommand {
   fs::path log;
   fs::path output;
   CarmenImportOptions carmen;
+  DpslamImportOptions dpslam_options;
 
   void add_to(CLI::App& app) {
     auto* sub = app.add_subcommand("import", "Turn a real robot log into a history");
     auto* dpslam = sub->add_subcommand("dpslam", "A DP-SLAM log (Odometry and Laser lines)");
     add_files(*dpslam);
-    dpslam->callback([this] { report(import_dpslam(log, output)); });
+    add_options(*dpslam, dpslam_options, "DP-SLAM");
+    dpslam->callback([this] { report(import_dpslam(log, output, dpslam_options)); });
     auto* carmen_log =
         sub->add_subcommand("carmen", "A CARMEN log (FLASER or ROBOTLASER1 scans, ODOM lines)");
     add_files(*carmen_log);
@@ -409,11 +427,15 @@ struct ImportCommand {
   void report(const ImportResult& result) const {
     fmt::print("critter import: {} scans of {} beams from {}\n", result.steps, result.beams,
                log.string());
-    fmt::print(
-        "  history:  {}\n  metadata: {} (action scales: turn {:.4g} rad, advance {:.4g} m)\n",
-        output.string(), import_metadata_path_for(output).string(), result.turn_scale,
-        result.advance_scale);
     const auto metadata = nlohmann::json::parse(result.metadata);
+    const auto& actions = metadata["actions"];
+    fmt::print(
+        "  history:  {}\n  metadata: {} (action scales: turn {:.4g} rad, advance {:.4g} m, the "
+        "{:.3g} quantiles of their magnitudes; {} and {} steps clipped)\n",
+        output.string(), import_metadata_path_for(output).string(), result.turn_scale,
+        result.advance_scale, actions[0]["quantile"].get<double>(),
+        actions[0]["clipped_steps"].get<std::size_t>(),
+        actions[1]["clipped_steps"].get<std::size_t>());
     if (metadata.contains("time")) {
       const auto& time = metadata["time"];
       fmt::print("  time: median step {:.4g} s, {} of {} steps irregular\n",
@@ -439,8 +461,12 @@ struct InfoCommand {
     std::vector<double> low(ns + na, std::numeric_limits<double>::infinity());
     std::vector<double> high(ns + na, -std::numeric_limits<double>::infinity());
     HistoryChunk chunk;
+    std::size_t episodes = 0;
+    std::int64_t label = 0;
     while (reader->read(chunk)) {
       for (std::size_t row = 0; row < chunk.steps; ++row) {
+        if (chunk.first + row == 0 || chunk.episode(row) != label) ++episodes;
+        label = chunk.episode(row);
         for (std::size_t c = 0; c < ns; ++c) {
           low[c] = std::min(low[c], chunk.sense(row)[c]);
           high[c] = std::max(high[c], chunk.sense(row)[c]);
@@ -451,8 +477,8 @@ struct InfoCommand {
         }
       }
     }
-    fmt::print("{}: {} steps, {} senses, {} actions\n", input.string(), reader->steps_read(), ns,
-               na);
+    fmt::print("{}: {} steps, {} senses, {} actions", input.string(), reader->steps_read(), ns, na);
+    fmt::print("{}\n", header.episodes ? fmt::format(", {} episodes", episodes) : "");
     for (std::size_t c = 0; c < ns + na; ++c) {
       const bool sense = c < ns;
       fmt::print("  {:>3} {:<16} {:>12.6g} .. {:<12.6g}\n", sense ? c : c - ns,

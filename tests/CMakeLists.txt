@@ -10,6 +10,7 @@ set(CRITTER_TESTS
   laser_world_test
   simulate_test
   sense_statistics_test
+  normalization_test
   pair_sums_test
   top_eigen_test
   grouping_test
@@ -22,6 +23,8 @@ set(CRITTER_TESTS
   import_test
   options_test
   model_io_test
+  golden_test
+  episodes_test
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
   add_executable(${name} ${name}.cpp)

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -67,6 +68,105 @@ double mean_x(const std::vector<double>& field) {
   return sum;
 }
 
+TEST(ActionBoxes, BoxesOverARangeSpanIt) {
+  const ActionBoxes boxes(2, 11, {0.5, 1.0});
+  EXPECT_DOUBLE_EQ(boxes.center(0)[0], -0.5 * 10.0 / 11.0);
+  EXPECT_EQ(boxes.center(0)[1], ActionBoxes(2, 11).center(0)[1]);
+  EXPECT_DOUBLE_EQ(boxes.width(0), 1.0 / 11.0);
+  EXPECT_EQ(boxes.ranges(), (std::vector<double>{0.5, 1.0}));
+  EXPECT_EQ(ActionBoxes(2, 11).ranges(), (std::vector<double>{1.0, 1.0}));
+  // Beyond the range: the end interval.
+  const double beyond[2] = {0.8, 0.0}, inside[2] = {0.24, 0.0};
+  EXPECT_EQ(boxes.intervals(boxes.box_of(beyond)), (std::vector<std::size_t>{10, 5}));
+  EXPECT_EQ(boxes.intervals(boxes.box_of(inside)), (std::vector<std::size_t>{8, 5}));
+  // Every box's centre lies in it.
+  for (std::size_t b = 0; b < boxes.count(); ++b) EXPECT_EQ(boxes.box_of(boxes.center(b)), b);
+  EXPECT_EQ(test::input_error_of([] { ActionBoxes b(2, 11, {0.5}); }),
+            "1 box ranges for 2 action components");
+  EXPECT_EQ(test::input_error_of([] { ActionBoxes b(1, 11, {0.0}); }),
+            "box range 0 is not in (0, 1]");
+}
+
+// The box ranges of AmvfOptions::box_range auto: the paper's [-1, 1] when 2% of the steps reach
+// the last box, else the 98th percentile of |a|; the last step's action never counts, and the
+// magnitudes of two parts merge into those of the whole.
+TEST(ActionMagnitudes, BoxesSpanWhatTheRobotDid) {
+  Rng rng(9);
+  HistoryChunk chunk;
+  chunk.steps = 5000;
+  chunk.sense_count = 0;
+  chunk.action_count = 3;
+  std::vector<double> small;
+  for (std::size_t t = 0; t < chunk.steps; ++t) {
+    const double u = rng.uniform(-1.0, 1.0);
+    // 0: uniform in [-1, 1]; 1: the same shrunk to [-0.3, 0.3]; 2: 0.85 on 2.5% of the steps.
+    const double s = 0.3 * rng.uniform(-1.0, 1.0);
+    if (t + 1 < chunk.steps) small.push_back(std::abs(s));
+    chunk.actions.insert(chunk.actions.end(), {u, s, t % 40 == 0 ? 0.85 : 0.1 * u});
+  }
+  ActionMagnitudes magnitudes(3);
+  magnitudes.add(chunk);
+  const auto ranges = magnitudes.box_ranges(11);
+  EXPECT_EQ(ranges[0], 1.0);
+  EXPECT_EQ(ranges[2], 1.0);
+  std::sort(small.begin(), small.end());
+  const double q98 =
+      small[static_cast<std::size_t>(std::ceil(0.98 * static_cast<double>(small.size()))) - 1];
+  // The upper edge of the 1/4096 bin that holds it.
+  EXPECT_GE(ranges[1], q98);
+  EXPECT_LT(ranges[1], q98 + 1.0 / 4096.0);
+  EXPECT_LT(ranges[1], 0.3);
+  // Two parts, merged.
+  HistoryChunk first = chunk, second = chunk;
+  first.steps = 1234;
+  first.actions.resize(1234 * 3);
+  second.steps = chunk.steps - 1234;
+  second.actions.erase(second.actions.begin(), second.actions.begin() + 1234 * 3);
+  ActionMagnitudes a(3), b(3);
+  a.add(first);
+  b.add(second);
+  a.merge(b);
+  EXPECT_EQ(a.box_ranges(11), ranges);
+  // The last step's action produced nothing: two steps, 0.1 then 1, span 0.1 (its bin's edge).
+  HistoryChunk two;
+  two.steps = 2;
+  two.action_count = 1;
+  two.actions = {0.1, 1.0};
+  ActionMagnitudes last(1);
+  last.add(two);
+  EXPECT_DOUBLE_EQ(last.box_ranges(11)[0], std::ceil(0.1 * 4096.0) / 4096.0);
+}
+
+// A unit whose reading is missing (NaN, a sentinel made missing) sees a missing motion, and the
+// amvf of a box averages each unit over the steps it saw.
+TEST(Amvf, MissingMotionsAreLeftOutOfTheirUnitsMean) {
+  LineWorld world;
+  const auto h = world.history(3000, 3);
+  AmvfAccumulator whole(world.detectors, 2), holes(world.detectors, 2);
+  for (std::size_t t = 0; t < h.size(); ++t) {
+    whole.add(h[t].first, h[t].second);
+    std::vector<double> senses = h[t].first;
+    if (t % 7 == 0) senses[4] = std::nan("");
+    holes.add(senses, h[t].second);
+  }
+  std::vector<double> field(2 * 11);
+  std::vector<double> previous = h[0].first, current = h[1].first;
+  previous[4] = std::nan("");
+  world.detectors.field(previous, current, field);
+  EXPECT_TRUE(std::isnan(field[8]) && std::isnan(field[9]));
+  EXPECT_FALSE(std::isnan(field[6]) || std::isnan(field[10]));
+  EXPECT_EQ(holes.transitions(), whole.transitions());
+  const double right[2] = {0.9, 0.0};
+  const auto box = holes.boxes().box_of(right);
+  const auto with = whole.mean_field(box), without = holes.mean_field(box);
+  for (double v : without) EXPECT_FALSE(std::isnan(v));
+  // Unit 0, far from the holes, is the same; unit 4 still sees the edge move towards +x.
+  EXPECT_NEAR(without[0], with[0], 1e-12);
+  EXPECT_GT(without[8], 0.0);
+  EXPECT_FALSE(holes.sums().at(box).missing.empty());
+  EXPECT_TRUE(whole.sums().at(box).missing.empty());
+}
+
 TEST(Amvf, EachChangeIsCreditedToTheActionThatProducedIt) {
   LineWorld world;
   AmvfAccumulator amvf(world.detectors, 2);
@@ -130,7 +230,7 @@ TEST(Amvf, SegmentedPassTwoEqualsOneAccumulatorForAnyThreadCount) {
         sets, 11, 2, o,
         [&](HistoryChunk& chunk, std::size_t most) {
           if (next == h.size()) return false;
-          chunk = {next, std::min<std::size_t>({3000, most, h.size() - next}), 11, 2, {}, {}};
+          chunk = {next, std::min<std::size_t>({3000, most, h.size() - next}), 11, 2, {}, {}, {}};
           for (std::size_t t = next; t < next + chunk.steps; ++t) {
             chunk.senses.insert(chunk.senses.end(), h[t].first.begin(), h[t].first.end());
             chunk.actions.insert(chunk.actions.end(), h[t].second.begin(), h[t].second.end());
@@ -159,7 +259,7 @@ TEST(Amvf, SegmentedPassTwoRejectsAChunkOfAnotherWidth) {
   EXPECT_EQ(test::input_error_of([&] {
               accumulate_amvf(sets, 11, 2, {}, [&](HistoryChunk& chunk, std::size_t) {
                 if (given) return false;
-                chunk = {0, 1, 12, 2, std::vector<double>(12, 0.0), {0.0, 0.0}};
+                chunk = {0, 1, 12, 2, std::vector<double>(12, 0.0), {0.0, 0.0}, {}};
                 return given = true;
               });
             }),

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "test_util.hpp"
@@ -170,6 +171,90 @@ TEST(Cli, LearnWritesTheModelAndSaysWhatItFound) {
   EXPECT_EQ(read_file(dir / "out3" / "model.json"), read_file(dir / "out" / "model.json"));
 }
 
+// The laser world's sentinel and masks from the command line; learn says which senses are dead,
+// and its model (scaled, with sentinels, either sentinel mode) is the same bits for any thread
+// count and with or without the spill.
+TEST(Cli, ALaserWithZeroForNoReturnAndMaskedBeamsThroughSimulateAndLearn) {
+  TempDir dir;
+  const std::string h = (dir / "h.csv").string();
+  const Outcome simulated = run(dir,
+                                "simulate --world laser --beams 40 --max-range 25 --sentinel zero "
+                                "--masked 4 --masked-beams 20-21 --steps 3000 -o " +
+                                    h);
+  ASSERT_EQ(simulated.code, 0) << simulated.err;
+  const auto truth = nlohmann::json::parse(read_file(dir / "h.truth.json"));
+  EXPECT_EQ(truth["parameters"]["masked"], nlohmann::json::array({0, 1, 20, 21, 38, 39}));
+  const Outcome r = run(dir, "learn " + h + " -o " + (dir / "a").string() + " --threads 2");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("6 dead senses (never changed, in no group): 0 1 20 21 38 39"),
+            std::string::npos)
+      << r.out;
+  const Outcome one =
+      run(dir, "learn " + h + " -o " + (dir / "b").string() + " --threads 1 --spill false");
+  EXPECT_EQ(one.code, 0) << one.err;
+  EXPECT_EQ(read_file(dir / "a" / "model.json"), read_file(dir / "b" / "model.json"));
+  for (const char* threads : {"1", "2"}) {
+    const Outcome m = run(dir, "learn " + h + " -o " + (dir / "m").string() + threads +
+                                   " --sentinel-mode missing --threads " + threads);
+    EXPECT_EQ(m.code, 0) << m.err;
+  }
+  EXPECT_EQ(read_file(dir / "m1" / "model.json"), read_file(dir / "m2" / "model.json"));
+  const auto model = nlohmann::json::parse(read_file(dir / "m1" / "model.json"));
+  EXPECT_EQ(model["parameters"]["sentinel_mode"], "missing");
+  EXPECT_EQ(model["parameters"]["fence"], 1.5);
+  EXPECT_EQ(model["parameters"]["box_range"], "auto");
+  EXPECT_EQ(model["dead"], nlohmann::json::array({0, 1, 20, 21, 38, 39}));
+  EXPECT_EQ(model["normalization"][5]["sentinel"], 0.0);
+  EXPECT_EQ(model["normalization"][5]["kind"], "robust");
+  const Outcome fence = run(dir, "learn " + h + " -o " + (dir / "c").string() + " --fence -1");
+  EXPECT_EQ(fence.code, 2);
+  EXPECT_EQ(fence.err, "critter: option fence takes a number from 0 to 1000000, got '-1'\n");
+  EXPECT_FALSE(std::filesystem::exists(dir / "c"));
+  const Outcome masked = run(dir, "simulate --world laser --masked-beams 3,x -o " + h);
+  EXPECT_EQ(masked.code, 2);
+  EXPECT_NE(masked.err.find("'x' is neither a beam index nor a range"), std::string::npos)
+      << masked.err;
+}
+
+TEST(Cli, SeveralFilesLearnAsOneFileWithAnEpisodeColumn) {
+  TempDir dir;
+  const std::string one = (dir / "one.csv").string();
+  ASSERT_EQ(run(dir, "simulate --steps 6000 --episodes 2 --seed 4 -o " + one).code, 0);
+  // The two episodes as files of their own, without the label column (written last).
+  const std::string text = read_file(dir / "one.csv");
+  std::string header = text.substr(0, text.find('\n'));
+  ASSERT_TRUE(header.ends_with(",episode")) << header;
+  header.resize(header.size() - 8);
+  std::string parts[2] = {header + "\n", header + "\n"};
+  for (std::size_t at = text.find('\n') + 1; at < text.size();) {
+    const std::size_t end = text.find('\n', at);
+    const std::string row = text.substr(at, end - at);
+    const std::size_t comma = row.rfind(',');
+    parts[row.substr(comma + 1) == "1" ? 1 : 0] += row.substr(0, comma) + "\n";
+    at = end + 1;
+  }
+  write_file(dir / "a.csv", parts[0]);
+  write_file(dir / "b.csv", parts[1]);
+  EXPECT_EQ(lines(parts[0]) + lines(parts[1]), 6002);
+  const Outcome whole = run(dir, "learn " + one + " -o " + (dir / "m1").string());
+  ASSERT_EQ(whole.code, 0) << whole.err;
+  const Outcome split = run(dir, "learn " + (dir / "a.csv").string() + " " +
+                                     (dir / "b.csv").string() + " -o " + (dir / "m2").string());
+  ASSERT_EQ(split.code, 0) << split.err;
+  EXPECT_EQ(read_file(dir / "m2" / "model.json"), read_file(dir / "m1" / "model.json"));
+  EXPECT_NE(read_file(dir / "m1" / "model.json").find("\"episodes\": 2"), std::string::npos);
+  // A file with other columns: exit 2, one line naming it, nothing written.
+  write_file(dir / "c.csv", "s_other,a_turn\n0,0\n1,0\n");
+  const Outcome bad = run(dir, "learn " + (dir / "a.csv").string() + " " +
+                                   (dir / "c.csv").string() + " -o " + (dir / "m3").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_EQ(lines(bad.err), 1) << bad.err;
+  EXPECT_NE(bad.err.find((dir / "c.csv").string() + ": its columns differ from those of"),
+            std::string::npos)
+      << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "m3"));
+}
+
 TEST(Cli, LearnOnBadInputExitsTwoAndWritesNothing) {
   TempDir dir;
   write_file(dir / "bad.csv", "s_a,s_b\n1,2\n3,4,5\n");
@@ -275,6 +360,13 @@ TEST(Cli, ImportDpslamThenLearnWithoutFlags) {
       run(dir, "import dpslam " + (dir / "log").string() + " -o " + (dir / "h.csv").string());
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(dir / "h.import.json"));
+  EXPECT_NE(r.out.find("the 0.98 quantiles of their magnitudes; 0 and 0 steps clipped"),
+            std::string::npos)
+      << r.out;
+  const Outcome q = run(dir, "import dpslam " + (dir / "log").string() + " -o " +
+                                 (dir / "q.csv").string() + " --action-quantile 0.5");
+  EXPECT_EQ(q.code, 0) << q.err;
+  EXPECT_EQ(nlohmann::json::parse(read_file(dir / "q.import.json"))["actions"][0]["quantile"], 0.5);
   const Outcome learned =
       run(dir, "learn " + (dir / "h.csv").string() + " -o " + (dir / "out").string());
   EXPECT_EQ(learned.code, 0) << learned.err;

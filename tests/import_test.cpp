@@ -4,10 +4,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <numbers>
+#include <set>
 
 #include "critter/history.hpp"
 #include "critter/learn.hpp"
@@ -103,18 +105,36 @@ TEST(Normalize, PhysicalUnitsAreScaledPerSensorAndRecorded) {
   LearnOptions o;
   o.grouping.min_group = 2;
   const Model m = learn(dir / "h.csv", o);
-  EXPECT_EQ(m.normalize_low, (std::vector<double>{0.5, 10, -0.1}));
-  EXPECT_EQ(m.normalize_high, (std::vector<double>{4.5, 40, 0.3}));
-  EXPECT_EQ(nlohmann::json::parse(model_json(m))["normalization"]["method"], "minmax");
+  // Every sense robustly scaled; a history this short has no sentinel, and its fences are its
+  // extremes.
+  const std::vector<double> low = {0.5, 10, -0.1}, high = {4.5, 40, 0.3};
+  ASSERT_EQ(m.normalization.size(), 3u);
+  for (std::size_t c = 0; c < 3; ++c) {
+    EXPECT_EQ(m.normalization[c].kind, ScalingKind::robust) << c;
+    EXPECT_EQ(m.normalization[c].low, low[c]) << c;
+    EXPECT_EQ(m.normalization[c].high, high[c]) << c;
+    EXPECT_FALSE(m.normalization[c].sentinel) << c;
+  }
+  // One record per sense in model.json (DESIGN.md).
+  const auto record = nlohmann::json::parse(model_json(m))["normalization"];
+  ASSERT_EQ(record.size(), 3u);
+  EXPECT_EQ(record[0]["kind"], "robust");
+  EXPECT_EQ(record[1]["low"], 10.0);
+  EXPECT_EQ(record[1]["high"], 40.0);
+  EXPECT_TRUE(record[2]["sentinel"].is_null());
   for (auto count : m.out_of_range) EXPECT_EQ(count, 0u);
+  const auto unscaled = [](const Model& model) {
+    return std::all_of(model.normalization.begin(), model.normalization.end(),
+                       [](const SenseScaling& s) { return s == SenseScaling{}; });
+  };
   // Senses already in [-1, 1] are left alone by auto, and none leaves physical units as they are.
   History unit = h;
   for (double& v : unit.senses) v = std::tanh(v);
   write_history(dir / "u.csv", unit, HistoryFormat::csv);
-  EXPECT_TRUE(learn(dir / "u.csv", o).normalize_low.empty());
+  EXPECT_TRUE(unscaled(learn(dir / "u.csv", o)));
   o.normalize = Normalize::none;
   const Model raw = learn(dir / "h.csv", o);
-  EXPECT_TRUE(raw.normalize_low.empty());
+  EXPECT_TRUE(unscaled(raw));
   EXPECT_GT(raw.out_of_range[1], 0u);
   EXPECT_EQ(input_error_of([&] { parse_option(OptionField{"normalize"}, "loud", o.normalize); }),
             "normalize 'loud' is not one of: auto, none, minmax");
@@ -129,9 +149,9 @@ TEST(ImportDpslam, TheDukeLogImportsAndLearnsWithDefaultFlags) {
   EXPECT_EQ(result.steps, 551u);
   EXPECT_EQ(result.beams, 181u);
   const Model m = learn(dir / "duke.csv", {});
-  EXPECT_FALSE(m.normalize_low.empty());
-  // One group of all 181 beams, laid out in beam order (measured: nearest-neighbour order 0.961,
-  // Spearman 0.948).
+  EXPECT_EQ(m.normalization.at(0).kind, ScalingKind::robust);
+  // One group of all 181 beams, laid out in beam order (measured: nearest-neighbour order 0.933,
+  // Spearman 0.957).
   ASSERT_EQ(m.groups.size(), 1u);
   ASSERT_EQ(m.sensoria.size(), 1u);
   const Sensorium& s = m.sensoria[0];
@@ -258,9 +278,193 @@ TEST(ImportCarmen, BadLinesNameTheirLine) {
   // A NUL at the end of a line does not join it to the next and lose an ODOM line.
   EXPECT_EQ(error(std::string("ODOM 0 0 0 0 0 0 1.0 host 1.0\0\nODOM 1 0 0 0 0 0 2 h 2\n", 54)),
             log + ":1:30: the line holds a NUL byte; a log is text");
+  // A skipped message whose name is not text is counted under a printable name in import.json.
+  write_file(dir / "log",
+             "FL\xD3X 1\nFLASER 1 1 0 0 0 0 0 0 1 h 1\nFLASER 1 2 0 0 0 0 0 0 2 h 2\n");
+  import_carmen(dir / "log", dir / "ok.csv");
+  EXPECT_NE(test::read_file(dir / "ok.import.json").find("\"FL\\\\xD3X\": 1"), std::string::npos)
+      << test::read_file(dir / "ok.import.json");
   EXPECT_EQ(input_error_of([&] { import_carmen(dir / "missing", dir / "h.csv"); }),
             "cannot open the log " + (dir / "missing").string());
   EXPECT_FALSE(std::filesystem::exists(dir / "h.csv"));
+}
+
+// A DP-SLAM log of 101 scans of 2 beams whose motions grow step by step: turn 0.002 k rad and
+// advance 0.1 + 0.001 k m from scan k to k + 1.
+std::string growing_motion_log() {
+  std::string log;
+  double x = 0, y = 0, theta = 0;
+  for (std::size_t k = 0; k <= 100; ++k) {
+    log += fmt_pose(x, y, theta) + "Laser 2 1.0 2.0\n";
+    const double advance = 0.1 + 0.001 * static_cast<double>(k);
+    x += advance * std::cos(theta);
+    y += advance * std::sin(theta);
+    theta += 0.002 * static_cast<double>(k);
+  }
+  return log;
+}
+
+// Each motion is scaled by the 98th percentile of its magnitude (nearest rank), not its largest,
+// and clipped; the metadata says so.
+TEST(ImportDpslam, MotionsAreScaledByTheir98thPercentileAndClipped) {
+  TempDir dir;
+  write_file(dir / "log", growing_motion_log());
+  const ImportResult result = import_dpslam(dir / "log", dir / "h.csv");
+  const History h = read_history(dir / "h.csv");
+  const auto meta = nlohmann::json::parse(test::read_file(dir / "h.import.json"));
+  EXPECT_EQ(meta, nlohmann::json::parse(result.metadata));
+  // 100 motions: the 98th smallest turn is 0.002 * 97, the 98th advance 0.1 + 0.001 * 97.
+  const auto& turn = meta["actions"][0];
+  EXPECT_NEAR(turn["scale"].get<double>(), 0.194, 1e-9);
+  EXPECT_EQ(result.turn_scale, turn["scale"].get<double>());
+  EXPECT_EQ(turn["quantile"], 0.98);
+  EXPECT_NEAR(turn["largest"].get<double>(), 0.198, 1e-9);
+  EXPECT_EQ(turn["clipped_steps"], 2);
+  EXPECT_NEAR(meta["actions"][1]["scale"].get<double>(), 0.197, 1e-9);
+  EXPECT_EQ(meta["actions"][1]["clipped_steps"], 2);
+  EXPECT_NEAR(h.actions[2 * 50], 0.1 / 0.194, 1e-9);
+  EXPECT_EQ(h.actions[2 * 98], 1.0);
+  EXPECT_EQ(h.actions[2 * 99], 1.0);
+  EXPECT_EQ(h.actions[2 * 99 + 1], 1.0);
+  // The largest magnitude, as before, with action_quantile 1; the same in memory.
+  DpslamImportOptions largest;
+  largest.action_quantile = 1.0;
+  import_dpslam(dir / "log", dir / "max.csv", largest);
+  const auto max_meta = nlohmann::json::parse(test::read_file(dir / "max.import.json"));
+  EXPECT_NEAR(max_meta["actions"][0]["scale"].get<double>(), 0.198, 1e-9);
+  EXPECT_EQ(max_meta["actions"][0]["clipped_steps"], 0);
+  EXPECT_EQ(read_dpslam(dir / "log", largest).actions, read_history(dir / "max.csv").actions);
+  largest.action_quantile = 0.0;
+  EXPECT_EQ(input_error_of([&] { import_dpslam(dir / "log", dir / "bad.csv", largest); }),
+            "option action_quantile takes a number greater than 0 and of at most 1, got '0'");
+  CarmenImportOptions carmen;
+  carmen.action_quantile = 1.5;
+  EXPECT_EQ(input_error_of([&] { read_carmen(dir / "log", carmen); }),
+            "option action_quantile takes a number greater than 0 and of at most 1, got '1.5'");
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad.csv"));
+}
+
+// The real logs of ../shared/data, imported and learned with default flags. Every beam that ever
+// changes is in one group with nothing else and the others are dead; the layout keeps the beam
+// order (Spearman against beam-index distance, measured 0.957 to 0.995); every beam with a
+// sentinel has it at its largest reading, at least 8 m, and its upper fence below it: the
+// no-return sets no scale.
+struct RealLog {
+  const char* file;
+  std::size_t scans, beams;
+  std::vector<std::size_t> dead;
+  std::size_t least_sentinels;  // beams with a sentinel, at least (measured)
+};
+
+Model import_and_learn(const RealLog& log, const TempDir& dir, History& history) {
+  const std::filesystem::path path = std::filesystem::path(CRITTER_SHARED_DIR) / "data" / log.file;
+  const auto csv = dir / "h.csv";
+  const ImportResult result =
+      std::string(log.file).ends_with(".gz") ? import_carmen(path, csv) : import_dpslam(path, csv);
+  EXPECT_EQ(result.steps, log.scans);
+  EXPECT_EQ(result.beams, log.beams);
+  history = read_history(csv);
+  return learn(csv, {});
+}
+
+void expect_beams_found(const RealLog& log, const Model& m, const History& h) {
+  const std::size_t n = log.beams;
+  std::vector<std::size_t> changing, constant;
+  for (std::size_t k = 0; k < n; ++k) {
+    bool changes = false;
+    for (std::size_t t = 1; t < h.steps && !changes; ++t) {
+      changes = h.senses[t * n + k] != h.senses[k];
+    }
+    (changes ? changing : constant).push_back(k);
+  }
+  EXPECT_EQ(constant, log.dead) << log.file;
+  EXPECT_EQ(m.dead, log.dead) << log.file;
+  ASSERT_EQ(m.groups, Groups{changing}) << log.file;
+  ASSERT_EQ(m.sensoria.size(), 1u) << log.file;
+  const Formation& f = m.sensoria[0].formation;
+  std::vector<Point> order;
+  for (std::size_t k : f.sensors) order.push_back({static_cast<double>(k), 0.0});
+  EXPECT_GE(spearman(pairwise_distances(f.positions), pairwise_distances(order)), 0.9) << log.file;
+  std::size_t sentinels = 0;
+  for (std::size_t k : changing) {
+    const SenseScaling& s = m.normalization[k];
+    EXPECT_EQ(s.kind, ScalingKind::robust);
+    if (!s.sentinel) continue;
+    ++sentinels;
+    double largest = 0.0;
+    for (std::size_t t = 0; t < h.steps; ++t) largest = std::max(largest, h.senses[t * n + k]);
+    EXPECT_EQ(*s.sentinel, largest) << log.file << " beam " << k;
+    EXPECT_GE(*s.sentinel, 8.0) << log.file << " beam " << k;
+    EXPECT_LT(s.high, s.sentinel_edge) << log.file << " beam " << k;
+    EXPECT_GT(s.sentinel_share, 0.0);
+  }
+  EXPECT_GE(sentinels, log.least_sentinels) << log.file;
+}
+
+TEST(RealLogs, EveryChangingBeamIsOneGroupInBeamOrderAndNoReturnSetsNoScale) {
+  const RealLog logs[] = {{"duke_loop5.log", 551, 181, {}, 181},
+                          {"intel-corrected.log.gz", 910, 180, {}, 180},
+                          {"csail-corrected.log.gz", 406, 361, {}, 355},
+                          {"acapulco-corrected.log.gz", 861, 181, {180}, 175},
+                          {"aces-corrected.log.gz", 440, 180, {}, 100}};
+  if (!std::filesystem::exists(std::filesystem::path(CRITTER_SHARED_DIR) / "data")) {
+    GTEST_SKIP() << "no " << CRITTER_SHARED_DIR << "/data (../shared is absent)";
+  }
+  for (const RealLog& log : logs) {
+    TempDir dir;
+    History h;
+    const Model m = import_and_learn(log, dir, h);
+    expect_beams_found(log, m, h);
+  }
+}
+
+// The Duke log's robot mostly drives forward and turns in place: imported with default flags,
+// it yields a turning primitive (|turn| >= 0.6, |advance| <= 0.3) and a travelling one
+// (|turn| <= 0.2, advance >= 0.25) on different components (measured: (-0.73, 0) and (0.91, 0)
+// on PC1, (0, 0.91) on PC2). Imported with its motions scaled by their largest (|turn| >= 0.6
+// on 1.1% of the steps), the learner's boxes span what the robot did instead (the 98th
+// percentile of |turn|, 0.464): its turning primitives are then at the ends of that range.
+TEST(RealLogs, TheDukeRobotTurnsAndTravelsAtTheExtremesOfWhatItDid) {
+  const std::filesystem::path log =
+      std::filesystem::path(CRITTER_SHARED_DIR) / "data" / "duke_loop5.log";
+  if (!std::filesystem::exists(log)) GTEST_SKIP() << "no " << log << " (../shared is absent)";
+  TempDir dir;
+  const auto primitives_of = [](const Model& m) {
+    EXPECT_EQ(m.sensoria.size(), 1u);
+    EXPECT_TRUE(m.sensoria.at(0).action_space);
+    return m.sensoria.at(0).action_space->primitives;
+  };
+  import_dpslam(log, dir / "duke.csv");
+  const Model m = learn(dir / "duke.csv", {});
+  EXPECT_TRUE(m.box_ranges.empty());
+  std::set<std::size_t> turning, travelling;
+  for (const auto& p : primitives_of(m)) {
+    if (std::abs(p.action[0]) >= 0.6 && std::abs(p.action[1]) <= 0.3) turning.insert(p.component);
+    if (std::abs(p.action[0]) <= 0.2 && p.action[1] >= 0.25) travelling.insert(p.component);
+  }
+  bool apart = false;
+  for (std::size_t a : turning) {
+    for (std::size_t b : travelling) apart = apart || a != b;
+  }
+  EXPECT_TRUE(apart) << "turning on " << turning.size() << ", travelling on " << travelling.size();
+  DpslamImportOptions largest;
+  largest.action_quantile = 1.0;
+  import_dpslam(log, dir / "max.csv", largest);
+  const Model max = learn(dir / "max.csv", {});
+  ASSERT_EQ(max.box_ranges.size(), 2u);
+  EXPECT_LT(max.box_ranges[0], 0.5);
+  bool extreme = false;
+  for (const auto& p : primitives_of(max)) {
+    extreme = extreme || (std::abs(p.action[0]) >= 0.7 * max.box_ranges[0] && p.action[1] == 0.0);
+  }
+  EXPECT_TRUE(extreme);
+  const auto json = nlohmann::json::parse(model_json(max));
+  EXPECT_EQ(json["sensoria"][0]["action_space"]["box_range"][0], max.box_ranges[0]);
+  EXPECT_EQ(json["box_range"], nlohmann::json(max.box_ranges));
+  // The paper's boxes, when asked for.
+  LearnOptions full;
+  full.amvf.box_range = BoxRange::full;
+  EXPECT_TRUE(learn(dir / "max.csv", full).box_ranges.empty());
 }
 
 }  // namespace

@@ -46,7 +46,7 @@ TEST(ModelIo, SaveThenLoadGivesBackEveryField) {
   const std::vector<Model> models = {learn(critter_history(5000, 1)), learn(units, other),
                                      learn(simulate(eye, eye_run))};
   ASSERT_TRUE(models[0].sensoria.at(0).action_space.has_value());
-  ASSERT_FALSE(models[1].normalize_low.empty());
+  ASSERT_EQ(models[1].normalization.at(0).kind, ScalingKind::robust);
   ASSERT_FALSE(models[2].sensoria.at(0).action_space->rotated.empty());
   // The formation's graph and kept nearest are set, so that the round trip checks them.
   ASSERT_FALSE(models[0].sensoria.at(0).formation.graph.empty());
@@ -77,6 +77,70 @@ TEST(ModelIo, SaveThenLoadGivesBackEveryField) {
   const Model before = load_model(dir / "old.json");
   EXPECT_EQ(before.sensoria.at(0).formation.graph, "");
   EXPECT_EQ(before.sensoria.at(0).formation.kept_nearest, 0u);
+}
+
+// The records of issue 13 round-trip too: a laser whose no-return is 0, with masked beams (dead
+// senses, robust scaling, sentinels), learned with sentinels saturated and missing; and a
+// history whose actions never reach the last boxes (box ranges).
+TEST(ModelIo, DeadSensesSentinelsAndBoxRangesRoundTrip) {
+  TempDir dir;
+  LaserWorldOptions o;
+  o.beams = 30;
+  o.max_range = 20.0;
+  o.sentinel = LaserSentinel::zero;
+  o.masked = 2;
+  o.masked_beams.beams = {15};
+  LaserWorld laser(o);
+  SimulateOptions run;
+  run.steps = 3000;
+  run.policy = Policy::forward;
+  const History h = simulate(laser, run);
+  LearnOptions missing;
+  missing.sentinel_mode = SentinelMode::missing;
+  History slow = critter_history(4000, 6);
+  for (double& a : slow.actions) a *= 0.4;
+  const std::vector<Model> models = {learn(h), learn(h, missing), learn(slow)};
+  EXPECT_EQ(models[0].dead, (std::vector<std::size_t>{0, 15, 29}));
+  EXPECT_TRUE(models[0].normalization.at(5).sentinel.has_value());
+  EXPECT_EQ(models[1].options.sentinel_mode, SentinelMode::missing);
+  ASSERT_EQ(models[2].box_ranges.size(), 2u);
+  EXPECT_LT(models[2].box_ranges[0], 0.5);
+  ASSERT_TRUE(models[2].sensoria.at(0).action_space);
+  EXPECT_EQ(models[2].sensoria[0].action_space->box_ranges, models[2].box_ranges);
+  for (std::size_t k = 0; k < models.size(); ++k) {
+    const auto folder = dir / ("m" + std::to_string(k));
+    save_model(models[k], folder);
+    const Model loaded = load_model(folder / "model.json");
+    EXPECT_TRUE(loaded == as_saved(models[k])) << "model " << k;
+    EXPECT_EQ(loaded.normalization, models[k].normalization) << "model " << k;
+    EXPECT_EQ(loaded.dead, models[k].dead) << "model " << k;
+    EXPECT_EQ(loaded.box_ranges, models[k].box_ranges) << "model " << k;
+    EXPECT_EQ(model_json(loaded), test::read_file(folder / "model.json")) << "model " << k;
+  }
+  Model changed = as_saved(models[0]);
+  changed.normalization[5].sentinel_edge += 1e-9;
+  EXPECT_FALSE(changed == load_model(dir / "m0" / "model.json"));
+}
+
+// Models written before the normalization records ({"method": ...}) are read as the same scaling.
+TEST(ModelIo, TheFirstFormOfTheNormalizationIsRead) {
+  const std::string head = R"({"format": "critter-model", "senses": ["s_a", "s_b"], )";
+  const Model none = parse_model(head + R"("normalization": {"method": "none"}})", "old");
+  EXPECT_EQ(none.normalization, std::vector<SenseScaling>(2));
+  const Model minmax = parse_model(
+      head + R"("normalization": {"method": "minmax", "low": [0, 1], "high": [4, 3]}})", "old");
+  ASSERT_EQ(minmax.normalization.size(), 2u);
+  EXPECT_EQ(minmax.normalization[1].kind, ScalingKind::minmax);
+  EXPECT_EQ(minmax.normalization[1].low, 1.0);
+  EXPECT_EQ(minmax.normalization[1].high, 3.0);
+  EXPECT_TRUE(parse_model(head + "\"steps\": 3}", "old").normalization ==
+              std::vector<SenseScaling>(2));
+  EXPECT_EQ(input_error_of([&] { parse_model(head + R"("normalization": [{}]})", "old"); }),
+            "old: the normalization must hold one record per sense (2), got [{}]");
+  EXPECT_EQ(input_error_of([&] { parse_model(head + R"("dead": [2]})", "old"); }),
+            "old: dead sense 2 is not a sense index");
+  EXPECT_EQ(input_error_of([&] { parse_model(head + R"("box_range": [0.5]})", "old"); }),
+            "old: 1 box ranges for 0 action components");
 }
 
 TEST(ModelIo, SaveWritesTheModelItsFiguresAndTheReport) {
@@ -114,7 +178,7 @@ TEST(ModelIo, LearningFromMemoryEqualsLearningFromEveryFileFormat) {
   for (double& v : h.senses) v = 3.0 * v + 10.0;
   write_history(dir / "units.csv", h, HistoryFormat::csv);
   const Model scaled = learn(h);
-  ASSERT_FALSE(scaled.normalize_low.empty());
+  ASSERT_EQ(scaled.normalization.at(0).kind, ScalingKind::robust);
   EXPECT_TRUE(learn(dir / "units.csv") == scaled);
 }
 

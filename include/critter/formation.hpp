@@ -24,10 +24,10 @@
 //   3. stress majorization (weighted SMACOF) refines it, each pair weighted by
 //      geodesic^-weight_power, so near pairs count most;
 //   4. with local_scale, the graphs are laid out again with d1's own edge lengths, and such a
-//      layout replaces the chosen one when it keeps about as many sensors' two nearest (all but
-//      2% of the sensors, rounded down): the motion detectors divide by layout distances, which
-//      then follow d1, how far apart the sensors' readings are (the critter's ring comes out as
-//      the formation of d1 itself; the Duke log's advance is a primitive only so);
+//      layout replaces the chosen one when it keeps about as many sensors' two nearest (at most
+//      4% of the sensors fewer, rounded down): the motion detectors divide by layout distances,
+//      which then follow d1, how far apart the sensors' readings are (the critter's ring comes out
+//      as the formation of d1 itself; the Duke log's advance is a primitive only so);
 //   5. the layout is centred and scaled so that its largest distance is 1.
 // With neighbours = 0 (the default) steps 1-3 run for several neighbourhood sizes. With
 // local_scale, layouts that keep every sensor's two nearest (by the distances of step 0) come

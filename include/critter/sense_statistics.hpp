@@ -13,6 +13,13 @@
 // apart. Values or derivatives outside their range fall into the end bins and are counted in
 // out_of_range(c), never dropped.
 //
+// Missing readings. A value may be NaN: a reading that is missing (a "no return" sentinel that
+// the learner was told to treat as missing, see LearnOptions::sentinel_mode). No statistic
+// counts it: a value histogram skips it, a derivative histogram skips every change from or to
+// it, and a pair sum skips the steps at which either sensor of the pair is missing; pair_counts()
+// then says how many steps each pair was summed over. A history without NaN is summed exactly as
+// before, by the same kernels.
+//
 // Determinism. Steps are processed in blocks of a fixed size whatever the chunks handed to
 // add(), and each pair's sum is computed by one thread in one order, so the result depends only
 // on the sequence of steps: not on chunking, nor on the thread count. A full block is binned and
@@ -63,14 +70,18 @@ class SenseStatistics {
 
   // Adds the steps of a chunk (sense_count columns), which follow the steps added so far.
   void add(const HistoryChunk& chunk);
-  // Adds one step.
-  void add(std::span<const double> senses);
+  // Adds one step of the given episode: the derivative from the step before is counted only
+  // when that step has the same label.
+  void add(std::span<const double> senses, std::int64_t episode = 0);
   // Adds the statistics of the steps that come right after this one's (the derivative across
-  // the boundary is counted). Both must have the same sense count and options.
+  // the boundary is counted when both sides are of one episode). Both must have the same sense
+  // count and options.
   void merge(const SenseStatistics& next);
 
   std::size_t sense_count() const { return sense_count_; }
   std::size_t steps() const { return steps_; }
+  // 1 + the boundaries between steps of different episodes (0 before any step).
+  std::size_t episodes() const { return steps_ == 0 ? 0 : boundaries_ + 1; }
   const SenseStatisticsOptions& options() const { return options_; }
 
   // Sum over t of |h(t,i) - h(t,j)|, a symmetric sense_count x sense_count matrix, row-major.
@@ -80,16 +91,31 @@ class SenseStatistics {
   std::vector<std::uint64_t> delta_histogram(std::size_t c) const;
   // Values and derivatives of component c that lay outside their histogram range.
   std::uint64_t out_of_range(std::size_t c) const;
+  // The smallest and largest value of component c (missing readings left out; +inf and -inf
+  // when it has none). A component whose minimum equals its maximum never changed.
+  double minimum(std::size_t c) const;
+  double maximum(std::size_t c) const;
+  // Whether some value was missing (NaN).
+  bool has_missing() const;
+  // The steps at which both components of each pair were present, a symmetric matrix like
+  // pair_sums(); empty when no value was ever missing (then every pair has steps() of them).
+  std::vector<double> pair_counts() const;
 
  private:
   // Adds the counts of the buffered steps of components [first, last) to values, deltas and
   // outside, which hold those components' rows (component c at row c - first).
+  // (A buffered step that begins an episode has no derivative.)
   void bin_buffered(std::size_t first, std::size_t last, std::uint64_t* values,
                     std::uint64_t* deltas, std::uint64_t* outside) const;
   // The buffered steps of components [first, last) turned sense-major, row c at
   // out + (c - first) * stride.
   void transpose_buffer(std::size_t first, std::size_t last, double* out, std::size_t stride) const;
   void flush_block();
+  // Adds the pair sums of a block (sense-major rows at block + c * stride) to sums and, when the
+  // block holds a missing value, the joint counts to counts (allocated on first need) instead of
+  // adding its steps to full.
+  void accumulate(const double* block, std::size_t stride, std::size_t steps, double* sums,
+                  std::vector<double>& counts, std::size_t& full) const;
 
   std::size_t sense_count_;
   SenseStatisticsOptions options_;
@@ -99,9 +125,18 @@ class SenseStatistics {
   std::vector<std::uint64_t> values_;
   std::vector<std::uint64_t> deltas_;
   std::vector<std::uint64_t> out_of_range_;
-  std::vector<double> first_;   // the first step's senses, for merge
-  std::vector<double> last_;    // the last step before the buffer, for the next derivative
-  std::vector<double> buffer_;  // buffered steps as they came: buffer_[t * sense_count + c]
+  std::vector<double> minimum_, maximum_;  // over the flushed blocks
+  // Joint counts of the pairs (upper triangle) over the blocks that held a missing value, and
+  // the steps of the blocks that did not; counts_ is empty until a missing value comes.
+  std::vector<double> counts_;
+  std::size_t full_steps_ = 0;
+  std::vector<double> first_;         // the first step's senses, for merge
+  std::vector<double> last_;          // the last step before the buffer, for the next derivative
+  std::vector<double> buffer_;        // buffered steps as they came: buffer_[t * sense_count + c]
+  std::vector<std::uint8_t> starts_;  // 1 for a buffered step whose episode differs from the last
+  std::int64_t first_episode_ = 0;    // the labels of the first and the last step added
+  std::int64_t last_episode_ = 0;
+  std::size_t boundaries_ = 0;
   std::size_t block_steps_ = 0;
   std::vector<double> block_;  // a full buffer turned sense-major: block_[c * kBlockSteps + t]
 };

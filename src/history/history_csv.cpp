@@ -16,6 +16,7 @@
 #include "critter/error.hpp"
 #include "history/history_internal.hpp"
 #include "util/atomic_file.hpp"
+#include "util/file.hpp"
 #include "util/threads.hpp"
 
 namespace critter::detail {
@@ -31,22 +32,26 @@ std::string_view trim(std::string_view text) {
 
 // Shows a field in a message, shortened when it is long.
 std::string quoted(std::string_view field) {
-  if (field.size() > 40) return fmt::format("'{}...'", field.substr(0, 40));
-  return fmt::format("'{}'", field);
+  if (field.size() > 40) return fmt::format("'{}...'", printable(field.substr(0, 40)));
+  return fmt::format("'{}'", printable(field));
 }
 
 class CsvHistoryReader final : public HistoryReader {
  public:
   explicit CsvHistoryReader(const std::filesystem::path& path) : HistoryReader(path) {
-    file_ = std::fopen(path.c_str(), "rb");
+    file_.reset(std::fopen(path.c_str(), "rb"));
     if (file_ == nullptr) {
       throw InputError(
           fmt::format("cannot open history {}: {}", path.string(), std::strerror(errno)));
     }
-    buffer_.resize(kBlockBytes);
+    // A small file needs no more than its size (the buffer grows for a line longer than it).
+    std::error_code unknown;
+    const std::uintmax_t size = std::filesystem::file_size(path, unknown);
+    buffer_.resize(unknown ? kBlockBytes
+                           : static_cast<std::size_t>(std::clamp<std::uintmax_t>(
+                                 size + 1, std::uintmax_t{4096}, kBlockBytes)));
     read_header();
   }
-  ~CsvHistoryReader() override { std::fclose(file_); }
   CsvHistoryReader(const CsvHistoryReader&) = delete;
   CsvHistoryReader& operator=(const CsvHistoryReader&) = delete;
 
@@ -58,8 +63,10 @@ class CsvHistoryReader final : public HistoryReader {
     chunk.action_count = na;
     // Room for the rows grows as they come, so a wide file with few rows stays small.
     std::size_t room = std::min(max_steps, std::max<std::size_t>(1, (1u << 16) / (ns + na)));
+    const std::size_t ne = header_.episodes ? 1 : 0;
     chunk.senses.resize(room * ns);
     chunk.actions.resize(room * na);
+    chunk.episodes.resize(room * ne);
     std::size_t rows = 0;
     // The lines that lie whole in the buffer are gathered, then parsed (by several threads when
     // there are many), before the buffer is refilled.
@@ -83,8 +90,10 @@ class CsvHistoryReader final : public HistoryReader {
           room = std::min(max_steps, std::max(2 * room, rows + pending_.size()));
           chunk.senses.resize(room * ns);
           chunk.actions.resize(room * na);
+          chunk.episodes.resize(room * ne);
         }
-        parse_rows(chunk.senses.data() + rows * ns, chunk.actions.data() + rows * na);
+        parse_rows(chunk.senses.data() + rows * ns, chunk.actions.data() + rows * na,
+                   chunk.episodes.data() + rows * ne);
         rows += pending_.size();
       }
       if (blank_error != 0) {
@@ -99,6 +108,7 @@ class CsvHistoryReader final : public HistoryReader {
     chunk.steps = rows;
     chunk.senses.resize(rows * ns);
     chunk.actions.resize(rows * na);
+    chunk.episodes.resize(rows * ne);
     steps_read_ += rows;
     if (rows == 0) check_length_at_end();
     return rows > 0;
@@ -112,11 +122,12 @@ class CsvHistoryReader final : public HistoryReader {
 
   // Parses the pending lines into consecutive rows. With several threads, each parses a run of
   // lines; the first error in file order is the one thrown, as a single thread would.
-  void parse_rows(double* senses, double* actions) const {
+  void parse_rows(double* senses, double* actions, std::int64_t* episodes) const {
     const std::size_t n = pending_.size(), ns = header_.sense_count(), na = header_.action_count();
+    const std::size_t ne = header_.episodes ? 1 : 0;
     auto parse = [&](std::size_t first, std::size_t last) {
       for (std::size_t k = first; k < last; ++k) {
-        parse_row(pending_[k], senses + k * ns, actions + k * na);
+        parse_row(pending_[k], senses + k * ns, actions + k * na, episodes + k * ne);
       }
     };
     const std::size_t parts = std::min(threads_, n / 256);
@@ -175,10 +186,11 @@ class CsvHistoryReader final : public HistoryReader {
     begin_ = 0;
     end_ = tail;
     if (end_ == buffer_.size()) buffer_.resize(buffer_.size() * 2);
-    const std::size_t got = std::fread(buffer_.data() + end_, 1, buffer_.size() - end_, file_);
+    const std::size_t got =
+        std::fread(buffer_.data() + end_, 1, buffer_.size() - end_, file_.get());
     end_ += got;
     if (got == 0) {
-      if (std::ferror(file_) != 0) {
+      if (std::ferror(file_.get()) != 0) {
         throw InputError(
             fmt::format("reading {} failed: {}", path_.string(), std::strerror(errno)));
       }
@@ -212,6 +224,7 @@ class CsvHistoryReader final : public HistoryReader {
       names_.push_back(name);
       if (role == ColumnRole::sense) header_.senses.push_back(name);
       if (role == ColumnRole::action) header_.actions.push_back(name);
+      if (role == ColumnRole::episode) header_.episodes = true;
       if (comma == std::string_view::npos) break;
       line.remove_prefix(comma + 1);
     }
@@ -230,7 +243,7 @@ class CsvHistoryReader final : public HistoryReader {
                                  fields, roles_.size()));
   }
 
-  void parse_row(const Line& line, double* senses, double* actions) const {
+  void parse_row(const Line& line, double* senses, double* actions, std::int64_t* episode) const {
     const char* cursor = line.text.data();
     const char* const end = line.text.data() + line.text.size();
     const std::size_t columns = roles_.size();
@@ -240,7 +253,9 @@ class CsvHistoryReader final : public HistoryReader {
       const bool last = column + 1 == columns;
       if (last != (comma == nullptr)) ragged(line);
       const char* field_end = last ? end : comma;
-      if (roles_[column] != ColumnRole::ignored) {
+      if (roles_[column] == ColumnRole::episode) {
+        *episode = parse_label(cursor, field_end, column, line.number);
+      } else if (roles_[column] != ColumnRole::ignored) {
         const double value = parse_number(cursor, field_end, column, line.number);
         if (roles_[column] == ColumnRole::sense) {
           *senses++ = value;
@@ -254,6 +269,24 @@ class CsvHistoryReader final : public HistoryReader {
       }
       cursor = field_end + 1;
     }
+  }
+
+  // An episode label: an integer (of 64 bits).
+  std::int64_t parse_label(const char* first, const char* last, std::size_t column,
+                           std::size_t number) const {
+    const std::string_view field =
+        trim(std::string_view(first, static_cast<std::size_t>(last - first)));
+    std::int64_t label = 0;
+    const char* begin = field.data();
+    if (!field.empty() && *begin == '+') ++begin;
+    const auto [stop, error] = std::from_chars(begin, field.data() + field.size(), label);
+    if (field.empty() || error != std::errc() || stop != field.data() + field.size()) {
+      throw InputError(path_, number, column + 1,
+                       fmt::format("column 'episode': {} is not an integer label; episodes are "
+                                   "labelled by integers such as 0, 1, 2",
+                                   quoted(field)));
+    }
+    return label;
   }
 
   double parse_number(const char* first, const char* last, std::size_t column,
@@ -291,7 +324,7 @@ class CsvHistoryReader final : public HistoryReader {
     return value;
   }
 
-  std::FILE* file_ = nullptr;
+  detail::UniqueFile file_;
   std::vector<char> buffer_;
   std::size_t begin_ = 0;
   std::size_t end_ = 0;
@@ -315,12 +348,14 @@ class CsvHistoryWriter final : public HistoryWriter {
         line += name;
       }
     }
+    if (header.episodes) line += ",episode";
     line += '\n';
     buffer_.reserve(kBlockBytes + 4096);
     buffer_ += line;
   }
 
-  void write(std::span<const double> senses, std::span<const double> actions) override {
+  void write(std::span<const double> senses, std::span<const double> actions,
+             std::int64_t episode) override {
     check_step(senses, actions);
     char number[32];
     bool first = true;
@@ -331,6 +366,10 @@ class CsvHistoryWriter final : public HistoryWriter {
         const auto result = std::to_chars(number, number + sizeof number, value);
         buffer_.append(number, result.ptr);
       }
+    }
+    if (header_.episodes) {
+      buffer_ += ',';
+      buffer_.append(number, std::to_chars(number, number + sizeof number, episode).ptr);
     }
     buffer_ += '\n';
     ++steps_written_;

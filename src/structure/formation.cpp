@@ -469,16 +469,19 @@ Formation formation(const std::vector<double>& d1, std::size_t n,
     // The motion detectors divide by layout distances, and distances that follow d1 calibrate
     // them (d1 is how far apart two sensors' readings are). So the graphs are laid out again
     // with d1's own edge lengths, and the one with the least stress (graphs d1 chose first)
-    // among those that keep about as many sensors' two nearest (all but 2% of the sensors
+    // among those that keep about as many sensors' two nearest (at most 4% of the sensors
     // fewer, rounded down) replaces the chosen layout: the graphs of up to the chosen size when
     // the chosen layout keeps every sensor's two nearest (a chain, whose shorter edges carry d1
     // best), otherwise the chosen graph alone. Measured: on the critter's ring this gives the
     // formation of d1 itself, and PC2's cosine with the ideal translation field stays 0.94-0.98
     // (seeds 1-5, 15 000 steps) where the scaled lengths give 0.89-0.97 and the true positions
     // 0.89-0.96; on the Duke log the advance (0, 0.91) is a primitive with d1's lengths
-    // (179 of 181 beams keep their two nearest) and is not with the scaled ones (181 of 181);
+    // (176 of 181 beams keep their two nearest since the robust scaling; 179 with minmax) and
+    // is not with the scaled ones (181 of 181): PC2's singular value falls from 23.5 to 13.9
+    // against a noise level of 8.4, and the advance's share of it from 0.99 to 0.68. With 2%
+    // (3 beams) Duke lost it; 4% changes nothing else measured (the worlds, the other logs);
     // the tank's ring, 16 sonars, may lose none and keeps the scaled lengths on seed 1.
-    const std::size_t slack = m / 50;
+    const std::size_t slack = m / 25;
     std::vector<Candidate> again;
     for (std::size_t c = 0; c < candidates.size(); ++c) {
       const bool take =
