@@ -24,6 +24,7 @@ set(CRITTER_TESTS
   options_test
   model_io_test
   golden_test
+  action_space_test
   episodes_test
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
@@ -50,6 +51,7 @@ add_test(NAME report_in_browser
                  ${CMAKE_BINARY_DIR}/artifacts)
 set_tests_properties(report_in_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
 target_link_libraries(top_eigen_test PRIVATE Eigen3::Eigen)
+target_link_libraries(action_space_test PRIVATE Eigen3::Eigen)
 
 # An installed critter used as a library by examples/cpp, through find_package alone.
 add_test(NAME example_consumer

@@ -1,7 +1,8 @@
 // Characterizing the action space, Pierce (1991), §4.7: principal component analysis of the
 // average motion vector fields by singular value decomposition, the primitive actions that best
 // produce each principal field and its opposite, and every box's field as a combination of the
-// principal fields.
+// principal fields. action_space() runs eight steps, each a function of its own with its own tests
+// (src/actions/action_space_steps.hpp, tests/action_space_test.cpp).
 //
 // The amvf table A has one row per box with at least min_count steps and 2 columns per unit;
 // its mean row is removed, rows are weighted (see weighting) and A = U W V'. The rows of V' are the

@@ -8,7 +8,9 @@
 #include <complex>
 #include <map>
 #include <numeric>
+#include <set>
 
+#include "actions/action_space_steps.hpp"
 #include "critter/error.hpp"
 
 namespace critter {
@@ -157,14 +159,11 @@ void smooth_over_neighbours(const std::vector<BoxField>& amvf, const std::vector
 
 }  // namespace
 
-ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOptions& options) {
-  ActionSpace out;
-  out.boxes_per_component = accumulator.boxes().per_component();
-  out.box_ranges = accumulator.boxes().ranges();
-  const std::size_t width = 2 * accumulator.units();
+namespace detail {
 
-  // The amvf of every box.
-  std::vector<std::size_t> used;
+BoxTable box_table(const AmvfAccumulator& accumulator, std::size_t min_count) {
+  BoxTable table;
+  const std::size_t width = 2 * accumulator.units();
   for (const auto& [id, sums] : accumulator.sums()) {
     BoxField b;
     b.box = id;
@@ -176,84 +175,103 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
     const double variance = std::max(0.0, mean_square - dot(b.field, b.field)) /
                             static_cast<double>(std::max<std::size_t>(width, 1));
     b.standard_error = std::sqrt(variance / n);
-    b.used = sums.count >= options.min_count;
-    if (b.used) used.push_back(out.amvf.size());
-    out.amvf.push_back(std::move(b));
+    b.used = sums.count >= min_count;
+    if (b.used) table.used.push_back(table.amvf.size());
+    table.amvf.push_back(std::move(b));
   }
-  if (used.size() < 2) {
+  require_two_used(table, min_count);
+  return table;
+}
+
+void require_two_used(const BoxTable& table, std::size_t min_count) {
+  if (table.used.size() < 2) {
     throw InputError(
         fmt::format("only {} action boxes have min_count = {} steps; the action space "
                     "needs 2 or more (a longer history, or fewer boxes)",
-                    used.size(), options.min_count));
+                    table.used.size(), min_count));
   }
+}
 
-  // The mean-removed table and its SVD.
+PrincipalFields principal_fields(const BoxTable& table, BoxWeighting weighting,
+                                 std::size_t max_components) {
+  const auto& amvf = table.amvf;
+  const auto& used = table.used;
+  PrincipalFields out;
   const auto rows = static_cast<Eigen::Index>(used.size());
-  const auto cols = static_cast<Eigen::Index>(width);
-  Eigen::MatrixXd a(rows, cols);
+  const auto cols = static_cast<Eigen::Index>(amvf[used.front()].field.size());
+  Eigen::MatrixXd& a = out.table;
+  a.resize(rows, cols);
   for (Eigen::Index r = 0; r < rows; ++r) {
-    const auto& f = out.amvf[used[static_cast<std::size_t>(r)]].field;
+    const auto& f = amvf[used[static_cast<std::size_t>(r)]].field;
     for (Eigen::Index c = 0; c < cols; ++c) a(r, c) = f[static_cast<std::size_t>(c)];
   }
   // Row weights: 1, or each box's count over the mean count (its precision), so that boxes
   // the robot seldom used, whose means are noisy, count for less.
-  Eigen::VectorXd weight = Eigen::VectorXd::Ones(rows);
-  if (options.weighting == BoxWeighting::count) {
+  out.weight = Eigen::VectorXd::Ones(rows);
+  if (weighting == BoxWeighting::count) {
     double mean_count = 0.0;
-    for (std::size_t b : used) mean_count += static_cast<double>(out.amvf[b].count);
+    for (std::size_t b : used) mean_count += static_cast<double>(amvf[b].count);
     mean_count /= static_cast<double>(used.size());
     for (Eigen::Index r = 0; r < rows; ++r) {
-      weight(r) =
-          static_cast<double>(out.amvf[used[static_cast<std::size_t>(r)]].count) / mean_count;
+      out.weight(r) =
+          static_cast<double>(amvf[used[static_cast<std::size_t>(r)]].count) / mean_count;
     }
   }
-  const Eigen::RowVectorXd mean = (weight.transpose() * a) / weight.sum();
-  out.mean_field.assign(mean.data(), mean.data() + width);
+  const Eigen::RowVectorXd mean = (out.weight.transpose() * a) / out.weight.sum();
+  out.mean.assign(mean.data(), mean.data() + cols);
   a.rowwise() -= mean;
-  const Eigen::MatrixXd weighted = weight.cwiseSqrt().asDiagonal() * a;
+  const Eigen::MatrixXd weighted = out.weight.cwiseSqrt().asDiagonal() * a;
   const Eigen::BDCSVD<Eigen::MatrixXd> svd(weighted, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const Eigen::VectorXd& w = svd.singularValues();
-  const double total = w.squaredNorm();
-  const auto kept =
-      std::min<Eigen::Index>(static_cast<Eigen::Index>(options.max_components), w.size());
-  // The principal fields (columns of V) and every used box's coefficients on them (U W).
-  Eigen::MatrixXd fields = svd.matrixV().leftCols(kept);
-  // Every used box's coefficients on them, (f - mean) . v: weighted, the table's energy along
-  // each field; and unweighted, the box's own.
-  Eigen::MatrixXd along = svd.matrixU().leftCols(kept) * w.head(kept).asDiagonal();
-  Eigen::MatrixXd coefficients = a * fields;
-  std::vector<double> singular(w.data(), w.data() + kept);
+  out.total = w.squaredNorm();
+  const auto kept = std::min<Eigen::Index>(static_cast<Eigen::Index>(max_components), w.size());
+  // The principal fields (columns of V) and every used box's coefficients on them, (f - mean).v:
+  // weighted (U W), the table's energy along each field; and unweighted, the box's own.
+  out.fields = svd.matrixV().leftCols(kept);
+  out.along = svd.matrixU().leftCols(kept) * w.head(kept).asDiagonal();
+  out.coefficients = a * out.fields;
+  out.singular.assign(w.data(), w.data() + kept);
+  return out;
+}
 
-  // The significant components.
+double noise_singular_value(const BoxTable& table, const PrincipalFields& principal) {
   double mean_variance = 0.0;
-  for (std::size_t r = 0; r < used.size(); ++r) {
-    const double e = out.amvf[used[r]].standard_error;
-    mean_variance += e * e * weight(static_cast<Eigen::Index>(r));
+  for (std::size_t r = 0; r < table.used.size(); ++r) {
+    const double e = table.amvf[table.used[r]].standard_error;
+    mean_variance += e * e * principal.weight(static_cast<Eigen::Index>(r));
   }
-  mean_variance /= static_cast<double>(used.size());
-  out.noise_singular_value = std::sqrt(mean_variance) * (std::sqrt(static_cast<double>(rows)) +
-                                                         std::sqrt(static_cast<double>(cols)));
-  // Significant: above the noise, and at least min_relative_singular_value of the largest
-  // singular value (weaker components stand for the curvature of the amvf in the action, such
-  // as a fast turn's field being more than twice a slow one's, not for motions of their own).
+  mean_variance /= static_cast<double>(table.used.size());
+  return std::sqrt(mean_variance) * (std::sqrt(static_cast<double>(principal.table.rows())) +
+                                     std::sqrt(static_cast<double>(principal.table.cols())));
+}
+
+std::size_t significant_components(const std::vector<double>& singular, double noise,
+                                   const ActionSpaceOptions& options) {
+  // Weaker components than min_relative_singular_value of the largest stand for the curvature of
+  // the amvf in the action, such as a fast turn's field being more than twice a slow one's, not
+  // for motions of their own.
   std::size_t significant = 0;
-  while (significant < singular.size() &&
-         singular[significant] >= options.noise_factor * out.noise_singular_value &&
+  while (significant < singular.size() && singular[significant] >= options.noise_factor * noise &&
          singular[significant] >= options.min_relative_singular_value * singular[0]) {
     ++significant;
   }
-  out.significant = significant;
+  return significant;
+}
 
-  // Runs of significant components with nearly equal singular values span a subspace in which
-  // the SVD's axes are arbitrary; each run is turned to the axes driven by fewest action
-  // components.
+std::vector<std::pair<std::size_t, std::size_t>> rotate_near_equal(const BoxTable& table,
+                                                                   std::size_t significant,
+                                                                   double degenerate_ratio,
+                                                                   PrincipalFields& principal) {
+  std::vector<std::pair<std::size_t, std::size_t>> rotated;
   std::vector<std::vector<double>> centers;
-  for (std::size_t b : used) centers.push_back(out.amvf[b].center);
+  for (std::size_t b : table.used) centers.push_back(table.amvf[b].center);
+  Eigen::MatrixXd& fields = principal.fields;
+  Eigen::MatrixXd& coefficients = principal.coefficients;
+  Eigen::MatrixXd& along = principal.along;
+  std::vector<double>& singular = principal.singular;
   for (std::size_t first = 0; first < significant;) {
     std::size_t last = first + 1;
-    while (last < significant && singular[last] >= options.degenerate_ratio * singular[last - 1]) {
-      ++last;
-    }
+    while (last < significant && singular[last] >= degenerate_ratio * singular[last - 1]) ++last;
     if (last - first >= 2) {
       const auto count = static_cast<Eigen::Index>(last - first);
       const auto from = static_cast<Eigen::Index>(first);
@@ -275,60 +293,80 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
         along.col(from + k) = e.col(from_k);
         singular[first + static_cast<std::size_t>(k)] = along.col(from + k).norm();
       }
-      out.rotated.push_back({first, last});
+      rotated.push_back({first, last});
     }
     first = last;
   }
+  return rotated;
+}
 
-  std::vector<double> flips;  // +-1: the sign given to each component's field
-  for (Eigen::Index k = 0; k < kept; ++k) {
+SignedComponents signed_components(const PrincipalFields& principal) {
+  SignedComponents out;
+  const auto width = static_cast<std::size_t>(principal.fields.rows());
+  for (Eigen::Index k = 0; k < principal.fields.cols(); ++k) {
     PrincipalComponent pc;
-    pc.singular_value = singular[static_cast<std::size_t>(k)];
-    pc.variance_fraction = total > 0.0 ? pc.singular_value * pc.singular_value / total : 0.0;
-    Eigen::VectorXd v = fields.col(k);
+    pc.singular_value = principal.singular[static_cast<std::size_t>(k)];
+    pc.variance_fraction =
+        principal.total > 0.0 ? pc.singular_value * pc.singular_value / principal.total : 0.0;
+    Eigen::VectorXd v = principal.fields.col(k);
     // A fixed sign: the entry largest in magnitude is positive.
     Eigen::Index at = 0;
     v.cwiseAbs().maxCoeff(&at);
-    flips.push_back(v(at) < 0 ? -1.0 : 1.0);
-    v *= flips.back();
+    out.flips.push_back(v(at) < 0 ? -1.0 : 1.0);
+    v *= out.flips.back();
     pc.field.assign(v.data(), v.data() + width);
     out.components.push_back(std::move(pc));
   }
+  return out;
+}
 
-  // Every used box's projections on the significant components, raw and smoothed over its
-  // neighbouring boxes, with the standard error of each.
-  std::vector<std::vector<double>> raw(out.amvf.size());
-  for (std::size_t b : used) {
+BoxProjections box_projections(const BoxTable& table,
+                               const std::vector<PrincipalComponent>& components,
+                               std::size_t significant, const ActionBoxes& boxes, bool smooth) {
+  BoxProjections out;
+  const std::size_t n = table.amvf.size();
+  out.raw.resize(n);
+  for (std::size_t b : table.used) {
     for (std::size_t k = 0; k < significant; ++k) {
-      raw[b].push_back(dot(out.amvf[b].field, out.components[k].field));
+      out.raw[b].push_back(dot(table.amvf[b].field, components[k].field));
     }
   }
-  std::vector<std::vector<double>> projection = raw;
-  std::vector<double> error(out.amvf.size(), 0.0);
-  for (std::size_t b : used) error[b] = out.amvf[b].standard_error;
+  out.smoothed = out.raw;
+  out.error.assign(n, 0.0);
+  for (std::size_t b : table.used) out.error[b] = table.amvf[b].standard_error;
   // Without smoothing every action component counts as inert: boxes are compared by their
   // projections alone.
-  std::vector<std::vector<bool>> inert(out.amvf.size(),
-                                       std::vector<bool>(accumulator.boxes().action_count(), true));
-  if (options.smooth && significant > 0) {
-    smooth_over_neighbours(out.amvf, used, accumulator.boxes(), projection, error, inert);
+  out.inert.assign(n, std::vector<bool>(boxes.action_count(), true));
+  if (smooth && significant > 0) {
+    smooth_over_neighbours(table.amvf, table.used, boxes, out.smoothed, out.error, out.inert);
   }
+  return out;
+}
+
+std::vector<Primitive> choose_primitives(const BoxTable& table, const BoxProjections& projections,
+                                         const ActionBoxes& boxes, std::size_t significant,
+                                         const ActionSpaceOptions& options) {
+  const auto& amvf = table.amvf;
+  const auto& used = table.used;
+  const auto& raw = projections.raw;
+  const auto& projection = projections.smoothed;
+  const auto& error = projections.error;
+  const auto& inert = projections.inert;
+  std::vector<Primitive> out;
   const auto share_of = [&](std::size_t b, std::size_t k) {
     double energy = 0.0;
     for (double v : projection[b]) energy += v * v;
     return energy > 0.0 ? projection[b][k] * projection[b][k] / energy : 0.0;
   };
-
-  // Primitives for each significant component and sign, from boxes used often enough.
+  // Boxes used often enough.
   std::vector<std::size_t> counts;
-  for (std::size_t b : used) counts.push_back(out.amvf[b].count);
+  for (std::size_t b : used) counts.push_back(amvf[b].count);
   std::nth_element(counts.begin(), counts.begin() + static_cast<long>(counts.size() / 2),
                    counts.end());
   const double enough =
       options.min_primitive_fraction * static_cast<double>(counts[counts.size() / 2]);
   std::map<std::size_t, std::size_t> index_of;  // box id -> index into amvf, used boxes
-  for (std::size_t b : used) index_of[out.amvf[b].box] = b;
-  std::vector<bool> has_primitive(out.components.size(), false);
+  for (std::size_t b : used) index_of[amvf[b].box] = b;
   // The share box b could have within noise: its projections on the other significant
   // components shrunk towards 0 by two standard errors.
   const auto share_within_noise = [&](std::size_t b, std::size_t k) {
@@ -356,8 +394,8 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
     for (bool simpler = true; simpler;) {
       simpler = false;
       for (std::size_t b : pure) {
-        const auto& center = out.amvf[b].center;
-        const auto& reference = out.amvf[best].center;
+        const auto& center = amvf[b].center;
+        const auto& reference = amvf[best].center;
         std::size_t zeroed = 0, differ = 0;
         for (std::size_t c = 0; c < center.size(); ++c) {
           if (center[c] == reference[c]) continue;
@@ -379,10 +417,10 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
       }
     }
     std::size_t chosen = best;
-    const auto& reference = out.amvf[best].center;
+    const auto& reference = amvf[best].center;
     for (std::size_t b : wide) {
       const bool in_pure = std::find(pure.begin(), pure.end(), b) != pure.end();
-      const auto& center = out.amvf[b].center;
+      const auto& center = amvf[b].center;
       const double noise = 2.0 * std::hypot(error[best], error[b]);
       // Not weaker along the component than the reference, beyond noise.
       if (sign * (projection[best][k] - projection[b][k]) > noise) continue;
@@ -399,8 +437,8 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
       // noise. The boxes' own means, not the smoothed ones: a local linear fit is biased where
       // an action component starts to act (the critter's advance at 0), next to the boxes
       // that do the same.
-      const double variance = out.amvf[best].standard_error * out.amvf[best].standard_error +
-                              out.amvf[b].standard_error * out.amvf[b].standard_error;
+      const double variance = amvf[best].standard_error * amvf[best].standard_error +
+                              amvf[b].standard_error * amvf[b].standard_error;
       double squares = 0.0;
       for (std::size_t j = 0; j < significant; ++j) {
         squares += (raw[best][j] - raw[b][j]) * (raw[best][j] - raw[b][j]);
@@ -411,12 +449,12 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
       for (std::size_t c = 0; c < center.size(); ++c) {
         if (center[c] == reference[c] || inert[best][c] || inert[b][c]) continue;
         std::vector<double> back = center;
-        back[c] += (reference[c] > center[c] ? 1.0 : -1.0) * accumulator.boxes().width(c);
-        const auto found = index_of.find(accumulator.boxes().box_of(back));
+        back[c] += (reference[c] > center[c] ? 1.0 : -1.0) * boxes.width(c);
+        const auto found = index_of.find(boxes.box_of(back));
         same = same && found != index_of.end() && inert[found->second][c];
       }
       if ((scaled || (same && in_pure)) &&
-          action_extent(center) > action_extent(out.amvf[chosen].center)) {
+          action_extent(center) > action_extent(amvf[chosen].center)) {
         chosen = b;
       }
     }
@@ -429,7 +467,7 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
       std::vector<std::size_t> candidates;
       for (std::size_t b : used) {
         const double strength = sign * projection[b][k];
-        if (strength > 0.0 && static_cast<double>(out.amvf[b].count) >= enough &&
+        if (strength > 0.0 && static_cast<double>(amvf[b].count) >= enough &&
             share_of(b, k) >= options.min_share && strength >= options.min_strength * strongest &&
             strength >= options.significance * error[b]) {
           candidates.push_back(b);
@@ -467,14 +505,13 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
       for (std::size_t b : near) {
         if (b == best || share_within_noise(b, k) < share_of(best, k)) continue;
         const std::size_t from_b = primitive_from(b, k, sign, pure, wide);
-        const double more =
-            action_extent(out.amvf[from_b].center) - action_extent(out.amvf[chosen].center);
+        const double more = action_extent(amvf[from_b].center) - action_extent(amvf[chosen].center);
         if (more > 1e-9 ||
             (more > -1e-9 && sign * projection[from_b][k] > sign * projection[chosen][k])) {
           chosen = from_b;
         }
       }
-      const BoxField& box = out.amvf[chosen];
+      const BoxField& box = amvf[chosen];
       Primitive p;
       p.component = k;
       p.box = box.box;
@@ -484,26 +521,58 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
       p.share = share_of(chosen, k);
       const double norm = std::sqrt(dot(box.field, box.field));
       p.cosine = norm > 0.0 ? sign * raw[chosen][k] / norm : 0.0;
-      out.primitives.push_back(std::move(p));
-      has_primitive[k] = true;
+      out.push_back(std::move(p));
     }
   }
-  out.dof = static_cast<std::size_t>(std::count(has_primitive.begin(), has_primitive.end(), true));
+  return out;
+}
 
-  // Every used box as a combination of the principal fields (§4.7, last paragraph).
-  const std::size_t explaining = std::max<std::size_t>(out.dof, 1);
-  for (std::size_t r = 0; r < used.size(); ++r) {
-    BoxField& b = out.amvf[used[r]];
+std::size_t degrees_of_freedom(const std::vector<Primitive>& primitives) {
+  std::set<std::size_t> components;
+  for (const Primitive& p : primitives) components.insert(p.component);
+  return components.size();
+}
+
+void explain_boxes(const PrincipalFields& principal, const std::vector<double>& flips,
+                   std::size_t dof, BoxTable& table) {
+  const std::size_t explaining = std::max<std::size_t>(dof, 1);
+  const auto kept = static_cast<std::size_t>(principal.coefficients.cols());
+  for (std::size_t r = 0; r < table.used.size(); ++r) {
+    BoxField& b = table.amvf[table.used[r]];
     const auto row = static_cast<Eigen::Index>(r);
-    double energy = a.row(row).squaredNorm();
+    double energy = principal.table.row(row).squaredNorm();
     double explained = 0.0;
-    for (std::size_t k = 0; k < out.components.size(); ++k) {
-      const double coefficient = coefficients(row, static_cast<Eigen::Index>(k));
+    for (std::size_t k = 0; k < kept; ++k) {
+      const double coefficient = principal.coefficients(row, static_cast<Eigen::Index>(k));
       b.coefficients.push_back(flips[k] * coefficient);
       if (k < explaining) explained += coefficient * coefficient;
     }
     b.explained = energy > 0.0 ? explained / energy : 1.0;
   }
+}
+
+}  // namespace detail
+
+ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOptions& options) {
+  using namespace detail;
+  const ActionBoxes& boxes = accumulator.boxes();
+  BoxTable table = box_table(accumulator, options.min_count);
+  PrincipalFields principal = principal_fields(table, options.weighting, options.max_components);
+  ActionSpace out;
+  out.boxes_per_component = boxes.per_component();
+  out.box_ranges = boxes.ranges();
+  out.mean_field = principal.mean;
+  out.noise_singular_value = noise_singular_value(table, principal);
+  out.significant = significant_components(principal.singular, out.noise_singular_value, options);
+  out.rotated = rotate_near_equal(table, out.significant, options.degenerate_ratio, principal);
+  SignedComponents signed_fields = signed_components(principal);
+  out.components = std::move(signed_fields.components);
+  const BoxProjections projections =
+      box_projections(table, out.components, out.significant, boxes, options.smooth);
+  out.primitives = choose_primitives(table, projections, boxes, out.significant, options);
+  out.dof = degrees_of_freedom(out.primitives);
+  explain_boxes(principal, signed_fields.flips, out.dof, table);
+  out.amvf = std::move(table.amvf);
   return out;
 }
 
