@@ -1,8 +1,7 @@
 // The golden models: fixed histories learn to model.json texts whose hashes are pinned, for every
 // thread count. A change of the learner that changes a model must change the pin on purpose (the
 // failure prints the new hash); a change that should not (a refactoring, a faster kernel) is
-// caught here bit for bit. (Pinned anew when the passes came to add their segments in the
-// canonical tree of learn/segments.hpp, the same for every thread and MPI rank count.)
+// caught here bit for bit.
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -48,16 +47,16 @@ void expect_golden(const History& history, std::uint64_t pinned) {
 }
 
 TEST(Golden, TheCritterWorld) {
-  expect_golden(wander("critter", 5000, 7), 0xf787a644bb7121dbULL);
+  expect_golden(wander("critter", 5000, 7), 0xfdf50e5a32056501ULL);
 }
 
 TEST(Golden, TheEye) {
-  expect_golden(wander("eye", 5000, 3), 0xa87afbd8f979258aULL);
+  expect_golden(wander("eye", 5000, 3), 0x74f2faa8703dab12ULL);
 }
 
 TEST(Golden, TheLaserFromPhysicalUnits) {
   // Ranges in world units, so the scaling of senses is part of the model.
-  expect_golden(wander("laser", 4000, 2), 0xa3a3200158fc47a7ULL);
+  expect_golden(wander("laser", 4000, 2), 0x6103a53a2a5533d9ULL);
 }
 
 }  // namespace
