@@ -47,16 +47,16 @@ void expect_golden(const History& history, std::uint64_t pinned) {
 }
 
 TEST(Golden, TheCritterWorld) {
-  expect_golden(wander("critter", 5000, 7), 0xd34afa52545631b8ULL);
+  expect_golden(wander("critter", 5000, 7), 0xfdf50e5a32056501ULL);
 }
 
 TEST(Golden, TheEye) {
-  expect_golden(wander("eye", 5000, 3), 0xe0b440aa35f04074ULL);
+  expect_golden(wander("eye", 5000, 3), 0x74f2faa8703dab12ULL);
 }
 
 TEST(Golden, TheLaserFromPhysicalUnits) {
   // Ranges in world units, so the scaling of senses is part of the model.
-  expect_golden(wander("laser", 4000, 2), 0x9a1451326a12cad2ULL);
+  expect_golden(wander("laser", 4000, 2), 0x6103a53a2a5533d9ULL);
 }
 
 }  // namespace

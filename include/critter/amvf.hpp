@@ -97,6 +97,9 @@ class ActionMagnitudes {
   void add(const HistoryChunk& chunk);
   // Adds the magnitudes of the steps that come right after this one's.
   void merge(const ActionMagnitudes& next);
+  // The state as bytes and back (see SenseStatistics::pack).
+  void pack(std::vector<std::byte>& out) const;
+  void unpack(std::span<const std::byte> in);
   // The box range of every component for `per_component` boxes (AmvfOptions::box_range
   // "auto"): 1, or the upper edge of the bin holding the 98th percentile (nearest rank) of |a|
   // when fewer than 2% of the actions reach the last box.
@@ -132,6 +135,10 @@ class AmvfAccumulator {
   void add(const HistoryChunk& chunk);
   // Adds the accumulator of the steps right after this one's.
   void merge(const AmvfAccumulator& next);
+  // The sums as bytes and back (see SenseStatistics::pack), into an accumulator made with the
+  // same detectors, action count, options and box ranges.
+  void pack(std::vector<std::byte>& out) const;
+  void unpack(std::span<const std::byte> in);
 
   const ActionBoxes& boxes() const { return boxes_; }
   const std::map<std::size_t, Box>& sums() const { return sums_; }
@@ -162,10 +169,11 @@ class AmvfAccumulator {
 // read(chunk, max_steps) replaces chunk with the next steps, at most max_steps of them, and returns
 // false at the end, as HistoryReader::read does. The history is cut into
 // segments whose length depends only on its width; each segment is credited by accumulators of
-// its own, `threads` segments at once (0: as many as cores), and they are merged in history order,
-// so the result is the same for any thread count. box_ranges: what the boxes of each action
-// component span (ActionBoxes; empty: [-1, 1]). Throws InputError when a chunk's width differs
-// from the detectors'.
+// its own, `threads` segments at once (0: as many as cores), and they are merged in one canonical
+// tree of the segment indices (pairwise; docs/commands.md, "The order of the sums"), so the
+// result is the same for any thread count and any split among processes. box_ranges: what the boxes
+// of each action component span (ActionBoxes; empty: [-1, 1]). Throws InputError when a chunk's
+// width differs from the detectors'.
 std::vector<AmvfAccumulator> accumulate_amvf(
     std::span<const MotionDetectors> detectors, std::size_t sense_count, std::size_t action_count,
     const AmvfOptions& options, const std::function<bool(HistoryChunk&, std::size_t)>& read,
