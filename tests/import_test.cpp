@@ -79,6 +79,11 @@ TEST(ImportDpslam, BadLinesNameTheirLine) {
   const std::string log = (dir / "log").string();
   EXPECT_EQ(error("Odometry 0 0 0\nLaser 3 1 2\n"),
             log + ":2: the Laser line announces 3 ranges but holds 2 (truncated?)");
+  // A count beyond size_t (found by fuzz_import under UBSan: it was converted to size_t).
+  EXPECT_EQ(error("Odometry 0 0 0\nLaser 3555555555555555555555555555555 1 2 3\n"),
+            log +
+                ":2: the Laser line announces 3555555555555555555555555555555 ranges but holds 3 "
+                "(truncated?)");
   EXPECT_EQ(error("Laser 1 2\n"), log + ":1: a Laser line without an Odometry line before it");
   EXPECT_EQ(error("Odometry 0 x 0\n"), log + ":1:3: field 3 'x' is not a finite number");
   EXPECT_EQ(error("Odometry 0 0\n"),

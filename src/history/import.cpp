@@ -158,8 +158,8 @@ void walk_dpslam(const std::filesystem::path& log, F&& scan) {
       }
       if (f.size() < 2) throw InputError(log, line, 0, "a Laser line without a count");
       const double count = number(f[1], log, line, 2);
-      if (count < 1 || count != std::floor(count) ||
-          f.size() - 2 != static_cast<std::size_t>(count)) {
+      // Compared as doubles: a count beyond the range of size_t must not be converted to it.
+      if (count < 1 || count != std::floor(count) || static_cast<double>(f.size() - 2) != count) {
         throw InputError(log, line, 0,
                          fmt::format("the Laser line announces {} ranges but holds {} (truncated?)",
                                      f[1], f.size() - 2));
