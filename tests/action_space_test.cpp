@@ -406,7 +406,9 @@ TEST(ActionSpaceSteps, EveryBoxIsExplainedByTheComponentsWithPrimitives) {
       EXPECT_NEAR(box.coefficients[k], dot(removed, signed_fields.components[k].field), 1e-12);
     }
     // Two components explain every box of a table of rank two.
-    if (dot(removed, removed) > 1e-20) EXPECT_NEAR(box.explained, 1.0, 1e-9);
+    if (dot(removed, removed) > 1e-20) {
+      EXPECT_NEAR(box.explained, 1.0, 1e-9);
+    }
   }
   // With one, the translation is left unexplained in the boxes that advance.
   BoxTable one = table_of(boxes, every_box(boxes), critter_field);

@@ -234,6 +234,43 @@ TEST(ModelIo, LoadRefusesWhatIsNotACritterModel) {
             (dir / "group.json").string() + ": group member 4 is not a sense index");
 }
 
+TEST(ModelIo, CountsAndIndicesMustBeWholeNumbersThatFit) {
+  // A count written as a float beyond 2^64 (found by fuzz_model_json: converting it was undefined
+  // behaviour), a negative index (it wrapped to a huge one) and a fraction are refused by name.
+  const std::string head = R"({"format": "critter-model", "senses": ["s_a", "s_b"], )";
+  EXPECT_EQ(
+      input_error_of([&] { parse_model(head + R"("sensoria": [{"neighbours": 2.2e19}]})", "m"); }),
+      "m: \"neighbours\" must be a whole number of at least 0, not 2.2e+19");
+  EXPECT_EQ(input_error_of([&] { parse_model(head + R"("groups": [[0, -1]]})", "m"); }),
+            "m: \"groups\" must be a whole number of at least 0, not -1");
+  EXPECT_EQ(input_error_of([&] { parse_model(head + R"("steps": 2.5})", "m"); }),
+            "m: \"steps\" must be a whole number of at least 0, not 2.5");
+  EXPECT_EQ(input_error_of([&] { parse_model(head + R"("dead": 1})", "m"); }),
+            "m: \"dead\" must be a list, not 1");
+  EXPECT_EQ(input_error_of([&] {
+              parse_model(head + R"("sensoria": [{"action_space": {"rotated_components": )"
+                                 R"([[0, 1, 2]]}}]})",
+                          "m");
+            }),
+            "m: \"rotated_components\" must be a pair [a, b], not [0,1,2]");
+  EXPECT_EQ(input_error_of([&] {
+              parse_model(head + R"("sensoria": [{"action_space": {"primitives": )"
+                                 R"([{"component": 0, "action": [], "sign": 3000000000}]}}]})",
+                          "m");
+            }),
+            "m: \"sign\" must be a whole number from -2147483648 to 2147483647, not 3000000000");
+  EXPECT_EQ(
+      input_error_of([&] {
+        parse_truth(R"({"format": "critter-truth", "senses": [{"index": -1}]})", "t.json");
+      }),
+      "t.json: a malformed critter truth file: \"index\" must be a whole number of at least 0, "
+      "not -1");
+  // The same fields, written as they should be, load.
+  const Model model = parse_model(head + R"("steps": 12, "groups": [[0, 1]], "dead": []})", "m");
+  EXPECT_EQ(model.steps, 12u);
+  EXPECT_EQ(model.groups, (Groups{{0, 1}}));
+}
+
 TEST(ModelIo, TruthFilesOfOtherToolsAreLeftOutAndMalformedOnesRefused) {
   EXPECT_FALSE(parse_truth(R"({"world": 3, "senses": 5})", "t.json").has_value());
   EXPECT_FALSE(parse_truth("[1, 2]", "t.json").has_value());

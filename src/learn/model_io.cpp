@@ -12,6 +12,7 @@
 #include "learn/options_json.hpp"
 #include "report/figures.hpp"
 #include "util/atomic_file.hpp"
+#include "util/json_value.hpp"
 
 namespace critter {
 namespace {
@@ -25,8 +26,7 @@ constexpr int kVersion = 1;
 // diagnose); one that is there must have the right type.
 template <class T>
 T get_or(const json& j, const char* key, T fallback) {
-  const auto found = j.find(key);
-  return found == j.end() ? fallback : found->get<T>();
+  return detail::json_value_or<T>(j, key, std::move(fallback));
 }
 
 json matrix_json(const std::vector<double>& m, std::size_t n) {
@@ -122,7 +122,8 @@ ActionSpace action_space_from(const json& j, std::size_t action_count) {
                                    box.center.size(), action_count));
     }
     // Version 1 as first written has no box ids: they follow from the centres.
-    box.box = b.contains("box") ? b["box"].get<std::size_t>() : boxes.box_of(box.center);
+    box.box = b.contains("box") ? detail::json_value<std::size_t>(b["box"], "box")
+                                : boxes.box_of(box.center);
     box.count = get_or<std::size_t>(b, "count", 0);
     box.field = get_or<std::vector<double>>(b, "field", {});
     box.used = get_or<bool>(b, "used", false);
@@ -139,14 +140,14 @@ ActionSpace action_space_from(const json& j, std::size_t action_count) {
   }
   for (const auto& p : get_or<json>(j, "primitives", json::array())) {
     Primitive primitive;
-    primitive.component = p.at("component").get<std::size_t>();
+    primitive.component = detail::json_value<std::size_t>(p.at("component"), "component");
     primitive.action = p.at("action").get<std::vector<double>>();
     if (primitive.action.size() != action_count) {
       throw InputError(fmt::format("a primitive has {} action components, not {}",
                                    primitive.action.size(), action_count));
     }
-    primitive.box =
-        p.contains("box") ? p["box"].get<std::size_t>() : boxes.box_of(primitive.action);
+    primitive.box = p.contains("box") ? detail::json_value<std::size_t>(p["box"], "box")
+                                      : boxes.box_of(primitive.action);
     primitive.sign = get_or<int>(p, "sign", 1);
     primitive.cosine = get_or<double>(p, "cosine", 0.0);
     primitive.share = get_or<double>(p, "share", 0.0);
@@ -304,7 +305,8 @@ Model model_from_json(const json& j, const std::string& where) {
   }
   for (const auto& s : get_or<json>(j, "threshold_sweep", json::array())) {
     model.sweep.push_back({s.at("from").get<double>(), s.at("to").get<double>(),
-                           s.at("groups").get<Groups>(), s.at("largest").get<std::size_t>()});
+                           detail::json_value<Groups>(s.at("groups"), "groups"),
+                           detail::json_value<std::size_t>(s.at("largest"), "largest")});
   }
   model.mcrt = get_or<Groups>(j, "mcrt", {});
   model.groups = get_or<Groups>(j, "groups", {});

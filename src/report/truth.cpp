@@ -8,6 +8,7 @@
 #include "critter/error.hpp"
 #include "critter/history.hpp"
 #include "critter/report.hpp"
+#include "util/json_value.hpp"
 
 namespace critter {
 namespace {
@@ -27,7 +28,7 @@ Truth truth_from(const json& j) {
   for (std::size_t k = 0; k < senses.size(); ++k) {
     const auto& s = senses[k];
     TruthSense sense;
-    sense.index = s.at("index").get<std::size_t>();
+    sense.index = detail::json_value<std::size_t>(s.at("index"), "index");
     if (sense.index != k) {
       throw InputError(fmt::format("sense {} of the truth has index {}", k, sense.index));
     }
