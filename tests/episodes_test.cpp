@@ -197,7 +197,8 @@ TEST(Episodes, NoTransitionAcrossABoundaryIsCredited) {
   // Pass 2: the sonar ring's detectors; the box sums are those of the two runs added.
   const Model model = learn(both);
   ASSERT_FALSE(model.sensoria.empty());
-  const MotionDetectors detectors(model.sensoria[0].formation, model.options.motion);
+  const MotionDetectors detectors(model.sensoria[0].formation, model.options.motion,
+                                  model.sensoria[0].motion_levels);
   const auto accumulate = [&](const History& history) {
     AmvfAccumulator into(detectors, na, model.options.amvf);
     HistoryChunk chunk;

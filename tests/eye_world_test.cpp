@@ -291,7 +291,7 @@ TEST(EyeWorld, OneActionComponentGivesOneRotation) {
   ASSERT_TRUE(s.action_space);
   EXPECT_EQ(s.action_space->significant, 1u);
   EXPECT_EQ(s.action_space->dof, 1u);
-  const MotionDetectors detectors(s.formation, model.options.motion);
+  const MotionDetectors detectors(s.formation, model.options.motion, s.motion_levels);
   EXPECT_GE(rotation_cosine(detectors, s.formation, s.action_space->components[0].field), 0.95);
   std::vector<std::vector<double>> primitives;
   for (const auto& p : s.action_space->primitives) primitives.push_back(p.action);

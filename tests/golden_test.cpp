@@ -47,16 +47,16 @@ void expect_golden(const History& history, std::uint64_t pinned) {
 }
 
 TEST(Golden, TheCritterWorld) {
-  expect_golden(wander("critter", 5000, 7), 0xfdf50e5a32056501ULL);
+  expect_golden(wander("critter", 5000, 7), 0x0856864668288931ULL);
 }
 
 TEST(Golden, TheEye) {
-  expect_golden(wander("eye", 5000, 3), 0x74f2faa8703dab12ULL);
+  expect_golden(wander("eye", 5000, 3), 0x38751f0176e94478ULL);
 }
 
 TEST(Golden, TheLaserFromPhysicalUnits) {
   // Ranges in world units, so the scaling of senses is part of the model.
-  expect_golden(wander("laser", 4000, 2), 0x6103a53a2a5533d9ULL);
+  expect_golden(wander("laser", 4000, 2), 0x0488debb526de6acULL);
 }
 
 }  // namespace

@@ -406,6 +406,27 @@ void expect_beams_found(const RealLog& log, const Model& m, const History& h) {
   EXPECT_GE(sentinels, log.least_sentinels) << log.file;
 }
 
+// Whether a model has a turning primitive (|turn| >= 0.6, |advance| <= 0.3) and a travelling
+// one (|turn| <= 0.2, advance >= 0.25) on different components: issue 13's check on real logs.
+bool turns_and_travels_apart(const Model& m) {
+  std::set<std::size_t> turning, travelling;
+  for (const Sensorium& s : m.sensoria) {
+    if (!s.action_space) continue;
+    for (const auto& p : s.action_space->primitives) {
+      if (std::abs(p.action[0]) >= 0.6 && std::abs(p.action[1]) <= 0.3) {
+        turning.insert(p.component);
+      }
+      if (std::abs(p.action[0]) <= 0.2 && p.action[1] >= 0.25) travelling.insert(p.component);
+    }
+  }
+  for (std::size_t a : turning) {
+    for (std::size_t b : travelling) {
+      if (a != b) return true;
+    }
+  }
+  return false;
+}
+
 TEST(RealLogs, EveryChangingBeamIsOneGroupInBeamOrderAndNoReturnSetsNoScale) {
   const RealLog logs[] = {{"duke_loop5.log", 551, 181, {}, 181},
                           {"intel-corrected.log.gz", 910, 180, {}, 180},
@@ -420,6 +441,12 @@ TEST(RealLogs, EveryChangingBeamIsOneGroupInBeamOrderAndNoReturnSetsNoScale) {
     History h;
     const Model m = import_and_learn(log, dir, h);
     expect_beams_found(log, m, h);
+    // A turn moves these scans by 4 to 32 beams a step (the median shift motion_levels reads):
+    // coarser detectors measure it, and every log yields a turn and a travel. With the paper's
+    // detectors alone, only the Duke log did (CSAIL had no significant component at all).
+    ASSERT_EQ(m.sensoria.size(), 1u) << log.file;
+    EXPECT_GE(m.sensoria[0].motion_levels, 3u) << log.file;
+    EXPECT_TRUE(turns_and_travels_apart(m)) << log.file;
   }
 }
 
@@ -442,16 +469,8 @@ TEST(RealLogs, TheDukeRobotTurnsAndTravelsAtTheExtremesOfWhatItDid) {
   import_dpslam(log, dir / "duke.csv");
   const Model m = learn(dir / "duke.csv", {});
   EXPECT_TRUE(m.box_ranges.empty());
-  std::set<std::size_t> turning, travelling;
-  for (const auto& p : primitives_of(m)) {
-    if (std::abs(p.action[0]) >= 0.6 && std::abs(p.action[1]) <= 0.3) turning.insert(p.component);
-    if (std::abs(p.action[0]) <= 0.2 && p.action[1] >= 0.25) travelling.insert(p.component);
-  }
-  bool apart = false;
-  for (std::size_t a : turning) {
-    for (std::size_t b : travelling) apart = apart || a != b;
-  }
-  EXPECT_TRUE(apart) << "turning on " << turning.size() << ", travelling on " << travelling.size();
+  primitives_of(m);
+  EXPECT_TRUE(turns_and_travels_apart(m));
   DpslamImportOptions largest;
   largest.action_quantile = 1.0;
   import_dpslam(log, dir / "max.csv", largest);

@@ -126,6 +126,9 @@ TEST(LaserWorld, TheLearnerFindsTheFanItsOrderAndTheTurnsAndAdvance) {
       EXPECT_GE(neighbour_score(s.formation.positions, fan, 2, inner), 0.9) << where;
       EXPECT_GE(spearman(pairwise_distances(s.formation.positions), pairwise_distances(fan)), 0.9)
           << where;
+      // A turn moves the scan by up to 10 beams (90 beams) or 41 (360): more than the paper's
+      // detectors measure, so coarser levels are added.
+      EXPECT_GE(s.motion_levels, beams == 90 ? 3u : 4u) << where;
       ASSERT_TRUE(s.action_space) << where;
       bool left = false, right = false, advance = false;
       for (const auto& p : s.action_space->primitives) {

@@ -170,7 +170,7 @@ struct ActionScores {
 };
 ActionScores scores(const Model& model) {
   const auto& s = model.sensoria.at(0);
-  const MotionDetectors detectors(s.formation, model.options.motion);
+  const MotionDetectors detectors(s.formation, model.options.motion, s.motion_levels);
   const auto& c = s.action_space->components;
   return {rotation_cosine(detectors, s.formation, c.at(0).field),
           translation_cosine(detectors, c.at(1).field)};
@@ -184,6 +184,8 @@ TEST(Learn, CritterActionSpaceIsThePapersOverFiveSeeds) {
     const Model model = learn(critter_history(15000, seed));
     ASSERT_EQ(model.sensoria.size(), 1u);
     const ActionSpace& space = *model.sensoria[0].action_space;
+    // A turn moves the sonar ring by at most one sonar: the paper's detectors alone.
+    EXPECT_EQ(model.sensoria[0].motion_levels, 1u) << "seed " << seed;
     const ActionScores score = scores(model);
     EXPECT_GE(score.rotation, 0.9) << "seed " << seed;
     EXPECT_GE(score.translation, 0.8) << "seed " << seed;

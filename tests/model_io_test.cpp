@@ -269,6 +269,9 @@ TEST(ModelIo, CountsAndIndicesMustBeWholeNumbersThatFit) {
   const Model model = parse_model(head + R"("steps": 12, "groups": [[0, 1]], "dead": []})", "m");
   EXPECT_EQ(model.steps, 12u);
   EXPECT_EQ(model.groups, (Groups{{0, 1}}));
+  EXPECT_EQ(
+      input_error_of([&] { parse_model(head + R"("sensoria": [{"motion_levels": 9}]})", "m"); }),
+      "m: \"motion_levels\" must be from 1 to 8, not 9");
 }
 
 TEST(ModelIo, TruthFilesOfOtherToolsAreLeftOutAndMalformedOnesRefused) {

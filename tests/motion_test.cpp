@@ -92,6 +92,62 @@ TEST(Motion, ARotatingRingGivesTangentVectors) {
   EXPECT_GT(along / length, 0.9);
 }
 
+// 257 units on a line, 1/256 apart, seeing bands of edges 24 units apart, shifted by `shift`
+// units towards +x; the mean x component of the field over the middle units.
+double mean_flow_along_a_line(double shift, std::size_t levels) {
+  Formation f;
+  const std::size_t n = 257;
+  for (std::size_t i = 0; i < n; ++i) {
+    f.sensors.push_back(i);
+    f.positions.push_back({static_cast<double>(i) / 256.0, 0.0});
+  }
+  MotionOptions options;
+  options.levels = levels;
+  const MotionDetectors detectors(f, options);
+  const auto pattern = [](double x) {
+    return std::tanh(3.0 * std::sin(2.0 * std::numbers::pi * x / 48.0));
+  };
+  std::vector<double> before(n), after(n), field(2 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    before[i] = pattern(static_cast<double>(i));
+    after[i] = pattern(static_cast<double>(i) - shift);
+  }
+  detectors.field(before, after, field);
+  double sum = 0.0;
+  for (std::size_t i = 64; i < n - 64; ++i) sum += field[2 * i];
+  return sum / static_cast<double>(n - 128);
+}
+
+TEST(Motion, CoarserLevelsStillMeasureShiftsOfManySpacings) {
+  // The paper's detectors alone saturate once the shift passes a few spacings (at 12 units they
+  // measure 1.3 times what they do at 4); with 5 levels the measure grows with every shift up to
+  // a quarter of the pattern's period (1.7 times from 4 to 12).
+  double last = 0.0;
+  for (double shift : {1.0, 2.0, 4.0, 8.0, 12.0}) {
+    const double flow = mean_flow_along_a_line(shift, 5);
+    EXPECT_GT(flow, 1.1 * last) << shift;
+    EXPECT_GT(mean_flow_along_a_line(shift, 1), 0.0) << shift;
+    last = flow;
+  }
+  EXPECT_LT(mean_flow_along_a_line(12, 1) / mean_flow_along_a_line(4, 1), 1.4);
+  EXPECT_GT(mean_flow_along_a_line(12, 5) / mean_flow_along_a_line(4, 5), 1.6);
+  // Level 1 is the paper's detectors: the same field as the default options give.
+  Formation f = line();
+  std::vector<double> before(11), after(11), one(22), plain(22);
+  for (std::size_t i = 0; i < 11; ++i) {
+    before[i] = std::sin(static_cast<double>(i));
+    after[i] = std::sin(static_cast<double>(i) - 0.5);
+  }
+  MotionOptions options;
+  options.radius = 0.15;
+  MotionDetectors(f, options).field(before, after, plain);
+  options.levels = 1;
+  MotionDetectors(f, options).field(before, after, one);
+  EXPECT_EQ(one, plain);
+  EXPECT_NE(test::input_error_of([&] { MotionDetectors(f, options, 9); }).find("at most 8"),
+            std::string::npos);
+}
+
 TEST(Motion, IsolatedUnitsSeeNothing) {
   Formation f;
   f.sensors = {0, 1, 2};

@@ -169,6 +169,8 @@ struct Sensorium {
   std::size_t isolated_units = 0;  // units with no neighbour within the motion radius
   // Why there is no action space although the history has actions (too few filled boxes).
   std::string action_note;
+  // The levels of its motion detectors (MotionOptions::levels, as chosen when that is 0).
+  std::size_t motion_levels = 1;
   friend bool operator==(const Sensorium&, const Sensorium&) = default;
 };
 

@@ -44,6 +44,13 @@ struct MotionOptions {
   // (a 3 x 3 neighbourhood on a grid) and pass 2 linear in the number of units.
   std::size_t max_neighbours = 8;
   SpatialGradient spatial_gradient = SpatialGradient::average;
+  // Levels of detectors: 1, the paper's detectors alone; 0, as many as the data need
+  // (motion_levels). Level k >= 1 sees the sensorium blurred over a disc of diameter 2^k
+  // spacings (a spacing: the median distance from a unit to its nearest neighbour) and links
+  // each unit to its max_neighbours nearest units from 2^k to 2^(k+1) spacings away, so that it
+  // still measures a motion of up to about 2^k spacings per step, where the finer levels no
+  // longer can. The field is the sum over the levels, level k weighted by 2^k.
+  std::size_t levels = 0;
   friend bool operator==(const MotionOptions&, const MotionOptions&) = default;
 };
 
@@ -58,12 +65,32 @@ void for_each_field(O& o, Visit&& visit) {
   visit(OptionField{"spatial_gradient",
                     "E_x of the detectors: average (frames t-1 and t) or current (the paper's)"},
         o.spatial_gradient);
+  visit(OptionField{"levels",
+                    "Levels of motion detectors, each at twice the scale of the last (0: choose)",
+                    0, 8},
+        o.levels);
 }
+
+class SenseStatistics;
+
+// The levels of detectors (MotionOptions::levels) a sensorium needs, from the pass 1 statistics
+// alone. How far the pattern moves in a typical step is read off the statistics: for each unit,
+// the distance (in spacings) to the nearest unit whose readings differ from its own, on average,
+// by as much as its own readings change from one step to the next (the mean size of a change,
+// from its change histogram); the median over the units is the typical shift. A shift of at most
+// one spacing needs 1 level (the critter's sonars, the retina); a larger one, the fewest levels
+// whose coarsest links (2^levels spacings long) reach the shift, as far as the layout holds
+// links that long (2^levels spacings at most 1), and at most kMaxLevels.
+std::size_t motion_levels(const Formation& formation, const SenseStatistics& statistics);
 
 class MotionDetectors {
  public:
-  // Throws InputError for a radius that is not positive.
-  MotionDetectors(const Formation& formation, const MotionOptions& options = {});
+  static constexpr std::size_t kMaxLevels = 8;
+  // levels: as chosen for the sensorium (Sensorium::motion_levels); 0 takes options.levels (1
+  // when that is 0 too). Throws InputError for a radius that is not positive or more than
+  // kMaxLevels levels.
+  MotionDetectors(const Formation& formation, const MotionOptions& options = {},
+                  std::size_t levels = 0);
 
   // Units of the sensorium, in the order of formation.sensors.
   std::size_t size() const { return sensors_.size(); }
@@ -88,8 +115,21 @@ class MotionDetectors {
     double inverse_distance;  // 1 / distance, for E_x
     double ux, uy;            // unit vector from the unit to the neighbour
   };
+  // A coarser level: each unit's blur (the units averaged into its value) and links.
+  struct Level {
+    std::vector<std::vector<std::size_t>> blur;
+    std::vector<std::vector<Link>> links;
+    double gain = 1.0;
+  };
+  // At most this many units are blurred into one value of a coarser level.
+  static constexpr std::size_t kMaxBlur = 64;
+  void build_coarse(const std::vector<Point>& p, std::size_t max_neighbours, std::size_t levels);
+  static void add_field(const std::vector<std::vector<Link>>& links, bool average,
+                        std::span<const double> previous, std::span<const double> current,
+                        std::span<double> field, double gain = 1.0);
   std::vector<std::size_t> sensors_;
   std::vector<std::vector<Link>> links_;
+  std::vector<Level> coarse_;
   bool average_ = true;
   std::size_t isolated_ = 0;
 };

@@ -7,10 +7,12 @@
 #include <limits>
 
 #include "critter/error.hpp"
+#include "critter/sense_statistics.hpp"
 
 namespace critter {
 
-MotionDetectors::MotionDetectors(const Formation& formation, const MotionOptions& options)
+MotionDetectors::MotionDetectors(const Formation& formation, const MotionOptions& options,
+                                 std::size_t levels)
     : sensors_(formation.sensors) {
   if (!(options.radius > 0.0)) {
     throw InputError(fmt::format("motion radius must be positive, got {}", options.radius));
@@ -38,42 +40,216 @@ MotionDetectors::MotionDetectors(const Formation& formation, const MotionOptions
     for (Link& link : links_[i]) link.weight /= total;
     isolated_ += links_[i].empty() ? 1 : 0;
   }
+  if (levels == 0) levels = std::max<std::size_t>(options.levels, 1);
+  if (levels > kMaxLevels) {
+    throw InputError(fmt::format("motion levels must be at most {}, got {}", kMaxLevels, levels));
+  }
+  if (levels > 1) build_coarse(p, options.max_neighbours, levels);
 }
 
-void MotionDetectors::field(std::span<const double> previous, std::span<const double> current,
-                            std::span<double> field) const {
-  constexpr double kMissing = std::numeric_limits<double>::quiet_NaN();
-  for (std::size_t i = 0; i < links_.size(); ++i) {
-    const std::size_t si = sensors_[i];
-    const double et = current[si] - previous[si];
+namespace {
+
+// Links from unit i to `to`, weighted by 1 / distance and normalized.
+template <class Link>
+std::vector<Link> links_to(const std::vector<Point>& p, std::size_t i,
+                           const std::vector<std::pair<double, std::size_t>>& to) {
+  std::vector<Link> links;
+  double total = 0.0;
+  for (const auto& [distance, j] : to) {
+    const double dx = p[j][0] - p[i][0], dy = p[j][1] - p[i][1];
+    links.push_back({j, 1.0 / distance, 1.0 / distance, dx / distance, dy / distance});
+    total += 1.0 / distance;
+  }
+  for (Link& link : links) link.weight /= total;
+  return links;
+}
+
+}  // namespace
+
+void MotionDetectors::build_coarse(const std::vector<Point>& p, std::size_t max_neighbours,
+                                   std::size_t levels) {
+  // The spacing: the median distance from a unit to its nearest neighbour.
+  std::vector<double> nearest;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < p.size(); ++j) {
+      const double distance = std::hypot(p[j][0] - p[i][0], p[j][1] - p[i][1]);
+      if (j != i && distance > 0.0) best = std::min(best, distance);
+    }
+    if (std::isfinite(best)) nearest.push_back(best);
+  }
+  if (nearest.empty()) return;
+  std::nth_element(nearest.begin(), nearest.begin() + static_cast<long>(nearest.size() / 2),
+                   nearest.end());
+  const double spacing = nearest[nearest.size() / 2];
+  const std::size_t most = max_neighbours > 0 ? max_neighbours : 8;
+  for (std::size_t k = 1; k < levels; ++k) {
+    const double scale = spacing * static_cast<double>(std::size_t{1} << k);
+    Level level;
+    // Blurring a step edge over s spacings divides its gradient by s, and so the response of
+    // -E_t E_x to it; weighting level k by its scale gives every level the same say.
+    level.gain = static_cast<double>(std::size_t{1} << k);
+    level.blur.resize(p.size());
+    level.links.resize(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      std::vector<std::pair<double, std::size_t>> inside, ring;
+      for (std::size_t j = 0; j < p.size(); ++j) {
+        const double distance = std::hypot(p[j][0] - p[i][0], p[j][1] - p[i][1]);
+        if (distance < 0.5 * scale) inside.emplace_back(distance, j);
+        if (distance >= scale && distance < 2.0 * scale) ring.emplace_back(distance, j);
+      }
+      std::sort(inside.begin(), inside.end());
+      if (inside.size() > kMaxBlur) inside.resize(kMaxBlur);
+      for (const auto& member : inside) level.blur[i].push_back(member.second);
+      std::sort(ring.begin(), ring.end());
+      if (ring.size() > most) ring.resize(most);
+      level.links[i] = links_to<Link>(p, i, ring);
+    }
+    coarse_.push_back(std::move(level));
+  }
+}
+
+void MotionDetectors::add_field(const std::vector<std::vector<Link>>& links, bool average,
+                                std::span<const double> previous, std::span<const double> current,
+                                std::span<double> field, double gain) {
+  for (std::size_t i = 0; i < links.size(); ++i) {
+    const double et = current[i] - previous[i];
     double vx = 0.0, vy = 0.0;
-    bool seen = links_[i].empty();
-    for (const Link& link : links_[i]) {
-      const std::size_t sj = sensors_[link.to];
-      double difference = current[sj] - current[si];
-      if (average_) difference = 0.5 * (difference + previous[sj] - previous[si]);
-      const double v = -et * difference * link.inverse_distance * link.weight;
+    bool seen = links[i].empty();
+    for (const Link& link : links[i]) {
+      double difference = current[link.to] - current[i];
+      if (average) difference = 0.5 * (difference + previous[link.to] - previous[i]);
+      const double v = -et * difference * link.inverse_distance * link.weight * gain;
       // A link with a missing reading at either end, at either frame, sees nothing.
       if (std::isnan(v)) continue;
       seen = true;
       vx += v * link.ux;
       vy += v * link.uy;
     }
-    field[2 * i] = seen && !std::isnan(et) ? vx : kMissing;
-    field[2 * i + 1] = seen && !std::isnan(et) ? vy : kMissing;
+    if (seen && !std::isnan(et)) {
+      field[2 * i] += vx;
+      field[2 * i + 1] += vy;
+    } else {
+      field[2 * i] = field[2 * i + 1] = std::numeric_limits<double>::quiet_NaN();
+    }
+  }
+}
+
+void MotionDetectors::field(std::span<const double> previous, std::span<const double> current,
+                            std::span<double> field) const {
+  // The sensorium's own values, then each coarser level's blurred ones.
+  thread_local std::vector<double> before, now, blurred_before, blurred_now;
+  const std::size_t n = sensors_.size();
+  before.resize(n);
+  now.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    before[i] = previous[sensors_[i]];
+    now[i] = current[sensors_[i]];
+  }
+  std::fill(field.begin(), field.begin() + static_cast<long>(2 * n), 0.0);
+  add_field(links_, average_, before, now, field);
+  blurred_before.resize(n);
+  blurred_now.resize(n);
+  for (const Level& level : coarse_) {
+    for (std::size_t i = 0; i < n; ++i) {
+      // The mean of the members' readings; a missing one makes the blurred value missing.
+      double b = 0.0, c = 0.0;
+      for (std::size_t j : level.blur[i]) {
+        b += before[j];
+        c += now[j];
+      }
+      const double members = static_cast<double>(level.blur[i].size());
+      blurred_before[i] = b / members;
+      blurred_now[i] = c / members;
+    }
+    add_field(level.links, average_, blurred_before, blurred_now, field, level.gain);
   }
 }
 
 std::vector<double> MotionDetectors::response(std::span<const double> flow) const {
   std::vector<double> out(2 * links_.size(), 0.0);
-  for (std::size_t i = 0; i < links_.size(); ++i) {
-    for (const Link& link : links_[i]) {
-      const double along = flow[2 * i] * link.ux + flow[2 * i + 1] * link.uy;
-      out[2 * i] += link.weight * along * link.ux;
-      out[2 * i + 1] += link.weight * along * link.uy;
+  const auto add = [&](const std::vector<std::vector<Link>>& links) {
+    for (std::size_t i = 0; i < links.size(); ++i) {
+      for (const Link& link : links[i]) {
+        const double along = flow[2 * i] * link.ux + flow[2 * i + 1] * link.uy;
+        out[2 * i] += link.weight * along * link.ux;
+        out[2 * i + 1] += link.weight * along * link.uy;
+      }
     }
-  }
+  };
+  add(links_);
+  for (const Level& level : coarse_) add(level.links);
   return out;
+}
+
+namespace {
+
+double median_of(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+std::size_t motion_levels(const Formation& formation, const SenseStatistics& statistics) {
+  const auto& p = formation.positions;
+  const std::size_t n = p.size(), ns = statistics.sense_count();
+  if (n < 3 || statistics.steps() < 2) return 1;
+  const std::vector<double> sums = statistics.pair_sums();
+  const std::vector<double> counts = statistics.pair_counts();
+  const double steps = static_cast<double>(statistics.steps());
+  const auto& o = statistics.options();
+  const double width = 2.0 * (o.value_high - o.value_low) / static_cast<double>(o.bins);
+  std::vector<double> nearest, shifts;
+  std::vector<std::vector<std::pair<double, std::size_t>>> by_distance(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const double distance = std::hypot(p[j][0] - p[i][0], p[j][1] - p[i][1]);
+      if (j != i && distance > 0.0) by_distance[i].emplace_back(distance, j);
+    }
+    std::sort(by_distance[i].begin(), by_distance[i].end());
+    if (!by_distance[i].empty()) nearest.push_back(by_distance[i].front().first);
+  }
+  const double spacing = median_of(nearest);
+  if (!(spacing > 0.0)) return 1;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t si = formation.sensors[i];
+    // The mean size of a change of unit i from one step to the next, from its histogram.
+    const auto deltas = statistics.delta_histogram(si);
+    double total = 0.0, size = 0.0;
+    for (std::size_t b = 0; b < deltas.size(); ++b) {
+      const double centre = -(o.value_high - o.value_low) + (static_cast<double>(b) + 0.5) * width;
+      total += static_cast<double>(deltas[b]);
+      size += static_cast<double>(deltas[b]) * std::abs(centre);
+    }
+    if (total == 0.0) continue;
+    const double change = size / total;
+    // How far away, in spacings, the units are that differ from i as much as i changes in a step:
+    // how far the pattern moves in a typical step.
+    double shift = by_distance[i].empty() ? 0.0 : by_distance[i].back().first / spacing;
+    for (const auto& [distance, j] : by_distance[i]) {
+      const std::size_t sj = formation.sensors[j];
+      const double c = counts.empty() ? steps : counts[si * ns + sj];
+      if (c > 0.0 && sums[si * ns + sj] / c >= change) {
+        shift = distance / spacing;
+        break;
+      }
+    }
+    shifts.push_back(shift);
+  }
+  const double shift = median_of(shifts);
+  // A pattern that moves at most a spacing a step is what the paper's detectors measure.
+  std::size_t levels = 1;
+  if (shift <= 1.0) return levels;
+  // Else enough levels that the coarsest one's links (out to 2^levels spacings) reach the
+  // typical shift, as far as the layout (largest distance 1) holds links that long.
+  while (levels < MotionDetectors::kMaxLevels &&
+         static_cast<double>(std::size_t{1} << levels) < shift &&
+         static_cast<double>(std::size_t{1} << (levels + 1)) * spacing <= 1.0) {
+    ++levels;
+  }
+  return levels;
 }
 
 }  // namespace critter

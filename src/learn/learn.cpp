@@ -343,6 +343,7 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
         p.put(s.formation.stress);
         p.put(static_cast<std::uint64_t>(s.formation.iterations));
         p.put(static_cast<std::uint64_t>(s.formation.neighbours));
+        p.put(static_cast<std::uint64_t>(s.motion_levels));
       }
       p.put(model.box_ranges);
       p.put(static_cast<std::uint64_t>(model.steps));
@@ -365,6 +366,7 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
         u.get(s.formation.stress);
         s.formation.iterations = u.get<std::uint64_t>();
         s.formation.neighbours = u.get<std::uint64_t>();
+        s.motion_levels = u.get<std::uint64_t>();
       }
       u.get(model.box_ranges);
       model.steps = u.get<std::uint64_t>();
@@ -471,6 +473,9 @@ Model learn_structure(const HistoryHeader& header, const SenseStatistics& statis
     Sensorium sensorium;
     sensorium.formation =
         formation(model.distances.d1, n, group, options.formation, options.threads);
+    sensorium.motion_levels = options.motion.levels > 0
+                                  ? options.motion.levels
+                                  : motion_levels(sensorium.formation, statistics);
     model.sensoria.push_back(std::move(sensorium));
   }
   model.timings.stages.emplace_back("formation", seconds_since(start));
@@ -487,7 +492,9 @@ void learn_actions_from(Model& model, const std::function<bool(HistoryChunk&, st
                         detail::Team& team, std::size_t first_step) {
   if (model.header.action_count() == 0 || model.sensoria.empty()) return;
   std::vector<MotionDetectors> detectors;
-  for (const auto& s : model.sensoria) detectors.emplace_back(s.formation, model.options.motion);
+  for (const auto& s : model.sensoria) {
+    detectors.emplace_back(s.formation, model.options.motion, s.motion_levels);
+  }
   auto start = std::chrono::steady_clock::now();
   const std::size_t ns = model.header.sense_count(), na = model.header.action_count();
   const auto make = [&] {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "critter/error.hpp"
+#include "critter/motion.hpp"
 #include "learn/options_json.hpp"
 #include "report/figures.hpp"
 #include "util/atomic_file.hpp"
@@ -241,7 +242,8 @@ json model_to_json(const Model& model) {
                         {"neighbours_chosen_by", f.graph},
                         {"kept_nearest", f.kept_nearest},
                         {"iterations", f.iterations},
-                        {"isolated_units", s.isolated_units}});
+                        {"isolated_units", s.isolated_units},
+                        {"motion_levels", s.motion_levels}});
     if (s.action_space) sensoria.back()["action_space"] = action_space_json(*s.action_space);
     if (!s.action_note.empty()) sensoria.back()["action_space_note"] = s.action_note;
   }
@@ -333,6 +335,12 @@ Model model_from_json(const json& j, const std::string& where) {
     f.kept_nearest = get_or<std::size_t>(s, "kept_nearest", 0);
     f.iterations = get_or<std::size_t>(s, "iterations", 0);
     sensorium.isolated_units = get_or<std::size_t>(s, "isolated_units", 0);
+    // Models from before the levels had the paper's detectors alone.
+    sensorium.motion_levels = get_or<std::size_t>(s, "motion_levels", 1);
+    if (sensorium.motion_levels < 1 || sensorium.motion_levels > MotionDetectors::kMaxLevels) {
+      throw InputError(fmt::format("\"motion_levels\" must be from 1 to {}, not {}",
+                                   MotionDetectors::kMaxLevels, sensorium.motion_levels));
+    }
     if (s.contains("action_space")) {
       sensorium.action_space = action_space_from(s["action_space"], model.header.action_count());
     }

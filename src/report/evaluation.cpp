@@ -296,7 +296,7 @@ void add_visited_primitive_measure(std::vector<QualityMeasure>& out, const Actio
 void add_translating_measures(std::vector<QualityMeasure>& out, const Model& model,
                               const Sensorium& s, const TrueMotion& motion) {
   const ActionSpace& space = *s.action_space;
-  const MotionDetectors detectors(s.formation, model.options.motion);
+  const MotionDetectors detectors(s.formation, model.options.motion, s.motion_levels);
   const std::size_t count =
       std::max<std::size_t>(std::min(space.significant, space.components.size()), 1);
   std::size_t rotation = 0;
@@ -527,7 +527,7 @@ std::vector<QualityMeasure> quality_measures(const Model& model, const std::opti
     // The action space against the ideal fields of the learned layout, which are those of a
     // ring (an arc's turn moves the pattern along the arc, not about the layout's centre).
     if (is_ring(s.formation, *truth)) {
-      const MotionDetectors detectors(s.formation, model.options.motion);
+      const MotionDetectors detectors(s.formation, model.options.motion, s.motion_levels);
       const auto& c = s.action_space->components;
       const double rotation = rotation_cosine(detectors, s.formation, c[0].field);
       const double translation = translation_cosine(detectors, c[1].field);
