@@ -50,7 +50,7 @@ class MpiTeam final : public detail::Team {
   std::size_t rank() const override { return rank_; }
   std::size_t size() const override { return size_; }
 
-  std::vector<detail::Bytes> gather(const detail::Bytes& mine) override {
+  detail::Gathered gather(const detail::Bytes& mine) override {
     const int length = checked(mine.size());
     std::vector<int> lengths(rank_ == 0 ? size_ : 0);
     MPI_Request request;
@@ -62,13 +62,14 @@ class MpiTeam final : public detail::Team {
       offsets[r] = checked(total);
       total += static_cast<std::size_t>(lengths[r]);
     }
-    detail::Bytes all(total);
-    MPI_Gatherv(mine.data(), length, MPI_BYTE, all.data(), lengths.data(), offsets.data(), MPI_BYTE,
-                0, MPI_COMM_WORLD);
-    std::vector<detail::Bytes> out;
+    detail::Gathered out;
+    out.bytes.resize(total);
+    MPI_Gatherv(mine.data(), length, MPI_BYTE, out.bytes.data(), lengths.data(), offsets.data(),
+                MPI_BYTE, 0, MPI_COMM_WORLD);
+    const std::span<const std::byte> all(out.bytes);
     for (std::size_t r = 0; r < lengths.size(); ++r) {
-      const auto from = all.begin() + offsets[r];
-      out.emplace_back(from, from + lengths[r]);
+      out.parts.push_back(
+          all.subspan(static_cast<std::size_t>(offsets[r]), static_cast<std::size_t>(lengths[r])));
     }
     return out;
   }

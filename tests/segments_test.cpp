@@ -14,6 +14,7 @@
 #include "critter/sense_statistics.hpp"
 #include "critter/simulate.hpp"
 #include "critter/worlds.hpp"
+#include "util/pack.hpp"
 #include "util/rng.hpp"
 
 namespace critter {
@@ -196,6 +197,27 @@ TEST(SegmentTree, PackedStatisticsReadBackToTheSameBits) {
   bytes.clear();
   s.pack(bytes);
   EXPECT_THROW(other.unpack(bytes), std::runtime_error);
+}
+
+TEST(SegmentTree, NestedStatesAreFramedAsBytesAndReadInPlace) {
+  // put_nested writes what put(Bytes) writes, without a buffer of its own; get_view reads it
+  // back as a view into the input, and refuses a frame longer than what is left.
+  detail::Bytes nested, framed;
+  const std::vector<double> values = {1.5, -2.0, 3.25};
+  detail::Packer(nested).put_nested([&](detail::Bytes& into) { detail::Packer(into).put(values); });
+  detail::Bytes inner;
+  detail::Packer(inner).put(values);
+  detail::Packer(framed).put(inner);
+  EXPECT_EQ(nested, framed);
+  detail::Unpacker u(nested);
+  const auto view = u.get_view();
+  EXPECT_TRUE(u.done());
+  EXPECT_EQ(view.data(), nested.data() + sizeof(std::uint64_t));
+  std::vector<double> back;
+  detail::Unpacker(view).get(back);
+  EXPECT_EQ(back, values);
+  nested.pop_back();
+  EXPECT_THROW(detail::Unpacker(nested).get_view(), std::runtime_error);
 }
 
 }  // namespace

@@ -296,19 +296,13 @@ void AmvfParts::merge(const AmvfParts& next) {
 void AmvfParts::pack(std::vector<std::byte>& out) const {
   Packer p(out);
   for (const auto& part : parts) {
-    Bytes bytes;
-    part.pack(bytes);
-    p.put(bytes);
+    p.put_nested([&](Bytes& into) { part.pack(into); });
   }
 }
 
 void AmvfParts::unpack(std::span<const std::byte> in) {
   Unpacker u(in);
-  for (auto& part : parts) {
-    Bytes bytes;
-    u.get(bytes);
-    part.unpack(bytes);
-  }
+  for (auto& part : parts) part.unpack(u.get_view());
   if (!u.done()) throw std::runtime_error("packed motion field sums are malformed");
 }
 

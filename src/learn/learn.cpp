@@ -85,28 +85,25 @@ std::optional<State> combine(detail::Team& team, detail::SegmentTree<State> tree
     detail::Packer p(mine);
     p.put(static_cast<std::uint64_t>(tree.nodes().size()));
     for (const auto& node : tree.nodes()) {
-      detail::Bytes state;
-      node.state.pack(state);
       p.put(static_cast<std::uint64_t>(node.first));
       p.put(static_cast<std::uint64_t>(node.count));
-      p.put(state);
+      p.put_nested([&](detail::Bytes& into) { node.state.pack(into); });
     }
   }
-  const std::vector<detail::Bytes> all = team.gather(mine);
+  const detail::Gathered all = team.gather(mine);
+  mine = detail::Bytes();  // sent: its pages go back before rank 0 unpacks the others
   std::optional<State> whole;
   detail::Bytes result;
   detail::agree(team, [&] {
     if (team.rank() != 0) return;
     detail::SegmentTree<State> complete;
-    for (const auto& bytes : all) {
+    for (const auto& bytes : all.parts) {
       detail::Unpacker u(bytes);
       const auto nodes = u.get<std::uint64_t>();
       for (std::uint64_t k = 0; k < nodes; ++k) {
         const auto first = u.get<std::uint64_t>(), count = u.get<std::uint64_t>();
-        detail::Bytes state;
-        u.get(state);
         State s = make();
-        s.unpack(state);
+        s.unpack(u.get_view());
         complete.push(first, count, std::move(s));
       }
     }
@@ -156,26 +153,19 @@ struct FirstState {
   }
   void pack(detail::Bytes& out) const {
     detail::Packer p(out);
-    detail::Bytes part;
-    ranges.pack(part);
-    p.put(part);
-    part.clear();
-    magnitudes.pack(part);
-    p.put(part);
-    part.clear();
-    if (statistics) statistics->pack(part);
+    p.put_nested([&](detail::Bytes& into) { ranges.pack(into); });
+    p.put_nested([&](detail::Bytes& into) { magnitudes.pack(into); });
     p.put(static_cast<std::uint8_t>(statistics ? 1 : 0));
-    p.put(part);
+    p.put_nested([&](detail::Bytes& into) {
+      if (statistics) statistics->pack(into);
+    });
   }
   void unpack(std::span<const std::byte> in) {
     detail::Unpacker u(in);
-    detail::Bytes part;
-    u.get(part);
-    ranges.unpack(part);
-    u.get(part);
-    magnitudes.unpack(part);
+    ranges.unpack(u.get_view());
+    magnitudes.unpack(u.get_view());
     const auto has = u.get<std::uint8_t>();
-    u.get(part);
+    const auto part = u.get_view();
     if (has && !statistics) throw std::runtime_error("packed raw statistics with no room");
     if (has) {
       statistics->unpack(part);

@@ -12,7 +12,11 @@ class SoloTeam final : public Team {
  public:
   std::size_t rank() const override { return 0; }
   std::size_t size() const override { return 1; }
-  std::vector<Bytes> gather(const Bytes& mine) override { return {mine}; }
+  Gathered gather(const Bytes& mine) override {
+    Gathered out{mine, {}};
+    out.parts.emplace_back(out.bytes);
+    return out;
+  }
   void broadcast(Bytes&) override {}
 };
 
@@ -47,16 +51,17 @@ void agree(Team& team, const std::function<void()>& work) {
     p.put(failure);
     p.put(std::vector<char>(message.begin(), message.end()));
   }
-  const std::vector<Bytes> all = team.gather(mine);
+  const Gathered all = team.gather(mine);
   Bytes verdict;
   if (team.rank() == 0) {
-    verdict = all.front();
-    for (const Bytes& bytes : all) {
+    const auto* chosen = &all.parts.front();
+    for (const auto& bytes : all.parts) {
       if (Unpacker(bytes).get<Failure>() != Failure::none) {
-        verdict = bytes;
+        chosen = &bytes;
         break;
       }
     }
+    verdict.assign(chosen->begin(), chosen->end());
   }
   team.broadcast(verdict);
   Unpacker u(verdict);

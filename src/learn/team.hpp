@@ -22,13 +22,19 @@
 
 namespace critter::detail {
 
+// Every rank's bytes, in rank order, as views into one buffer.
+struct Gathered {
+  Bytes bytes;
+  std::vector<std::span<const std::byte>> parts;
+};
+
 class Team {
  public:
   virtual ~Team() = default;
   virtual std::size_t rank() const = 0;
   virtual std::size_t size() const = 0;
   // Every rank's bytes, in rank order, on rank 0; nothing on the others. Collective.
-  virtual std::vector<Bytes> gather(const Bytes& mine) = 0;
+  virtual Gathered gather(const Bytes& mine) = 0;
   // Rank 0's bytes on every rank. Collective.
   virtual void broadcast(Bytes& bytes) = 0;
 };

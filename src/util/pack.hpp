@@ -36,6 +36,17 @@ class Packer {
     put(static_cast<std::uint64_t>(bytes.size()));
     out_.insert(out_.end(), bytes.begin(), bytes.end());
   }
+  // What fill(out) appends, framed as put(Bytes) frames bytes, written in place: a large state
+  // is not packed into a buffer of its own and copied (each fresh buffer of a state of tens of
+  // MB costs its pages' first-touch faults).
+  template <class Fill>
+  void put_nested(Fill&& fill) {
+    const std::size_t at = out_.size();
+    put(std::uint64_t{0});
+    fill(out_);
+    const auto length = static_cast<std::uint64_t>(out_.size() - at - sizeof(std::uint64_t));
+    std::memcpy(out_.data() + at, &length, sizeof(length));
+  }
 
  private:
   Bytes& out_;
@@ -58,11 +69,17 @@ class Unpacker {
     take(values.data(), n * sizeof(T));
   }
   void get(Bytes& bytes) {
+    const auto view = get_view();
+    bytes.assign(view.begin(), view.end());
+  }
+  // What put(Bytes) or put_nested wrote, as a view into the input (no copy).
+  std::span<const std::byte> get_view() {
     std::uint64_t n = 0;
     get(n);
     if (n > in_.size()) fail();
-    bytes.assign(in_.begin(), in_.begin() + static_cast<long>(n));
+    const auto view = in_.first(n);
     in_ = in_.subspan(n);
+    return view;
   }
   template <class T>
   T get() {
