@@ -33,11 +33,13 @@ __attribute__((always_inline)) inline double lanes_sum(const double* a, const do
   for (double v : lane) sum += v;
   return sum;
 }
-__attribute__((target_clones("avx512f", "avx2", "default"), noinline)) double one_chain_sum(
+// A function with clones is called through its resolver, so it is not inlined into the loop of
+// the benchmark (clang refuses noinline beside target_clones).
+__attribute__((target_clones("avx512f", "avx2", "default"))) double one_chain_sum(
     const double* a, const double* b, std::size_t steps) {
   return lanes_sum<8>(a, b, steps);
 }
-__attribute__((target_clones("avx512f", "avx2", "default"), noinline)) double four_chain_sum(
+__attribute__((target_clones("avx512f", "avx2", "default"))) double four_chain_sum(
     const double* a, const double* b, std::size_t steps) {
   return lanes_sum<32>(a, b, steps);
 }

@@ -10,12 +10,12 @@
 #include "test_util.hpp"
 
 namespace critter {
-namespace {
-
-using test::input_error_of;
+namespace options_test {
 
 // The number of fields of an aggregate: the most initializers it accepts. AnyField converts to
 // a reference to anything, so that no member's own constructors make the brace list ambiguous.
+// (Outside the anonymous namespace: its conversion is declared and never defined, which clang
+// warns about for a function of internal linkage.)
 struct AnyField {
   template <class T>
   operator T&() const;  // NOLINT: only in unevaluated braces
@@ -28,6 +28,13 @@ constexpr std::size_t field_count() {
     return sizeof...(Fields);
   }
 }
+
+}  // namespace options_test
+
+namespace {
+
+using options_test::field_count;
+using test::input_error_of;
 
 // The entries of a struct's own table (its nested structs counted once each).
 template <class O>
