@@ -201,18 +201,20 @@ std::size_t motion_levels(const Formation& formation, const SenseStatistics& sta
   const double steps = static_cast<double>(statistics.steps());
   const auto& o = statistics.options();
   const double width = 2.0 * (o.value_high - o.value_low) / static_cast<double>(o.bins);
-  std::vector<double> nearest, shifts;
-  std::vector<std::vector<std::pair<double, std::size_t>>> by_distance(n);
+  // Distances in the layout, once (n x n).
+  std::vector<double> distance(n * n);
+  std::vector<double> nearest(n, std::numeric_limits<double>::infinity());
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = 0; j < n; ++j) {
-      const double distance = std::hypot(p[j][0] - p[i][0], p[j][1] - p[i][1]);
-      if (j != i && distance > 0.0) by_distance[i].emplace_back(distance, j);
+      const double d = std::hypot(p[j][0] - p[i][0], p[j][1] - p[i][1]);
+      distance[i * n + j] = d;
+      if (j != i && d > 0.0) nearest[i] = std::min(nearest[i], d);
     }
-    std::sort(by_distance[i].begin(), by_distance[i].end());
-    if (!by_distance[i].empty()) nearest.push_back(by_distance[i].front().first);
   }
+  std::erase_if(nearest, [](double d) { return !std::isfinite(d); });
   const double spacing = median_of(nearest);
   if (!(spacing > 0.0)) return 1;
+  std::vector<double> shifts;
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t si = formation.sensors[i];
     // The mean size of a change of unit i from one step to the next, from its histogram.
@@ -225,18 +227,18 @@ std::size_t motion_levels(const Formation& formation, const SenseStatistics& sta
     }
     if (total == 0.0) continue;
     const double change = size / total;
-    // How far away, in spacings, the units are that differ from i as much as i changes in a step:
-    // how far the pattern moves in a typical step.
-    double shift = by_distance[i].empty() ? 0.0 : by_distance[i].back().first / spacing;
-    for (const auto& [distance, j] : by_distance[i]) {
+    // How far away the nearest unit is whose readings differ from i's by as much as i's change
+    // in a step (the farthest unit when none does): how far the pattern moves in a typical step.
+    double nearest_alike = std::numeric_limits<double>::infinity(), farthest = 0.0;
+    for (std::size_t j = 0; j < n; ++j) {
+      const double d = distance[i * n + j];
+      if (j == i || !(d > 0.0)) continue;
+      farthest = std::max(farthest, d);
       const std::size_t sj = formation.sensors[j];
       const double c = counts.empty() ? steps : counts[si * ns + sj];
-      if (c > 0.0 && sums[si * ns + sj] / c >= change) {
-        shift = distance / spacing;
-        break;
-      }
+      if (d < nearest_alike && c > 0.0 && sums[si * ns + sj] / c >= change) nearest_alike = d;
     }
-    shifts.push_back(shift);
+    shifts.push_back((std::isfinite(nearest_alike) ? nearest_alike : farthest) / spacing);
   }
   const double shift = median_of(shifts);
   // A pattern that moves at most a spacing a step is what the paper's detectors measure.
