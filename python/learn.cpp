@@ -151,7 +151,10 @@ void bind_learn(py::module_& m) {
           [](const Sensorium& s) -> const std::optional<ActionSpace>& { return s.action_space; },
           py::return_value_policy::reference_internal)
       .def_readonly("action_note", &Sensorium::action_note)
-      .def_readonly("isolated_units", &Sensorium::isolated_units);
+      .def_readonly("isolated_units", &Sensorium::isolated_units)
+      .def_readonly("motion_levels", &Sensorium::motion_levels,
+                    "Levels of its motion detectors: 1, the paper's alone; more when a step "
+                    "moves the pattern by more than a spacing.");
 
   py::class_<Model>(m, "Model", "What critter learned from a history: the contract of model.json.")
       .def_property_readonly("sense_names", [](const Model& model) { return model.header.senses; })

@@ -34,7 +34,8 @@ def test_the_papers_results(critter_model):
     assert s.positions.shape == (16, 2)
     assert ring_neighbours_exact(s.positions)
     assert s.neighbours_chosen_by in ("d1", "scaled") and s.kept_nearest == 16
-    assert m.parameters["local_scale"] is True
+    assert s.motion_levels == 1  # a turn moves the ring by at most one sonar
+    assert m.parameters["local_scale"] is True and m.parameters["levels"] == 0
     a = s.action_space
     assert a.dof == 2
     assert a.components[0].variance_fraction > a.components[1].variance_fraction
