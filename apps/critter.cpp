@@ -377,8 +377,10 @@ struct LearnCommand {
     print_dead(model);
     for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
       const Formation& f = model.sensoria[k].formation;
-      fmt::print("  sensorium {}: {} senses, formation stress {:.4f} ({} neighbours)\n", k,
+      fmt::print("  sensorium {}: {} senses, formation stress {:.4f} ({} neighbours)", k,
                  f.sensors.size(), f.stress, f.neighbours);
+      const std::size_t levels = model.sensoria[k].motion_levels;
+      fmt::print("{}\n", levels > 1 ? fmt::format(", motion detectors at {} levels", levels) : "");
       if (!model.sensoria[k].action_note.empty()) {
         fmt::print("    {}\n", model.sensoria[k].action_note);
       }

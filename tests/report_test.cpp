@@ -76,6 +76,13 @@ TEST(Report, IsSelfContainedAndShowsOnlyTruthFreeMeasuresWithoutTruth) {
   EXPECT_EQ(bare.find("adjusted Rand index"), std::string::npos);
   EXPECT_NE(bare.find("formation stress"), std::string::npos);
   EXPECT_NE(bare.find("variance fractions"), std::string::npos);
+  // The critter's ring has the paper's detectors; a model with coarser ones says how many.
+  EXPECT_NE(html.find("Motion detectors (§4.5): the paper's alone"), std::string::npos);
+  Model coarse = run.model;
+  coarse.sensoria.at(0).motion_levels = 4;
+  EXPECT_NE(report_html(coarse, with)
+                .find("Motion detectors (§4.5): 4 levels, the coarsest blurred over 8 spacings"),
+            std::string::npos);
 }
 
 }  // namespace

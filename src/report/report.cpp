@@ -172,6 +172,14 @@ std::string report_html(const Model& model, const ReportInputs& inputs) {
     const auto& s = model.sensoria[k];
     section(fmt::format("Sensorium {}: senses {}", k, fmt::join(s.formation.sensors, " ")));
     figure(formation_figure(model, k), "Formation (Figure 3): initial and final layout (§4.4).");
+    body += s.motion_levels == 1
+                ? std::string(
+                      "<p>Motion detectors (§4.5): the paper's alone (a step moves the "
+                      "pattern by at most about a spacing).</p>\n")
+                : fmt::format(
+                      "<p>Motion detectors (§4.5): {} levels, the coarsest blurred over {} "
+                      "spacings (a step moves the pattern by more than a spacing).</p>\n",
+                      s.motion_levels, std::size_t{1} << (s.motion_levels - 1));
     if (!s.action_space) continue;
     figure(amvf_figure(model, k), "Average motion vector fields (Figure 4, §4.6).");
     figure(components_figure(model, k), "Principal fields (Figure 6, §4.7).");
