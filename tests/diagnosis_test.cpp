@@ -1,4 +1,5 @@
 #include "critter/diagnosis.hpp"
+#include "critter/laser_world.hpp"
 
 #include <gtest/gtest.h>
 
@@ -60,6 +61,22 @@ TEST(Diagnosis, PureTurnsHaveTheirPeriodWithinTwoPercent) {
     EXPECT_NEAR(d.period, true_period(a0), 0.02 * true_period(a0)) << a0;
     EXPECT_LT(d.period_spread, 0.02) << a0;
   }
+}
+
+TEST(Diagnosis, AViewThatRepeatsWithinTheTurnCountsAtTheTurnsPeriod) {
+  // A turn of 8/11 of 22.5 degrees on the laser body: one of the 12 starts is a place whose
+  // 180-degree view looks alike after half a turn, and it returns every 11 steps where the
+  // others return every 22. Averaged as they came (period 21.08, spread 14%), the turn was
+  // "neither"; counted at twice its period, it agrees with the others.
+  LaserWorld laser;
+  const double action[2] = {8.0 / 11.0, -kTurn};
+  const ActionDiagnosis d = diagnose_action(laser, action);
+  std::size_t halves = 0;
+  for (const auto& s : d.starts) halves += s.periodic && std::abs(s.period - 11.0) < 0.2 ? 1 : 0;
+  EXPECT_EQ(halves, 1u);
+  EXPECT_EQ(d.verdict, Verdict::turn);
+  EXPECT_NEAR(d.period, true_period(8.0 / 11.0), 0.02 * true_period(8.0 / 11.0));
+  EXPECT_LT(d.period_spread, 0.02);
 }
 
 TEST(Diagnosis, AdvancingIsATravel) {

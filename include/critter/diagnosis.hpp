@@ -101,7 +101,10 @@ struct StartDiagnosis {
 struct ActionDiagnosis {
   std::vector<double> action;
   Verdict verdict = Verdict::neither;
-  double period = 0.0;         // mean over the periodic starts, 0 when none
+  // Mean over the periodic starts, 0 when none; a start whose period is the median's divided by
+  // a whole number k >= 2 (within period_tolerance: its view repeats within the turn) counts as
+  // k times its period.
+  double period = 0.0;
   double period_spread = 0.0;  // their standard deviation over their mean
   std::size_t periodic_starts = 0;
   std::vector<StartDiagnosis> starts;

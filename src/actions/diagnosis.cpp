@@ -95,6 +95,18 @@ ActionDiagnosis diagnose_action(World& world, std::span<const double> action,
     if (s.periodic) periods.push_back(s.period);
   }
   out.periodic_starts = periods.size();
+  // A start whose view repeats within the turn (a place that looks alike after half a turn)
+  // returns at a whole fraction of the turn's period, and at the period too: its period, times
+  // that whole number, is the turn's. The median period is the reference.
+  if (!periods.empty()) {
+    const double reference = median(periods);
+    for (double& p : periods) {
+      const double times = std::round(reference / p);
+      if (times >= 2.0 && std::abs(times * p - reference) <= options.period_tolerance * reference) {
+        p *= times;
+      }
+    }
+  }
   if (!periods.empty()) {
     double mean = 0.0, spread = 0.0;
     for (double p : periods) mean += p / static_cast<double>(periods.size());
