@@ -11,6 +11,31 @@
 
 namespace critter {
 
+namespace {
+
+// Links from unit i to `to` (distance, unit), weighted by 1 / distance and normalized.
+template <class Link>
+std::vector<Link> links_to(const std::vector<Point>& p, std::size_t i,
+                           const std::vector<std::pair<double, std::size_t>>& to) {
+  std::vector<Link> links;
+  double total = 0.0;
+  for (const auto& [distance, j] : to) {
+    const double dx = p[j][0] - p[i][0], dy = p[j][1] - p[i][1];
+    links.push_back({j, 1.0 / distance, 1.0 / distance, dx / distance, dy / distance});
+    total += 1.0 / distance;
+  }
+  for (Link& link : links) link.weight /= total;
+  return links;
+}
+
+double median_of(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
 MotionDetectors::MotionDetectors(const Formation& formation, const MotionOptions& options,
                                  std::size_t levels)
     : sensors_(formation.sensors) {
@@ -31,13 +56,7 @@ MotionDetectors::MotionDetectors(const Formation& formation, const MotionOptions
     if (options.max_neighbours > 0 && near.size() > options.max_neighbours) {
       near.resize(options.max_neighbours);
     }
-    double total = 0.0;
-    for (const auto& [distance, j] : near) {
-      const double dx = p[j][0] - p[i][0], dy = p[j][1] - p[i][1];
-      links_[i].push_back({j, 1.0 / distance, 1.0 / distance, dx / distance, dy / distance});
-      total += 1.0 / distance;
-    }
-    for (Link& link : links_[i]) link.weight /= total;
+    links_[i] = links_to<Link>(p, i, near);
     isolated_ += links_[i].empty() ? 1 : 0;
   }
   if (levels == 0) levels = std::max<std::size_t>(options.levels, 1);
@@ -46,25 +65,6 @@ MotionDetectors::MotionDetectors(const Formation& formation, const MotionOptions
   }
   if (levels > 1) build_coarse(p, options.max_neighbours, levels);
 }
-
-namespace {
-
-// Links from unit i to `to`, weighted by 1 / distance and normalized.
-template <class Link>
-std::vector<Link> links_to(const std::vector<Point>& p, std::size_t i,
-                           const std::vector<std::pair<double, std::size_t>>& to) {
-  std::vector<Link> links;
-  double total = 0.0;
-  for (const auto& [distance, j] : to) {
-    const double dx = p[j][0] - p[i][0], dy = p[j][1] - p[i][1];
-    links.push_back({j, 1.0 / distance, 1.0 / distance, dx / distance, dy / distance});
-    total += 1.0 / distance;
-  }
-  for (Link& link : links) link.weight /= total;
-  return links;
-}
-
-}  // namespace
 
 void MotionDetectors::build_coarse(const std::vector<Point>& p, std::size_t max_neighbours,
                                    std::size_t levels) {
@@ -79,9 +79,7 @@ void MotionDetectors::build_coarse(const std::vector<Point>& p, std::size_t max_
     if (std::isfinite(best)) nearest.push_back(best);
   }
   if (nearest.empty()) return;
-  std::nth_element(nearest.begin(), nearest.begin() + static_cast<long>(nearest.size() / 2),
-                   nearest.end());
-  const double spacing = nearest[nearest.size() / 2];
+  const double spacing = median_of(nearest);
   const std::size_t most = max_neighbours > 0 ? max_neighbours : 8;
   for (std::size_t k = 1; k < levels; ++k) {
     const double scale = spacing * static_cast<double>(std::size_t{1} << k);
@@ -181,16 +179,6 @@ std::vector<double> MotionDetectors::response(std::span<const double> flow) cons
   for (const Level& level : coarse_) add(level.links);
   return out;
 }
-
-namespace {
-
-double median_of(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
-
-}  // namespace
 
 std::size_t motion_levels(const Formation& formation, const SenseStatistics& statistics) {
   const auto& p = formation.positions;
