@@ -53,6 +53,9 @@ add_library(critter_warnings INTERFACE)
 target_compile_options(critter_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wnon-virtual-dtor
   -Wold-style-cast -Woverloaded-virtual -Wimplicit-fallthrough)
+# Never contract a * b + c into one FMA: models and histories must have the same bits on every
+# machine (src/util/math.hpp), and an FMA rounds once where the source rounds twice.
+target_compile_options(critter_warnings INTERFACE -ffp-contract=off)
 if(CRITTER_SANITIZE)
   target_compile_options(critter_warnings INTERFACE
     -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)

@@ -24,6 +24,7 @@ set(CRITTER_TESTS
   options_test
   model_io_test
   golden_test
+  math_test
   action_space_test
   episodes_test
   segments_test
@@ -37,6 +38,12 @@ foreach(name IN LISTS CRITTER_TESTS)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
 add_dependencies(cli_test critter_cli)
+
+# The golden models again with glibc's plain (non-FMA) exp, log, sin, cos, ... chosen by hand: a
+# model must not depend on which variant the processor makes glibc pick (src/util/math.hpp).
+add_test(NAME golden_without_fma_libm COMMAND golden_test)
+set_tests_properties(golden_without_fma_libm PROPERTIES
+  ENVIRONMENT "GLIBC_TUNABLES=glibc.cpu.hwcaps=-FMA,-AVX2,-AVX512F")
 
 # critter learn under mpirun (tests/mpi_test.sh), in every build with MPI.
 if(CRITTER_MPI)

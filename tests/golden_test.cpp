@@ -47,16 +47,16 @@ void expect_golden(const History& history, std::uint64_t pinned) {
 }
 
 TEST(Golden, TheCritterWorld) {
-  expect_golden(wander("critter", 5000, 7), 0x0856864668288931ULL);
+  expect_golden(wander("critter", 5000, 7), 0x4468b8ffc070a3d3ULL);
 }
 
 TEST(Golden, TheEye) {
-  expect_golden(wander("eye", 5000, 3), 0x38751f0176e94478ULL);
+  expect_golden(wander("eye", 5000, 3), 0x34c0a8017e8463daULL);
 }
 
 TEST(Golden, TheLaserFromPhysicalUnits) {
   // Ranges in world units, so the scaling of senses is part of the model.
-  expect_golden(wander("laser", 4000, 2), 0x0488debb526de6acULL);
+  expect_golden(wander("laser", 4000, 2), 0x28705528060c306aULL);
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
 #include "critter/action_space.hpp"
+#include "util/math.hpp"
 
 #include <fmt/format.h>
 
@@ -58,7 +59,7 @@ Eigen::MatrixXd sparsest_loadings(const std::vector<std::vector<double>>& center
         if (std::abs(sum) == 0.0) continue;
         const double t = 0.25 * std::arg(sum);
         largest = std::max(largest, std::abs(t));
-        const double c = std::cos(t), s = std::sin(t);
+        const double c = math::cos(t), s = math::sin(t);
         const Eigen::RowVectorXd lp = loadings.row(p), lq = loadings.row(q);
         loadings.row(p) = c * lp + s * lq;
         loadings.row(q) = -s * lp + c * lq;
@@ -403,7 +404,7 @@ std::vector<Primitive> choose_primitives(const BoxTable& table, const BoxProject
           zeroed += std::abs(center[c]) < 1e-12 && !inert[best][c] ? 1 : 0;
         }
         if (differ != 1 || zeroed != 1) continue;
-        const double noise = 2.0 * std::hypot(error[best], error[b]);
+        const double noise = 2.0 * math::hypot(error[best], error[b]);
         bool cleaner = sign * projection[b][k] >= 0.9 * sign * projection[best][k];
         for (std::size_t j = 0; j < significant; ++j) {
           if (j == k) continue;
@@ -421,7 +422,7 @@ std::vector<Primitive> choose_primitives(const BoxTable& table, const BoxProject
     for (std::size_t b : wide) {
       const bool in_pure = std::find(pure.begin(), pure.end(), b) != pure.end();
       const auto& center = amvf[b].center;
-      const double noise = 2.0 * std::hypot(error[best], error[b]);
+      const double noise = 2.0 * math::hypot(error[best], error[b]);
       // Not weaker along the component than the reference, beyond noise.
       if (sign * (projection[best][k] - projection[b][k]) > noise) continue;
       // More of the reference's own action: the centre is a multiple of it (the tank's travel at
@@ -493,7 +494,7 @@ std::vector<Primitive> choose_primitives(const BoxTable& table, const BoxProject
       std::vector<std::size_t> near;
       for (std::size_t b : pure) {
         const double gap = sign * (projection[strong][k] - projection[b][k]);
-        const double close = std::max(2.0 * std::hypot(error[strong], error[b]),
+        const double close = std::max(2.0 * math::hypot(error[strong], error[b]),
                                       0.05 * sign * projection[strong][k]);
         if (gap <= close) near.push_back(b);
       }

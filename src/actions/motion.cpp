@@ -1,4 +1,5 @@
 #include "critter/motion.hpp"
+#include "util/math.hpp"
 
 #include <fmt/format.h>
 
@@ -49,7 +50,7 @@ MotionDetectors::MotionDetectors(const Formation& formation, const MotionOptions
     // The units within the radius, nearest first (ties by index), at most max_neighbours.
     std::vector<std::pair<double, std::size_t>> near;
     for (std::size_t j = 0; j < p.size(); ++j) {
-      const double distance = std::hypot(p[j][0] - p[i][0], p[j][1] - p[i][1]);
+      const double distance = math::hypot(p[j][0] - p[i][0], p[j][1] - p[i][1]);
       if (j != i && distance < options.radius && distance > 0.0) near.emplace_back(distance, j);
     }
     std::sort(near.begin(), near.end());
@@ -73,7 +74,7 @@ void MotionDetectors::build_coarse(const std::vector<Point>& p, std::size_t max_
   for (std::size_t i = 0; i < p.size(); ++i) {
     double best = std::numeric_limits<double>::infinity();
     for (std::size_t j = 0; j < p.size(); ++j) {
-      const double distance = std::hypot(p[j][0] - p[i][0], p[j][1] - p[i][1]);
+      const double distance = math::hypot(p[j][0] - p[i][0], p[j][1] - p[i][1]);
       if (j != i && distance > 0.0) best = std::min(best, distance);
     }
     if (std::isfinite(best)) nearest.push_back(best);
@@ -92,7 +93,7 @@ void MotionDetectors::build_coarse(const std::vector<Point>& p, std::size_t max_
     for (std::size_t i = 0; i < p.size(); ++i) {
       std::vector<std::pair<double, std::size_t>> inside, ring;
       for (std::size_t j = 0; j < p.size(); ++j) {
-        const double distance = std::hypot(p[j][0] - p[i][0], p[j][1] - p[i][1]);
+        const double distance = math::hypot(p[j][0] - p[i][0], p[j][1] - p[i][1]);
         if (distance < 0.5 * scale) inside.emplace_back(distance, j);
         if (distance >= scale && distance < 2.0 * scale) ring.emplace_back(distance, j);
       }
@@ -194,7 +195,7 @@ std::size_t motion_levels(const Formation& formation, const SenseStatistics& sta
   std::vector<double> nearest(n, std::numeric_limits<double>::infinity());
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = 0; j < n; ++j) {
-      const double d = std::hypot(p[j][0] - p[i][0], p[j][1] - p[i][1]);
+      const double d = math::hypot(p[j][0] - p[i][0], p[j][1] - p[i][1]);
       distance[i * n + j] = d;
       if (j != i && d > 0.0) nearest[i] = std::min(nearest[i], d);
     }

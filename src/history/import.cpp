@@ -1,4 +1,5 @@
 #include "critter/import.hpp"
+#include "util/math.hpp"
 
 #include <fmt/format.h>
 
@@ -353,7 +354,7 @@ ImportResult import_scans(const std::filesystem::path& log, const Destination& d
     const Pose& a = poses[t];
     const Pose& b = poses[t + 1];
     turn[t] = wrap_angle(b.theta - a.theta);
-    advance[t] = (b.x - a.x) * std::cos(a.theta) + (b.y - a.y) * std::sin(a.theta);
+    advance[t] = (b.x - a.x) * math::cos(a.theta) + (b.y - a.y) * math::sin(a.theta);
     turn_largest = std::max(turn_largest, std::abs(turn[t]));
     advance_largest = std::max(advance_largest, std::abs(advance[t]));
   }

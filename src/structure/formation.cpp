@@ -1,4 +1,5 @@
 #include "critter/formation.hpp"
+#include "util/math.hpp"
 
 #include <fmt/format.h>
 
@@ -275,7 +276,7 @@ std::size_t kept_nearest(const std::vector<Point>& positions,
   for (std::size_t i = 0; i < m; ++i) {
     const Point& p = positions[i];
     const auto laid = two_nearest(i, m, [&](std::size_t j) {
-      return std::hypot(p[0] - positions[j][0], p[1] - positions[j][1]);
+      return math::hypot(p[0] - positions[j][0], p[1] - positions[j][1]);
     });
     const auto measured = two_nearest(i, m, [&](std::size_t j) { return distances[i * m + j]; });
     kept += laid == measured ? 1 : 0;
@@ -302,7 +303,7 @@ Formation layout(const Graph& graph, std::size_t m, std::size_t k,
       const double value = geodesic[i * m + j];
       const auto r = static_cast<Eigen::Index>(i), c = static_cast<Eigen::Index>(j);
       g(r, c) = value;
-      w(r, c) = i != j && value > 0.0 ? std::pow(value, -options.weight_power) : 0.0;
+      w(r, c) = i != j && value > 0.0 ? math::pow_positive(value, -options.weight_power) : 0.0;
     }
   }
   // Pairs of identical sensors (distance 0) get the largest weight of the matrix, so that the
@@ -420,7 +421,7 @@ Formation formation(const std::vector<double>& d1, std::size_t n,
   if (!(largest > 0.0)) {
     for (std::size_t i = 0; i < m; ++i) {
       const double angle = 2.0 * std::numbers::pi * static_cast<double>(i) / static_cast<double>(m);
-      out.positions.push_back({0.5 * std::cos(angle), 0.5 * std::sin(angle)});
+      out.positions.push_back({0.5 * math::cos(angle), 0.5 * math::sin(angle)});
     }
     out.initial = out.positions;
     return out;

@@ -1,4 +1,5 @@
 #include "critter/grouping.hpp"
+#include "util/math.hpp"
 
 #include <fmt/format.h>
 
@@ -123,8 +124,8 @@ ThresholdChoice choose_threshold(const std::vector<SweepInterval>& sweep, std::s
   const auto everything = [&](const SweepInterval& s) { return s.largest == n && n > 1; };
   const auto width = [&](const SweepInterval& s) {
     if (s.from <= 0.0) return std::numeric_limits<double>::infinity();
-    if (everything(s)) return diameter > s.from ? std::log(diameter / s.from) : 0.0;
-    return std::log(s.to / s.from);
+    if (everything(s)) return diameter > s.from ? math::log(diameter / s.from) : 0.0;
+    return math::log(s.to / s.from);
   };
   // The widest interval whose largest group has at least `smallest` members.
   const auto pick = [&](std::size_t smallest) {

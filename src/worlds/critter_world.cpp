@@ -1,4 +1,5 @@
 #include "critter/critter_world.hpp"
+#include "util/math.hpp"
 
 #include <fmt/format.h>
 
@@ -130,8 +131,8 @@ CritterWorld::CritterWorld(CritterWorldOptions options) : options_(std::move(opt
   for (std::size_t k = 0; k < kSonars; ++k) {
     header_.senses.push_back(fmt::format("s_sonar_{}", k));
     const double offset = -2.0 * kPi * static_cast<double>(k) / kSonars;
-    sonar_cos_[k] = std::cos(offset);
-    sonar_sin_[k] = std::sin(offset);
+    sonar_cos_[k] = math::cos(offset);
+    sonar_sin_[k] = math::sin(offset);
   }
   for (const char* name : {"s_smell", "s_x", "s_y", "s_compass"}) header_.senses.push_back(name);
   header_.actions = o.motor == Motor::tank ? std::vector<std::string>{"a_left", "a_right"}
@@ -172,7 +173,7 @@ void CritterWorld::reset(std::uint64_t seed) {
 }
 
 double CritterWorld::ray_distance(double x, double y, double angle) const {
-  const double dx = std::cos(angle), dy = std::sin(angle);
+  const double dx = math::cos(angle), dy = math::sin(angle);
   const double ix = 1.0 / nonzero(dx), iy = 1.0 / nonzero(dy);
   // The walls: the ray leaves [0, size]^2.
   const double wall_x = (ix > 0 ? options_.size - x : -x) * ix;
@@ -205,7 +206,7 @@ void CritterWorld::sense(std::span<double> out) const {
   out[0] = (std::abs(fx) <= half && std::abs(fy) <= half) ? 1.0 : 0.0;
 
   // The 16 sonars, computed together so that the compiler can vectorize across them.
-  const double ch = std::cos(heading_), sh = std::sin(heading_);
+  const double ch = math::cos(heading_), sh = math::sin(heading_);
   double dx[kSonars], dy[kSonars], ix[kSonars], iy[kSonars], range[kSonars];
   for (std::size_t k = 0; k < kSonars; ++k) {
     dx[k] = ch * sonar_cos_[k] - sh * sonar_sin_[k];
@@ -239,7 +240,7 @@ void CritterWorld::sense(std::span<double> out) const {
   const double inverse_range = 1.0 / o.sonar_range;
   for (std::size_t k = 0; k < kSonars; ++k) out[1 + k] = std::min(range[k] * inverse_range, 1.0);
 
-  out[17] = std::exp(-std::sqrt(fx * fx + fy * fy) / o.smell_falloff);
+  out[17] = math::exp(-std::sqrt(fx * fx + fy * fy) / o.smell_falloff);
   out[18] = 2.0 * x_ / o.size - 1.0;
   out[19] = 2.0 * y_ / o.size - 1.0;
   out[20] = heading_ / kPi;
@@ -270,10 +271,10 @@ void CritterWorld::act(std::span<const double> action) {
   heading_ = wrap_angle(heading_ + turn_before);
   if (advance != 0.0) {
     const double x0 = x_, y0 = y_;
-    const bool touched = move(advance * std::cos(heading_), advance * std::sin(heading_));
+    const bool touched = move(advance * math::cos(heading_), advance * math::sin(heading_));
     ++stats_.advancing;
     stats_.contact += touched ? 1 : 0;
-    stats_.blocked += std::hypot(x_ - x0, y_ - y0) < 0.5 * std::abs(advance) ? 1 : 0;
+    stats_.blocked += math::hypot(x_ - x0, y_ - y0) < 0.5 * std::abs(advance) ? 1 : 0;
   }
   if (turn_before != turn) heading_ = wrap_angle(heading_ + (turn - turn_before));
   const auto cell = [&](double v) {
@@ -306,7 +307,7 @@ bool CritterWorld::move(double dx, double dy) {
       return touched;
     }
     touched = true;
-    const double length = std::hypot(dx, dy);
+    const double length = math::hypot(dx, dy);
     const double stop = std::max(0.0, t - kContactGap / length);
     const double nx = x_ + stop * dx, ny = y_ + stop * dy;
     if (!blocked_at(nx, ny)) x_ = nx, y_ = ny;
@@ -317,8 +318,8 @@ bool CritterWorld::move(double dx, double dy) {
     (axis == 0 ? dx : dy) = 0.0;
     if (options_.wall_contact == WallContact::align) {
       // Turn to the direction along the face nearest to the heading.
-      heading_ = axis == 0 ? (std::sin(heading_) >= 0 ? 0.5 * kPi : -0.5 * kPi)
-                           : (std::cos(heading_) >= 0 ? 0.0 : kPi);
+      heading_ = axis == 0 ? (math::sin(heading_) >= 0 ? 0.5 * kPi : -0.5 * kPi)
+                           : (math::cos(heading_) >= 0 ? 0.0 : kPi);
     }
   }
   return touched;
@@ -393,7 +394,7 @@ std::string CritterWorld::truth() const {
     if (count == 0) continue;
     ++visited;
     const double p = static_cast<double>(count) / static_cast<double>(stats_.steps);
-    entropy -= p * std::log(p);
+    entropy -= p * math::log(p);
   }
   const json truth = {
       {"format", "critter-truth"},
@@ -424,7 +425,7 @@ std::string CritterWorld::truth() const {
         {"blocked_fraction_of_advancing", static_cast<double>(stats_.blocked) / advancing},
         {"contact_fraction_of_advancing", static_cast<double>(stats_.contact) / advancing},
         {"cells_visited_of_100", visited},
-        {"effective_cells_of_100", std::exp(entropy)}}}};
+        {"effective_cells_of_100", math::exp(entropy)}}}};
   return truth.dump(2);
 }
 
@@ -460,7 +461,7 @@ std::string CritterWorld::figure_svg(std::span<const std::vector<double>> path) 
   const double cy = path.empty() ? y_ : path.back()[1];
   const double ch = path.empty() ? heading_ : path.back()[2];
   svg.circle(px(cx), py(cy), std::max(o.body_radius * kScale, 4.0), "fill:#c0392b");
-  svg.line(px(cx), py(cy), px(cx + 4 * std::cos(ch)), py(cy + 4 * std::sin(ch)),
+  svg.line(px(cx), py(cy), px(cx + 4 * math::cos(ch)), py(cy + 4 * math::sin(ch)),
            "stroke:#c0392b;stroke-width:2");
   svg.text(kMargin, side + 2 * kMargin + 16,
            "grey: obstacles; green: food (dashed: at-food square); blue: path from the black ring; "

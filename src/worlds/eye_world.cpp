@@ -1,4 +1,5 @@
 #include "critter/eye_world.hpp"
+#include "util/math.hpp"
 
 #include <fmt/format.h>
 
@@ -104,12 +105,12 @@ double EyeWorld::texture(double x, double y) const {
 }
 
 double EyeWorld::brightness(double x, double y) const {
-  return std::tanh(options_.contrast * texture(x, y) / amplitude_sum_);
+  return math::tanh(options_.contrast * texture(x, y) / amplitude_sum_);
 }
 
 void EyeWorld::sense(std::span<double> out) const {
   const std::size_t n = offset_x_.size();
-  const double c = std::cos(heading_), s = std::sin(heading_);
+  const double c = math::cos(heading_), s = math::sin(heading_);
   // Where every receptor looks, and the bounding box of them all.
   std::vector<double>& px = look_x_;
   std::vector<double>& py = look_y_;
@@ -153,7 +154,7 @@ void EyeWorld::sense(std::span<double> out) const {
     }
   }
   const double gain = options_.contrast / amplitude_sum_;
-  for (std::size_t k = 0; k < n; ++k) out[k] = std::tanh(gain * out[k]);
+  for (std::size_t k = 0; k < n; ++k) out[k] = math::tanh(gain * out[k]);
 }
 
 void EyeWorld::act(std::span<const double> action) {
@@ -167,7 +168,7 @@ void EyeWorld::act(std::span<const double> action) {
     }
   }
   const double dx = action[0] * options_.max_shift, dy = action[1] * options_.max_shift;
-  const double c = std::cos(heading_), s = std::sin(heading_);
+  const double c = math::cos(heading_), s = math::sin(heading_);
   x_ += c * dx - s * dy;
   y_ += s * dx + c * dy;
   heading_ = wrap_angle(heading_ + action[2] * options_.max_turn_deg * kPi / 180.0);
@@ -272,7 +273,7 @@ std::string EyeWorld::figure_svg(std::span<const std::vector<double>> path) cons
   const double ex = path.empty() ? x_ : path.back()[0];
   const double ey = path.empty() ? y_ : path.back()[1];
   const double eh = path.empty() ? heading_ : path.back()[2];
-  const double c = std::cos(eh), s = std::sin(eh), h = 0.5 * options_.field_of_view;
+  const double c = math::cos(eh), s = math::sin(eh), h = 0.5 * options_.field_of_view;
   std::vector<std::pair<double, double>> outline;
   for (auto [u, v] : {std::pair{-h, -h}, {h, -h}, {h, h}, {-h, h}, {-h, -h}}) {
     outline.emplace_back(px(ex + c * u - s * v), py(ey + s * u + c * v));

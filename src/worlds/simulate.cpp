@@ -1,4 +1,5 @@
 #include "critter/simulate.hpp"
+#include "util/math.hpp"
 
 #include <fmt/format.h>
 
@@ -18,7 +19,7 @@ namespace {
 // A normal deviate by Box-Muller (one of the pair), the same on every machine.
 double normal(Rng& rng) {
   const double u = 1.0 - rng.uniform();  // in (0, 1]
-  return std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * std::numbers::pi * rng.uniform());
+  return std::sqrt(-2.0 * math::log(u)) * math::cos(2.0 * std::numbers::pi * rng.uniform());
 }
 
 // The forward policy's turn and advance (see SimulateOptions::policy).
