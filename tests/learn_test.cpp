@@ -337,7 +337,7 @@ TEST(Learn, ModelJsonHasTheContractFields) {
   const Model model = learn(critter_history(2000, 6));
   const nlohmann::json j = nlohmann::json::parse(model_json(model));
   EXPECT_EQ(j["format"], "critter-model");
-  EXPECT_EQ(j["version"], 1);
+  EXPECT_EQ(j["version"], 2);
   EXPECT_EQ(j["senses"].size(), 21u);
   EXPECT_EQ(j["actions"], (nlohmann::json{"a_turn", "a_advance"}));
   EXPECT_EQ(j["steps"], 2000);

@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "critter/critter.hpp"
+#include "history/history_internal.hpp"
 #include "test_util.hpp"
 
 namespace critter {
@@ -22,11 +24,40 @@ History critter_history(std::size_t steps, std::uint64_t seed) {
 }
 
 // What load_model cannot give back: the options that are not in model.json, and the timings
-// (which never compare).
-Model as_saved(Model model) {
+// (which never compare). With float32_fields, the amvf fields as save_model writes them when
+// they are too many for model.json: rounded to float32.
+Model as_saved(Model model, bool float32_fields = false) {
   model.options.threads = LearnOptions{}.threads;
   model.options.spill = LearnOptions{}.spill;
+  if (float32_fields) {
+    for (Sensorium& s : model.sensoria) {
+      for (BoxField& b : s.action_space->amvf) {
+        for (double& v : b.field) v = static_cast<float>(v);
+      }
+    }
+  }
   return model;
+}
+
+// The names of the .npy files in a folder, sorted.
+std::vector<std::string> npy_files(const std::filesystem::path& folder) {
+  std::vector<std::string> out;
+  for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+    if (entry.path().extension() == ".npy") out.push_back(entry.path().filename().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Saving a loaded model writes the same files again, byte for byte.
+void expect_saved_again_the_same(const Model& loaded, const std::filesystem::path& folder,
+                                 const std::filesystem::path& again) {
+  save_model(loaded, again);
+  EXPECT_EQ(npy_files(again), npy_files(folder));
+  EXPECT_EQ(test::read_file(again / "model.json"), test::read_file(folder / "model.json"));
+  for (const std::string& name : npy_files(folder)) {
+    EXPECT_EQ(test::read_file(again / name), test::read_file(folder / name)) << name;
+  }
 }
 
 TEST(ModelIo, SaveThenLoadGivesBackEveryField) {
@@ -54,10 +85,14 @@ TEST(ModelIo, SaveThenLoadGivesBackEveryField) {
   for (std::size_t k = 0; k < models.size(); ++k) {
     const auto folder = dir / ("m" + std::to_string(k));
     save_model(models[k], folder);
+    // The eye's 1 331 fields of 128 values are too many for model.json; everything else is in it.
+    const bool eye = k == 2;
+    EXPECT_EQ(npy_files(folder),
+              eye ? std::vector<std::string>{"amvf_fields_0.npy"} : std::vector<std::string>{});
     const Model loaded = load_model(folder / "model.json");
-    EXPECT_TRUE(loaded == as_saved(models[k])) << "model " << k;
-    // And the same file again.
-    EXPECT_EQ(model_json(loaded), test::read_file(folder / "model.json")) << "model " << k;
+    EXPECT_TRUE(loaded == as_saved(models[k], eye)) << "model " << k;
+    if (!eye) EXPECT_EQ(model_json(loaded), test::read_file(folder / "model.json")) << k;
+    expect_saved_again_the_same(loaded, folder, dir / ("again" + std::to_string(k)));
   }
   // A field that differs is seen by the comparison.
   Model changed = as_saved(models[0]);
@@ -213,10 +248,11 @@ TEST(ModelIo, LoadRefusesWhatIsNotACritterModel) {
                 R"( is not a critter model: it has no "format": "critter-model" (write one with )"
                 "critter learn)");
   test::write_file(dir / "v9.json", R"({"format": "critter-model", "version": 9})");
-  EXPECT_EQ(input_error_of([&] { load_model(dir / "v9.json"); }),
-            (dir / "v9.json").string() +
-                ": model version 9 is not one this critter reads (1); learn the history again "
-                "with this critter, or read the model with the critter that wrote it");
+  EXPECT_EQ(
+      input_error_of([&] { load_model(dir / "v9.json"); }),
+      (dir / "v9.json").string() +
+          ": model version 9 is not one this critter reads (1 and 2); learn the history again "
+          "with this critter, or read the model with the critter that wrote it");
   test::write_file(dir / "broken.json", "{\"format\": \"critter-model\", ");
   EXPECT_NE(input_error_of([&] {
               load_model(dir / "broken.json");
@@ -290,6 +326,127 @@ TEST(ModelIo, TruthFilesOfOtherToolsAreLeftOutAndMalformedOnesRefused) {
   EXPECT_EQ(truth->senses[3].modality, "sonar");
   EXPECT_EQ(truth->senses[3].direction_deg, -45.0);
   EXPECT_TRUE(truth->motion && truth->motion->advance_forward_only);
+}
+
+// Version 2: a 360-beam laser's n x n distances, its mcrt lists, its sweep of 360 partitions and
+// its 121 fields of 720 values go into NPY files beside model.json, which stays small; what comes
+// back is the model with those arrays in float32, and every measure of the report the same.
+TEST(ModelIo, LargeArraysGoIntoNpyFilesAndEveryMeasureStaysTheSame) {
+  TempDir dir;
+  LaserWorldOptions o;
+  o.beams = 360;
+  LaserWorld laser(o);
+  SimulateOptions run;
+  run.steps = 1200;
+  run.seed = 4;
+  const History h = simulate(laser, run);
+  const Model model = learn(h);
+  ASSERT_TRUE(model.sensoria.at(0).action_space);
+  save_model(model, dir / "m");
+  EXPECT_EQ(npy_files(dir / "m"),
+            (std::vector<std::string>{"amvf_fields_0.npy", "d.npy", "d1.npy", "d2.npy", "d3.npy",
+                                      "mcrt.npy", "sweep_groups.npy"}));
+  // Inline, model.json would hold 4 x 129 600 distances and 87 120 field values.
+  const auto size = std::filesystem::file_size(dir / "m" / "model.json");
+  EXPECT_LT(size, 600u * 1024) << size;
+  const auto j = nlohmann::json::parse(test::read_file(dir / "m" / "model.json"));
+  EXPECT_EQ(j["version"], 2);
+  EXPECT_EQ(j["distance"]["d1"],
+            (nlohmann::json{{"npy", "d1.npy"}, {"shape", {360, 360}}, {"dtype", "<f4"}}));
+  EXPECT_EQ(j["threshold_sweep_groups"]["dtype"], "<i4");
+  EXPECT_FALSE(j["threshold_sweep"][0].contains("groups"));
+  EXPECT_FALSE(j["sensoria"][0]["action_space"]["amvf"][0].contains("field"));
+
+  const Model loaded = load_model(dir / "m" / "model.json");
+  Model expected = as_saved(model, true);
+  for (auto* m : {&expected.distances.d1, &expected.distances.d2, &expected.distances.d3,
+                  &expected.distances.d}) {
+    for (double& v : *m) v = static_cast<float>(v);
+  }
+  EXPECT_TRUE(loaded.sweep == expected.sweep);
+  EXPECT_TRUE(loaded.mcrt == expected.mcrt);
+  EXPECT_TRUE(loaded.distances.d1 == expected.distances.d1);
+  EXPECT_TRUE(loaded == expected);
+  expect_saved_again_the_same(loaded, dir / "m", dir / "again");
+
+  const auto truth = parse_truth(laser.truth(), "truth");
+  ASSERT_TRUE(truth.has_value());
+  const auto before = quality_measures(model, truth, std::nullopt);
+  const auto after = quality_measures(loaded, truth, std::nullopt);
+  ASSERT_EQ(before.size(), after.size());
+  ASSERT_GT(before.size(), 5u);
+  for (std::size_t k = 0; k < before.size(); ++k) {
+    EXPECT_EQ(after[k].name, before[k].name);
+    EXPECT_EQ(after[k].value, before[k].value) << before[k].name;
+    EXPECT_EQ(after[k].met, before[k].met) << before[k].name;
+  }
+}
+
+// The arrays a version 2 model.json refers to are checked: their names, that they are there, and
+// their shapes and values; without its folder a model that refers to files cannot be read.
+TEST(ModelIo, ReferencedArraysAreCheckedWithExactMessages) {
+  TempDir dir;
+  const std::string head =
+      R"({"format": "critter-model", "version": 2, "senses": ["s_a", "s_b", "s_c"], )";
+  const auto write_ints = [&](const std::string& name, std::size_t rows, std::size_t columns,
+                              std::vector<std::int32_t> values) {
+    test::write_file(dir / name, detail::npy_int32(rows, columns, values));
+  };
+  const auto load = [&](const std::string& json) {
+    test::write_file(dir / "model.json", head + json);
+    return load_model(dir / "model.json");
+  };
+  const std::string where = (dir / "model.json").string() + ": ";
+  // mcrt as rows padded with -1, and a sweep as one label per sense.
+  write_ints("mcrt.npy", 3, 2, {0, 1, 0, 1, 2, -1});
+  write_ints("sweep.npy", 2, 3, {0, 1, 2, 0, 0, -1});
+  const Model m = load(R"("mcrt": {"npy": "mcrt.npy", "shape": [3, 2], "dtype": "<i4"},
+      "threshold_sweep": [{"from": 0, "to": 0.5, "largest": 1}, {"from": 0.5, "to": 1, "largest": 2}],
+      "threshold_sweep_groups": {"npy": "sweep.npy", "shape": [2, 3], "dtype": "<i4"}})");
+  EXPECT_EQ(m.mcrt, (Groups{{0, 1}, {0, 1}, {2}}));
+  ASSERT_EQ(m.sweep.size(), 2u);
+  EXPECT_EQ(m.sweep[0].groups, (Groups{{0}, {1}, {2}}));
+  EXPECT_EQ(m.sweep[1].groups, (Groups{{0, 1}}));
+
+  EXPECT_EQ(input_error_of([&] { load(R"("mcrt": {"npy": "../mcrt.npy"}})"); }),
+            where + R"(mcrt refers to "../mcrt.npy"; an array's file must be a plain file name )"
+                    "beside model.json");
+  EXPECT_EQ(input_error_of([&] { load(R"("mcrt": {"npy": "gone.npy"}})"); }),
+            where + "cannot open " + (dir / "gone.npy").string() +
+                ": No such file or directory; model.json holds mcrt there (keep a model's folder "
+                "together)");
+  EXPECT_EQ(input_error_of([&] { load(R"("mcrt": {"npy": "sweep.npy", "shape": [3, 2]}})"); }),
+            where + (dir / "sweep.npy").string() +
+                ": model.json says mcrt is <i4 of shape [3, 2], but the file holds <i4 of shape "
+                "[2, 3]");
+  EXPECT_EQ(input_error_of([&] { load(R"("mcrt": {"npy": "sweep.npy"}})"); }),
+            where + (dir / "sweep.npy").string() + ": mcrt must be 3 x any, not 2 x 3");
+  write_ints("bad.npy", 3, 1, {0, 7, 1});
+  EXPECT_EQ(input_error_of([&] { load(R"("mcrt": {"npy": "bad.npy"}})"); }),
+            where + "mcrt[1, 0] is 7, not -1 or an index below 3");
+  write_ints("gap.npy", 1, 3, {0, 2, 2});
+  EXPECT_EQ(input_error_of([&] {
+              load(R"("threshold_sweep": [{"from": 0, "to": 1, "largest": 2}],
+                      "threshold_sweep_groups": {"npy": "gap.npy"}})");
+            }),
+            where +
+                "threshold_sweep_groups: interval 0 has no sense in group 1 but senses in "
+                "group 2");
+  // Floats where integers belong, and the other way round.
+  test::write_file(dir / "floats.npy", detail::npy_float32(3, 3, std::vector<float>(9, 0.5f)));
+  EXPECT_EQ(input_error_of([&] { load(R"("mcrt": {"npy": "floats.npy"}})"); }),
+            where + (dir / "floats.npy").string() +
+                ": dtype '<f4' is not supported here; save integers (<i4 or <i8)");
+  EXPECT_EQ(
+      input_error_of([&] {
+        load(R"("distance": {"d1": {"npy": "mcrt.npy"}, "d2": [], "d3": [], "d": []}})");
+      }),
+      where + (dir / "mcrt.npy").string() +
+          ": dtype '<i4' is not supported; save float32 or float64 (a.astype(numpy.float64))");
+  // parse_model has no folder to read them from.
+  EXPECT_EQ(input_error_of([&] { parse_model(head + R"("mcrt": {"npy": "mcrt.npy"}})", "text"); }),
+            "text: mcrt is in mcrt.npy beside model.json, and a model parsed from text alone has "
+            "no folder; read it with load_model(path to model.json)");
 }
 
 }  // namespace

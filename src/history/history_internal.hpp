@@ -2,10 +2,13 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "critter/history.hpp"
 
@@ -36,5 +39,20 @@ std::unique_ptr<HistoryWriter> create_csv_writer(const std::filesystem::path& pa
                                                  const HistoryHeader& header);
 std::unique_ptr<HistoryWriter> create_npy_writer(const std::filesystem::path& folder,
                                                  const HistoryHeader& header);
+
+// A whole 2-D float32 or float64 .npy file, as doubles in row-major order. `missing` ends the
+// message when the file cannot be opened (what it is for); a malformed file gets the NPY
+// reader's messages, naming the file.
+// Integer arrays (<i4, <i8) are read the same way when `integers`, and only then.
+struct NpyMatrix {
+  std::size_t rows = 0, columns = 0;
+  std::string dtype;  // "<f4", "<f8", "<i4" or "<i8"
+  std::vector<double> values;
+};
+NpyMatrix read_npy_matrix(const std::filesystem::path& path, std::string_view missing,
+                          bool integers = false);
+// The bytes of a version 1.0 .npy file holding a rows x columns float32 (int32) array.
+std::string npy_float32(std::size_t rows, std::size_t columns, std::span<const float> values);
+std::string npy_int32(std::size_t rows, std::size_t columns, std::span<const std::int32_t> values);
 
 }  // namespace critter::detail

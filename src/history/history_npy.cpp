@@ -29,17 +29,20 @@ static_assert(std::endian::native == std::endian::little,
 
 constexpr std::string_view kMagic = "\x93NUMPY";
 
-// One open .npy file: a 2-D float array, or (labels) a column of integers.
+// One open .npy file: a 2-D float array, (labels) a column of integers, or (integers) a 2-D
+// integer array.
 class NpyArray {
  public:
-  explicit NpyArray(std::filesystem::path path, bool labels = false)
-      : path_(std::move(path)), labels_(labels) {
+  // `missing` ends the message when the file cannot be opened: what the file is for.
+  explicit NpyArray(
+      std::filesystem::path path, bool labels = false,
+      std::string_view missing = "an NPY history is a folder holding senses.npy and actions.npy",
+      bool integers = false)
+      : path_(std::move(path)), labels_(labels), integers_(integers) {
     file_.reset(std::fopen(path_.c_str(), "rb"));
     if (file_ == nullptr) {
       throw InputError(
-          fmt::format("cannot open {}: {}; an NPY history is a folder holding "
-                      "senses.npy and actions.npy",
-                      path_.string(), std::strerror(errno)));
+          fmt::format("cannot open {}: {}; {}", path_.string(), std::strerror(errno), missing));
     }
     parse_header();
   }
@@ -48,6 +51,8 @@ class NpyArray {
 
   std::size_t rows() const { return rows_; }
   std::size_t columns() const { return columns_; }
+  // The dtype as the header wrote it: "<f4", "<f8", "<i4" or "<i8".
+  const std::string& dtype() const { return descr_; }
   const std::filesystem::path& path() const { return path_; }
 
   // Reads the next `count` labels (an array of integers).
@@ -66,7 +71,11 @@ class NpyArray {
   void read_rows(std::size_t count, double* out) {
     const std::size_t values = count * columns_;
     if (values == 0) return;
-    if (item_size_ == 8) {
+    if (integers_) {
+      std::vector<std::int64_t> wide(values);
+      read_labels(values, wide.data());
+      for (std::size_t k = 0; k < values; ++k) out[k] = static_cast<double>(wide[k]);
+    } else if (item_size_ == 8) {
       read_exact(out, values * 8);
     } else {
       scratch_.resize(values);
@@ -138,7 +147,13 @@ class NpyArray {
       fail("the dtype is structured; save a plain 2-D float array");
     }
     descr = descr.substr(1, descr.find('\'', 1) - 1);
-    if (labels_) {
+    descr_ = std::string(descr);
+    if (integers_) {
+      if (descr != "<i8" && descr != "<i4") {
+        fail(fmt::format("dtype '{}' is not supported here; save integers (<i4 or <i8)", descr));
+      }
+      item_size_ = descr == "<i8" ? 8 : 4;
+    } else if (labels_) {
       if (descr != "<i8" && descr != "<i4") {
         fail(
             fmt::format("dtype '{}' is not supported for episode labels; save integers "
@@ -225,6 +240,8 @@ class NpyArray {
   std::filesystem::path path_;
   detail::UniqueFile file_;
   bool labels_ = false;
+  bool integers_ = false;
+  std::string descr_;
   std::size_t item_size_ = 8;
   std::size_t rows_ = 0;
   std::size_t columns_ = 0;
@@ -339,6 +356,21 @@ class NpyHistoryReader final : public HistoryReader {
   std::optional<NpyArray> episodes_;
 };
 
+// A version 1.0 header padded to 128 bytes, enough for any shape.
+std::string npy_header(std::string_view descr, std::string_view shape) {
+  std::string dict =
+      fmt::format("{{'descr': '{}', 'fortran_order': False, 'shape': {}, }}", descr, shape);
+  constexpr std::size_t kTotal = 128;
+  dict.resize(kTotal - 10 - 1, ' ');
+  dict += '\n';
+  std::string text(kMagic);
+  text += '\x01';
+  text += '\x00';
+  text += static_cast<char>(dict.size() & 0xff);
+  text += static_cast<char>(dict.size() >> 8);
+  return text + dict;
+}
+
 // A float64 .npy file whose row count is patched into the header when the file is closed.
 // With labels, a column of int64 episode labels, shape (rows,).
 class NpyArrayWriter {
@@ -359,21 +391,9 @@ class NpyArrayWriter {
   }
 
  private:
-  // A version 1.0 header padded to 128 bytes, enough for any shape.
   std::string header(std::size_t rows) const {
-    const std::string shape =
-        labels_ ? fmt::format("({},)", rows) : fmt::format("({}, {})", rows, columns_);
-    std::string dict = fmt::format("{{'descr': '{}', 'fortran_order': False, 'shape': {}, }}",
-                                   labels_ ? "<i8" : "<f8", shape);
-    constexpr std::size_t kTotal = 128;
-    dict.resize(kTotal - 10 - 1, ' ');
-    dict += '\n';
-    std::string text(kMagic);
-    text += '\x01';
-    text += '\x00';
-    text += static_cast<char>(dict.size() & 0xff);
-    text += static_cast<char>(dict.size() >> 8);
-    return text + dict;
+    return npy_header(labels_ ? "<i8" : "<f8", labels_ ? fmt::format("({},)", rows)
+                                                       : fmt::format("({}, {})", rows, columns_));
   }
 
   // Appends the bytes of one row (8-byte values, as the file holds them).
@@ -446,6 +466,32 @@ class NpyHistoryWriter final : public HistoryWriter {
 
 std::size_t npy_history_steps(const std::filesystem::path& folder) {
   return NpyArray(folder / "senses.npy").rows();
+}
+
+NpyMatrix read_npy_matrix(const std::filesystem::path& path, std::string_view missing,
+                          bool integers) {
+  NpyArray array(path, false, missing, integers);
+  NpyMatrix out;
+  out.rows = array.rows();
+  out.columns = array.columns();
+  out.dtype = array.dtype();
+  out.values.resize(out.rows * out.columns);
+  array.read_rows(out.rows, out.values.data());
+  return out;
+}
+
+std::string npy_float32(std::size_t rows, std::size_t columns, std::span<const float> values) {
+  std::string out = npy_header("<f4", fmt::format("({}, {})", rows, columns));
+  const auto* bytes = reinterpret_cast<const char*>(values.data());
+  out.append(bytes, values.size() * sizeof(float));
+  return out;
+}
+
+std::string npy_int32(std::size_t rows, std::size_t columns, std::span<const std::int32_t> values) {
+  std::string out = npy_header("<i4", fmt::format("({}, {})", rows, columns));
+  const auto* bytes = reinterpret_cast<const char*>(values.data());
+  out.append(bytes, values.size() * sizeof(std::int32_t));
+  return out;
 }
 
 std::unique_ptr<HistoryReader> open_npy_history(const std::filesystem::path& folder) {
