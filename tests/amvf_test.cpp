@@ -137,6 +137,59 @@ TEST(ActionMagnitudes, BoxesSpanWhatTheRobotDid) {
   EXPECT_DOUBLE_EQ(last.box_ranges(11)[0], std::ceil(0.1 * 4096.0) / 4096.0);
 }
 
+// The boxes per component learn takes by default: coarser ones only for a short history of
+// actions spread over the whole action space.
+TEST(ActionMagnitudes, CoarserBoxesOnlyForShortHistoriesThatFillEveryBox) {
+  // steps uniform actions of `components` components, or (forward) a robot that drives forward
+  // with small turns: turn in [-0.3, 0.3], advance in [0.4, 1].
+  const auto choice = [](std::size_t steps, std::size_t components, bool forward = false) {
+    Rng rng(3);
+    HistoryChunk chunk;
+    chunk.steps = steps;
+    chunk.action_count = components;
+    for (std::size_t t = 0; t < steps; ++t) {
+      for (std::size_t c = 0; c < components; ++c) {
+        const double u = rng.uniform(-1.0, 1.0);
+        chunk.actions.push_back(!forward ? u : c == 0 ? 0.3 * u : 0.7 + 0.3 * u);
+      }
+    }
+    ActionMagnitudes magnitudes(components);
+    magnitudes.add(chunk);
+    return magnitudes.boxes_per_component();
+  };
+  // 2 000 steps over 121 boxes are 16.5 a box, over 81 24.7, over 49 40.8: 7.
+  EXPECT_EQ(choice(2000, 2), 7u);
+  EXPECT_EQ(choice(3500, 2), 9u);   // 28.9 and 43.2 a box
+  EXPECT_EQ(choice(5000, 2), 11u);  // 41.3
+  EXPECT_EQ(choice(20000, 3), 7u);  // the eye: 15.0, 27.4 and 58.3 a box
+  EXPECT_EQ(choice(80000, 3), 11u);
+  EXPECT_EQ(choice(500, 2), 7u);  // no grid has 40 a box: the coarsest
+  // A robot whose actions fill a fifth of the boxes keeps the paper's, however short.
+  EXPECT_EQ(choice(2000, 2, true), 11u);
+  EXPECT_EQ(choice(800, 2, true), 11u);
+  // More than four components: the paper's.
+  EXPECT_EQ(choice(2000, 5), 11u);
+  // Two parts merged, and packed and unpacked, choose as the whole.
+  Rng rng(8);
+  HistoryChunk a, b;
+  a.action_count = b.action_count = 2;
+  a.steps = 1500;
+  b.steps = 2000;
+  for (HistoryChunk* c : {&a, &b}) {
+    for (std::size_t k = 0; k < 2 * c->steps; ++k) c->actions.push_back(rng.uniform(-1.0, 1.0));
+  }
+  ActionMagnitudes first(2), second(2), packed(2);
+  first.add(a);
+  second.add(b);
+  EXPECT_EQ(first.boxes_per_component(), 7u);
+  first.merge(second);
+  EXPECT_EQ(first.boxes_per_component(), 9u);
+  std::vector<std::byte> bytes;
+  first.pack(bytes);
+  packed.unpack(bytes);
+  EXPECT_EQ(packed.boxes_per_component(), 9u);
+}
+
 // A unit whose reading is missing (NaN, a sentinel made missing) sees a missing motion, and the
 // amvf of a box averages each unit over the steps it saw.
 TEST(Amvf, MissingMotionsAreLeftOutOfTheirUnitsMean) {

@@ -47,16 +47,16 @@ void expect_golden(const History& history, std::uint64_t pinned) {
 }
 
 TEST(Golden, TheCritterWorld) {
-  expect_golden(wander("critter", 5000, 7), 0xe4a4e17b81c0d2eaULL);
+  expect_golden(wander("critter", 5000, 7), 0x8317fd539724d0d7ULL);
 }
 
 TEST(Golden, TheEye) {
-  expect_golden(wander("eye", 5000, 3), 0x2fb922b053b8417fULL);
+  expect_golden(wander("eye", 5000, 3), 0x2f40f673c469f6b7ULL);
 }
 
 TEST(Golden, TheLaserFromPhysicalUnits) {
   // Ranges in world units, so the scaling of senses is part of the model.
-  expect_golden(wander("laser", 4000, 2), 0x5030a7e92fc52b6bULL);
+  expect_golden(wander("laser", 4000, 2), 0x498415970e499f63ULL);
 }
 
 }  // namespace

@@ -214,13 +214,16 @@ std::pair<std::vector<std::vector<double>>, std::vector<std::vector<double>>> pr
 }
 
 TEST(Learn, CritterPrimitivesAtFewStepsOverFifteenSeeds) {
-  // At 3 500 steps (29 a box) the boxes' shares are noisy enough that the purest of the
-  // strongest is a coin toss among boxes equally pure within noise; taking each of them as a
-  // reference gives the paper's primitives on all 15 seeds (with the purest alone as the
-  // reference, 13 of 15: seeds 6 and 14 miss).
-  const double e = 10.0 / 11.0;
+  // At 3 500 steps the paper's 121 boxes get 29 steps each, and their shares are noisy enough
+  // that the purest of the strongest is a coin toss among boxes equally pure within noise;
+  // taking each of them as a reference gave the paper's primitives on all 15 seeds (with the
+  // purest alone as the reference, 13 of 15: seeds 6 and 14 miss). The learner now takes 9
+  // boxes per component there (43 steps each), and the primitives are the same actions at the
+  // ends of that grid, (+-8/9, -8/9) and (0, 8/9).
+  const double e = 8.0 / 9.0;
   for (std::uint64_t seed = 1; seed <= 15; ++seed) {
     const Model model = learn(critter_history(3500, seed));
+    ASSERT_EQ(model.boxes_per_component, 9u) << "seed " << seed;
     ASSERT_EQ(model.sensoria.size(), 1u) << "seed " << seed;
     const auto [pc1, pc2] = primitives_of(*model.sensoria[0].action_space);
     EXPECT_EQ(pc1, (std::vector<std::vector<double>>{{-e, -e}, {e, -e}})) << "seed " << seed;
@@ -338,6 +341,7 @@ TEST(Learn, ModelJsonHasTheContractFields) {
   const nlohmann::json j = nlohmann::json::parse(model_json(model));
   EXPECT_EQ(j["format"], "critter-model");
   EXPECT_EQ(j["version"], 2);
+  EXPECT_EQ(j["boxes_per_component"], 7);  // 2 000 steps spread over every box
   EXPECT_EQ(j["senses"].size(), 21u);
   EXPECT_EQ(j["actions"], (nlohmann::json{"a_turn", "a_advance"}));
   EXPECT_EQ(j["steps"], 2000);
@@ -364,7 +368,7 @@ TEST(Learn, ModelJsonHasTheContractFields) {
   EXPECT_NEAR(largest, 1.0, 1e-9);
   // The action space, as in DESIGN.md.
   const auto& a = s["action_space"];
-  EXPECT_EQ(a["boxes_per_component"], 11);
+  EXPECT_EQ(a["boxes_per_component"], 7);
   ASSERT_FALSE(a["amvf"].empty());
   for (const char* key : {"center", "count", "field"}) EXPECT_TRUE(a["amvf"][0].contains(key));
   EXPECT_EQ(a["amvf"][0]["field"].size(), 2 * s["sensors"].size());

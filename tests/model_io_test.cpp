@@ -85,13 +85,12 @@ TEST(ModelIo, SaveThenLoadGivesBackEveryField) {
   for (std::size_t k = 0; k < models.size(); ++k) {
     const auto folder = dir / ("m" + std::to_string(k));
     save_model(models[k], folder);
-    // The eye's 1 331 fields of 128 values are too many for model.json; everything else is in it.
-    const bool eye = k == 2;
-    EXPECT_EQ(npy_files(folder),
-              eye ? std::vector<std::string>{"amvf_fields_0.npy"} : std::vector<std::string>{});
+    // Every array is small enough for model.json (the eye's 8 000 steps take 7 boxes per
+    // component: 343 fields of 128 values); LargeArraysGoIntoNpyFiles... has the others.
+    EXPECT_EQ(npy_files(folder), std::vector<std::string>{});
     const Model loaded = load_model(folder / "model.json");
-    EXPECT_TRUE(loaded == as_saved(models[k], eye)) << "model " << k;
-    if (!eye) EXPECT_EQ(model_json(loaded), test::read_file(folder / "model.json")) << k;
+    EXPECT_TRUE(loaded == as_saved(models[k])) << "model " << k;
+    EXPECT_EQ(model_json(loaded), test::read_file(folder / "model.json")) << k;
     expect_saved_again_the_same(loaded, folder, dir / ("again" + std::to_string(k)));
   }
   // A field that differs is seen by the comparison.
@@ -340,7 +339,9 @@ TEST(ModelIo, LargeArraysGoIntoNpyFilesAndEveryMeasureStaysTheSame) {
   run.steps = 1200;
   run.seed = 4;
   const History h = simulate(laser, run);
-  const Model model = learn(h);
+  LearnOptions paper_boxes;  // 1 200 steps would choose 7 boxes per component, 35 280 values
+  paper_boxes.amvf.boxes_per_component = 11;
+  const Model model = learn(h, paper_boxes);
   ASSERT_TRUE(model.sensoria.at(0).action_space);
   save_model(model, dir / "m");
   EXPECT_EQ(npy_files(dir / "m"),

@@ -34,8 +34,10 @@ template <>
 inline constexpr std::array<std::string_view, 2> enum_names<BoxRange> = {"auto", "full"};
 
 struct AmvfOptions {
-  // Intervals per action component.
-  std::size_t boxes_per_component = 11;
+  // Intervals per action component; 0 (the default) chooses in learn from pass 1
+  // (ActionMagnitudes::boxes_per_component): the paper's 11, or 9 or 7 for a short history of
+  // actions spread over the whole action space. An AmvfAccumulator made with 0 has 11.
+  std::size_t boxes_per_component = 0;
   // What the boxes of each action component span (BoxRange).
   BoxRange box_range = BoxRange::automatic;
   friend bool operator==(const AmvfOptions&, const AmvfOptions&) = default;
@@ -44,8 +46,10 @@ struct AmvfOptions {
 template <class O, class Visit>
 requires std::same_as<std::remove_const_t<O>, AmvfOptions>
 void for_each_field(O& o, Visit&& visit) {
-  visit(OptionField{"boxes_per_component", "Action boxes per action component (the paper: 11)", 1,
-                    1001},
+  visit(OptionField{"boxes_per_component",
+                    "Action boxes per action component (the paper: 11); 0 chooses 11, 9 or 7 "
+                    "from how many steps the boxes would get",
+                    0, 1001},
         o.boxes_per_component);
   visit(OptionField{"box_range",
                     "What the action boxes span: auto (what the robot did, when fewer than 2% of "
@@ -105,11 +109,25 @@ class ActionMagnitudes {
   // when fewer than 2% of the actions reach the last box.
   std::vector<double> box_ranges(std::size_t per_component) const;
 
+  // The boxes per component that learn takes when AmvfOptions::boxes_per_component is 0. The
+  // paper's 11, unless the actions are spread over the whole action space (at least 90% of the
+  // 11^na boxes of [-1, 1]^na get a step) and its boxes would hold fewer than kStepsPerBox steps
+  // (the median over the boxes that get one): then the finest of 9 and 7 whose boxes hold that
+  // many, or 7. A robot that babbles over its whole action space gains signal over
+  // noise from coarser boxes; the few boxes a robot fills that mostly drives forward stand for
+  // the different actions it takes, and merging them would lose those (more in
+  // docs/method.md, "Action boxes"). 11 also for more than 4 action components.
+  std::size_t boxes_per_component() const;
+  static constexpr std::uint64_t kStepsPerBox = 40;
+
  private:
   void count(std::span<const double> action);
   std::size_t action_count_;
   std::vector<std::uint64_t> bins_;  // action_count x kBins
   std::vector<double> pending_;      // the last action seen, counted when another follows
+  // The steps of every box of [-1, 1]^na cut into 11, 9 and 7 (empty for more than 4 components).
+  std::vector<ActionBoxes> grids_;
+  std::vector<std::vector<std::uint64_t>> grid_counts_;
 };
 
 class AmvfAccumulator {

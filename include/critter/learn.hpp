@@ -204,6 +204,9 @@ struct Model {
   // What the action boxes of each action component span, [-r, r] (AmvfOptions::box_range), from
   // the actions of pass 1; empty: every component spans [-1, 1].
   std::vector<double> box_ranges;
+  // The action boxes per component of pass 2: AmvfOptions::boxes_per_component, or the count
+  // chosen from pass 1 when that is 0.
+  std::size_t boxes_per_component = 11;
   StageTimings timings;
   friend bool operator==(const Model&, const Model&) = default;
 };

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <thread>
 
@@ -73,14 +74,42 @@ std::vector<std::size_t> ActionBoxes::intervals(std::size_t box) const {
   return out;
 }
 
+namespace {
+// The grids among which ActionMagnitudes::boxes_per_component chooses, the paper's first.
+constexpr std::array<std::size_t, 3> kGrids = {11, 9, 7};
+constexpr std::size_t kMostGridComponents = 4;
+}  // namespace
+
 ActionMagnitudes::ActionMagnitudes(std::size_t action_count)
-    : action_count_(action_count), bins_(action_count * kBins, 0) {}
+    : action_count_(action_count), bins_(action_count * kBins, 0) {
+  if (action_count == 0 || action_count > kMostGridComponents) return;
+  for (std::size_t per : kGrids) {
+    grids_.emplace_back(action_count, per);
+    grid_counts_.emplace_back(grids_.back().count(), 0);
+  }
+}
 
 void ActionMagnitudes::count(std::span<const double> action) {
   for (std::size_t k = 0; k < action_count_; ++k) {
     const double position = std::abs(action[k]) * static_cast<double>(kBins);
     ++bins_[k * kBins + std::min(kBins - 1, static_cast<std::size_t>(position))];
   }
+  for (std::size_t g = 0; g < grids_.size(); ++g) ++grid_counts_[g][grids_[g].box_of(action)];
+}
+
+std::size_t ActionMagnitudes::boxes_per_component() const {
+  for (std::size_t g = 0; g < grids_.size(); ++g) {
+    std::vector<std::uint64_t> used;
+    for (std::uint64_t c : grid_counts_[g]) {
+      if (c > 0) used.push_back(c);
+    }
+    // Actions spread over the whole action space, or the paper's boxes.
+    if (g == 0 && 10 * used.size() < 9 * grid_counts_[g].size()) return kGrids[0];
+    if (used.empty()) continue;
+    std::nth_element(used.begin(), used.begin() + static_cast<long>(used.size() / 2), used.end());
+    if (used[used.size() / 2] >= kStepsPerBox) return kGrids[g];
+  }
+  return grids_.empty() ? kGrids[0] : kGrids.back();
 }
 
 void ActionMagnitudes::add(const HistoryChunk& chunk) {
@@ -96,6 +125,11 @@ void ActionMagnitudes::merge(const ActionMagnitudes& next) {
   // This part's last action produced next's first step.
   if (!pending_.empty()) count(pending_);
   for (std::size_t k = 0; k < bins_.size(); ++k) bins_[k] += next.bins_[k];
+  for (std::size_t g = 0; g < grid_counts_.size(); ++g) {
+    for (std::size_t b = 0; b < grid_counts_[g].size(); ++b) {
+      grid_counts_[g][b] += next.grid_counts_[g][b];
+    }
+  }
   pending_ = next.pending_;
 }
 
@@ -103,13 +137,19 @@ void ActionMagnitudes::pack(std::vector<std::byte>& out) const {
   detail::Packer p(out);
   p.put(bins_);
   p.put(pending_);
+  for (const auto& counts : grid_counts_) p.put(counts);
 }
 
 void ActionMagnitudes::unpack(std::span<const std::byte> in) {
   detail::Unpacker u(in);
   u.get(bins_);
   u.get(pending_);
-  if (bins_.size() != action_count_ * kBins ||
+  bool grids_fit = true;
+  for (std::size_t g = 0; g < grid_counts_.size(); ++g) {
+    u.get(grid_counts_[g]);
+    grids_fit = grids_fit && grid_counts_[g].size() == grids_[g].count();
+  }
+  if (bins_.size() != action_count_ * kBins || !grids_fit ||
       (!pending_.empty() && pending_.size() != action_count_) || !u.done()) {
     throw std::runtime_error("packed action magnitudes are malformed");
   }
@@ -146,7 +186,8 @@ std::vector<double> ActionMagnitudes::box_ranges(std::size_t per_component) cons
 AmvfAccumulator::AmvfAccumulator(const MotionDetectors& detectors, std::size_t action_count,
                                  AmvfOptions options, std::vector<double> box_ranges)
     : detectors_(&detectors),
-      boxes_(action_count, options.boxes_per_component, std::move(box_ranges)),
+      boxes_(action_count, options.boxes_per_component == 0 ? 11 : options.boxes_per_component,
+             std::move(box_ranges)),
       scratch_(2 * detectors.size()) {}
 
 void AmvfAccumulator::credit(std::span<const double> previous, std::span<const double> action,

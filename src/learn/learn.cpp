@@ -315,11 +315,22 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
     model = learn_structure(header, *statistics, options);
     model.timings.stages.insert(model.timings.stages.begin(), {"pass 1", pass_seconds});
     model.normalization = scaling;
+    // The boxes: as given, or the paper's 11 when the boxes do not span [-1, 1] (the robot's
+    // actions fill part of them), or chosen from how the actions fill them.
+    model.boxes_per_component = options.amvf.boxes_per_component;
+    if (model.boxes_per_component == 0) model.boxes_per_component = 11;
     if (first && options.amvf.box_range == BoxRange::automatic) {
-      const auto box_ranges = first->magnitudes.box_ranges(options.amvf.boxes_per_component);
-      if (std::any_of(box_ranges.begin(), box_ranges.end(), [](double r) { return r != 1.0; })) {
-        model.box_ranges = box_ranges;
+      const auto spans = [](const std::vector<double>& ranges) {
+        return std::any_of(ranges.begin(), ranges.end(), [](double r) { return r != 1.0; });
+      };
+      auto box_ranges = first->magnitudes.box_ranges(model.boxes_per_component);
+      if (options.amvf.boxes_per_component == 0 && !spans(box_ranges)) {
+        model.boxes_per_component = first->magnitudes.boxes_per_component();
+        box_ranges = first->magnitudes.box_ranges(model.boxes_per_component);
       }
+      if (spans(box_ranges)) model.box_ranges = box_ranges;
+    } else if (first && options.amvf.boxes_per_component == 0) {
+      model.boxes_per_component = first->magnitudes.boxes_per_component();
     }
     if (!solo) {
       // What pass 2 needs that the other ranks lack: the formations and the box ranges (the
@@ -336,6 +347,7 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
         p.put(static_cast<std::uint64_t>(s.motion_levels));
       }
       p.put(model.box_ranges);
+      p.put(static_cast<std::uint64_t>(model.boxes_per_component));
       p.put(static_cast<std::uint64_t>(model.steps));
     }
   });
@@ -359,6 +371,7 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
         s.motion_levels = u.get<std::uint64_t>();
       }
       u.get(model.box_ranges);
+      model.boxes_per_component = u.get<std::uint64_t>();
       model.steps = u.get<std::uint64_t>();
     });
   }
@@ -487,17 +500,17 @@ void learn_actions_from(Model& model, const std::function<bool(HistoryChunk&, st
   }
   auto start = std::chrono::steady_clock::now();
   const std::size_t ns = model.header.sense_count(), na = model.header.action_count();
+  AmvfOptions amvf = model.options.amvf;
+  amvf.boxes_per_component = model.boxes_per_component;
   const auto make = [&] {
     detail::AmvfParts parts;
-    for (const auto& d : detectors) {
-      parts.parts.emplace_back(d, na, model.options.amvf, model.box_ranges);
-    }
+    for (const auto& d : detectors) parts.parts.emplace_back(d, na, amvf, model.box_ranges);
     return parts;
   };
   std::optional<detail::SegmentTree<detail::AmvfParts>> tree;
   detail::agree(team, [&] {
-    tree = detail::amvf_tree(detectors, ns, na, model.options.amvf, read, model.options.threads,
-                             model.box_ranges, first_step / detail::segment_steps(ns + na),
+    tree = detail::amvf_tree(detectors, ns, na, amvf, read, model.options.threads, model.box_ranges,
+                             first_step / detail::segment_steps(ns + na),
                              detail::segment_steps(ns + na));
   });
   std::optional<detail::AmvfParts> whole = combine(team, std::move(*tree), false, make);
@@ -518,7 +531,7 @@ void learn_actions_from(Model& model, const std::function<bool(HistoryChunk&, st
       s.action_note = fmt::format(
           "no action space: only {} action boxes have min_count = {} steps (the actions vary "
           "too little for {} boxes per component)",
-          filled, model.options.action.min_count, model.options.amvf.boxes_per_component);
+          filled, model.options.action.min_count, model.boxes_per_component);
       continue;
     }
     s.action_space = action_space(accumulators[k], model.options.action);

@@ -518,6 +518,7 @@ json model_to_json(const Model& model, OutsideArrays outside) {
               {"out_of_range", model.out_of_range},
               {"dead", model.dead},
               {"box_range", model.box_ranges},
+              {"boxes_per_component", model.boxes_per_component},
               {"normalization", normalization_json(model.normalization)}};
   if (!sweep_groups.is_null()) out["threshold_sweep_groups"] = sweep_groups;
   return out;
@@ -645,6 +646,14 @@ Model model_from_json(const json& j, const std::string& where, const ArrayReader
   }
   model.normalization = normalization_from(get_or<json>(j, "normalization", json()), n);
   model.box_ranges = get_or<std::vector<double>>(j, "box_range", {});
+  // Models from before the choice had the boxes of their options (the paper's 11 by default).
+  const std::size_t given = model.options.amvf.boxes_per_component;
+  model.boxes_per_component =
+      get_or<std::size_t>(j, "boxes_per_component", given == 0 ? 11 : given);
+  if (model.boxes_per_component < 1 || model.boxes_per_component > 1001) {
+    throw InputError(fmt::format("\"boxes_per_component\" must be from 1 to 1001, not {}",
+                                 model.boxes_per_component));
+  }
   if (!model.box_ranges.empty()) {
     // ActionBoxes checks the ranges: their number and that each lies in (0, 1].
     ActionBoxes(model.header.action_count(), 1, model.box_ranges);
