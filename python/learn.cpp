@@ -171,6 +171,9 @@ void bind_learn(py::module_& m) {
                     "How every sense was scaled: one SenseScaling per sense.")
       .def_readonly("box_ranges", &Model::box_ranges,
                     "What the action boxes of each component span, [-r, r] (empty: [-1, 1]).")
+      .def_readonly("boxes_per_component", &Model::boxes_per_component,
+                    "The action boxes per component of pass 2: as given, or chosen (11, 9 or 7) "
+                    "when boxes_per_component=0, the default.")
       .def_property_readonly(
           "distance",
           [](const Model& model) {

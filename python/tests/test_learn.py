@@ -245,6 +245,12 @@ def test_dead_senses_sentinels_and_box_ranges(tmp_path):
     assert len(small.box_ranges) == 2 and small.box_ranges[0] < 0.5
     assert list(small.sensoria[0].action_space.box_range) == small.box_ranges
     assert critter.learn(slow.senses, 0.4 * slow.actions, box_range="full").box_ranges == []
+    # Boxes: the paper's 11 for these (they fill part of the boxes), 7 for 2 000 steps of
+    # uniform actions, and as given.
+    assert small.boxes_per_component == 11
+    assert critter.learn(slow.senses[:2000], slow.actions[:2000]).boxes_per_component == 7
+    assert critter.learn(slow.senses[:2000], slow.actions[:2000],
+                         boxes_per_component=11).boxes_per_component == 11
     # The model round-trips.
     m.save(tmp_path / "laser")
     back = critter.load_model(tmp_path / "laser" / "model.json")
