@@ -56,7 +56,7 @@ TEST(Golden, TheEye) {
 
 TEST(Golden, TheLaserFromPhysicalUnits) {
   // Ranges in world units, so the scaling of senses is part of the model.
-  expect_golden(wander("laser", 4000, 2), 0x498415970e499f63ULL);
+  expect_golden(wander("laser", 4000, 2), 0xce35340620c69a1aULL);
 }
 
 }  // namespace

@@ -56,6 +56,36 @@ TEST(Report, EveryMeasureIsMetOnTheDefaultSeedAndFourOthers) {
   }
 }
 
+// A primitive is the pure turn when it moves the body as the pure turn does: for the critter,
+// whose advance of at most 0 does not move it, (0.91, 0) and (0.91, -0.73) are the turn
+// (0.91, -0.91); a slower turn is not.
+TEST(Report, APrimitiveThatMovesTheBodyAsThePureTurnIsThePureTurn) {
+  TempDir dir;
+  const DemoRun run = demo_run(dir, 1);
+  const auto primitives_met = [&](const Model& model) {
+    for (const auto& m : quality_measures(model, run.truth, run.diagnosis)) {
+      if (m.name == "primitives: PC1 the pure turns, PC2 the pure travels") return m.met;
+    }
+    ADD_FAILURE() << "no primitives measure";
+    return false;
+  };
+  ASSERT_TRUE(primitives_met(run.model));
+  const double e = 10.0 / 11.0;
+  const auto with_turns = [&](std::vector<double> advances, double speed) {
+    Model m = run.model;
+    std::size_t k = 0;
+    for (auto& p : m.sensoria.at(0).action_space->primitives) {
+      if (p.component != 0) continue;
+      p.action = {p.action[0] > 0 ? speed : -speed, advances.at(k++)};
+    }
+    return m;
+  };
+  EXPECT_TRUE(primitives_met(with_turns({0.0, -8.0 / 11.0}, e)));
+  EXPECT_TRUE(primitives_met(with_turns({-e, -e}, e)));
+  EXPECT_FALSE(primitives_met(with_turns({-e, -e}, 8.0 / 11.0)));  // slower
+  EXPECT_FALSE(primitives_met(with_turns({0.0, 2.0 / 11.0}, e)));  // one advances
+}
+
 TEST(Report, IsSelfContainedAndShowsOnlyTruthFreeMeasuresWithoutTruth) {
   TempDir dir;
   const DemoRun run = demo_run(dir, 2);

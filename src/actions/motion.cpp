@@ -233,10 +233,14 @@ std::size_t motion_levels(const Formation& formation, const SenseStatistics& sta
   // A pattern that moves at most a spacing a step is what the paper's detectors measure.
   std::size_t levels = 1;
   if (shift <= 1.0) return levels;
-  // Else enough levels that the coarsest one's links (out to 2^levels spacings) reach the
-  // typical shift, as far as the layout (largest distance 1) holds links that long.
+  // Else enough levels that the coarsest one's links (out to 2^levels spacings) reach 1.5 times
+  // the typical shift, as far as the layout (largest distance 1) holds links that long. The
+  // typical shift is that of a mean step; the fastest motions move farther (twice as far, were
+  // the motions spread evenly up to the fastest). Links out to the typical shift alone (the rule
+  // until 2026-12-21) left the 180-beam laser's turns of 0.73 and 0.91 equally strong; twice
+  // it took two of the five real logs one level too far (docs/method.md).
   while (levels < MotionDetectors::kMaxLevels &&
-         static_cast<double>(std::size_t{1} << levels) < shift &&
+         static_cast<double>(std::size_t{1} << levels) < 1.5 * shift &&
          static_cast<double>(std::size_t{1} << (levels + 1)) * spacing <= 1.0) {
     ++levels;
   }

@@ -5,6 +5,7 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -565,10 +566,22 @@ std::vector<QualityMeasure> quality_measures(const Model& model, const std::opti
         for (const auto& a : actions) parts.push_back(format_action(a));
         return fmt::format("{}", fmt::join(parts, " and "));
       };
+      // Actions are the same primitive when the body does the same with them: the laser and
+      // the critter do not move for any advance of at most 0, so (0.91, 0) is the turn
+      // (0.91, -0.91) is.
+      const auto motions = [&](const std::vector<std::vector<double>>& actions) {
+        std::vector<std::array<double, 3>> out;
+        for (const auto& a : actions) {
+          out.push_back({motion->turn(a), motion->advance(a), motion->sideways(a)});
+        }
+        std::sort(out.begin(), out.end());
+        return out;
+      };
       out.push_back({"action space", "primitives: PC1 the pure turns, PC2 the pure travels",
                      fmt::format("PC1 {}; PC2 {}", list(pc1), list(pc2)),
-                     fmt::format("PC1 {}; PC2 {}", list(turns), list(travels)),
-                     pc1 == turns && pc2 == travels, true});
+                     fmt::format("PC1 {}; PC2 {} (or what moves the body the same)", list(turns),
+                                 list(travels)),
+                     motions(pc1) == motions(turns) && motions(pc2) == motions(travels), true});
     }
   }
 
