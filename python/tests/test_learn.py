@@ -115,6 +115,22 @@ def test_save_and_load_give_the_same_model(tmp_path, critter_history, critter_mo
         critter.load_model(tmp_path / "x.json")
 
 
+def test_large_arrays_are_saved_as_npy_files_beside_model_json(tmp_path):
+    # 360 beams: n x n = 129 600 distances each, more than model.json holds inline.
+    h = critter.simulate("laser", steps=600, beams=360, seed=2)
+    m = critter.learn(h)
+    m.save(tmp_path / "m")
+    j = json.loads((tmp_path / "m" / "model.json").read_text())
+    assert j["version"] == 2
+    assert j["distance"]["d1"] == {"npy": "d1.npy", "shape": [360, 360], "dtype": "<f4"}
+    d1 = np.load(tmp_path / "m" / "d1.npy")
+    assert d1.dtype == np.float32 and d1.shape == (360, 360)
+    assert np.array_equal(d1, m.distance["d1"].astype(np.float32))
+    back = critter.load_model(tmp_path / "m" / "model.json")
+    assert np.array_equal(back.distance["d1"], d1.astype(np.float64))
+    assert back.groups == m.groups and back.mcrt == m.mcrt
+
+
 def test_every_error_class(critter_history):
     h = critter_history
     senses = h.senses[:200].copy()
