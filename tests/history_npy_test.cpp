@@ -57,6 +57,43 @@ TEST(HistoryNpy, ReadsFloat64SensesAndFloat32ActionsWithDefaultNames) {
   EXPECT_EQ(h.actions, (std::vector<double>{0.5, -1.0, 0.25}));
 }
 
+// skip() seeks past steps in an NPY pair (and its labels) and reads past them in a CSV; either
+// way the steps after are those that reading through would give.
+TEST(HistoryNpy, SkippingGivesTheStepsThatReadingPastThemGives) {
+  TempDir dir;
+  History h;
+  h.header.senses = {"s_a", "s_b"};
+  h.header.actions = {"a_x"};
+  h.header.episodes = true;
+  h.steps = 1000;
+  for (std::size_t t = 0; t < 1000; ++t) {
+    h.senses.insert(h.senses.end(), {0.001 * static_cast<double>(t), -0.5});
+    h.actions.push_back(t % 2 == 0 ? 0.25 : -0.75);
+    h.episodes.push_back(static_cast<std::int64_t>(t / 300));
+  }
+  write_history(dir / "npy", h, HistoryFormat::npy);
+  write_history(dir / "h.csv", h, HistoryFormat::csv);
+  for (const auto& path : {dir / "npy", dir / "h.csv"}) {
+    auto skipping = open_history(path), reading = open_history(path);
+    EXPECT_EQ(skipping->skip(350), 350u) << path;
+    EXPECT_EQ(skipping->steps_read(), 350u) << path;
+    HistoryChunk passed, a, b;
+    ASSERT_TRUE(reading->read(passed, 350)) << path;
+    ASSERT_TRUE(skipping->read(a, 1000)) << path;
+    ASSERT_TRUE(reading->read(b, 1000)) << path;
+    EXPECT_EQ(a.first, 350u) << path;
+    EXPECT_EQ(a.first, b.first) << path;
+    EXPECT_EQ(a.senses, b.senses) << path;
+    EXPECT_EQ(a.actions, b.actions) << path;
+    EXPECT_EQ(a.episodes, b.episodes) << path;
+    EXPECT_EQ(a.steps, 650u) << path;
+    // Past the end: what there was.
+    auto short_of = open_history(path);
+    EXPECT_EQ(short_of->skip(5000), 1000u) << path;
+    EXPECT_FALSE(short_of->read(a)) << path;
+  }
+}
+
 TEST(HistoryNpy, OpensThroughThePathOfSensesNpy) {
   TempDir dir;
   write_good_pair(dir);

@@ -83,6 +83,10 @@ class HistoryReader {
   // false, with chunk.steps == 0, once the history is exhausted. Throws InputError on malformed
   // data, and at the end when the whole history held fewer than 2 steps.
   virtual bool read(HistoryChunk& chunk, std::size_t max_steps = kDefaultChunkSteps) = 0;
+  // Passes over the next `steps` steps (fewer at the end) as read() would, without handing them
+  // out, and returns how many it passed. An NPY reader seeks past them, unread and unchecked
+  // (a process of `mpirun` that learns a later range of the steps); the others read them.
+  virtual std::size_t skip(std::size_t steps);
 
   // Threads that read() may use to parse text (the CSV reader does); 0 means all cores, the
   // default is 1. The values read do not depend on it.

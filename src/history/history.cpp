@@ -127,6 +127,15 @@ HistoryFormat history_format_of(const std::filesystem::path& path) {
       path.string()));
 }
 
+std::size_t HistoryReader::skip(std::size_t steps) {
+  HistoryChunk scratch;
+  std::size_t passed = 0;
+  while (passed < steps && read(scratch, std::min(steps - passed, kDefaultChunkSteps))) {
+    passed += scratch.steps;
+  }
+  return passed;
+}
+
 void HistoryReader::set_threads(std::size_t threads) {
   threads_ = threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency());
 }

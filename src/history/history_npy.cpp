@@ -16,6 +16,8 @@
 #include <optional>
 #include <string_view>
 
+#include <sys/types.h>
+
 #include "critter/error.hpp"
 #include "history/history_internal.hpp"
 #include "util/atomic_file.hpp"
@@ -64,6 +66,14 @@ class NpyArray {
       narrow_.resize(count);
       read_exact(narrow_.data(), count * 4);
       for (std::size_t k = 0; k < count; ++k) out[k] = narrow_[k];
+    }
+  }
+
+  // Moves past the next `count` rows without reading them.
+  void skip_rows(std::size_t count) {
+    const auto bytes = static_cast<off_t>(count * columns_ * item_size_);
+    if (count > 0 && fseeko(file_.get(), bytes, SEEK_CUR) != 0) {
+      fail(fmt::format("cannot seek past {} rows: {}", count, std::strerror(errno)));
     }
   }
 
@@ -279,6 +289,15 @@ class NpyHistoryReader final : public HistoryReader {
                         folder.string(), senses_.rows(), episodes_->rows()));
       }
     }
+  }
+
+  std::size_t skip(std::size_t steps) override {
+    const std::size_t rows = std::min(steps, senses_.rows() - steps_read_);
+    senses_.skip_rows(rows);
+    actions_.skip_rows(rows);
+    if (episodes_) episodes_->skip_rows(rows);
+    steps_read_ += rows;
+    return rows;
   }
 
   bool read(HistoryChunk& chunk, std::size_t max_steps) override {

@@ -170,9 +170,9 @@ class RangeReader final : public HistoryReader {
     header_ = reader_->header();
   }
   bool read(HistoryChunk& chunk, std::size_t max_steps) override {
-    while (skip_ > 0) {
-      if (!reader_->read(chunk, std::min(skip_, kDefaultChunkSteps))) return false;
-      skip_ -= chunk.steps;
+    if (skip_ > 0) {
+      if (reader_->skip(skip_) < skip_) count_ = 0;  // the history ends before the range
+      skip_ = 0;
     }
     const std::size_t left = count_ - steps_read_;
     if (left == 0 || !reader_->read(chunk, std::min(max_steps, left))) {
