@@ -33,6 +33,9 @@ enum class BoxRange { automatic, full };
 template <>
 inline constexpr std::array<std::string_view, 2> enum_names<BoxRange> = {"auto", "full"};
 
+// The paper's boxes per action component (centres +-10/11, ..., 0).
+inline constexpr std::size_t kPaperBoxesPerComponent = 11;
+
 struct AmvfOptions {
   // Intervals per action component; 0 (the default) chooses in learn from pass 1
   // (ActionMagnitudes::boxes_per_component): the paper's 11, or 9 or 7 for a short history of

@@ -206,7 +206,7 @@ struct Model {
   std::vector<double> box_ranges;
   // The action boxes per component of pass 2: AmvfOptions::boxes_per_component, or the count
   // chosen from pass 1 when that is 0.
-  std::size_t boxes_per_component = 11;
+  std::size_t boxes_per_component = kPaperBoxesPerComponent;
   StageTimings timings;
   friend bool operator==(const Model&, const Model&) = default;
 };

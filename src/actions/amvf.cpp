@@ -76,7 +76,7 @@ std::vector<std::size_t> ActionBoxes::intervals(std::size_t box) const {
 
 namespace {
 // The grids among which ActionMagnitudes::boxes_per_component chooses, the paper's first.
-constexpr std::array<std::size_t, 3> kGrids = {11, 9, 7};
+constexpr std::array<std::size_t, 3> kGrids = {kPaperBoxesPerComponent, 9, 7};
 constexpr std::size_t kMostGridComponents = 4;
 }  // namespace
 
@@ -186,8 +186,10 @@ std::vector<double> ActionMagnitudes::box_ranges(std::size_t per_component) cons
 AmvfAccumulator::AmvfAccumulator(const MotionDetectors& detectors, std::size_t action_count,
                                  AmvfOptions options, std::vector<double> box_ranges)
     : detectors_(&detectors),
-      boxes_(action_count, options.boxes_per_component == 0 ? 11 : options.boxes_per_component,
-             std::move(box_ranges)),
+      boxes_(
+          action_count,
+          options.boxes_per_component == 0 ? kPaperBoxesPerComponent : options.boxes_per_component,
+          std::move(box_ranges)),
       scratch_(2 * detectors.size()) {}
 
 void AmvfAccumulator::credit(std::span<const double> previous, std::span<const double> action,

@@ -318,17 +318,17 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
     // The boxes: as given, or the paper's 11 when the boxes do not span [-1, 1] (the robot's
     // actions fill part of them), or chosen from how the actions fill them.
     model.boxes_per_component = options.amvf.boxes_per_component;
-    if (model.boxes_per_component == 0) model.boxes_per_component = 11;
+    if (model.boxes_per_component == 0) model.boxes_per_component = kPaperBoxesPerComponent;
     if (first && options.amvf.box_range == BoxRange::automatic) {
-      const auto spans = [](const std::vector<double>& ranges) {
+      const auto cut = [](const std::vector<double>& ranges) {
         return std::any_of(ranges.begin(), ranges.end(), [](double r) { return r != 1.0; });
       };
       auto box_ranges = first->magnitudes.box_ranges(model.boxes_per_component);
-      if (options.amvf.boxes_per_component == 0 && !spans(box_ranges)) {
+      if (options.amvf.boxes_per_component == 0 && !cut(box_ranges)) {
         model.boxes_per_component = first->magnitudes.boxes_per_component();
         box_ranges = first->magnitudes.box_ranges(model.boxes_per_component);
       }
-      if (spans(box_ranges)) model.box_ranges = box_ranges;
+      if (cut(box_ranges)) model.box_ranges = box_ranges;
     } else if (first && options.amvf.boxes_per_component == 0) {
       model.boxes_per_component = first->magnitudes.boxes_per_component();
     }

@@ -649,7 +649,7 @@ Model model_from_json(const json& j, const std::string& where, const ArrayReader
   // Models from before the choice had the boxes of their options (the paper's 11 by default).
   const std::size_t given = model.options.amvf.boxes_per_component;
   model.boxes_per_component =
-      get_or<std::size_t>(j, "boxes_per_component", given == 0 ? 11 : given);
+      get_or<std::size_t>(j, "boxes_per_component", given == 0 ? kPaperBoxesPerComponent : given);
   if (model.boxes_per_component < 1 || model.boxes_per_component > 1001) {
     throw InputError(fmt::format("\"boxes_per_component\" must be from 1 to 1001, not {}",
                                  model.boxes_per_component));
