@@ -210,7 +210,7 @@ TEST(ActionSpaceSteps, NearlyEqualComponentsAreTurnedToTheirActionAxes) {
   auto principal = detail::principal_fields(table, BoxWeighting::none, 6);
   EXPECT_NEAR(principal.singular[1] / principal.singular[0], 1.0, 1e-9);
   auto turned = principal;
-  const auto runs = detail::rotate_near_equal(table, 2, 0.9, turned);
+  const auto runs = detail::rotate_to_action_axes(table, 2, 0.9, turned);
   ASSERT_EQ(runs.size(), 1u);
   EXPECT_EQ(runs[0], (std::pair<std::size_t, std::size_t>(0, 2)));
   // Each turned field is driven by one action component: its box coefficients, against the box
@@ -247,9 +247,77 @@ TEST(ActionSpaceSteps, NearlyEqualComponentsAreTurnedToTheirActionAxes) {
             0.1 * std::max(std::abs(before[0]), std::abs(before[1])));
   // degenerate_ratio 1 turns nothing; neither does a single significant component.
   auto unturned = principal;
-  EXPECT_TRUE(detail::rotate_near_equal(table, 2, 1.0, unturned).empty());
+  EXPECT_TRUE(detail::rotate_to_action_axes(table, 2, 1.0, unturned).empty());
   EXPECT_EQ(unturned.fields, principal.fields);
-  EXPECT_TRUE(detail::rotate_near_equal(table, 1, 0.9, unturned).empty());
+  EXPECT_TRUE(detail::rotate_to_action_axes(table, 1, 0.9, unturned).empty());
+}
+
+// The largest slope of component k's box coefficients along an action component, against the
+// other's: 0 when the component is driven by one action component alone.
+double mixing(const BoxTable& table, const detail::PrincipalFields& principal, Eigen::Index k) {
+  double slope[2] = {0.0, 0.0};
+  for (std::size_t r = 0; r < table.used.size(); ++r) {
+    const auto& center = table.amvf[table.used[r]].center;
+    for (int j = 0; j < 2; ++j) {
+      slope[j] += principal.coefficients(static_cast<Eigen::Index>(r), k) * center[j];
+    }
+  }
+  return std::min(std::abs(slope[0]), std::abs(slope[1])) /
+         std::max(std::abs(slope[0]), std::abs(slope[1]));
+}
+
+TEST(ActionSpaceSteps, ComponentsApartAreTurnedOnlyWhileTheirAxesStayUncorrelated) {
+  const ActionBoxes boxes(2, 11);
+  const std::vector<std::vector<double>> actions = every_box(boxes);
+  Eigen::Map<const Eigen::VectorXd> p(kRotation.data(), 8), q(kTranslation.data(), 8);
+  const auto field_of = [](const Eigen::VectorXd& v) {
+    return std::vector<double>(v.data(), v.data() + v.size());
+  };
+  // The eye's shift and rotation: 0.8 apart in strength, their fields 3 degrees from orthogonal,
+  // so the SVD mixes them by about 6 degrees. Turned back to the action axes, the table's energies
+  // along them correlate by sin 3 degrees = 0.05, under 0.105.
+  const double tilt = 3.0 * 3.14159265358979 / 180.0;
+  const Eigen::VectorXd second = 0.8 * (std::cos(tilt) * q + std::sin(tilt) * p);
+  const BoxTable eye = table_of(boxes, actions, [&](const std::vector<double>& a) {
+    return field_of(a[0] * p + a[1] * second);
+  });
+  const auto eye_svd = detail::principal_fields(eye, BoxWeighting::none, 6);
+  EXPECT_NEAR(eye_svd.singular[1] / eye_svd.singular[0], 0.8, 0.03);
+  EXPECT_GT(mixing(eye, eye_svd, 1), 0.1);
+  auto eye_turned = eye_svd;
+  const auto runs = detail::rotate_to_action_axes(eye, 2, 0.9, eye_turned);
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0], (std::pair<std::size_t, std::size_t>(0, 2)));
+  EXPECT_LT(mixing(eye, eye_turned, 0), 0.03);
+  EXPECT_LT(mixing(eye, eye_turned, 1), 0.03);
+  // As uncorrelated as two components 0.9 apart turned by 45 degrees, and no more: 0.97 turns.
+  auto strict = eye_svd;
+  EXPECT_TRUE(detail::rotate_to_action_axes(eye, 2, 0.97, strict).empty());
+  EXPECT_EQ(strict.fields, eye_svd.fields);
+  // The tank's turn and travel, each both wheels, 0.45 apart (one seed's 0.44): the sparsest
+  // axes are the wheels' own, 45 degrees away, along which the energies would correlate by 0.66,
+  // so the SVD's axes stay.
+  const BoxTable tank = table_of(boxes, actions, [&](const std::vector<double>& a) {
+    return field_of((a[0] - a[1]) * p + 0.45 * (a[0] + a[1]) * q);
+  });
+  const auto tank_svd = detail::principal_fields(tank, BoxWeighting::none, 6);
+  auto tank_turned = tank_svd;
+  EXPECT_TRUE(detail::rotate_to_action_axes(tank, 2, 0.9, tank_turned).empty());
+  EXPECT_EQ(tank_turned.fields, tank_svd.fields);
+  // A bound loose enough (0.84, from a ratio of 0.3) lets them turn towards the wheels.
+  auto wheels = tank_svd;
+  ASSERT_EQ(detail::rotate_to_action_axes(tank, 2, 0.3, wheels).size(), 1u);
+  EXPECT_GT(mixing(tank, tank_svd, 0), 0.9);
+  EXPECT_LT(mixing(tank, wheels, 0), 0.5);
+  // A component no action drives linearly (here the square of the second action component) has
+  // loadings that do not describe it: nothing turns, though its axes would stay uncorrelated.
+  const BoxTable bent = table_of(boxes, actions, [&](const std::vector<double>& a) {
+    return field_of(a[0] * (p + 0.1 * q) + 0.8 * a[1] * a[1] * q);
+  });
+  const auto bent_svd = detail::principal_fields(bent, BoxWeighting::none, 6);
+  auto bent_turned = bent_svd;
+  EXPECT_TRUE(detail::rotate_to_action_axes(bent, 2, 0.9, bent_turned).empty());
+  EXPECT_EQ(bent_turned.fields, bent_svd.fields);
 }
 
 TEST(ActionSpaceSteps, ComponentsHaveTheirLargestEntryPositive) {

@@ -176,21 +176,22 @@ TEST(EyeWorld, TheSameSeedTheSameHistory) {
 
 // The expectations for the roving eye, learned with default options: one group of all
 // receptors, the grid recovered, three components (two translations and a rotation) with the
-// six pure primitives, the rotation diagnosed as a turn of 360 / 9.09 = 39.6 steps and the
-// translations as travels; and every measure of the report met. 60 000 steps is the fewest (of
-// 30 000, 40 000, 60 000) at which seeds 1 to 5, each with its own texture, all give the six
-// pure primitives (with the default texture for all five, 80 000).
+// six pure primitives, the rotation diagnosed as a turn of 360 / (10 e) steps and the
+// translations as travels; and every measure of the report met. At 20 000 steps the learner
+// takes 7 boxes per component, so the extremes are e = 6/7. Seeds 1 to 5, each with its own
+// texture. (Before the SVD's axes were turned back to the motor's across components apart in
+// singular value, 60 000 steps was the fewest at which every seed gave the six pure primitives.)
 TEST(EyeWorld, TheLearnerFindsTheGridTheThreeMotionsAndTheirPrimitives) {
   test::TempDir dir;
-  const double e = 10.0 / 11.0;
+  const double e = 6.0 / 7.0;
   const std::vector<std::vector<double>> pure = {{-e, 0, 0}, {0, -e, 0}, {0, 0, -e},
                                                  {0, 0, e},  {0, e, 0},  {e, 0, 0}};
-  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
     EyeWorldOptions o;
     o.texture_seed = seed;
     EyeWorld eye(o);
     SimulateOptions run;
-    run.steps = 60000;
+    run.steps = 20000;
     run.seed = seed;
     run.figure_steps = 0;
     simulate_to_files(eye, run, dir / "eye.csv", HistoryFormat::csv, std::nullopt);

@@ -47,11 +47,11 @@ void expect_golden(const History& history, std::uint64_t pinned) {
 }
 
 TEST(Golden, TheCritterWorld) {
-  expect_golden(wander("critter", 5000, 7), 0x8317fd539724d0d7ULL);
+  expect_golden(wander("critter", 5000, 7), 0x75e5bfa63b07a71aULL);
 }
 
 TEST(Golden, TheEye) {
-  expect_golden(wander("eye", 5000, 3), 0x2f40f673c469f6b7ULL);
+  expect_golden(wander("eye", 5000, 3), 0x99d534d0ed4384bdULL);
 }
 
 TEST(Golden, TheLaserFromPhysicalUnits) {

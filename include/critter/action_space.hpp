@@ -86,12 +86,15 @@ struct ActionSpaceOptions {
   // translation component is 0.22 of its rotation, the tank's 0.36, while the next, which no
   // action produces, are 0.08 (critter) and 0.13 (tank).
   double min_relative_singular_value = 0.15;
-  // Consecutive significant components whose singular values are within this ratio (the
-  // smaller at least degenerate_ratio times the larger) span a subspace whose SVD axes are
-  // arbitrary, such as a roving eye's two translations; they are turned to the axes whose
-  // box coefficients depend on fewest action components (see sparsest axes above). Measured:
-  // the eye's two translations 0.97, its rotation 0.82 of them; the critter's and tank's
-  // translations 0.22 and 0.36 of their rotations. 1 turns nothing.
+  // Significant components are turned to the axes whose box coefficients depend on fewest
+  // action components (see sparsest axes above) as far as the table's energies along the turned
+  // axes stay as uncorrelated as those of two components whose singular values are this ratio
+  // apart, turned by 45 degrees: a correlation of at most (1 - r^2) / (1 + r^2), 0.105 at 0.9.
+  // So two components nearly equal in singular value, whose SVD axes are arbitrary (a roving
+  // eye's two translations, 0.97 apart), may turn by any angle; components further apart turn
+  // only a little (the eye's rotation, 0.82 of its translations, mixed with a shift by 10
+  // degrees in the SVD); and the tank's turn and travel (0.36 apart, 40 degrees from its wheels)
+  // stay as the SVD gives them. 1 turns nothing.
   double degenerate_ratio = 0.9;
   // Judge boxes for primitives by their projections smoothed over the neighbouring boxes (see
   // above) rather than by their own noisy means.
@@ -125,11 +128,12 @@ void for_each_field(O& o, Visit&& visit) {
   visit(OptionField{"min_relative_singular_value",
                     "And at least this fraction of the largest singular value", 0, 1},
         o.min_relative_singular_value);
-  visit(OptionField{"degenerate_ratio",
-                    "Significant components this close in singular value are turned to their "
-                    "sparsest action axes (1: never)",
-                    0, 1},
-        o.degenerate_ratio);
+  visit(
+      OptionField{"degenerate_ratio",
+                  "Significant components are turned to their sparsest action axes while they stay "
+                  "as uncorrelated as two this close in singular value (1: never)",
+                  0, 1},
+      o.degenerate_ratio);
   visit(OptionField{"smooth",
                     "Judge boxes on projections smoothed over neighbouring boxes (true/false)"},
         o.smooth);

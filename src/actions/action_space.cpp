@@ -27,16 +27,17 @@ double action_extent(const std::vector<double>& center) {
   return sum;
 }
 
-// The rotation R (m x m) that makes the components' action loadings sparsest. The loadings
-// come from fitting every box's coefficients linearly in its centre (with an intercept),
-// L = m x na; quartimax over planar (Jacobi) rotations maximizes the sum of L^4. For one pair
-// of rows (x, y) the rotated rows are the real and imaginary parts of z e^{-i t}, z = x + iy,
-// and x'^4 + y'^4 = |z|^4 (3 + cos 4(arg z - t)) / 4, so the best angle is arg(sum z^4) / 4.
-Eigen::MatrixXd sparsest_loadings(const std::vector<std::vector<double>>& centers,
-                                  const Eigen::MatrixXd& coefficients) {
+// Every box's coefficients fitted linearly in its centre, with an intercept: the loadings
+// L (m x na, a row per component) and the share of each component's energy about its mean that
+// the fit explains (its R^2).
+struct LinearFit {
+  Eigen::MatrixXd loadings;
+  std::vector<double> explained;
+};
+LinearFit fit_in_centers(const std::vector<std::vector<double>>& centers,
+                         const Eigen::MatrixXd& coefficients) {
   const auto rows = static_cast<Eigen::Index>(centers.size());
   const auto na = static_cast<Eigen::Index>(centers.front().size());
-  const Eigen::Index m = coefficients.cols();
   Eigen::MatrixXd x(rows, na + 1);
   for (Eigen::Index r = 0; r < rows; ++r) {
     x(r, 0) = 1.0;
@@ -45,7 +46,23 @@ Eigen::MatrixXd sparsest_loadings(const std::vector<std::vector<double>>& center
     }
   }
   const Eigen::MatrixXd fit = x.colPivHouseholderQr().solve(coefficients);
-  Eigen::MatrixXd loadings = fit.bottomRows(na).transpose();  // m x na
+  LinearFit out;
+  out.loadings = fit.bottomRows(na).transpose();
+  const Eigen::MatrixXd residual = coefficients - x * fit;
+  for (Eigen::Index k = 0; k < coefficients.cols(); ++k) {
+    const double spread = (coefficients.col(k).array() - coefficients.col(k).mean()).square().sum();
+    out.explained.push_back(spread > 0.0 ? 1.0 - residual.col(k).squaredNorm() / spread : 0.0);
+  }
+  return out;
+}
+
+// The rotation R (m x m) that makes the components' action loadings L (m x na) sparsest:
+// quartimax over planar (Jacobi) rotations maximizes the sum of L^4. For one pair of rows (x, y)
+// the rotated rows are the real and imaginary parts of z e^{-i t}, z = x + iy, and
+// x'^4 + y'^4 = |z|^4 (3 + cos 4(arg z - t)) / 4, so the best angle is arg(sum z^4) / 4.
+Eigen::MatrixXd sparsest_loadings(Eigen::MatrixXd loadings) {
+  const Eigen::Index m = loadings.rows();
+  const Eigen::Index na = loadings.cols();
   Eigen::MatrixXd rotation = Eigen::MatrixXd::Identity(m, m);
   for (int sweep = 0; sweep < 100; ++sweep) {
     double largest = 0.0;
@@ -158,6 +175,28 @@ void smooth_over_neighbours(const std::vector<BoxField>& amvf, const std::vector
   }
 }
 
+// A run of components is turned to its sparsest action axes only if the linear fit of every
+// one's box coefficients in the box centres explains at least this share of its energy. Measured
+// (R^2): the eye's three components 0.98 to 0.99, the tank's 0.97 to 1.0, the critter's and the
+// laser's rotation 0.95 to 0.98 and translation 0.53 to 0.68 (no advance below 0); the real
+// logs' second and third components, which no single action drives, 0.01 to 0.52 (ACES' 0.06 and
+// 0.27 turned its travel into a turn).
+constexpr double kMinExplainedByLoadings = 0.5;
+
+// The largest correlation, in magnitude, between the weighted table's energies along two of
+// the columns of `along`: |g_pq| / sqrt(g_pp g_qq) with g = along^T along.
+double largest_correlation(const Eigen::MatrixXd& along) {
+  const Eigen::MatrixXd gram = along.transpose() * along;
+  double largest = 0.0;
+  for (Eigen::Index p = 0; p < gram.cols(); ++p) {
+    for (Eigen::Index q = p + 1; q < gram.cols(); ++q) {
+      const double scale = std::sqrt(gram(p, p) * gram(q, q));
+      if (scale > 0.0) largest = std::max(largest, std::abs(gram(p, q)) / scale);
+    }
+  }
+  return largest;
+}
+
 }  // namespace
 
 namespace detail {
@@ -259,24 +298,41 @@ std::size_t significant_components(const std::vector<double>& singular, double n
   return significant;
 }
 
-std::vector<std::pair<std::size_t, std::size_t>> rotate_near_equal(const BoxTable& table,
-                                                                   std::size_t significant,
-                                                                   double degenerate_ratio,
-                                                                   PrincipalFields& principal) {
+std::vector<std::pair<std::size_t, std::size_t>> rotate_to_action_axes(const BoxTable& table,
+                                                                       std::size_t significant,
+                                                                       double degenerate_ratio,
+                                                                       PrincipalFields& principal) {
   std::vector<std::pair<std::size_t, std::size_t>> rotated;
+  if (degenerate_ratio >= 1.0) return rotated;
+  // Two components of singular values s and degenerate_ratio s, turned by 45 degrees, have this
+  // correlation; no turn leaves axes more correlated.
+  const double bound =
+      (1.0 - degenerate_ratio * degenerate_ratio) / (1.0 + degenerate_ratio * degenerate_ratio);
   std::vector<std::vector<double>> centers;
   for (std::size_t b : table.used) centers.push_back(table.amvf[b].center);
   Eigen::MatrixXd& fields = principal.fields;
   Eigen::MatrixXd& coefficients = principal.coefficients;
   Eigen::MatrixXd& along = principal.along;
   std::vector<double>& singular = principal.singular;
+  const LinearFit linear =
+      fit_in_centers(centers, coefficients.leftCols(static_cast<Eigen::Index>(significant)));
   for (std::size_t first = 0; first < significant;) {
+    const auto from = static_cast<Eigen::Index>(first);
     std::size_t last = first + 1;
-    while (last < significant && singular[last] >= degenerate_ratio * singular[last - 1]) ++last;
+    Eigen::MatrixXd turn;
+    for (std::size_t end = first + 2; end <= significant; ++end) {
+      // A component the action does not drive linearly has loadings that do not describe it.
+      if (linear.explained[end - 1] < kMinExplainedByLoadings) break;
+      if (linear.explained[first] < kMinExplainedByLoadings) break;
+      const auto count = static_cast<Eigen::Index>(end - first);
+      Eigen::MatrixXd candidate = sparsest_loadings(linear.loadings.middleRows(from, count));
+      if (largest_correlation(along.middleCols(from, count) * candidate) <= bound) {
+        last = end;
+        turn = std::move(candidate);
+      }
+    }
     if (last - first >= 2) {
       const auto count = static_cast<Eigen::Index>(last - first);
-      const auto from = static_cast<Eigen::Index>(first);
-      Eigen::MatrixXd turn = sparsest_loadings(centers, coefficients.middleCols(from, count));
       fields.middleCols(from, count) = fields.middleCols(from, count) * turn;
       coefficients.middleCols(from, count) = coefficients.middleCols(from, count) * turn;
       along.middleCols(from, count) = along.middleCols(from, count) * turn;
@@ -565,7 +621,7 @@ ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOp
   out.mean_field = principal.mean;
   out.noise_singular_value = noise_singular_value(table, principal);
   out.significant = significant_components(principal.singular, out.noise_singular_value, options);
-  out.rotated = rotate_near_equal(table, out.significant, options.degenerate_ratio, principal);
+  out.rotated = rotate_to_action_axes(table, out.significant, options.degenerate_ratio, principal);
   SignedComponents signed_fields = signed_components(principal);
   out.components = std::move(signed_fields.components);
   const BoxProjections projections =

@@ -4,8 +4,8 @@
 //   1. box_table: every box's mean field, count and standard error; which boxes enter the SVD;
 //   2. principal_fields: the weighted, mean-removed table and its SVD;
 //   3. noise_singular_value and significant_components: which components stand out of noise;
-//   4. rotate_near_equal: runs of nearly equal significant components turned to their sparsest
-//      action axes;
+//   4. rotate_to_action_axes: runs of significant components turned to their sparsest action
+//      axes where those stay nearly uncorrelated;
 //   5. signed_components: the principal fields with a fixed sign;
 //   6. box_projections: every used box's projections on the significant components, raw and
 //      smoothed over its neighbouring boxes, with which action components are inert near it;
@@ -56,15 +56,18 @@ double noise_singular_value(const BoxTable& table, const PrincipalFields& princi
 std::size_t significant_components(const std::vector<double>& singular, double noise,
                                    const ActionSpaceOptions& options);
 
-// Step 4. Turns every run of 2 or more consecutive significant components whose singular values
-// are within degenerate_ratio of each other to the axes whose box coefficients, fitted linearly
-// in the box centres, depend on fewest action components (quartimax), ordered by the weighted
-// table's energy along them; their singular values become those energies. Returns the runs
-// [first, last) turned.
-std::vector<std::pair<std::size_t, std::size_t>> rotate_near_equal(const BoxTable& table,
-                                                                   std::size_t significant,
-                                                                   double degenerate_ratio,
-                                                                   PrincipalFields& principal);
+// Step 4. Turns runs of consecutive significant components to the axes whose box coefficients,
+// fitted linearly in the box centres, depend on fewest action components (quartimax), where the
+// weighted table's energies along the turned axes stay nearly uncorrelated: every two at most
+// (1 - r^2) / (1 + r^2) with r = degenerate_ratio, the correlation two components whose singular
+// values are r apart get from a turn of 45 degrees (0.105 at 0.9). From the first component on,
+// the longest run that passes is turned, then the next from the component after it. The turned
+// axes are ordered by the table's energy along them, and their singular values become those
+// energies. Returns the runs [first, last) turned; degenerate_ratio 1 turns none.
+std::vector<std::pair<std::size_t, std::size_t>> rotate_to_action_axes(const BoxTable& table,
+                                                                       std::size_t significant,
+                                                                       double degenerate_ratio,
+                                                                       PrincipalFields& principal);
 
 // Step 5. The kept components with their variance fractions, each field's largest entry (in
 // magnitude) made positive; flips[k] is the sign given to field k (+1 or -1).
