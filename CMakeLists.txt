@@ -56,6 +56,9 @@ target_compile_options(critter_warnings INTERFACE
 # Never contract a * b + c into one FMA: models and histories must have the same bits on every
 # machine (src/util/math.hpp), and an FMA rounds once where the source rounds twice.
 target_compile_options(critter_warnings INTERFACE -ffp-contract=off)
+# std::sqrt need not set errno (nothing reads it): the compiler then uses the processor's square
+# root alone, which IEEE rounds exactly, and can run loops that take roots on vector lanes.
+target_compile_options(critter_warnings INTERFACE -fno-math-errno)
 if(CRITTER_SANITIZE)
   target_compile_options(critter_warnings INTERFACE
     -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)

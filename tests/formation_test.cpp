@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "critter/metric.hpp"
@@ -250,6 +252,64 @@ TEST(Formation, ARingWithGapsIsLaidOutInItsOrder) {
     broken_before += in_cyclic_order(before.positions) ? 0 : 1;
   }
   EXPECT_GE(broken_before, 1u);
+}
+
+// The k-nearest-neighbour graph and its geodesics the plain way: each sensor's k nearest by a
+// stable sort of its row (ties to the lower index), and Floyd-Warshall.
+std::vector<double> naive_geodesics(const std::vector<double>& d, std::size_t m, std::size_t k) {
+  const double infinity = std::numeric_limits<double>::infinity();
+  std::vector<double> g(m * m, infinity);
+  for (std::size_t i = 0; i < m; ++i) {
+    g[i * m + i] = 0.0;
+    std::vector<std::size_t> order(m);
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return d[i * m + a] < d[i * m + b]; });
+    std::size_t taken = 0;
+    for (std::size_t j : order) {
+      if (taken == k) break;
+      if (j == i) continue;
+      g[i * m + j] = g[j * m + i] = d[i * m + j];
+      ++taken;
+    }
+  }
+  for (std::size_t via = 0; via < m; ++via) {
+    for (std::size_t i = 0; i < m; ++i) {
+      for (std::size_t j = 0; j < m; ++j) {
+        g[i * m + j] = std::min(g[i * m + j], g[i * m + via] + g[via * m + j]);
+      }
+    }
+  }
+  return g;
+}
+
+TEST(Formation, GeodesicsAreThoseOfTheNearestNeighbourGraph) {
+  // Whole-number distances from 1 to 6, so sums are exact and most rows have ties: the graph
+  // must take the lower index among equally near sensors, and the lengths must be the least sums.
+  Rng rng(5, 1);
+  for (std::size_t m : {2u, 7u, 40u, 90u}) {
+    std::vector<double> d(m * m, 0.0);
+    for (std::size_t i = 0; i < m; ++i) {
+      for (std::size_t j = i + 1; j < m; ++j) {
+        d[i * m + j] = d[j * m + i] = 1.0 + std::floor(6.0 * rng.uniform());
+      }
+    }
+    for (std::size_t k : {1u, 2u, 3u, 6u}) {
+      EXPECT_EQ(geodesic_distances(d, m, k), naive_geodesics(d, m, k)) << m << " sensors, k " << k;
+    }
+  }
+  // Two clusters far apart: with one neighbour each, nothing joins them.
+  const std::size_t m = 6;
+  std::vector<double> d(m * m, 0.0);
+  for (std::size_t i = 0; i < m; ++i) {
+    for (std::size_t j = 0; j < m; ++j) {
+      if (i != j) d[i * m + j] = (i < 3) == (j < 3) ? 1.0 + static_cast<double>(i + j) : 100.0;
+    }
+  }
+  const std::vector<double> g = geodesic_distances(d, m, 1);
+  EXPECT_EQ(g, naive_geodesics(d, m, 1));
+  EXPECT_TRUE(std::isinf(g[0 * m + 5]));
+  EXPECT_EQ(g[0 * m + 2], 3.0);  // 0's nearest is 1 (length 2), 2's nearest is 0 (length 3)
 }
 
 TEST(Formation, BadOptionsAreInputErrors) {

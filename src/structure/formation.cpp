@@ -7,13 +7,14 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 #include <numeric>
 #include <optional>
-#include <queue>
 #include <thread>
 #include <tuple>
+#include <vector>
 
 #include "critter/error.hpp"
 #include "structure/top_eigen.hpp"
@@ -77,23 +78,43 @@ double stress_and_bx(const Layout& x, const Matrix& g, const Matrix& w, Layout& 
   const Eigen::Index m = x.rows();
   bx.setZero(m, 2);
   double stress = 0.0;
+  // Per column j, the pairs i < j in two loops: the first computes each pair's terms with no sum
+  // across pairs (so it runs on vector lanes), the second sums them in the order of i, so the
+  // result has the bits of a single loop.
+  std::vector<double> dxs(static_cast<std::size_t>(m)), dys(dxs.size()), terms(dxs.size()),
+      coefficients(dxs.size());
+  const double* px = x.col(0).data();
+  const double* py = x.col(1).data();
   for (Eigen::Index j = 0; j < m; ++j) {
-    const double xj = x(j, 0), yj = x(j, 1);
-    double bxj = 0.0, byj = 0.0;
+    const double xj = px[j], yj = py[j];
+    const double* gj = g.col(j).data();
+    const double* wj = w.col(j).data();
     for (Eigen::Index i = 0; i < j; ++i) {
-      const double dx = x(i, 0) - xj, dy = x(i, 1) - yj;
+      const double dx = px[i] - xj, dy = py[i] - yj;
       const double distance = std::sqrt(dx * dx + dy * dy);
-      const double r = g(i, j) - distance;
-      stress += w(i, j) * r * r;
-      const double coefficient = distance > 0.0 ? -w(i, j) * g(i, j) / distance : 0.0;
-      // Row j gains b_ji (x_i - x_j), row i gains b_ij (x_j - x_i).
-      bxj += coefficient * dx;
-      byj += coefficient * dy;
-      bx(i, 0) -= coefficient * dx;
-      bx(i, 1) -= coefficient * dy;
+      const double r = gj[i] - distance;
+      terms[static_cast<std::size_t>(i)] = wj[i] * r * r;
+      // Divided always and the quotient dropped for coincident points, so that no branch keeps
+      // the loop off vector lanes.
+      const double coefficient = -wj[i] * gj[i] / distance;
+      coefficients[static_cast<std::size_t>(i)] = distance > 0.0 ? coefficient : 0.0;
+      dxs[static_cast<std::size_t>(i)] = dx;
+      dys[static_cast<std::size_t>(i)] = dy;
     }
-    bx(j, 0) += bxj;
-    bx(j, 1) += byj;
+    double bxj = 0.0, byj = 0.0;
+    double* bxi = bx.col(0).data();
+    double* byi = bx.col(1).data();
+    for (Eigen::Index i = 0; i < j; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      stress += terms[k];
+      // Row j gains b_ji (x_i - x_j), row i gains b_ij (x_j - x_i).
+      bxj += coefficients[k] * dxs[k];
+      byj += coefficients[k] * dys[k];
+      bxi[i] -= coefficients[k] * dxs[k];
+      byi[i] -= coefficients[k] * dys[k];
+    }
+    bxi[j] += bxj;
+    byi[j] += byj;
   }
   return stress;
 }
@@ -150,11 +171,18 @@ Graph neighbour_graph(const std::vector<double>& choose, const std::vector<doubl
                       std::size_t m, std::size_t neighbours) {
   Graph edges(m);
   std::vector<std::size_t> order(m);
+  // Only the nearest neighbours + 1 (i itself may be among them) need their order: by distance,
+  // then by index, as a stable sort by distance gives.
+  const std::size_t wanted = std::min(m, neighbours + 1);
   for (std::size_t i = 0; i < m; ++i) {
+    order.resize(m);
     std::iota(order.begin(), order.end(), std::size_t{0});
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-      return choose[i * m + a] < choose[i * m + b];
-    });
+    const double* row = choose.data() + i * m;
+    std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(wanted),
+                      order.end(), [row](std::size_t a, std::size_t b) {
+                        return row[a] < row[b] || (!(row[b] < row[a]) && a < b);
+                      });
+    order.resize(wanted);
     std::size_t taken = 0;
     for (std::size_t j : order) {
       if (taken == neighbours) break;
@@ -183,24 +211,39 @@ bool same_pairs(const Graph& a, const Graph& b) {
 }
 
 // Shortest path lengths over a graph (Dijkstra from every sensor); infinite between sensors it
-// does not connect.
+// does not connect. Each length is the least of d(u) + length(u, v) over v's neighbours u, which
+// no order of visiting changes, so any Dijkstra gives the same bits; this one keeps the edges in
+// flat arrays and its queue entries small.
 std::vector<double> shortest_paths(const Graph& edges) {
   const std::size_t m = edges.size();
+  std::vector<std::uint32_t> first(m + 1, 0), target;
+  std::vector<double> length;
+  for (std::size_t i = 0; i < m; ++i) {
+    for (const auto& [j, l] : edges[i]) {
+      target.push_back(static_cast<std::uint32_t>(j));
+      length.push_back(l);
+    }
+    first[i + 1] = static_cast<std::uint32_t>(target.size());
+  }
   std::vector<double> out(m * m, kInfinity);
-  using Entry = std::pair<double, std::size_t>;
+  using Entry = std::pair<double, std::uint32_t>;
+  std::vector<Entry> heap;
+  const auto later = [](const Entry& a, const Entry& b) { return a > b; };
   for (std::size_t source = 0; source < m; ++source) {
     double* row = out.data() + source * m;
-    std::priority_queue<Entry, std::vector<Entry>, std::greater<>> queue;
     row[source] = 0.0;
-    queue.emplace(0.0, source);
-    while (!queue.empty()) {
-      const auto [distance, node] = queue.top();
-      queue.pop();
+    heap.assign(1, {0.0, static_cast<std::uint32_t>(source)});
+    while (!heap.empty()) {
+      std::pop_heap(heap.begin(), heap.end(), later);
+      const auto [distance, node] = heap.back();
+      heap.pop_back();
       if (distance > row[node]) continue;
-      for (const auto& [next, length] : edges[node]) {
-        if (distance + length < row[next]) {
-          row[next] = distance + length;
-          queue.emplace(row[next], next);
+      for (std::uint32_t e = first[node]; e < first[node + 1]; ++e) {
+        const double through = distance + length[e];
+        if (through < row[target[e]]) {
+          row[target[e]] = through;
+          heap.emplace_back(through, target[e]);
+          std::push_heap(heap.begin(), heap.end(), later);
         }
       }
     }
