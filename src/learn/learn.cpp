@@ -320,8 +320,8 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
     model.boxes_per_component = options.amvf.boxes_per_component;
     if (model.boxes_per_component == 0) model.boxes_per_component = kPaperBoxesPerComponent;
     if (first && options.amvf.box_range == BoxRange::automatic) {
-      const auto cut = [](const std::vector<double>& ranges) {
-        return std::any_of(ranges.begin(), ranges.end(), [](double r) { return r != 1.0; });
+      const auto cut = [](const std::vector<double>& extents) {
+        return std::any_of(extents.begin(), extents.end(), [](double r) { return r != 1.0; });
       };
       auto box_ranges = first->magnitudes.box_ranges(model.boxes_per_component);
       if (options.amvf.boxes_per_component == 0 && !cut(box_ranges)) {

@@ -27,7 +27,8 @@ using nlohmann::json;
 
 // The model.json version this critter writes; it reads 1 and 2. Version 2 may hold any array
 // as a reference to an NPY file beside model.json, and save_model writes every array of more
-// than kInlineValues values so, as float32.
+// than kInlineValues values so: numbers as float32, sensor indices (mcrt, the sweep's groups) as
+// int32.
 constexpr int kVersion = 2;
 constexpr std::size_t kInlineValues = 65536;
 
@@ -130,7 +131,7 @@ template <class Row>
 json take_out(OutsideArrays outside, const std::string& name, std::size_t rows, std::size_t columns,
               Row row) {
   if (outside == nullptr || rows * columns <= kInlineValues) return nullptr;
-  OutsideArray array{name, rows, columns, {}};
+  OutsideArray array{name, rows, columns, {}, {}};
   array.values.reserve(rows * columns);
   for (std::size_t i = 0; i < rows; ++i) {
     const std::vector<double>& values = row(i);

@@ -570,12 +570,12 @@ std::vector<QualityMeasure> quality_measures(const Model& model, const std::opti
       // the critter do not move for any advance of at most 0, so (0.91, 0) is the turn
       // (0.91, -0.91) is.
       const auto motions = [&](const std::vector<std::vector<double>>& actions) {
-        std::vector<std::array<double, 3>> out;
+        std::vector<std::array<double, 3>> moved;
         for (const auto& a : actions) {
-          out.push_back({motion->turn(a), motion->advance(a), motion->sideways(a)});
+          moved.push_back({motion->turn(a), motion->advance(a), motion->sideways(a)});
         }
-        std::sort(out.begin(), out.end());
-        return out;
+        std::sort(moved.begin(), moved.end());
+        return moved;
       };
       out.push_back({"action space", "primitives: PC1 the pure turns, PC2 the pure travels",
                      fmt::format("PC1 {}; PC2 {}", list(pc1), list(pc2)),
