@@ -47,7 +47,7 @@ void expect_golden(const History& history, std::uint64_t pinned) {
 }
 
 TEST(Golden, TheCritterWorld) {
-  expect_golden(wander("critter", 5000, 7), 0x75e5bfa63b07a71aULL);
+  expect_golden(wander("critter", 5000, 7), 0x9ae3f370b1c66525ULL);
 }
 
 TEST(Golden, TheEye) {

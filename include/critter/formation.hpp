@@ -31,11 +31,12 @@
 //   5. the layout is centred and scaled so that its largest distance is 1.
 // With neighbours = 0 (the default) steps 1-3 run for several neighbourhood sizes. With
 // local_scale, layouts that keep every sensor's two nearest (by the distances of step 0) come
-// first, graphs chosen by d1 before those chosen by the scaled distances; then the least stress
-// wins. Least stress alone cannot choose for a chain: a graph that breaks a gapped ring into a
-// line embeds with no stress at all, and a ring with more neighbours fits its geodesics well
-// but bends. Keeping the two nearest cannot choose for a 2-D array, whose two nearest are a
-// pair of several about equally near, which a chain through them keeps best. Without
+// first, graphs chosen by d1 before those chosen by the scaled distances, and among those the
+// fewest neighbours (a chain's own graph: each neighbour more is a shortcut across the chain);
+// then the least stress wins. Least stress alone cannot choose for a chain: a graph that breaks
+// a gapped ring into a line embeds with no stress at all, and a ring with more neighbours fits
+// its geodesics well but bends. Keeping the two nearest cannot choose for a 2-D array, whose two
+// nearest are a pair of several about equally near, which a chain through them keeps best. Without
 // local_scale (the formation before 2026-12-15) d1 is used as it is, with the graphs d1
 // chooses, and the layout with the least stress is kept.
 // The result is deterministic: no random draw unless init = "random", and then from `seed`.

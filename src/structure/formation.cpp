@@ -414,8 +414,13 @@ std::vector<Formation> lay_out(const std::vector<Candidate>& candidates, std::si
 // distances) come first: the sensors form a chain (a ring or an arc) that those layouts follow.
 // Among them, graphs chosen by d1 come before those chosen by the scaled distances (which are
 // there to close a ring across its gaps, and whose longer edges bend a ring when the sensors'
-// scales differ, as on the tank). Then, as without local_scale, the layout whose geodesic
-// distances a plane fits best (least normalized stress) wins, the earlier candidate on ties.
+// scales differ, as on the tank), and graphs of fewer neighbours before those of more: on a
+// chain each neighbour beyond two is a shortcut that bends it. Measured, 3 neighbours against
+// 2: the tank's seed 1 at 20 000 steps, angular gaps of 3.6 to 41 degrees against 16 to 29
+// and Spearman 0.931 against 0.981; the critter's ring at 3 500 steps (seeds 1-5), Spearman
+// 0.947-0.952 against 0.981-0.988 and Procrustes 0.019-0.021 against 0.004-0.007. Then, as
+// without local_scale, the layout whose geodesic distances a plane fits best (least
+// normalized stress) wins, the earlier candidate on ties.
 // Least stress alone cannot choose for a chain: a graph that breaks a gapped ring into a line
 // embeds with no stress at all, and the tank's ring with 3 neighbours fits its geodesics better
 // than with 2 but bends (Spearman 0.83 against 0.99). Keeping the two nearest cannot choose for
@@ -427,7 +432,8 @@ std::optional<std::size_t> choose(const std::vector<Candidate>& candidates,
   const auto rank = [&](std::size_t c) {
     const bool exact = local_scale && trials[c].kept_nearest == m;
     const bool scaled_graph = exact && candidates[c].chosen_by != "d1";
-    return std::tuple(!exact, scaled_graph, trials[c].stress);
+    const std::size_t shortcuts = exact ? candidates[c].k : 0;
+    return std::tuple(!exact, scaled_graph, shortcuts, trials[c].stress);
   };
   std::optional<std::size_t> best;
   for (std::size_t c = 0; c < trials.size(); ++c) {
