@@ -128,6 +128,6 @@ void BM_CsvWrite(benchmark::State& state) {
                           static_cast<std::int64_t>(std::filesystem::file_size(out)));
   std::filesystem::remove(out);
 }
-BENCHMARK(BM_CsvWrite)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CsvWrite)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

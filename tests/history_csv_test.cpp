@@ -1,6 +1,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -498,6 +499,85 @@ TEST(HistoryCsv, WriterLeavesNothingBehindWithoutClose) {
         create_history_writer(dir / "w.csv", HistoryHeader{{"s_a"}, {}}, HistoryFormat::csv);
     const double value = 1.0;
     writer->write({&value, 1}, {});
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+}
+
+// The writer formats batches of rows on threads while it is filled; its text must be that of
+// writing each row in turn with std::to_chars, for any width, whether the rows fill whole
+// batches or not, with and without episode labels.
+TEST(HistoryCsv, WriterGivesTheTextOfRowsWrittenOneByOne) {
+  TempDir dir;
+  Rng rng(5, 1);
+  // Widths of 2, 23 and 3 000 values a row: 2^18 values make a batch, so these run over 4, 2 and
+  // 12 batches, the last one partly filled (and formatted on as many threads as the machine has).
+  for (const auto& [senses, steps] :
+       {std::pair<std::size_t, std::size_t>{1, 500000}, {22, 12000}, {2999, 1000}}) {
+    for (const bool episodes : {false, true}) {
+      HistoryHeader header;
+      for (std::size_t k = 0; k < senses; ++k) header.senses.push_back(fmt::format("s_{}", k));
+      header.actions = {"a_x"};
+      header.episodes = episodes;
+      std::string expected;
+      for (std::size_t k = 0; k < senses; ++k) expected += header.senses[k] + ",";
+      expected += episodes ? "a_x,episode\n" : "a_x\n";
+      const auto path = dir / "w.csv";
+      auto writer = create_history_writer(path, header, HistoryFormat::csv);
+      std::vector<double> row(senses);
+      char number[32];
+      for (std::size_t t = 0; t < steps; ++t) {
+        // Long mantissas, integers, tiny and huge magnitudes, negative zero.
+        for (std::size_t k = 0; k < senses; ++k) {
+          const double u = rng.uniform(-1.0, 1.0);
+          switch ((t + k) % 5) {
+            case 0:
+              row[k] = u;
+              break;
+            case 1:
+              row[k] = std::round(u * 1000.0);
+              break;
+            case 2:
+              row[k] = u * 1e-200;
+              break;
+            case 3:
+              row[k] = u * 1e250;
+              break;
+            default:
+              row[k] = -0.0;
+          }
+          expected.append(number, std::to_chars(number, number + sizeof number, row[k]).ptr);
+          expected += ',';
+        }
+        const double action = rng.uniform(-1.0, 1.0);
+        expected.append(number, std::to_chars(number, number + sizeof number, action).ptr);
+        const auto episode = static_cast<std::int64_t>(t / 7000) - 3;
+        if (episodes) expected += fmt::format(",{}", episode);
+        expected += '\n';
+        writer->write(row, {&action, 1}, episode);
+      }
+      writer->close();
+      // Compared by hand: gtest's diff of two texts of megabytes would take all memory.
+      const std::string text = read_file(path);
+      const auto differ = std::mismatch(text.begin(), text.end(), expected.begin(), expected.end());
+      const auto at = static_cast<std::size_t>(differ.first - text.begin());
+      EXPECT_TRUE(text == expected)
+          << senses << " senses, " << steps << " steps: the texts differ from byte " << at << ": '"
+          << text.substr(at, 40) << "' where '" << expected.substr(at, 40) << "'";
+      std::filesystem::remove(path);
+    }
+  }
+}
+
+// An unclosed writer leaves no file even when batches are being written.
+TEST(HistoryCsv, WriterLeavesNothingBehindWithoutCloseAfterManyBatches) {
+  TempDir dir;
+  {
+    auto writer =
+        create_history_writer(dir / "w.csv", HistoryHeader{{"s_a"}, {}}, HistoryFormat::csv);
+    for (int t = 0; t < 1000000; ++t) {
+      const double value = t;
+      writer->write({&value, 1}, {});
+    }
   }
   EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
 }

@@ -12,6 +12,7 @@
 #include <string_view>
 #include <thread>
 #include <unordered_map>
+#include <utility>
 
 #include "critter/error.hpp"
 #include "history/history_internal.hpp"
@@ -356,9 +357,14 @@ class CsvHistoryReader final : public HistoryReader {
   std::vector<Line> pending_;  // lines gathered for parsing
 };
 
+// Writes rows in batches: the values of up to kBatchValues are kept as they come; a full batch
+// is formatted on threads (each a run of whole rows into text of its own) and written in row
+// order by a worker thread, while the caller fills the next batch. The text is the same for any
+// number of threads. An error of the worker (a full disk) is thrown by the next write or close.
 class CsvHistoryWriter final : public HistoryWriter {
  public:
-  CsvHistoryWriter(const std::filesystem::path& path, const HistoryHeader& header) : file_(path) {
+  CsvHistoryWriter(const std::filesystem::path& path, const HistoryHeader& header)
+      : file_(path), threads_(std::max(1u, std::thread::hardware_concurrency())) {
     header_ = header;
     path_ = path;
     std::string line;
@@ -370,45 +376,124 @@ class CsvHistoryWriter final : public HistoryWriter {
     }
     if (header.episodes) line += ",episode";
     line += '\n';
-    buffer_.reserve(kBlockBytes + 4096);
-    buffer_ += line;
+    file_.write(line);
+    width_ = header.sense_count() + header.action_count();
+    batch_rows_ = std::max<std::size_t>(1, kBatchValues / std::max<std::size_t>(1, width_));
+    for (Batch* batch : {&filling_, &writing_}) {
+      batch->values.reserve(batch_rows_ * width_);
+      batch->episodes.reserve(batch_rows_);
+      batch->texts.resize(threads_);
+      batch->lengths.resize(threads_);
+    }
+  }
+
+  CsvHistoryWriter(const CsvHistoryWriter&) = delete;
+  CsvHistoryWriter& operator=(const CsvHistoryWriter&) = delete;
+
+  ~CsvHistoryWriter() override {
+    // Not closed: the file is left out (AtomicFile), and an error of the worker with it.
+    if (worker_.joinable()) worker_.join();
   }
 
   void write(std::span<const double> senses, std::span<const double> actions,
              std::int64_t episode) override {
     check_step(senses, actions);
-    char number[32];
-    bool first = true;
-    for (std::span<const double> values : {senses, actions}) {
-      for (double value : values) {
-        if (!first) buffer_ += ',';
-        first = false;
-        const auto result = std::to_chars(number, number + sizeof number, value);
-        buffer_.append(number, result.ptr);
-      }
-    }
-    if (header_.episodes) {
-      buffer_ += ',';
-      buffer_.append(number, std::to_chars(number, number + sizeof number, episode).ptr);
-    }
-    buffer_ += '\n';
+    filling_.values.insert(filling_.values.end(), senses.begin(), senses.end());
+    filling_.values.insert(filling_.values.end(), actions.begin(), actions.end());
+    filling_.episodes.push_back(episode);
     ++steps_written_;
-    if (buffer_.size() >= kBlockBytes) flush();
+    if (filling_.episodes.size() == batch_rows_) hand_over();
   }
 
   void close() override {
-    flush();
+    hand_over();
+    finish();
     file_.commit();
   }
 
  private:
-  void flush() {
-    file_.write(buffer_);
-    buffer_.clear();
+  // Up to this many values are formatted at once (2 MB of doubles, about 4 MB of text).
+  static constexpr std::size_t kBatchValues = std::size_t{1} << 18;
+  // Room for a value in its shortest form: a sign, 17 digits, a point and "e-308" are 24.
+  static constexpr std::size_t kValueChars = 32;
+  // A batch is shared among threads only when each gets at least this many values.
+  static constexpr std::size_t kValuesPerThread = std::size_t{1} << 14;
+
+  struct Batch {
+    std::vector<double> values;            // its rows, senses then actions
+    std::vector<std::int64_t> episodes;    // its episode labels
+    std::vector<std::vector<char>> texts;  // one text per thread; they only grow
+    std::vector<std::size_t> lengths;      // and the length of each
+  };
+
+  // Rows [first, last) of a batch as text in out; returns its length.
+  std::size_t format_rows(const Batch& batch, std::size_t first, std::size_t last,
+                          std::vector<char>& out) const {
+    // A value takes at most kValueChars characters and its separator one more; an episode
+    // label at most 20 and a separator.
+    const std::size_t room = (last - first) * ((width_ + 1) * (kValueChars + 1) + 21);
+    if (out.size() < room) out.resize(room);
+    char* at = out.data();
+    for (std::size_t row = first; row < last; ++row) {
+      const double* value = batch.values.data() + row * width_;
+      for (std::size_t k = 0; k < width_; ++k) {
+        if (k > 0) *at++ = ',';
+        at = std::to_chars(at, at + kValueChars, value[k]).ptr;
+      }
+      if (header_.episodes) {
+        *at++ = ',';
+        at = std::to_chars(at, at + 20, batch.episodes[row]).ptr;
+      }
+      *at++ = '\n';
+    }
+    return static_cast<std::size_t>(at - out.data());
+  }
+
+  // Formats the batch being written and writes it.
+  void format_and_write() {
+    Batch& batch = writing_;
+    const std::size_t rows = batch.episodes.size();
+    const std::size_t parts =
+        std::clamp<std::size_t>(rows * width_ / kValuesPerThread, 1, std::min(threads_, rows));
+    run_on_threads(parts, [&](std::size_t part) {
+      batch.lengths[part] =
+          format_rows(batch, rows * part / parts, rows * (part + 1) / parts, batch.texts[part]);
+    });
+    for (std::size_t part = 0; part < parts; ++part) {
+      file_.write(batch.texts[part].data(), batch.lengths[part]);
+    }
+  }
+
+  // Waits for the worker; throws its error, if any.
+  void finish() {
+    if (worker_.joinable()) worker_.join();
+    if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
+  }
+
+  // Gives the filled batch to a worker, after the one before is written.
+  void hand_over() {
+    finish();
+    if (filling_.episodes.empty()) return;
+    std::swap(filling_, writing_);
+    filling_.values.clear();
+    filling_.episodes.clear();
+    worker_ = std::thread([this] {
+      try {
+        format_and_write();
+      } catch (...) {
+        error_ = std::current_exception();
+      }
+    });
   }
 
   AtomicFile file_;
-  std::string buffer_;
+  std::size_t threads_;
+  std::size_t width_ = 0;
+  std::size_t batch_rows_ = 1;
+  Batch filling_;  // rows written since the last batch was handed over
+  Batch writing_;  // the batch the worker formats and writes
+  std::thread worker_;
+  std::exception_ptr error_;
 };
 
 }  // namespace
