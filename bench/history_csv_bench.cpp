@@ -127,6 +127,7 @@ void BM_CsvWrite(benchmark::State& state) {
   state.SetBytesProcessed(state.iterations() *
                           static_cast<std::int64_t>(std::filesystem::file_size(out)));
   std::filesystem::remove(out);
+  std::filesystem::remove(critter::truth_path_for(out));
 }
 BENCHMARK(BM_CsvWrite)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -109,7 +109,10 @@ std::string option_kind(const std::optional<double>&);
 template <NamedEnum E>
 std::string option_kind(const E&) {
   std::string kind;
-  for (std::string_view name : enum_names<E>) kind += (kind.empty() ? "" : "|") + std::string(name);
+  for (std::string_view name : enum_names<E>) {
+    if (!kind.empty()) kind += '|';
+    kind += name;
+  }
   return kind;
 }
 
