@@ -278,6 +278,46 @@ TEST(HistoryCsv, ReadingAheadHandsOutTheSameStepsAndErrors) {
   dropped.reset();
 }
 
+// skip() passes over rows by their line ends: CRLF, rows longer than the read block and trailing
+// blank lines as read() takes them, values left unchecked (the process that reads those rows
+// checks them), and an empty line inside the history the same error as reading it.
+TEST(HistoryCsv, SkippingFindsLineEndsAndLeavesValuesUnchecked) {
+  TempDir dir;
+  // Rows 0-2 are short; row 3 is longer than the 4 MB read block; row 4 holds no number.
+  std::string text = "s_a,a_x\r\n0,0\r\n1,0.5\n2,-0.5\n3" + std::string(5u << 20, ' ') + ",1\n";
+  text += "oops,0\n5,0.25\n6,-1\n\n\n";
+  write_file(dir / "h.csv", text);
+  for (std::size_t skipped : {0u, 1u, 3u, 4u, 5u, 6u}) {
+    auto reader = open_history(dir / "h.csv");
+    EXPECT_EQ(reader->skip(skipped), skipped);
+    EXPECT_EQ(reader->steps_read(), skipped);
+    HistoryChunk chunk;
+    if (skipped <= 4) {
+      // Reading on meets row 4.
+      EXPECT_EQ(input_error_of([&] { reader->read(chunk, 10); }),
+                (dir / "h.csv").string() +
+                    ":6:1: column 's_a': 'oops' is not a number; values must be finite "
+                    "decimals such as 0.25 or -1e-3")
+          << skipped;
+    } else {
+      ASSERT_TRUE(reader->read(chunk, 10));
+      EXPECT_EQ(chunk.first, skipped);
+      EXPECT_EQ(chunk.senses.front(), static_cast<double>(skipped));
+      EXPECT_EQ(chunk.steps, 7 - skipped);
+    }
+  }
+  auto to_the_end = open_history(dir / "h.csv");
+  EXPECT_EQ(to_the_end->skip(100), 7u);
+  HistoryChunk chunk;
+  EXPECT_FALSE(to_the_end->read(chunk));
+  // An empty line with rows after it.
+  write_file(dir / "gap.csv", "s_a\n1\n2\n\n3\n4\n");
+  EXPECT_EQ(input_error_of([&] { open_history(dir / "gap.csv")->skip(3); }),
+            error_for(dir, "s_a\n1\n2\n\n3\n4\n")
+                .replace(0, (dir / "h.csv").string().size(), (dir / "gap.csv").string()));
+  EXPECT_EQ(open_history(dir / "gap.csv")->skip(2), 2u);
+}
+
 TEST(HistoryCsv, LinesLongerThanTheReadBlockAreRead) {
   TempDir dir;
   // 300 000 columns of 5 characters: each line is 1.8 MB, longer than the 1 MiB block.

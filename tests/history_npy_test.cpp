@@ -57,8 +57,8 @@ TEST(HistoryNpy, ReadsFloat64SensesAndFloat32ActionsWithDefaultNames) {
   EXPECT_EQ(h.actions, (std::vector<double>{0.5, -1.0, 0.25}));
 }
 
-// skip() seeks past steps in an NPY pair (and its labels) and reads past them in a CSV; either
-// way the steps after are those that reading through would give.
+// skip() seeks past steps in an NPY pair (and its labels) and finds their line ends in a CSV;
+// either way the steps after are those that reading through would give.
 TEST(HistoryNpy, SkippingGivesTheStepsThatReadingPastThemGives) {
   TempDir dir;
   History h;

@@ -84,8 +84,9 @@ class HistoryReader {
   // data, and at the end when the whole history held fewer than 2 steps.
   virtual bool read(HistoryChunk& chunk, std::size_t max_steps = kDefaultChunkSteps) = 0;
   // Passes over the next `steps` steps (fewer at the end) as read() would, without handing them
-  // out, and returns how many it passed. An NPY reader seeks past them, unread and unchecked
-  // (a process of `mpirun` that learns a later range of the steps); the others read them.
+  // out, and returns how many it passed. An NPY reader seeks past them and a CSV reader finds
+  // their line ends, both leaving their values unchecked (a process of `mpirun` that learns a
+  // later range of the steps: the processes before it read those); the others read them.
   virtual std::size_t skip(std::size_t steps);
 
   // Threads that read() may use to parse text (the CSV reader does); 0 means all cores, the

@@ -56,6 +56,30 @@ class CsvHistoryReader final : public HistoryReader {
   CsvHistoryReader(const CsvHistoryReader&) = delete;
   CsvHistoryReader& operator=(const CsvHistoryReader&) = delete;
 
+  // Passes over rows by their line ends alone, as fast as lines are found: their values are not
+  // parsed, so an error in them is left to whoever reads those rows (under mpirun, the process
+  // whose range holds them). An empty line inside the history is an error here too, since
+  // passing over it would miscount the rows.
+  std::size_t skip(std::size_t steps) override {
+    std::size_t passed = 0;
+    std::string_view line;
+    while (passed < steps) {
+      if (!buffered_line(line)) {
+        if (eof_) break;
+        refill();
+        continue;
+      }
+      if (line.empty()) {
+        blank_lines_ = blank_lines_ == 0 ? line_ : blank_lines_;
+        continue;
+      }
+      if (blank_lines_ != 0) throw blank_line_error(blank_lines_);
+      ++passed;
+    }
+    steps_read_ += passed;
+    return passed;
+  }
+
   bool read(HistoryChunk& chunk, std::size_t max_steps) override {
     const std::size_t ns = header_.sense_count();
     const std::size_t na = header_.action_count();
@@ -97,10 +121,7 @@ class CsvHistoryReader final : public HistoryReader {
                    chunk.episodes.data() + rows * ne);
         rows += pending_.size();
       }
-      if (blank_error != 0) {
-        throw InputError(path_, blank_error, 0,
-                         "empty line inside the history; remove it (only the end may be blank)");
-      }
+      if (blank_error != 0) throw blank_line_error(blank_error);
       if (pending_.empty()) {
         if (eof_) break;
         refill();
@@ -120,6 +141,11 @@ class CsvHistoryReader final : public HistoryReader {
     std::string_view text;
     std::size_t number;  // 1-based
   };
+
+  InputError blank_line_error(std::size_t line) const {
+    return InputError(path_, line, 0,
+                      "empty line inside the history; remove it (only the end may be blank)");
+  }
 
   // Parses the pending lines into consecutive rows. With several threads, each parses a run of
   // lines; the first error in file order is the one thrown, as a single thread would.

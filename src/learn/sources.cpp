@@ -225,16 +225,22 @@ class FileSource final : public HistorySource {
   // A CSV is parsed by threads_ threads and, with more than one, read ahead on a thread of its
   // own while the pass works on the chunk before, in chunks of about 4 MB (2^19 values). Binary
   // files need neither.
+  // A range of the steps is cut before the reading ahead, so that the thread that reads ahead
+  // passes over the steps before the range (a CSV reader without parsing them) and reads none
+  // after it.
   std::unique_ptr<HistoryReader> read_ahead() const {
     std::unique_ptr<HistoryReader> reader = open_histories(paths_);
-    if (any_csv_ && threads_ > 1) {
-      reader->set_threads(threads_);
+    const bool ahead = any_csv_ && threads_ > 1;
+    if (ahead) reader->set_threads(threads_);
+    if (first_ != 0 || count_ != std::numeric_limits<std::size_t>::max()) {
+      reader = std::make_unique<RangeReader>(std::move(reader), first_, count_);
+    }
+    if (ahead) {
       const std::size_t width = reader->header().sense_count() + reader->header().action_count();
       reader = prefetch_history(
           std::move(reader), std::clamp<std::size_t>((1u << 19) / width, 16, kDefaultChunkSteps));
     }
-    if (first_ == 0 && count_ == std::numeric_limits<std::size_t>::max()) return reader;
-    return std::make_unique<RangeReader>(std::move(reader), first_, count_);
+    return reader;
   }
 
   std::vector<std::filesystem::path> paths_;
