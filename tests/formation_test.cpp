@@ -131,6 +131,32 @@ TEST(Formation, TheSameLayoutForAnyThreadCount) {
   EXPECT_TRUE(a == b);
 }
 
+// Each candidate layout depends on its index alone: made one by one in reverse order (as the
+// ranks of mpirun make them, each its share), they give the formation of the threads. Counted:
+// both the candidates and the re-layout of step 4 go through the hook.
+TEST(Formation, CandidatesMadeInAnyOrderGiveTheSameFormation) {
+  for (const auto& truth : {grid_positions(8, 8), arc_positions(40, 180.0)}) {
+    const History h = random_field_history(truth, 3000, 2.0, 14);
+    const auto d1 = measured_d1(h);
+    std::size_t calls = 0, made = 0;
+    const detail::CandidateLayouts backwards =
+        [&](std::size_t count, const std::function<Formation(std::size_t)>& one) {
+          ++calls;
+          std::vector<Formation> trials(count);
+          for (std::size_t c = count; c-- > 0;) {
+            trials[c] = one(c);
+            ++made;
+          }
+          return trials;
+        };
+    const Formation a = formation(d1, truth.size(), all(truth.size()), {}, 2);
+    const Formation b = detail::formation(d1, truth.size(), all(truth.size()), {}, backwards);
+    EXPECT_TRUE(a == b);
+    EXPECT_EQ(calls, 2u);
+    EXPECT_GE(made, 7u);
+  }
+}
+
 TEST(Formation, IsDeterministicAndRandomInitIsSeeded) {
   const auto truth = ring_positions(20);
   const History h = random_field_history(truth, 1500, 0.3, 13);

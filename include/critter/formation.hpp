@@ -49,6 +49,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -130,6 +131,25 @@ struct Formation {
 Formation formation(const std::vector<double>& d1, std::size_t n,
                     const std::vector<std::size_t>& group, const FormationOptions& options = {},
                     std::size_t threads = 0);
+
+namespace detail {
+
+// How a formation's candidate layouts are made: make(count, one) returns one(c) for every
+// candidate c < count, in candidate order. one(c) depends on nothing but c and formation()'s
+// arguments, so any process given those arguments may compute it: formation() runs them on
+// threads, and learning under mpirun shares them out among the processes.
+using CandidateLayouts = std::function<std::vector<Formation>(
+    std::size_t count, const std::function<Formation(std::size_t)>& one)>;
+
+// The candidates laid out on `threads` threads (0: all cores); the same layouts for any count.
+CandidateLayouts layouts_on_threads(std::size_t threads);
+
+// formation() with its candidates laid out by make.
+Formation formation(const std::vector<double>& d1, std::size_t n,
+                    const std::vector<std::size_t>& group, const FormationOptions& options,
+                    const CandidateLayouts& make);
+
+}  // namespace detail
 
 // Geodesic distances along the symmetric k-nearest-neighbour graph of a distance matrix (m x m).
 // Infinite between unconnected sensors.

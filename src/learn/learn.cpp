@@ -136,6 +136,115 @@ struct HistogramsState {
   void unpack(std::span<const std::byte> in) { histograms.unpack(in); }
 };
 
+Model learn_groups(const HistoryHeader& header, const SenseStatistics& statistics,
+                   const LearnOptions& options);
+std::vector<Formation> learn_formations(const std::vector<double>& d1, std::size_t n,
+                                        const Groups& groups, const LearnOptions& options,
+                                        const detail::CandidateLayouts& make);
+void add_sensoria(Model& model, std::vector<Formation> formations,
+                  const SenseStatistics& statistics, const LearnOptions& options);
+
+// Formations' candidate layouts shared out among the ranks of a team: rank r lays out the
+// candidates r, r + K, r + 2K, ... on its threads, and every rank receives all of them, so that
+// every rank goes on to the same choice. A rank whose layouts failed makes every rank throw.
+detail::CandidateLayouts layouts_of_team(detail::Team& team, std::size_t threads) {
+  return [&team, threads](std::size_t count, const std::function<Formation(std::size_t)>& one) {
+    const std::size_t k = team.size();
+    std::vector<std::size_t> mine;
+    for (std::size_t c = team.rank(); c < count; c += k) mine.push_back(c);
+    std::string error;
+    std::vector<Formation> done;
+    try {
+      done = detail::layouts_on_threads(threads)(mine.size(),
+                                                 [&](std::size_t q) { return one(mine[q]); });
+    } catch (const std::exception& e) {
+      error = fmt::format("formation on rank {}: {}", team.rank(), e.what());
+    }
+    detail::Bytes bytes;
+    {
+      detail::Packer p(bytes);
+      p.put(std::vector<char>(error.begin(), error.end()));
+      p.put(static_cast<std::uint64_t>(done.size()));
+      for (const Formation& f : done) {
+        p.put(f.initial);
+        p.put(f.positions);
+        p.put(f.stress);
+        p.put(static_cast<std::uint64_t>(f.iterations));
+        p.put(static_cast<std::uint64_t>(f.neighbours));
+        p.put(std::vector<char>(f.graph.begin(), f.graph.end()));
+        p.put(static_cast<std::uint64_t>(f.kept_nearest));
+      }
+    }
+    const detail::Gathered gathered = team.gather(bytes);
+    detail::Bytes all;
+    if (team.rank() == 0) {
+      detail::Packer p(all);
+      for (const auto& part : gathered.parts) {
+        p.put_nested(
+            [&](detail::Bytes& into) { into.insert(into.end(), part.begin(), part.end()); });
+      }
+    }
+    team.broadcast(all);
+    std::vector<Formation> trials(count);
+    detail::Unpacker u(all);
+    for (std::size_t from = 0; from < k; ++from) {
+      detail::Unpacker part(u.get_view());
+      const auto message = part.get<std::vector<char>>();
+      if (!message.empty()) throw std::runtime_error(std::string(message.begin(), message.end()));
+      const auto n = part.get<std::uint64_t>();
+      for (std::uint64_t q = 0; q < n; ++q) {
+        Formation& f = trials.at(from + q * k);
+        part.get(f.initial);
+        part.get(f.positions);
+        part.get(f.stress);
+        f.iterations = part.get<std::uint64_t>();
+        f.neighbours = part.get<std::uint64_t>();
+        const auto graph = part.get<std::vector<char>>();
+        f.graph.assign(graph.begin(), graph.end());
+        f.kept_nearest = part.get<std::uint64_t>();
+      }
+    }
+    return trials;
+  };
+}
+
+// learn_structure on a team: rank 0 finds the groups (it holds the statistics) and sends d1 and
+// the groups to every rank; the ranks make the formations together (their candidate layouts
+// shared out); rank 0 adds the motion levels. The model, on rank 0, is learn_structure's.
+void learn_structure_together(const HistoryHeader& header,
+                              std::optional<SenseStatistics>& statistics, std::size_t ns,
+                              const LearnOptions& options, detail::Team& team, Model& model) {
+  detail::Bytes inputs;
+  detail::agree(team, [&] {
+    if (team.rank() != 0) return;
+    if (!statistics) statistics.emplace(ns, options.statistics, options.threads);
+    model = learn_groups(header, *statistics, options);
+    detail::Packer p(inputs);
+    p.put(model.distances.d1);
+    p.put(static_cast<std::uint64_t>(model.groups.size()));
+    for (const auto& group : model.groups) p.put(group);
+  });
+  team.broadcast(inputs);
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<double> d1;
+  Groups groups;
+  detail::agree(team, [&] {
+    detail::Unpacker u(inputs);
+    u.get(d1);
+    groups.resize(u.get<std::uint64_t>());
+    for (auto& group : groups) u.get(group);
+  });
+  // Every rank takes part in every layout's collectives (none throws before them: the inputs
+  // are the same on every rank, and failures are sent).
+  std::vector<Formation> formations =
+      learn_formations(d1, ns, groups, options, layouts_of_team(team, options.threads));
+  detail::agree(team, [&] {
+    if (team.rank() != 0) return;
+    add_sensoria(model, std::move(formations), *statistics, options);
+    model.timings.stages.emplace_back("formation", seconds_since(start));
+  });
+}
+
 // The first pass: every sensor's range, the action magnitudes and, while they may be the final
 // ones, the statistics of the raw values.
 struct FirstState {
@@ -309,10 +418,14 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
   const double pass_seconds = seconds_since(start);
   Model model;
   detail::Bytes structure;
-  detail::agree(team, [&] {
-    if (team.rank() != 0) return;
+  if (solo) {
     if (!statistics) statistics.emplace(ns, options.statistics, options.threads);
     model = learn_structure(header, *statistics, options);
+  } else {
+    learn_structure_together(header, statistics, ns, options, team, model);
+  }
+  detail::agree(team, [&] {
+    if (team.rank() != 0) return;
     model.timings.stages.insert(model.timings.stages.begin(), {"pass 1", pass_seconds});
     model.normalization = scaling;
     // The boxes: as given, or the paper's 11 when the boxes do not span [-1, 1] (the robot's
@@ -420,8 +533,11 @@ Model learn_from(detail::HistorySource& source, const LearnOptions& options,
 
 }  // namespace
 
-Model learn_structure(const HistoryHeader& header, const SenseStatistics& statistics,
-                      const LearnOptions& options) {
+namespace {
+
+// §4.2 the metrics and §4.3 the groups: the model without its sensoria.
+Model learn_groups(const HistoryHeader& header, const SenseStatistics& statistics,
+                   const LearnOptions& options) {
   Model model;
   model.header = header;
   model.header.episodes = false;  // a property of the history; the model counts them
@@ -469,18 +585,43 @@ Model learn_structure(const HistoryHeader& header, const SenseStatistics& statis
   model.groups = in_senses(closure(related), alive);
   model.timings.stages.emplace_back("metrics and groups", seconds_since(start));
 
-  // §4.4 a formation for every group big enough.
-  start = std::chrono::steady_clock::now();
-  for (const auto& group : model.groups) {
-    if (group.size() < g.min_group) continue;
+  return model;
+}
+
+std::vector<Formation> learn_formations(const std::vector<double>& d1, std::size_t n,
+                                        const Groups& groups, const LearnOptions& options,
+                                        const detail::CandidateLayouts& make) {
+  std::vector<Formation> formations;
+  for (const auto& group : groups) {
+    if (group.size() < options.grouping.min_group) continue;
+    formations.push_back(detail::formation(d1, n, group, options.formation, make));
+  }
+  return formations;
+}
+
+void add_sensoria(Model& model, std::vector<Formation> formations,
+                  const SenseStatistics& statistics, const LearnOptions& options) {
+  for (Formation& formation : formations) {
     Sensorium sensorium;
-    sensorium.formation =
-        formation(model.distances.d1, n, group, options.formation, options.threads);
+    sensorium.formation = std::move(formation);
     sensorium.motion_levels = options.motion.levels > 0
                                   ? options.motion.levels
                                   : motion_levels(sensorium.formation, statistics);
     model.sensoria.push_back(std::move(sensorium));
   }
+}
+
+}  // namespace
+
+Model learn_structure(const HistoryHeader& header, const SenseStatistics& statistics,
+                      const LearnOptions& options) {
+  Model model = learn_groups(header, statistics, options);
+  // §4.4 a formation for every group big enough.
+  const auto start = std::chrono::steady_clock::now();
+  add_sensoria(model,
+               learn_formations(model.distances.d1, statistics.sense_count(), model.groups, options,
+                                detail::layouts_on_threads(options.threads)),
+               statistics, options);
   model.timings.stages.emplace_back("formation", seconds_since(start));
   return model;
 }

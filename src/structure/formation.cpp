@@ -388,25 +388,18 @@ struct Candidate {
   std::string chosen_by;
 };
 
-// The layout of every candidate, with its kept_nearest against `scaled`. The candidates are
-// independent: they run on up to `threads` threads, and any choice among them is made in
-// candidate order afterwards, so the result is the same for any count.
+// The layout of every candidate, with its kept_nearest against `scaled`, made by `make`. The
+// candidates are independent, and any choice among them is made in candidate order afterwards.
 std::vector<Formation> lay_out(const std::vector<Candidate>& candidates, std::size_t m,
                                const std::vector<double>& scaled, const FormationOptions& options,
-                               std::size_t threads) {
-  std::vector<Formation> trials(candidates.size());
-  if (candidates.empty()) return trials;
-  std::atomic<std::size_t> next{0};
-  detail::run_on_threads(std::clamp<std::size_t>(threads, 1, candidates.size()), [&](std::size_t) {
-    for (std::size_t c; (c = next.fetch_add(1)) < candidates.size();) {
-      trials[c] = layout(candidates[c].graph, m, candidates[c].k, options);
-      trials[c].graph = candidates[c].chosen_by;
-      if (std::isfinite(trials[c].stress)) {
-        trials[c].kept_nearest = kept_nearest(trials[c].positions, scaled);
-      }
-    }
+                               const detail::CandidateLayouts& make) {
+  if (candidates.empty()) return {};
+  return make(candidates.size(), [&](std::size_t c) {
+    Formation trial = layout(candidates[c].graph, m, candidates[c].k, options);
+    trial.graph = candidates[c].chosen_by;
+    if (std::isfinite(trial.stress)) trial.kept_nearest = kept_nearest(trial.positions, scaled);
+    return trial;
   });
-  return trials;
 }
 
 // The choice among the candidates' layouts, in candidate order; none when no graph was
@@ -445,9 +438,31 @@ std::optional<std::size_t> choose(const std::vector<Candidate>& candidates,
 
 }  // namespace
 
+namespace detail {
+
+CandidateLayouts layouts_on_threads(std::size_t threads) {
+  if (threads == 0) threads = std::thread::hardware_concurrency();
+  return [threads](std::size_t count, const std::function<Formation(std::size_t)>& one) {
+    std::vector<Formation> trials(count);
+    std::atomic<std::size_t> next{0};
+    run_on_threads(std::clamp<std::size_t>(threads, 1, count), [&](std::size_t) {
+      for (std::size_t c; (c = next.fetch_add(1)) < count;) trials[c] = one(c);
+    });
+    return trials;
+  };
+}
+
+}  // namespace detail
+
 Formation formation(const std::vector<double>& d1, std::size_t n,
                     const std::vector<std::size_t>& group, const FormationOptions& options,
                     std::size_t threads) {
+  return detail::formation(d1, n, group, options, detail::layouts_on_threads(threads));
+}
+
+Formation detail::formation(const std::vector<double>& d1, std::size_t n,
+                            const std::vector<std::size_t>& group, const FormationOptions& options,
+                            const CandidateLayouts& make) {
   Formation out;
   out.sensors = group;
   const std::size_t m = group.size();
@@ -503,8 +518,7 @@ Formation formation(const std::vector<double>& d1, std::size_t n,
       }
     }
   }
-  if (threads == 0) threads = std::thread::hardware_concurrency();
-  std::vector<Formation> trials = lay_out(candidates, m, scaled, options, threads);
+  std::vector<Formation> trials = lay_out(candidates, m, scaled, options, make);
   const std::optional<std::size_t> best = choose(candidates, trials, m, options.local_scale);
   if (!best) {
     // No candidate graph was connected: use every pair.
@@ -541,7 +555,7 @@ Formation formation(const std::vector<double>& d1, std::size_t n,
       again.push_back({neighbour_graph(chooser, local, m, candidates[c].k), candidates[c].k,
                        candidates[c].chosen_by});
     }
-    std::vector<Formation> plain = lay_out(again, m, scaled, options, threads);
+    std::vector<Formation> plain = lay_out(again, m, scaled, options, make);
     std::optional<std::size_t> pick;
     for (std::size_t c = 0; c < plain.size(); ++c) {
       if (!std::isfinite(plain[c].stress) || plain[c].kept_nearest + slack < chosen.kept_nearest) {
