@@ -74,6 +74,33 @@ class MpiTeam final : public detail::Team {
     return out;
   }
 
+  // Point to point, in rank order: rank 0 receives each rank's length, then its bytes, into one
+  // buffer that it reuses.
+  void gather_each(const detail::Bytes& mine, const Take& take) override {
+    constexpr int kTag = 17;
+    MPI_Request request;
+    if (rank_ != 0) {
+      std::uint64_t length = mine.size();
+      MPI_Isend(&length, 1, MPI_UINT64_T, 0, kTag, MPI_COMM_WORLD, &request);
+      wait(request);
+      MPI_Isend(mine.data(), checked(mine.size()), MPI_BYTE, 0, kTag, MPI_COMM_WORLD, &request);
+      wait(request);
+      return;
+    }
+    take(0, mine);
+    detail::Bytes buffer;
+    for (std::size_t r = 1; r < size_; ++r) {
+      const int from = static_cast<int>(r);
+      std::uint64_t length = 0;
+      MPI_Irecv(&length, 1, MPI_UINT64_T, from, kTag, MPI_COMM_WORLD, &request);
+      wait(request);
+      buffer.resize(length);
+      MPI_Irecv(buffer.data(), checked(length), MPI_BYTE, from, kTag, MPI_COMM_WORLD, &request);
+      wait(request);
+      take(r, buffer);
+    }
+  }
+
   void broadcast(detail::Bytes& bytes) override {
     std::uint64_t length = bytes.size();
     MPI_Request request;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <exception>
 #include <limits>
 #include <optional>
 
@@ -80,8 +81,9 @@ template <class State, class Make>
 std::optional<State> combine(detail::Team& team, detail::SegmentTree<State> tree, bool everyone,
                              Make&& make) {
   if (team.size() == 1) return std::move(tree).result();
+  // The other ranks send their nodes packed; rank 0 keeps its own.
   detail::Bytes mine;
-  {
+  if (team.rank() != 0) {
     detail::Packer p(mine);
     p.put(static_cast<std::uint64_t>(tree.nodes().size()));
     for (const auto& node : tree.nodes()) {
@@ -90,14 +92,19 @@ std::optional<State> combine(detail::Team& team, detail::SegmentTree<State> tree
       p.put_nested([&](detail::Bytes& into) { node.state.pack(into); });
     }
   }
-  const detail::Gathered all = team.gather(mine);
-  mine = detail::Bytes();  // sent: its pages go back before rank 0 unpacks the others
-  std::optional<State> whole;
-  detail::Bytes result;
-  detail::agree(team, [&] {
-    if (team.rank() != 0) return;
-    detail::SegmentTree<State> complete;
-    for (const auto& bytes : all.parts) {
+  // Rank 0 pushes its nodes, then receives the others' one rank at a time and pushes them as they
+  // come (the same bits as unpacking its own: a state is packed bit for bit): it holds the tree
+  // being completed and one rank's bytes, never every rank's at once.
+  detail::SegmentTree<State> complete;
+  std::exception_ptr failed;
+  team.gather_each(mine, [&](std::size_t rank, std::span<const std::byte> bytes) {
+    if (failed) return;
+    try {
+      if (rank == 0) {
+        for (auto& node : tree.nodes())
+          complete.push(node.first, node.count, std::move(node.state));
+        return;
+      }
       detail::Unpacker u(bytes);
       const auto nodes = u.get<std::uint64_t>();
       for (std::uint64_t k = 0; k < nodes; ++k) {
@@ -106,7 +113,16 @@ std::optional<State> combine(detail::Team& team, detail::SegmentTree<State> tree
         s.unpack(u.get_view());
         complete.push(first, count, std::move(s));
       }
+    } catch (...) {
+      failed = std::current_exception();  // thrown below, once every rank has sent
     }
+  });
+  mine = detail::Bytes();
+  std::optional<State> whole;
+  detail::Bytes result;
+  detail::agree(team, [&] {
+    if (team.rank() != 0) return;
+    if (failed) std::rethrow_exception(failed);
     whole = std::move(complete).result();
     if (everyone && whole) whole->pack(result);
   });

@@ -24,6 +24,11 @@ enum class Failure : std::uint8_t { none, input, internal };
 
 }  // namespace
 
+void Team::gather_each(const Bytes& mine, const Take& take) {
+  const Gathered all = gather(mine);
+  for (std::size_t r = 0; r < all.parts.size(); ++r) take(r, all.parts[r]);
+}
+
 Team& solo_team() {
   static SoloTeam team;
   return team;

@@ -37,6 +37,12 @@ class Team {
   virtual Gathered gather(const Bytes& mine) = 0;
   // Rank 0's bytes on every rank. Collective.
   virtual void broadcast(Bytes& bytes) = 0;
+  // Every rank's bytes handed to take(rank, bytes) on rank 0, one rank at a time in rank order,
+  // the bytes alive during the call only; nothing on the others. Collective. Rank 0 then holds
+  // one rank's bytes at a time, not all of them (this default gathers them all first). take
+  // must not throw: the ranks after would wait for ever.
+  using Take = std::function<void(std::size_t rank, std::span<const std::byte> bytes)>;
+  virtual void gather_each(const Bytes& mine, const Take& take);
 };
 
 // A team of one: this process.
