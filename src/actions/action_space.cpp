@@ -320,10 +320,11 @@ std::vector<std::pair<std::size_t, std::size_t>> rotate_to_action_axes(const Box
     const auto from = static_cast<Eigen::Index>(first);
     std::size_t last = first + 1;
     Eigen::MatrixXd turn;
-    for (std::size_t end = first + 2; end <= significant; ++end) {
-      // A component the action does not drive linearly has loadings that do not describe it.
+    // A component the action does not drive linearly has loadings that do not describe it: a
+    // run holds none, so it neither starts nor goes on at such a component.
+    const bool linear_first = linear.explained[first] >= kMinExplainedByLoadings;
+    for (std::size_t end = first + 2; linear_first && end <= significant; ++end) {
       if (linear.explained[end - 1] < kMinExplainedByLoadings) break;
-      if (linear.explained[first] < kMinExplainedByLoadings) break;
       const auto count = static_cast<Eigen::Index>(end - first);
       Eigen::MatrixXd candidate = sparsest_loadings(linear.loadings.middleRows(from, count));
       if (largest_correlation(along.middleCols(from, count) * candidate) <= bound) {

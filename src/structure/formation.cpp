@@ -74,15 +74,23 @@ double raw_stress(const Layout& x, const Matrix& g, const Matrix& w) {
 // One pass over the pairs of a layout: its weighted stress, and B(X) X of the majorization, where
 // B(X) has b_ij = -w_ij g_ij / |x_i - x_j| (0 for coincident points) off the diagonal and rows
 // that sum to 0. B is never formed: (B X)_i = sum_j b_ij (x_j - x_i).
-double stress_and_bx(const Layout& x, const Matrix& g, const Matrix& w, Layout& bx) {
+// The pair terms of one column, kept from one pass to the next (m values each).
+struct PairScratch {
+  std::vector<double> dxs, dys, terms, coefficients;
+};
+
+double stress_and_bx(const Layout& x, const Matrix& g, const Matrix& w, Layout& bx,
+                     PairScratch& scratch) {
   const Eigen::Index m = x.rows();
   bx.setZero(m, 2);
   double stress = 0.0;
   // Per column j, the pairs i < j in two loops: the first computes each pair's terms with no sum
   // across pairs (so it runs on vector lanes), the second sums them in the order of i, so the
   // result has the bits of a single loop.
-  std::vector<double> dxs(static_cast<std::size_t>(m)), dys(dxs.size()), terms(dxs.size()),
-      coefficients(dxs.size());
+  for (auto* v : {&scratch.dxs, &scratch.dys, &scratch.terms, &scratch.coefficients}) {
+    v->resize(static_cast<std::size_t>(m));
+  }
+  auto& [dxs, dys, terms, coefficients] = scratch;
   const double* px = x.col(0).data();
   const double* py = x.col(1).data();
   for (Eigen::Index j = 0; j < m; ++j) {
@@ -128,12 +136,13 @@ Layout smacof(Layout x, const Matrix& g, const Matrix& w, std::size_t iterations
   // V is singular (its rows sum to 0); V + 11'/m is not, and gives V+ B X because 1'B = 0.
   const Eigen::LLT<Matrix> solver(v + Matrix::Constant(m, m, 1.0 / static_cast<double>(m)));
   Layout bx(m, 2);
-  double stress = stress_and_bx(x, g, w, bx);
+  PairScratch scratch;
+  double stress = stress_and_bx(x, g, w, bx, scratch);
   iterations_run = 0;
   for (std::size_t iteration = 0; iteration < iterations; ++iteration) {
     x = solver.solve(bx);
     ++iterations_run;
-    const double next = stress_and_bx(x, g, w, bx);
+    const double next = stress_and_bx(x, g, w, bx, scratch);
     const bool settled = stress - next <= tolerance * stress;
     stress = next;
     if (settled) break;
