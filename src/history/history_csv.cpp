@@ -63,16 +63,8 @@ class CsvHistoryReader final : public HistoryReader {
   std::size_t skip(std::size_t steps) override {
     std::size_t passed = 0;
     std::string_view line;
-    while (passed < steps) {
-      if (!buffered_line(line)) {
-        if (eof_) break;
-        refill();
-        continue;
-      }
-      if (line.empty()) {
-        blank_lines_ = blank_lines_ == 0 ? line_ : blank_lines_;
-        continue;
-      }
+    while (passed < steps && next_line(line)) {
+      if (noted_blank(line)) continue;
       if (blank_lines_ != 0) throw blank_line_error(blank_lines_);
       ++passed;
     }
@@ -100,10 +92,7 @@ class CsvHistoryReader final : public HistoryReader {
       std::size_t blank_error = 0;
       std::string_view line;
       while (rows + pending_.size() < max_steps && buffered_line(line)) {
-        if (line.empty()) {
-          blank_lines_ = blank_lines_ == 0 ? line_ : blank_lines_;
-          continue;
-        }
+        if (noted_blank(line)) continue;
         if (blank_lines_ != 0) {
           blank_error = blank_lines_;  // reported after the rows before it, as they come first
           break;
@@ -141,6 +130,14 @@ class CsvHistoryReader final : public HistoryReader {
     std::string_view text;
     std::size_t number;  // 1-based
   };
+
+  // Whether line (the line_-th) is empty; the first of a run of empty lines is noted, for the
+  // error when a row follows.
+  bool noted_blank(std::string_view line) {
+    if (!line.empty()) return false;
+    if (blank_lines_ == 0) blank_lines_ = line_;
+    return true;
+  }
 
   InputError blank_line_error(std::size_t line) const {
     return InputError(path_, line, 0,

@@ -160,6 +160,30 @@ std::vector<Formation> learn_formations(const std::vector<double>& d1, std::size
 void add_sensoria(Model& model, std::vector<Formation> formations,
                   const SenseStatistics& statistics, const LearnOptions& options);
 
+// A formation as bytes, every field, and back.
+void pack_formation(detail::Packer& p, const Formation& f) {
+  p.put(f.sensors);
+  p.put(f.initial);
+  p.put(f.positions);
+  p.put(f.stress);
+  p.put(static_cast<std::uint64_t>(f.iterations));
+  p.put(static_cast<std::uint64_t>(f.neighbours));
+  p.put(std::vector<char>(f.graph.begin(), f.graph.end()));
+  p.put(static_cast<std::uint64_t>(f.kept_nearest));
+}
+
+void unpack_formation(detail::Unpacker& u, Formation& f) {
+  u.get(f.sensors);
+  u.get(f.initial);
+  u.get(f.positions);
+  u.get(f.stress);
+  f.iterations = u.get<std::uint64_t>();
+  f.neighbours = u.get<std::uint64_t>();
+  const auto graph = u.get<std::vector<char>>();
+  f.graph.assign(graph.begin(), graph.end());
+  f.kept_nearest = u.get<std::uint64_t>();
+}
+
 // Formations' candidate layouts shared out among the ranks of a team: rank r lays out the
 // candidates r, r + K, r + 2K, ... on its threads, and every rank receives all of them, so that
 // every rank goes on to the same choice. A rank whose layouts failed makes every rank throw.
@@ -181,15 +205,7 @@ detail::CandidateLayouts layouts_of_team(detail::Team& team, std::size_t threads
       detail::Packer p(bytes);
       p.put(std::vector<char>(error.begin(), error.end()));
       p.put(static_cast<std::uint64_t>(done.size()));
-      for (const Formation& f : done) {
-        p.put(f.initial);
-        p.put(f.positions);
-        p.put(f.stress);
-        p.put(static_cast<std::uint64_t>(f.iterations));
-        p.put(static_cast<std::uint64_t>(f.neighbours));
-        p.put(std::vector<char>(f.graph.begin(), f.graph.end()));
-        p.put(static_cast<std::uint64_t>(f.kept_nearest));
-      }
+      for (const Formation& f : done) pack_formation(p, f);
     }
     const detail::Gathered gathered = team.gather(bytes);
     detail::Bytes all;
@@ -208,17 +224,7 @@ detail::CandidateLayouts layouts_of_team(detail::Team& team, std::size_t threads
       const auto message = part.get<std::vector<char>>();
       if (!message.empty()) throw std::runtime_error(std::string(message.begin(), message.end()));
       const auto n = part.get<std::uint64_t>();
-      for (std::uint64_t q = 0; q < n; ++q) {
-        Formation& f = trials.at(from + q * k);
-        part.get(f.initial);
-        part.get(f.positions);
-        part.get(f.stress);
-        f.iterations = part.get<std::uint64_t>();
-        f.neighbours = part.get<std::uint64_t>();
-        const auto graph = part.get<std::vector<char>>();
-        f.graph.assign(graph.begin(), graph.end());
-        f.kept_nearest = part.get<std::uint64_t>();
-      }
+      for (std::uint64_t q = 0; q < n; ++q) unpack_formation(part, trials.at(from + q * k));
     }
     return trials;
   };
@@ -467,12 +473,7 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
       detail::Packer p(structure);
       p.put(static_cast<std::uint64_t>(model.sensoria.size()));
       for (const auto& s : model.sensoria) {
-        p.put(s.formation.sensors);
-        p.put(s.formation.initial);
-        p.put(s.formation.positions);
-        p.put(s.formation.stress);
-        p.put(static_cast<std::uint64_t>(s.formation.iterations));
-        p.put(static_cast<std::uint64_t>(s.formation.neighbours));
+        pack_formation(p, s.formation);
         p.put(static_cast<std::uint64_t>(s.motion_levels));
       }
       p.put(model.box_ranges);
@@ -491,12 +492,7 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
       detail::Unpacker u(structure);
       model.sensoria.resize(u.get<std::uint64_t>());
       for (auto& s : model.sensoria) {
-        u.get(s.formation.sensors);
-        u.get(s.formation.initial);
-        u.get(s.formation.positions);
-        u.get(s.formation.stress);
-        s.formation.iterations = u.get<std::uint64_t>();
-        s.formation.neighbours = u.get<std::uint64_t>();
+        unpack_formation(u, s.formation);
         s.motion_levels = u.get<std::uint64_t>();
       }
       u.get(model.box_ranges);

@@ -71,13 +71,14 @@ double raw_stress(const Layout& x, const Matrix& g, const Matrix& w) {
   return stress;
 }
 
-// One pass over the pairs of a layout: its weighted stress, and B(X) X of the majorization, where
-// B(X) has b_ij = -w_ij g_ij / |x_i - x_j| (0 for coincident points) off the diagonal and rows
-// that sum to 0. B is never formed: (B X)_i = sum_j b_ij (x_j - x_i).
 // The pair terms of one column, kept from one pass to the next (m values each).
 struct PairScratch {
   std::vector<double> dxs, dys, terms, coefficients;
 };
+
+// One pass over the pairs of a layout: its weighted stress, and B(X) X of the majorization, where
+// B(X) has b_ij = -w_ij g_ij / |x_i - x_j| (0 for coincident points) off the diagonal and rows
+// that sum to 0. B is never formed: (B X)_i = sum_j b_ij (x_j - x_i).
 
 double stress_and_bx(const Layout& x, const Matrix& g, const Matrix& w, Layout& bx,
                      PairScratch& scratch) {
@@ -292,16 +293,15 @@ std::vector<double> shortest_paths(const Graph& edges) {
       for (std::uint32_t e = first[node]; e < first[node + 1]; ++e) {
         const std::uint32_t next = target[e];
         const double through = distance + length[e];
-        // A settled sensor is never nearer through a later one (lengths are not negative).
+        // A settled sensor is never nearer through a later one (lengths are not negative), so a
+        // sensor that is not queued here is one not reached before.
         if (!(through < row[next])) continue;
-        const bool seen = row[next] != kInfinity;
         row[next] = through;
-        if (place[next] != kOut) {
-          up(place[next]);
-        } else if (!seen) {
+        if (place[next] == kOut) {
+          place[next] = static_cast<std::uint32_t>(heap.size());
           heap.push_back(next);
-          up(heap.size() - 1);
         }
+        up(place[next]);
       }
     }
   }
