@@ -59,6 +59,9 @@ target_compile_options(critter_warnings INTERFACE -ffp-contract=off)
 # std::sqrt need not set errno (nothing reads it): the compiler then uses the processor's square
 # root alone, which IEEE rounds exactly, and can run loops that take roots on vector lanes.
 target_compile_options(critter_warnings INTERFACE -fno-math-errno)
+# Floating-point operations are taken not to trap (critter never enables traps): a select such as
+# `d > 0 ? a / d : 0` may then compute both sides on vector lanes. No value changes.
+target_compile_options(critter_warnings INTERFACE -fno-trapping-math)
 if(CRITTER_SANITIZE)
   target_compile_options(critter_warnings INTERFACE
     -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)

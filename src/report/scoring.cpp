@@ -13,19 +13,22 @@ double distance(const Point& a, const Point& b) {
   return std::hypot(a[0] - b[0], a[1] - b[1]);
 }
 
-// The indices of the `count` points nearest to point i, ties broken by index.
+// The indices of the `count` points nearest to point i, ties broken by index. Each distance is
+// taken once and only the nearest are ordered: a 48 x 48 eye's report sorted all 2 303 others of
+// every receptor, with two distances a comparison, for 4 s.
 std::vector<std::size_t> nearest(const std::vector<Point>& points, std::size_t i,
                                  std::size_t count) {
-  std::vector<std::size_t> order;
+  std::vector<std::pair<double, std::size_t>> order;
+  order.reserve(points.size());
   for (std::size_t j = 0; j < points.size(); ++j) {
-    if (j != i) order.push_back(j);
+    if (j != i) order.emplace_back(distance(points[i], points[j]), j);
   }
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return distance(points[i], points[a]) < distance(points[i], points[b]);
-  });
-  order.resize(std::min(count, order.size()));
-  std::sort(order.begin(), order.end());
-  return order;
+  const auto kept = static_cast<std::ptrdiff_t>(std::min(count, order.size()));
+  std::partial_sort(order.begin(), order.begin() + kept, order.end());
+  std::vector<std::size_t> out;
+  for (auto it = order.begin(); it != order.begin() + kept; ++it) out.push_back(it->second);
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 std::vector<double> ranks(const std::vector<double>& values) {

@@ -76,51 +76,60 @@ struct PairScratch {
   std::vector<double> dxs, dys, terms, coefficients;
 };
 
+// The terms of the pairs (i, j), i < j, of one column j: each pair's weighted stress term, its
+// coefficient b_ij = -w_ij g_ij / |x_i - x_j| (0 for coincident points) and its offsets. No sum
+// runs across pairs and no pointer aliases another, so the loop runs on vector lanes (its
+// select needs -fno-trapping-math, set in CMakeLists.txt).
+void pair_terms(std::size_t j, const double* __restrict px, const double* __restrict py,
+                const double* __restrict gj, const double* __restrict wj, double* __restrict dxs,
+                double* __restrict dys, double* __restrict terms, double* __restrict coefficients) {
+  const double xj = px[j], yj = py[j];
+  for (std::size_t i = 0; i < j; ++i) {
+    const double dx = px[i] - xj, dy = py[i] - yj;
+    const double distance = std::sqrt(dx * dx + dy * dy);
+    const double r = gj[i] - distance;
+    terms[i] = wj[i] * r * r;
+    // Divided always and the quotient dropped for coincident points, so that no branch keeps
+    // the loop off vector lanes.
+    const double coefficient = -wj[i] * gj[i] / distance;
+    coefficients[i] = distance > 0.0 ? coefficient : 0.0;
+    dxs[i] = dx;
+    dys[i] = dy;
+  }
+}
+
 // One pass over the pairs of a layout: its weighted stress, and B(X) X of the majorization, where
 // B(X) has b_ij = -w_ij g_ij / |x_i - x_j| (0 for coincident points) off the diagonal and rows
 // that sum to 0. B is never formed: (B X)_i = sum_j b_ij (x_j - x_i).
-
 double stress_and_bx(const Layout& x, const Matrix& g, const Matrix& w, Layout& bx,
                      PairScratch& scratch) {
-  const Eigen::Index m = x.rows();
-  bx.setZero(m, 2);
+  const auto m = static_cast<std::size_t>(x.rows());
+  bx.setZero(x.rows(), 2);
   double stress = 0.0;
-  // Per column j, the pairs i < j in two loops: the first computes each pair's terms with no sum
-  // across pairs (so it runs on vector lanes), the second sums them in the order of i, so the
-  // result has the bits of a single loop.
+  // Per column j, the pairs i < j in two loops: the first computes each pair's terms, the second
+  // sums them in the order of i, so the result has the bits of a single loop.
   for (auto* v : {&scratch.dxs, &scratch.dys, &scratch.terms, &scratch.coefficients}) {
-    v->resize(static_cast<std::size_t>(m));
+    v->resize(m);
   }
-  auto& [dxs, dys, terms, coefficients] = scratch;
-  const double* px = x.col(0).data();
-  const double* py = x.col(1).data();
-  for (Eigen::Index j = 0; j < m; ++j) {
-    const double xj = px[j], yj = py[j];
-    const double* gj = g.col(j).data();
-    const double* wj = w.col(j).data();
-    for (Eigen::Index i = 0; i < j; ++i) {
-      const double dx = px[i] - xj, dy = py[i] - yj;
-      const double distance = std::sqrt(dx * dx + dy * dy);
-      const double r = gj[i] - distance;
-      terms[static_cast<std::size_t>(i)] = wj[i] * r * r;
-      // Divided always and the quotient dropped for coincident points, so that no branch keeps
-      // the loop off vector lanes.
-      const double coefficient = -wj[i] * gj[i] / distance;
-      coefficients[static_cast<std::size_t>(i)] = distance > 0.0 ? coefficient : 0.0;
-      dxs[static_cast<std::size_t>(i)] = dx;
-      dys[static_cast<std::size_t>(i)] = dy;
-    }
+  const double* dxs = scratch.dxs.data();
+  const double* dys = scratch.dys.data();
+  const double* terms = scratch.terms.data();
+  const double* coefficients = scratch.coefficients.data();
+  double* bxi = bx.col(0).data();
+  double* byi = bx.col(1).data();
+  for (std::size_t j = 0; j < m; ++j) {
+    const auto column = static_cast<Eigen::Index>(j);
+    pair_terms(j, x.col(0).data(), x.col(1).data(), g.col(column).data(), w.col(column).data(),
+               scratch.dxs.data(), scratch.dys.data(), scratch.terms.data(),
+               scratch.coefficients.data());
     double bxj = 0.0, byj = 0.0;
-    double* bxi = bx.col(0).data();
-    double* byi = bx.col(1).data();
-    for (Eigen::Index i = 0; i < j; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      stress += terms[k];
+    for (std::size_t i = 0; i < j; ++i) {
+      stress += terms[i];
       // Row j gains b_ji (x_i - x_j), row i gains b_ij (x_j - x_i).
-      bxj += coefficients[k] * dxs[k];
-      byj += coefficients[k] * dys[k];
-      bxi[i] -= coefficients[k] * dxs[k];
-      byi[i] -= coefficients[k] * dys[k];
+      bxj += coefficients[i] * dxs[i];
+      byj += coefficients[i] * dys[i];
+      bxi[i] -= coefficients[i] * dxs[i];
+      byi[i] -= coefficients[i] * dys[i];
     }
     bxi[j] += bxj;
     byi[j] += byj;
