@@ -566,10 +566,17 @@ TEST(HistoryCsv, WriterGivesTheTextOfRowsWrittenOneByOne) {
       std::vector<double> row(senses);
       char number[32];
       for (std::size_t t = 0; t < steps; ++t) {
-        // Long mantissas, integers, tiny and huge magnitudes, negative zero.
+        // Long mantissas, integers on both sides of 10^4 (written as integers below it), tiny
+        // and huge magnitudes, negative zero; and a third of the values the ones above them
+        // (copied from the row above).
         for (std::size_t k = 0; k < senses; ++k) {
           const double u = rng.uniform(-1.0, 1.0);
-          switch ((t + k) % 5) {
+          switch (t > 0 && (7 * t + k) % 3 == 0 ? 6 : (t + k) % 6) {
+            case 6:
+              break;
+            case 5:
+              row[k] = std::round(u * 20000.0);
+              break;
             case 0:
               row[k] = u;
               break;

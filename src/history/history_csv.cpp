@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -449,19 +450,51 @@ class CsvHistoryWriter final : public HistoryWriter {
     std::vector<std::size_t> lengths;      // and the length of each
   };
 
-  // Rows [first, last) of a batch as text in out; returns its length.
+  // A value in the shortest form that std::to_chars gives it. An integer below 10^4 in
+  // magnitude is written by the integer conversion, which gives the same text (its fixed form is
+  // never longer than "1e+00") for a tenth of the time; -0 keeps its sign.
+  static char* shortest(char* at, double value) {
+    if (value > -1e4 && value < 1e4) {
+      const auto integer = static_cast<int>(value);
+      if (integer == value && (integer != 0 || !std::signbit(value))) {
+        return std::to_chars(at, at + kValueChars, integer).ptr;
+      }
+    }
+    return std::to_chars(at, at + kValueChars, value).ptr;
+  }
+
+  // Rows [first, last) of a batch as text in out; returns its length. A value with the bits of
+  // the one above it in its column (a sensor that did not change) is copied from the row above.
   std::size_t format_rows(const Batch& batch, std::size_t first, std::size_t last,
                           std::vector<char>& out) const {
     // A value takes at most kValueChars characters and its separator one more; an episode
     // label at most 20 and a separator.
     const std::size_t room = (last - first) * ((width_ + 1) * (kValueChars + 1) + 21);
     if (out.size() < room) out.resize(room);
-    char* at = out.data();
+    struct Above {
+      std::uint64_t bits = 0;
+      std::size_t at = 0, length = 0;  // its text, none while length is 0
+    };
+    std::vector<Above> above(width_);
+    char* const text = out.data();
+    char* at = text;
     for (std::size_t row = first; row < last; ++row) {
       const double* value = batch.values.data() + row * width_;
       for (std::size_t k = 0; k < width_; ++k) {
         if (k > 0) *at++ = ',';
-        at = std::to_chars(at, at + kValueChars, value[k]).ptr;
+        std::uint64_t bits = 0;
+        std::memcpy(&bits, value + k, sizeof bits);
+        Above& a = above[k];
+        char* const start = at;
+        if (a.length != 0 && a.bits == bits) {
+          std::memcpy(at, text + a.at, a.length);
+          at += a.length;
+        } else {
+          at = shortest(at, value[k]);
+          a.bits = bits;
+        }
+        a.at = static_cast<std::size_t>(start - text);
+        a.length = static_cast<std::size_t>(at - start);
       }
       if (header_.episodes) {
         *at++ = ',';
@@ -469,7 +502,7 @@ class CsvHistoryWriter final : public HistoryWriter {
       }
       *at++ = '\n';
     }
-    return static_cast<std::size_t>(at - out.data());
+    return static_cast<std::size_t>(at - text);
   }
 
   // Formats the batch being written and writes it.
