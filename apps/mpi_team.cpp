@@ -74,31 +74,27 @@ class MpiTeam final : public detail::Team {
     return out;
   }
 
-  // Point to point, in rank order: rank 0 receives each rank's length, then its bytes, into one
-  // buffer that it reuses.
-  void gather_each(const detail::Bytes& mine, const Take& take) override {
-    constexpr int kTag = 17;
+  // Point to point: the length, then the bytes.
+  void send(std::size_t to, const detail::Bytes& bytes) override {
+    const int rank = static_cast<int>(to);
+    std::uint64_t length = bytes.size();
     MPI_Request request;
-    if (rank_ != 0) {
-      std::uint64_t length = mine.size();
-      MPI_Isend(&length, 1, MPI_UINT64_T, 0, kTag, MPI_COMM_WORLD, &request);
-      wait(request);
-      MPI_Isend(mine.data(), checked(mine.size()), MPI_BYTE, 0, kTag, MPI_COMM_WORLD, &request);
-      wait(request);
-      return;
-    }
-    take(0, mine);
-    detail::Bytes buffer;
-    for (std::size_t r = 1; r < size_; ++r) {
-      const int from = static_cast<int>(r);
-      std::uint64_t length = 0;
-      MPI_Irecv(&length, 1, MPI_UINT64_T, from, kTag, MPI_COMM_WORLD, &request);
-      wait(request);
-      buffer.resize(length);
-      MPI_Irecv(buffer.data(), checked(length), MPI_BYTE, from, kTag, MPI_COMM_WORLD, &request);
-      wait(request);
-      take(r, buffer);
-    }
+    MPI_Isend(&length, 1, MPI_UINT64_T, rank, kTag, MPI_COMM_WORLD, &request);
+    wait(request);
+    MPI_Isend(bytes.data(), checked(bytes.size()), MPI_BYTE, rank, kTag, MPI_COMM_WORLD, &request);
+    wait(request);
+  }
+
+  detail::Bytes receive(std::size_t from) override {
+    const int rank = static_cast<int>(from);
+    std::uint64_t length = 0;
+    MPI_Request request;
+    MPI_Irecv(&length, 1, MPI_UINT64_T, rank, kTag, MPI_COMM_WORLD, &request);
+    wait(request);
+    detail::Bytes bytes(length);
+    MPI_Irecv(bytes.data(), checked(length), MPI_BYTE, rank, kTag, MPI_COMM_WORLD, &request);
+    wait(request);
+    return bytes;
   }
 
   void broadcast(detail::Bytes& bytes) override {
@@ -112,6 +108,7 @@ class MpiTeam final : public detail::Team {
   }
 
  private:
+  static constexpr int kTag = 17;
   std::size_t rank_ = 0, size_ = 1;
 };
 

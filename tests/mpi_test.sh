@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# critter learn under mpirun: 1, 2 and 3 ranks write a model.json byte-identical to the one of a
-# single process, on the critter world (CSV) and the eye (NPY); many files with episode
+# critter learn under mpirun: 1, 2, 3 and 4 ranks write a model.json byte-identical to the one of
+# a single process (with 4, rank 2 merges rank 3's nodes before it sends them on to rank 0), on the critter world (CSV) and the eye (NPY); many files with episode
 # boundaries at the ranks' cuts equal one file with an episode column; a bad value in the file
 # that rank 1 reads ends every rank with exit 2 and the single process's one-line message.
 # usage: mpi_test.sh CRITTER MPIEXEC WORKDIR
@@ -19,17 +19,17 @@ fail() {
   exit 1
 }
 
-# same HISTORY... : the model of a single process and of 1, 2 and 3 ranks.
+# same HISTORY... : the model of a single process and of 1, 2, 3 and 4 ranks.
 same() {
   local name=$1
   shift
   "$critter" learn "$@" -o "$name.solo" -q >/dev/null
-  for k in 1 2 3; do
+  for k in 1 2 3 4; do
     run "$k" "$critter" learn "$@" -o "$name.$k" -q >/dev/null
     cmp -s "$name.solo/model.json" "$name.$k/model.json" ||
       fail "$name: the model of $k ranks differs from the single process's"
   done
-  echo "ok: $name on 1, 2 and 3 ranks"
+  echo "ok: $name on 1, 2, 3 and 4 ranks"
 }
 
 "$critter" simulate --world critter --steps 20000 --seed 5 -o critter.csv -q >/dev/null

@@ -74,56 +74,64 @@ Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step
   return pass;
 }
 
-// The state of the whole history from every rank's nodes: rank 0 completes the tree; with
-// everyone, every rank receives the result, else only rank 0 has it. make() gives an empty
-// state to unpack into.
+// The state of the whole history from every rank's nodes, merged pairwise: at step 1, 2, 4, ...
+// rank r, a multiple of twice the step, pushes the nodes of rank r + step into its tree, and rank
+// r + step sends them and is done. Each receiver's nodes are those of a range that the sender's
+// follows, so every push is the one rank 0 would make, and rank 0 ends with the very tree that one
+// process builds; but it receives log2(K) ranks' nodes rather than K - 1, and the merges below it
+// run on the other ranks at once. With everyone, every rank receives the result, else only rank
+// 0 has it. make() gives an empty state to unpack into.
 template <class State, class Make>
 std::optional<State> combine(detail::Team& team, detail::SegmentTree<State> tree, bool everyone,
                              Make&& make) {
   if (team.size() == 1) return std::move(tree).result();
-  // The other ranks send their nodes packed; rank 0 keeps its own.
-  detail::Bytes mine;
-  if (team.rank() != 0) {
-    detail::Packer p(mine);
-    p.put(static_cast<std::uint64_t>(tree.nodes().size()));
-    for (const auto& node : tree.nodes()) {
-      p.put(static_cast<std::uint64_t>(node.first));
-      p.put(static_cast<std::uint64_t>(node.count));
-      p.put_nested([&](detail::Bytes& into) { node.state.pack(into); });
-    }
-  }
-  // Rank 0 pushes its nodes, then receives the others' one rank at a time and pushes them as they
-  // come (the same bits as unpacking its own: a state is packed bit for bit): it holds the tree
-  // being completed and one rank's bytes, never every rank's at once.
-  detail::SegmentTree<State> complete;
+  const std::size_t rank = team.rank(), size = team.size();
+  // A rank whose merge failed still takes part, so that no rank waits for ever; it tells the
+  // rank it sends to, whose tree is then incomplete too, and agree() below throws its error.
   std::exception_ptr failed;
-  team.gather_each(mine, [&](std::size_t rank, std::span<const std::byte> bytes) {
-    if (failed) return;
-    try {
-      if (rank == 0) {
-        for (auto& node : tree.nodes())
-          complete.push(node.first, node.count, std::move(node.state));
-        return;
+  bool incomplete = false;
+  for (std::size_t step = 1; step < size; step *= 2) {
+    if (rank % (2 * step) != 0) {
+      detail::Bytes mine;
+      detail::Packer p(mine);
+      p.put(static_cast<std::uint8_t>(failed || incomplete ? 1 : 0));
+      p.put(static_cast<std::uint64_t>(tree.nodes().size()));
+      for (const auto& node : tree.nodes()) {
+        p.put(static_cast<std::uint64_t>(node.first));
+        p.put(static_cast<std::uint64_t>(node.count));
+        p.put_nested([&](detail::Bytes& into) { node.state.pack(into); });
       }
+      tree = detail::SegmentTree<State>();
+      team.send(rank - step, mine);
+      break;
+    }
+    if (rank + step >= size) continue;
+    const detail::Bytes bytes = team.receive(rank + step);
+    if (failed || incomplete) continue;
+    try {
       detail::Unpacker u(bytes);
+      if (u.get<std::uint8_t>() != 0) {
+        incomplete = true;
+        continue;
+      }
       const auto nodes = u.get<std::uint64_t>();
       for (std::uint64_t k = 0; k < nodes; ++k) {
         const auto first = u.get<std::uint64_t>(), count = u.get<std::uint64_t>();
         State s = make();
         s.unpack(u.get_view());
-        complete.push(first, count, std::move(s));
+        tree.push(first, count, std::move(s));
       }
     } catch (...) {
       failed = std::current_exception();  // thrown below, once every rank has sent
     }
-  });
-  mine = detail::Bytes();
+  }
   std::optional<State> whole;
   detail::Bytes result;
   detail::agree(team, [&] {
-    if (team.rank() != 0) return;
     if (failed) std::rethrow_exception(failed);
-    whole = std::move(complete).result();
+    if (rank != 0) return;
+    if (incomplete) throw std::logic_error("a rank's nodes were lost, but no rank failed");
+    whole = std::move(tree).result();
     if (everyone && whole) whole->pack(result);
   });
   if (everyone) {

@@ -1,6 +1,9 @@
 #include "learn/team.hpp"
 
+#include <fmt/format.h>
+
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 
 #include "critter/error.hpp"
@@ -24,9 +27,14 @@ enum class Failure : std::uint8_t { none, input, internal };
 
 }  // namespace
 
-void Team::gather_each(const Bytes& mine, const Take& take) {
-  const Gathered all = gather(mine);
-  for (std::size_t r = 0; r < all.parts.size(); ++r) take(r, all.parts[r]);
+void Team::send(std::size_t to, const Bytes&) {
+  throw std::logic_error(
+      fmt::format("rank {} of a team of {} cannot send to rank {}", rank(), size(), to));
+}
+
+Bytes Team::receive(std::size_t from) {
+  throw std::logic_error(
+      fmt::format("rank {} of a team of {} cannot receive from rank {}", rank(), size(), from));
 }
 
 Team& solo_team() {

@@ -4,9 +4,11 @@
 //
 // How the work is shared (docs/commands.md, "Many processes"): the history is cut into segments
 // (learn/segments.hpp) and rank r of K takes the segments [n r / K, n (r + 1) / K) of the n that
-// the files hold. Every pass accumulates each segment from zero; each rank sends rank 0 the nodes
-// of the canonical segment tree over its range, and rank 0 completes the tree: the same merges a
-// single process does, so the same model bit for bit for every K. Rank 0 learns the structure
+// the files hold. Every pass accumulates each segment from zero into the nodes of the canonical
+// segment tree over the rank's range; the ranks then merge their trees pairwise (rank r takes the
+// nodes of r + 1, then of r + 2, r + 4, ... while r is a multiple of twice that step), and rank 0
+// completes the tree: the same merges a single process does, so the same model bit for bit for
+// every K. Rank 0 learns the structure
 // from pass 1 and sends every rank what pass 2 needs (the formations, the box ranges); only rank
 // 0's model is complete.
 #pragma once
@@ -37,12 +39,10 @@ class Team {
   virtual Gathered gather(const Bytes& mine) = 0;
   // Rank 0's bytes on every rank. Collective.
   virtual void broadcast(Bytes& bytes) = 0;
-  // Every rank's bytes handed to take(rank, bytes) on rank 0, one rank at a time in rank order,
-  // the bytes alive during the call only; nothing on the others. Collective. Rank 0 then holds
-  // one rank's bytes at a time, not all of them (this default gathers them all first). take
-  // must not throw: the ranks after would wait for ever.
-  using Take = std::function<void(std::size_t rank, std::span<const std::byte> bytes)>;
-  virtual void gather_each(const Bytes& mine, const Take& take);
+  // Point to point: bytes for rank `to`, which takes them with receive(from this rank). For the
+  // merges of a reduction tree; a team of one has no other rank and throws std::logic_error.
+  virtual void send(std::size_t to, const Bytes& bytes);
+  virtual Bytes receive(std::size_t from);
 };
 
 // A team of one: this process.
