@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <thread>
 
 #include "critter/critter.hpp"
 #include "learn/team.hpp"
@@ -483,7 +484,14 @@ struct InfoCommand {
   }
 
   void run() {
-    auto reader = open_history(input);
+    // A CSV is parsed on every core and read ahead while the ranges are taken, as learn reads it;
+    // the same values and the same errors as one thread.
+    std::unique_ptr<HistoryReader> reader = open_history(input);
+    const std::size_t threads = std::max(1u, std::thread::hardware_concurrency());
+    if (history_format_of(input) == HistoryFormat::csv && threads > 1) {
+      reader->set_threads(threads);
+      reader = prefetch_history(std::move(reader));
+    }
     const HistoryHeader& header = reader->header();
     const std::size_t ns = header.sense_count(), na = header.action_count();
     std::vector<double> low(ns + na, std::numeric_limits<double>::infinity());
