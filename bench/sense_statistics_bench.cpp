@@ -123,10 +123,12 @@ void BM_Pass1Wide(benchmark::State& state) {
 }
 BENCHMARK(BM_Pass1Wide)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
-// The pair-sum kernel alone on one full block of 1024 senses x 512 steps (4 MiB), as pass 1 calls
-// it; the argument is the thread count.
+// The pair-sum kernel alone on one full block of senses x 512 steps (4 MiB at 1 024 senses), as
+// pass 1 calls it; the arguments are the thread count and the senses (1 024: a 32 x 32 eye;
+// 2 304: a 48 x 48 eye, whose 42 MB of sums no cache holds).
 void BM_PairKernel(benchmark::State& state) {
-  constexpr std::size_t kSenses = 1024, kSteps = critter::SenseStatistics::kBlockSteps;
+  const auto kSenses = static_cast<std::size_t>(state.range(1));
+  constexpr std::size_t kSteps = critter::SenseStatistics::kBlockSteps;
   std::vector<double> block(kSenses * kSteps);
   critter::Rng rng(3);
   for (double& v : block) v = rng.uniform(-1, 1);
@@ -139,6 +141,12 @@ void BM_PairKernel(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() *
                           static_cast<std::int64_t>(kSenses * (kSenses - 1) / 2 * kSteps));
 }
-BENCHMARK(BM_PairKernel)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PairKernel)
+    ->Args({1, 1024})
+    ->Args({2, 1024})
+    ->Args({1, 2304})
+    ->Args({2, 2304})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
