@@ -422,6 +422,47 @@ TEST(ActionSpaceSteps, PrimitivesAreThePurestMostExtremeActions) {
   EXPECT_EQ(turns_in_place[3].sign, -1);
 }
 
+// The tank's travel on held-out seed 20 (and one way on seed 11): the full-speed box is the
+// strongest along the travel but turns a little (it meets walls more), while the box one in from
+// the corner is purer by less than the noise of either. Each is then a reference, and the more
+// extreme action is the primitive. Beyond the noise of both, the purer one stays.
+TEST(ActionSpaceSteps, AStrongerBoxAsPureWithinBothBoxesNoiseIsAReferenceToo) {
+  const ActionBoxes boxes(2, 11);
+  const double end = 10.0 / 11.0, inner = 8.0 / 11.0;
+  const auto travel_of = [&](double corner_turn) {
+    // Projections on (rotation, translation) by hand: the corner (end, end) 0.403 along the
+    // travel with the given turn, error 0.016; the box (inner, end) 0.391 with a turn of 0.016,
+    // error 0.011 (its share 0.998, the corner's 0.995 within its noise for a turn of -0.06).
+    BoxTable table = table_of(boxes, {{end, end}, {inner, end}}, [&](const std::vector<double>& a) {
+      const bool corner = a[0] > 0.8;
+      std::vector<double> f(8);
+      for (std::size_t i = 0; i < 8; ++i) {
+        f[i] = (corner ? corner_turn : 0.016) * kRotation[i] +
+               (corner ? 0.403 : 0.391) * kTranslation[i];
+      }
+      return f;
+    });
+    for (auto& b : table.amvf) b.standard_error = b.center[0] > 0.8 ? 0.016 : 0.011;
+    const auto primitives = detail::choose_primitives(
+        table, detail::box_projections(table, rotation_and_translation(), 2, boxes, false), boxes,
+        2, ActionSpaceOptions{});
+    std::vector<double> action;
+    for (const auto& p : primitives) {
+      if (p.component == 1 && p.sign == 1) action = p.action;
+    }
+    return action;
+  };
+  const std::vector<double> corner = travel_of(-0.06);
+  ASSERT_EQ(corner.size(), 2u);
+  EXPECT_NEAR(corner[0], end, 1e-12);
+  EXPECT_NEAR(corner[1], end, 1e-12);
+  // A turn of -0.12: the corner's share is 0.955 within its noise, below the inner box's 0.991.
+  const std::vector<double> purer = travel_of(-0.12);
+  ASSERT_EQ(purer.size(), 2u);
+  EXPECT_NEAR(purer[0], inner, 1e-12);
+  EXPECT_NEAR(purer[1], end, 1e-12);
+}
+
 TEST(ActionSpaceSteps, NoPrimitiveWhereNoActionIsPureEnoughOrUsedEnough) {
   const ActionBoxes boxes(2, 11);
   // Every box turns and advances at once: no box has 0.8 of its energy on either component.

@@ -37,21 +37,23 @@
 // way, and which of them is the purer changes with the seed and the layout (shares 0.948 and 0.946
 // on seed 1, measured). So every other box among the strongest whose share, within noise (its
 // projections on the other components shrunk towards 0 by two standard errors), reaches the
-// reference's is a reference too; each leads to a primitive as below, and the most extreme of those
-// is taken (then the strongest). While a kept box is a reference with one action component that is
-// not inert near the reference set to 0, at least 90% as strong and with no larger projections on
-// the other components (beyond noise), it becomes the reference: the roving eye's shift with a
-// small turn added has a few percent more strength along the shift than the pure shift. A box then
-// does the same as the reference when it is not weaker along the component beyond two standard
-// errors and either its action is a multiple of the reference's (more of the same action: the
-// tank's backward travel at full speed, no stronger than at 0.73 because it meets walls more, and
-// so turning a little more: such a box need only be kept within noise, its share counted as above)
-// or it is kept, its own mean projections on the significant components equal the reference's
-// within noise (chi-square test at 1%) and every action component in which they differ is inert
-// near one of them (the critter's negative advances). Of those the most extreme action (largest sum
-// of |centre|) is taken, as the paper's (+-0.91, -0.91). A component with no candidate has no
-// primitive: "no action corresponds well". dof counts the components that have at least one
-// primitive.
+// reference's own within noise (the reference's other projections grown by two standard errors:
+// both boxes' noise counts, as the tank's full-speed travel, stronger and a little less pure than
+// the box one in from the corner on held-out seed 20, needs) is a reference too; each leads to a
+// primitive as below, and the most extreme of those is taken (then the strongest). While a kept box
+// is a reference with one action component that is not inert near the reference set to 0, at least
+// 90% as strong and with no larger projections on the other components (beyond noise), it becomes
+// the reference: the roving eye's shift with a small turn added has a few percent more strength
+// along the shift than the pure shift. A box then does the same as the reference when it is not
+// weaker along the component beyond two standard errors and either its action is a multiple of the
+// reference's (more of the same action: the tank's backward travel at full speed, no stronger than
+// at 0.73 because it meets walls more, and so turning a little more: such a box need only be kept
+// within noise, its share counted as above) or it is kept, its own mean projections on the
+// significant components equal the reference's within noise (chi-square test at 1%) and every
+// action component in which they differ is inert near one of them (the critter's negative
+// advances). Of those the most extreme action (largest sum of |centre|) is taken, as the paper's
+// (+-0.91, -0.91). A component with no candidate has no primitive: "no action corresponds well".
+// dof counts the components that have at least one primitive.
 #pragma once
 
 #include <cstddef>

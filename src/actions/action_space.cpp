@@ -427,12 +427,12 @@ std::vector<Primitive> choose_primitives(const BoxTable& table, const BoxProject
   for (std::size_t b : used) index_of[amvf[b].box] = b;
   // The share box b could have within noise: its projections on the other significant
   // components shrunk towards 0 by two standard errors.
-  const auto share_within_noise = [&](std::size_t b, std::size_t k) {
+  const auto share_within_noise = [&](std::size_t b, std::size_t k, double shift = -2.0) {
     const double own = projection[b][k] * projection[b][k];
     double energy = own;
     for (std::size_t j = 0; j < projection[b].size(); ++j) {
       if (j == k) continue;
-      const double rest = std::max(0.0, std::abs(projection[b][j]) - 2.0 * error[b]);
+      const double rest = std::max(0.0, std::abs(projection[b][j]) + shift * error[b]);
       energy += rest * rest;
     }
     return energy > 0.0 ? own / energy : 0.0;
@@ -561,7 +561,7 @@ std::vector<Primitive> choose_primitives(const BoxTable& table, const BoxProject
       }
       std::size_t chosen = primitive_from(best, k, sign, pure, wide);
       for (std::size_t b : near) {
-        if (b == best || share_within_noise(b, k) < share_of(best, k)) continue;
+        if (b == best || share_within_noise(b, k) < share_within_noise(best, k, 2.0)) continue;
         const std::size_t from_b = primitive_from(b, k, sign, pure, wide);
         const double more = action_extent(amvf[from_b].center) - action_extent(amvf[chosen].center);
         if (more > 1e-9 ||
