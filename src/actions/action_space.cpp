@@ -425,8 +425,9 @@ std::vector<Primitive> choose_primitives(const BoxTable& table, const BoxProject
       options.min_primitive_fraction * static_cast<double>(counts[counts.size() / 2]);
   std::map<std::size_t, std::size_t> index_of;  // box id -> index into amvf, used boxes
   for (std::size_t b : used) index_of[amvf[b].box] = b;
-  // The share box b could have within noise: its projections on the other significant
-  // components shrunk towards 0 by two standard errors.
+  // The share box b could have within noise: at best (shift -2) its projections on the other
+  // significant components shrunk towards 0 by two standard errors, at worst (shift 2) grown by
+  // two.
   const auto share_within_noise = [&](std::size_t b, std::size_t k, double shift = -2.0) {
     const double own = projection[b][k] * projection[b][k];
     double energy = own;
