@@ -69,6 +69,7 @@ add_test(NAME report_in_browser
 set_tests_properties(report_in_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
 target_link_libraries(top_eigen_test PRIVATE Eigen3::Eigen)
 target_link_libraries(action_space_test PRIVATE Eigen3::Eigen)
+target_link_libraries(golden_test PRIVATE Eigen3::Eigen)
 
 # An installed critter used as a library by examples/cpp, through find_package alone.
 add_test(NAME example_consumer

@@ -4,6 +4,9 @@
 // caught here bit for bit.
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
+
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -50,8 +53,22 @@ TEST(Golden, TheCritterWorld) {
   expect_golden(wander("critter", 5000, 7), 0x9ae3f370b1c66525ULL);
 }
 
+constexpr std::uint64_t kEye = 0x99d534d0ed4384bdULL;
+
 TEST(Golden, TheEye) {
-  expect_golden(wander("eye", 5000, 3), 0x99d534d0ed4384bdULL);
+  expect_golden(wander("eye", 5000, 3), kEye);
+}
+
+// Eigen sizes the blocks of a matrix product from the processor's caches; a processor with a
+// 48 KB first-level cache gave another eye model until critter fixed the sizes. This test sets
+// them as such a processor would, and puts them back after.
+TEST(Golden, TheEyeWhereEigenFindsOtherCaches) {
+  const std::ptrdiff_t l1 = Eigen::l1CacheSize(), l2 = Eigen::l2CacheSize(),
+                       l3 = Eigen::l3CacheSize();
+  Eigen::setCpuCacheSizes(std::ptrdiff_t{48} << 10, std::ptrdiff_t{2} << 20,
+                          std::ptrdiff_t{256} << 20);
+  expect_golden(wander("eye", 5000, 3), kEye);
+  Eigen::setCpuCacheSizes(l1, l2, l3);
 }
 
 TEST(Golden, TheLaserFromPhysicalUnits) {

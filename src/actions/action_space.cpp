@@ -13,6 +13,7 @@
 
 #include "actions/action_space_steps.hpp"
 #include "critter/error.hpp"
+#include "util/eigen_blocking.hpp"
 
 namespace critter {
 namespace {
@@ -234,6 +235,7 @@ void require_two_used(const BoxTable& table, std::size_t min_count) {
 
 PrincipalFields principal_fields(const BoxTable& table, BoxWeighting weighting,
                                  std::size_t max_components) {
+  fix_eigen_blocking();
   const auto& amvf = table.amvf;
   const auto& used = table.used;
   PrincipalFields out;
@@ -614,6 +616,7 @@ void explain_boxes(const PrincipalFields& principal, const std::vector<double>& 
 
 ActionSpace action_space(const AmvfAccumulator& accumulator, const ActionSpaceOptions& options) {
   using namespace detail;
+  fix_eigen_blocking();
   const ActionBoxes& boxes = accumulator.boxes();
   BoxTable table = box_table(accumulator, options.min_count);
   PrincipalFields principal = principal_fields(table, options.weighting, options.max_components);

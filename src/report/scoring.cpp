@@ -6,6 +6,8 @@
 #include <cmath>
 #include <numeric>
 
+#include "util/eigen_blocking.hpp"
+
 namespace critter {
 namespace {
 
@@ -84,6 +86,7 @@ std::vector<double> pairwise_distances(const std::vector<Point>& points) {
 }
 
 double procrustes_disparity(const std::vector<Point>& learned, const std::vector<Point>& truth) {
+  detail::fix_eigen_blocking();
   const auto m = static_cast<Eigen::Index>(learned.size());
   Eigen::MatrixX2d a(m, 2), b(m, 2);
   for (Eigen::Index i = 0; i < m; ++i) {
@@ -122,6 +125,7 @@ double rotation_cosine(const MotionDetectors& detectors, const Formation& format
 }
 
 double translation_cosine(const MotionDetectors& detectors, const std::vector<double>& field) {
+  detail::fix_eigen_blocking();
   // The responses to translations along x and along y span the ideal translation fields; the
   // best cosine is the norm of the field's projection on that plane over the field's norm.
   const std::size_t n = detectors.size();

@@ -18,6 +18,7 @@
 
 #include "critter/error.hpp"
 #include "structure/top_eigen.hpp"
+#include "util/eigen_blocking.hpp"
 #include "util/rng.hpp"
 #include "util/threads.hpp"
 
@@ -529,6 +530,7 @@ Formation formation(const std::vector<double>& d1, std::size_t n,
 Formation detail::formation(const std::vector<double>& d1, std::size_t n,
                             const std::vector<std::size_t>& group, const FormationOptions& options,
                             const CandidateLayouts& make) {
+  fix_eigen_blocking();
   Formation out;
   out.sensors = group;
   const std::size_t m = group.size();
