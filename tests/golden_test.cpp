@@ -50,10 +50,10 @@ void expect_golden(const History& history, std::uint64_t pinned) {
 }
 
 TEST(Golden, TheCritterWorld) {
-  expect_golden(wander("critter", 5000, 7), 0x9ae3f370b1c66525ULL);
+  expect_golden(wander("critter", 5000, 7), 0x3426d62fa925855eULL);
 }
 
-constexpr std::uint64_t kEye = 0x99d534d0ed4384bdULL;
+constexpr std::uint64_t kEye = 0xb53d881918c9b3a6ULL;
 
 TEST(Golden, TheEye) {
   expect_golden(wander("eye", 5000, 3), kEye);
@@ -73,7 +73,7 @@ TEST(Golden, TheEyeWhereEigenFindsOtherCaches) {
 
 TEST(Golden, TheLaserFromPhysicalUnits) {
   // Ranges in world units, so the scaling of senses is part of the model.
-  expect_golden(wander("laser", 4000, 2), 0xce35340620c69a1aULL);
+  expect_golden(wander("laser", 4000, 2), 0x0097545d8d8b7cfdULL);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <set>
 
 #include "critter/diagnosis.hpp"
 #include "critter/learn.hpp"
@@ -152,6 +153,34 @@ TEST(LaserWorld, TheLearnerFindsTheFanItsOrderAndTheTurnsAndAdvance) {
         }
       }
     }
+  }
+}
+
+// A few thousand steps of driving forward: the travelling field is weak beside the turning one
+// (its strength 230 against 700 here), and the purest travel box's share among the significant
+// components is 0.752 (seed 2) and 0.760 (seed 4), below the 0.8 that a primitive needed until
+// 2026-12-21, so these histories had turns and no travel.
+TEST(LaserWorld, AShortForwardDriveStillGivesATravelOnItsOwnComponent) {
+  test::TempDir dir;
+  for (const std::uint64_t seed : {2u, 4u}) {
+    LaserWorld laser(LaserWorldOptions{});
+    SimulateOptions run;
+    run.steps = 3000;
+    run.seed = seed;
+    run.policy = Policy::forward;
+    run.figure_steps = 0;
+    simulate_to_files(laser, run, dir / "laser.csv", HistoryFormat::csv, std::nullopt);
+    const Model model = learn(dir / "laser.csv", {});
+    ASSERT_EQ(model.sensoria.size(), 1u) << "seed " << seed;
+    ASSERT_TRUE(model.sensoria[0].action_space) << "seed " << seed;
+    std::set<std::size_t> turns, travels;
+    for (const auto& p : model.sensoria[0].action_space->primitives) {
+      // Turns in place (an advance <= 0 does not move), and travels straight ahead.
+      if (std::abs(p.action[0]) >= 0.6 && p.action[1] <= 0.0) turns.insert(p.component);
+      if (p.action[0] == 0.0 && p.action[1] >= 0.25) travels.insert(p.component);
+    }
+    EXPECT_EQ(turns, std::set<std::size_t>{0}) << "seed " << seed;
+    EXPECT_EQ(travels, std::set<std::size_t>{1}) << "seed " << seed;
   }
 }
 

@@ -102,7 +102,9 @@ struct ActionSpaceOptions {
   // above) rather than by their own noisy means.
   bool smooth = true;
   // A primitive's share of its field along its component, among the significant components.
-  double min_share = 0.8;
+  // 0.7: a laser's travelling field is weak beside its turning field, and at 2 000 to 4 000 steps
+  // its purest travel box may have a share of 0.70 to 0.80 (0.8 until 2026-12-21).
+  double min_share = 0.7;
   // A primitive's strength along its component, relative to the strongest box's.
   double min_strength = 0.25;
   // A primitive's strength in standard errors of its box's mean field.
