@@ -22,6 +22,18 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
+// The model of a drive of the forward policy, learned from a CSV in dir with default options.
+Model learn_forward_drive(LaserWorld& laser, std::size_t steps, std::uint64_t seed,
+                          const test::TempDir& dir) {
+  SimulateOptions run;
+  run.steps = steps;
+  run.seed = seed;
+  run.policy = Policy::forward;
+  run.figure_steps = 0;
+  simulate_to_files(laser, run, dir / "laser.csv", HistoryFormat::csv, std::nullopt);
+  return learn(dir / "laser.csv", {});
+}
+
 TEST(LaserWorld, BeamsFanFromTheRightAndReadCellsUpToTheSentinel) {
   LaserWorldOptions o;
   o.beams = 5;
@@ -110,13 +122,7 @@ TEST(LaserWorld, TheLearnerFindsTheFanItsOrderAndTheTurnsAndAdvance) {
       LaserWorldOptions o;
       o.beams = beams;
       LaserWorld laser(o);
-      SimulateOptions run;
-      run.steps = 20000;
-      run.seed = seed;
-      run.policy = Policy::forward;
-      run.figure_steps = 0;
-      simulate_to_files(laser, run, dir / "laser.csv", HistoryFormat::csv, std::nullopt);
-      const Model model = learn(dir / "laser.csv", {});
+      const Model model = learn_forward_drive(laser, 20000, seed, dir);
       const std::string where = std::to_string(beams) + " beams, seed " + std::to_string(seed);
       ASSERT_EQ(model.groups.size(), 1u) << where;
       ASSERT_EQ(model.sensoria.size(), 1u) << where;
@@ -164,13 +170,7 @@ TEST(LaserWorld, AShortForwardDriveStillGivesATravelOnItsOwnComponent) {
   test::TempDir dir;
   for (const std::uint64_t seed : {2u, 4u}) {
     LaserWorld laser(LaserWorldOptions{});
-    SimulateOptions run;
-    run.steps = 3000;
-    run.seed = seed;
-    run.policy = Policy::forward;
-    run.figure_steps = 0;
-    simulate_to_files(laser, run, dir / "laser.csv", HistoryFormat::csv, std::nullopt);
-    const Model model = learn(dir / "laser.csv", {});
+    const Model model = learn_forward_drive(laser, 3000, seed, dir);
     ASSERT_EQ(model.sensoria.size(), 1u) << "seed " << seed;
     ASSERT_TRUE(model.sensoria[0].action_space) << "seed " << seed;
     std::set<std::size_t> turns, travels;
