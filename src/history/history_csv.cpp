@@ -381,11 +381,10 @@ class CsvHistoryReader final : public HistoryReader {
   std::vector<Line> pending_;  // lines gathered for parsing
 };
 
-// Writes rows in batches, in a pipeline of three stages: the caller fills a batch with the values
-// of up to kBatchValues; a worker formats the batch before it on threads (each a run of whole
-// rows into text of its own); and a writer writes the text of the batch before that, in row
-// order. The text is the same for any number of threads. An error of the writer (a full disk) is
-// thrown by the next write or close.
+// Writes rows in batches: the values of up to kBatchValues are kept as they come; a full batch
+// is formatted on threads (each a run of whole rows into text of its own) and written in row
+// order by a worker thread, while the caller fills the next batch. The text is the same for any
+// number of threads. An error of the worker (a full disk) is thrown by the next write or close.
 class CsvHistoryWriter final : public HistoryWriter {
  public:
   CsvHistoryWriter(const std::filesystem::path& path, const HistoryHeader& header)
@@ -404,13 +403,11 @@ class CsvHistoryWriter final : public HistoryWriter {
     file_.write(line);
     width_ = header.sense_count() + header.action_count();
     batch_rows_ = std::max<std::size_t>(1, kBatchValues / std::max<std::size_t>(1, width_));
-    for (Batch* batch : {&filling_, &formatting_}) {
+    for (Batch* batch : {&filling_, &writing_}) {
       batch->values.reserve(batch_rows_ * width_);
       batch->episodes.reserve(batch_rows_);
-    }
-    for (Text& text : texts_) {
-      text.parts.resize(threads_);
-      text.lengths.resize(threads_);
+      batch->texts.resize(threads_);
+      batch->lengths.resize(threads_);
     }
   }
 
@@ -418,9 +415,8 @@ class CsvHistoryWriter final : public HistoryWriter {
   CsvHistoryWriter& operator=(const CsvHistoryWriter&) = delete;
 
   ~CsvHistoryWriter() override {
-    // Not closed: the file is left out (AtomicFile), and an error of the writer with it.
+    // Not closed: the file is left out (AtomicFile), and an error of the worker with it.
     if (worker_.joinable()) worker_.join();
-    if (writer_.joinable()) writer_.join();
   }
 
   void write(std::span<const double> senses, std::span<const double> actions,
@@ -435,7 +431,7 @@ class CsvHistoryWriter final : public HistoryWriter {
 
   void close() override {
     hand_over();
-    finish(true);
+    finish();
     file_.commit();
   }
 
@@ -448,14 +444,10 @@ class CsvHistoryWriter final : public HistoryWriter {
   static constexpr std::size_t kValuesPerThread = std::size_t{1} << 14;
 
   struct Batch {
-    std::vector<double> values;          // its rows, senses then actions
-    std::vector<std::int64_t> episodes;  // its episode labels
-  };
-  // The text of a batch: one part per thread, in row order.
-  struct Text {
-    std::vector<std::vector<char>> parts;  // they only grow
-    std::vector<std::size_t> lengths;      // the length of each part
-    std::size_t count = 0;                 // parts in use
+    std::vector<double> values;            // its rows, senses then actions
+    std::vector<std::int64_t> episodes;    // its episode labels
+    std::vector<std::vector<char>> texts;  // one text per thread; they only grow
+    std::vector<std::size_t> lengths;      // and the length of each
   };
 
   // A value in the shortest form that std::to_chars gives it. An integer below 10^4 in
@@ -513,68 +505,51 @@ class CsvHistoryWriter final : public HistoryWriter {
     return static_cast<std::size_t>(at - text);
   }
 
-  // Formats the batch handed over into the free text, then hands that text to the writer once
-  // the text before it is written.
-  void format() {
-    const Batch& batch = formatting_;
-    Text& text = texts_[next_text_];
+  // Formats the batch being written and writes it.
+  void format_and_write() {
+    Batch& batch = writing_;
     const std::size_t rows = batch.episodes.size();
-    text.count =
+    const std::size_t parts =
         std::clamp<std::size_t>(rows * width_ / kValuesPerThread, 1, std::min(threads_, rows));
-    run_on_threads(text.count, [&](std::size_t part) {
-      text.lengths[part] = format_rows(batch, rows * part / text.count,
-                                       rows * (part + 1) / text.count, text.parts[part]);
+    run_on_threads(parts, [&](std::size_t part) {
+      batch.lengths[part] =
+          format_rows(batch, rows * part / parts, rows * (part + 1) / parts, batch.texts[part]);
     });
-    join_writer();
-    if (error_) return;  // nothing is written after a failed write
-    writer_ = std::thread([this, &text] {
-      try {
-        for (std::size_t part = 0; part < text.count; ++part) {
-          file_.write(text.parts[part].data(), text.lengths[part]);
-        }
-      } catch (...) {
-        write_error_ = std::current_exception();
-      }
-    });
-    next_text_ = 1 - next_text_;
+    for (std::size_t part = 0; part < parts; ++part) {
+      file_.write(batch.texts[part].data(), batch.lengths[part]);
+    }
   }
 
-  // Waits for the worker, and for the writer too when all is to be written; throws the writer's
-  // error, if any.
-  void finish(bool all_written) {
+  // Waits for the worker; throws its error, if any.
+  void finish() {
     if (worker_.joinable()) worker_.join();
-    if (all_written) join_writer();
     if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
   }
 
-  // Waits for the writer and takes its error.
-  void join_writer() {
-    if (writer_.joinable()) writer_.join();
-    if (write_error_ && !error_) error_ = std::exchange(write_error_, nullptr);
-  }
-
-  // Gives the filled batch to a worker, after the one before is formatted.
+  // Gives the filled batch to a worker, after the one before is written.
   void hand_over() {
-    finish(false);
+    finish();
     if (filling_.episodes.empty()) return;
-    std::swap(filling_, formatting_);
+    std::swap(filling_, writing_);
     filling_.values.clear();
     filling_.episodes.clear();
-    worker_ = std::thread([this] { format(); });
+    worker_ = std::thread([this] {
+      try {
+        format_and_write();
+      } catch (...) {
+        error_ = std::current_exception();
+      }
+    });
   }
 
   AtomicFile file_;
   std::size_t threads_;
   std::size_t width_ = 0;
   std::size_t batch_rows_ = 1;
-  Batch filling_;     // rows written since the last batch was handed over
-  Batch formatting_;  // the batch the worker formats
-  Text texts_[2];     // the text the writer writes, and the one the worker formats into
-  std::size_t next_text_ = 0;
-  std::thread worker_;  // formats; only one at a time
-  std::thread writer_;  // writes; started and joined by the worker, joined last by close
-  std::exception_ptr write_error_;  // the writer's, taken by whoever joins it
-  std::exception_ptr error_;        // the first error, read by the caller after the worker ends
+  Batch filling_;  // rows written since the last batch was handed over
+  Batch writing_;  // the batch the worker formats and writes
+  std::thread worker_;
+  std::exception_ptr error_;
 };
 
 }  // namespace
