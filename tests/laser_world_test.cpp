@@ -184,6 +184,33 @@ TEST(LaserWorld, AShortForwardDriveStillGivesATravelOnItsOwnComponent) {
   }
 }
 
+// A dense fan: 341 beams over 120 degrees (0.35 apart), so the fastest turn moves the scan by
+// 58 beams, farther than the detectors reach, and projects less than a turn of 0.55 (on seed 1,
+// the boxes' means along PC1 are 600 to 1 400 at 0.91 against 800 to 1 900 at 0.55). The fastest
+// pure turns are still the primitives, or near them: until 2026-12-21 a faster box had to be as
+// strong, and three of the four turns were +-0.55.
+TEST(LaserWorld, ADenseFansFastTurnsAreItsPrimitivesThoughWeaker) {
+  test::TempDir dir;
+  for (const std::uint64_t seed : {1u, 3u}) {
+    LaserWorldOptions o;
+    o.beams = 341;
+    o.fov_deg = 120.0;
+    o.sentinel = LaserSentinel::zero;
+    LaserWorld laser(o);
+    const Model model = learn_forward_drive(laser, 5000, seed, dir);
+    ASSERT_EQ(model.sensoria.size(), 1u) << "seed " << seed;
+    ASSERT_TRUE(model.sensoria[0].action_space) << "seed " << seed;
+    bool left = false, right = false;
+    for (const auto& p : model.sensoria[0].action_space->primitives) {
+      if (p.component != 0) continue;
+      EXPECT_GE(std::abs(p.action[0]), 0.7) << "seed " << seed;
+      EXPECT_LE(p.action[1], 0.0) << "seed " << seed;  // no advance
+      (p.action[0] > 0 ? left : right) = true;
+    }
+    EXPECT_TRUE(left && right) << "seed " << seed;
+  }
+}
+
 TEST(LaserWorld, NoReturnReadsZeroWithTheZeroSentinelAndMaskedBeamsAlwaysZero) {
   LaserWorldOptions o;
   o.beams = 5;

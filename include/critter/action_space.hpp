@@ -44,14 +44,16 @@
 // is a reference with one action component that is not inert near the reference set to 0, at least
 // 90% as strong and with no larger projections on the other components (beyond noise), it becomes
 // the reference: the roving eye's shift with a small turn added has a few percent more strength
-// along the shift than the pure shift. A box then does the same as the reference when it is not
-// weaker along the component beyond two standard errors and either its action is a multiple of the
-// reference's (more of the same action: the tank's backward travel at full speed, no stronger than
-// at 0.73 because it meets walls more, and so turning a little more: such a box need only be kept
-// within noise, its share counted as above) or it is kept, its own mean projections on the
-// significant components equal the reference's within noise (chi-square test at 1%) and every
-// action component in which they differ is inert near one of them (the critter's negative
-// advances). Of those the most extreme action (largest sum of |centre|) is taken, as the paper's
+// along the shift than the pure shift. A box then does the same as the reference when its action
+// is a multiple of the reference's (more of the same action: the tank's backward travel at full
+// speed, no stronger than at 0.73 because it meets walls more, and so turning a little more: such
+// a box need only be kept within noise, its share counted as above; it may be weaker along the
+// component, as a dense laser's fastest turns are, which move the scan farther than the detectors
+// reach) or, not weaker along the component beyond two standard errors, it is kept, its own mean
+// projections on the significant components equal the reference's within noise (chi-square test
+// at 1%) and every action component in which they differ is inert near one of them (the critter's
+// negative advances). Of those the most extreme action (largest sum of |centre|) is taken, as the
+// paper's
 // (+-0.91, -0.91). A component with no candidate has no primitive: "no action corresponds well".
 // dof counts the components that have at least one primitive.
 #pragma once

@@ -483,8 +483,6 @@ std::vector<Primitive> choose_primitives(const BoxTable& table, const BoxProject
       const bool in_pure = std::find(pure.begin(), pure.end(), b) != pure.end();
       const auto& center = amvf[b].center;
       const double noise = 2.0 * math::hypot(error[best], error[b]);
-      // Not weaker along the component than the reference, beyond noise.
-      if (sign * (projection[best][k] - projection[b][k]) > noise) continue;
       // More of the reference's own action: the centre is a multiple of it (the tank's travel at
       // full speed, which meets walls more and so turns a little more, may be less pure by
       // noise).
@@ -494,6 +492,12 @@ std::vector<Primitive> choose_primitives(const BoxTable& table, const BoxProject
           scaled = scaled && std::abs(center[i] * reference[j] - center[j] * reference[i]) < 1e-9;
         }
       }
+      // Not weaker along the component than the reference, beyond noise, unless a multiple: the
+      // detectors' response falls once a step moves the pattern farther than they reach, so that
+      // a faster turn of a dense laser (0.91 moves a 0.35-degree fan by 58 beams) projects less
+      // than a slower one, as pure.
+      const bool weaker = sign * (projection[best][k] - projection[b][k]) > noise;
+      if (weaker && !scaled) continue;
       // Or the same field: equal mean projections on every significant component, within
       // noise. The boxes' own means, not the smoothed ones: a local linear fit is biased where
       // an action component starts to act (the critter's advance at 0), next to the boxes
