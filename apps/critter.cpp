@@ -403,7 +403,13 @@ struct LearnCommand {
     }
     if (timings) {
       for (const auto& [stage, seconds] : model.timings.stages) {
-        fmt::print("  time {}: {:.3f} s\n", stage, seconds);
+        std::string parts;
+        for (const auto& [of, part, part_seconds] : model.timings.parts) {
+          if (of == stage)
+            parts += fmt::format("{}{} {:.3f} s", parts.empty() ? "" : ", ", part, part_seconds);
+        }
+        fmt::print("  time {}: {:.3f} s{}\n", stage, seconds,
+                   parts.empty() ? "" : fmt::format(" ({})", parts));
       }
     }
     std::optional<Diagnosis> result;

@@ -190,6 +190,10 @@ void bind_learn(py::module_& m) {
           "parameters", [](const Model& model) { return options_dict(model.options); },
           "Every option the model was learned with, by keyword.")
       .def_property_readonly("timings", [](const Model& model) { return model.timings.stages; })
+      .def_property_readonly(
+          "timing_parts", [](const Model& model) { return model.timings.parts; },
+          "(stage, part, seconds) of each timed part of a stage, such as pass 1's "
+          "'waiting for the history'.")
       .def(
           "save",
           [](const Model& model, const std::filesystem::path& outdir, const py::object& history,

@@ -329,6 +329,25 @@ TEST(Learn, StreamingFromAFileEqualsLearningInMemory) {
   EXPECT_EQ(model_json(streamed), model_json(learn(h)));
 }
 
+// Each pass tells how long it waited for its history: a part of the pass, so no longer than it.
+TEST(Learn, EachPassTellsHowLongItWaitedForTheHistory) {
+  TempDir dir;
+  write_history(dir / "h.csv", critter_history(3000, 4), HistoryFormat::csv);
+  const Model model = critter::learn(dir / "h.csv", {});
+  const auto& t = model.timings;
+  ASSERT_EQ(t.parts.size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const auto& [stage, part, seconds] = t.parts[k];
+    EXPECT_EQ(stage, k == 0 ? "pass 1" : "pass 2");
+    EXPECT_EQ(part, "waiting for the history");
+    const auto of = std::find_if(t.stages.begin(), t.stages.end(),
+                                 [&](const auto& s) { return s.first == stage; });
+    ASSERT_NE(of, t.stages.end()) << stage;
+    EXPECT_GT(seconds, 0.0) << stage;
+    EXPECT_LE(seconds, of->second) << stage;
+  }
+}
+
 TEST(Learn, ThreadCountDoesNotChangeTheModel) {
   // 50 000 critter steps make three pass 2 segments (2^19 / 23 values = 22 795 steps each), so
   // two or three threads credit them at once.

@@ -13,6 +13,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -179,6 +180,10 @@ struct Sensorium {
 // compare equal whatever their timings, and model.json does not hold them.
 struct StageTimings {
   std::vector<std::pair<std::string, double>> stages;
+  // Seconds of a stage spent in one part of it: (stage, part, seconds). "waiting for the
+  // history" of "pass 1" and of "pass 2" is the time the pass waited for the reader to hand over
+  // steps (a pass whose wait is most of it is as fast as the history can be read).
+  std::vector<std::tuple<std::string, std::string, double>> parts;
   friend bool operator==(const StageTimings&, const StageTimings&) { return true; }
 };
 

@@ -36,6 +36,10 @@ def test_the_papers_results(critter_model):
     assert s.neighbours_chosen_by in ("d1", "scaled") and s.kept_nearest == 16
     assert s.motion_levels == 1  # a turn moves the ring by at most one sonar
     assert m.parameters["local_scale"] is True and m.parameters["levels"] == 0
+    stages = dict(m.timings)
+    for stage, part, seconds in m.timing_parts:
+        assert part == "waiting for the history" and 0 <= seconds <= stages[stage]
+    assert [stage for stage, _, _ in m.timing_parts] == ["pass 1", "pass 2"]
     a = s.action_space
     assert a.dof == 2
     assert a.components[0].variance_fraction > a.components[1].variance_fraction

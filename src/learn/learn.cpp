@@ -42,7 +42,8 @@ void check_learn_options(const LearnOptions& options) {
 // One pass over the steps of a source that begin at first_step (a multiple of the segment
 // length), cut into segments of segment_steps(width) counted from the history's first step:
 // each segment is accumulated from zero into make(header) by add(state, chunk), then pushed
-// into the segment tree (learn/segments.hpp), whose nodes are returned.
+// into the segment tree (learn/segments.hpp), whose nodes are returned. The seconds it waited for
+// the reader are added to waited.
 template <class State>
 struct Pass {
   HistoryHeader header;
@@ -51,7 +52,7 @@ struct Pass {
 
 template <class State, class Make, class Add>
 Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step, const char* stage,
-                           const Progress& progress, Make&& make, Add&& add) {
+                           const Progress& progress, double& waited, Make&& make, Add&& add) {
   const auto reader = source.open();
   Pass<State> pass{reader->header(), {}};
   const std::size_t steps =
@@ -59,7 +60,11 @@ Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step
   std::size_t index = first_step / steps, filled = 0;
   std::optional<State> current;
   HistoryChunk chunk;
-  while (reader->read(chunk, steps - filled)) {
+  for (;;) {
+    const auto asked = std::chrono::steady_clock::now();
+    const bool more = reader->read(chunk, steps - filled);
+    waited += seconds_since(asked);
+    if (!more) break;
     if (!current) current.emplace(make(pass.header));
     add(*current, chunk);
     filled += chunk.steps;
@@ -316,11 +321,12 @@ struct FirstState {
 
 // The scaling of every sense (docs/method.md, "Scaling senses"): its kind, then its sentinel and
 // fences from the fine histograms (one more pass) when it is scaled robustly or its sentinels
-// are to be missing. Every rank chooses the same from the same histograms.
+// are to be missing. Every rank chooses the same from the same histograms. Its pass's wait for
+// the history is added to waited.
 std::vector<SenseScaling> choose_scaling(detail::HistorySource& source, const LearnOptions& options,
                                          const detail::SenseRanges& ranges,
                                          const Progress& progress, detail::Team& team,
-                                         std::size_t first_step) {
+                                         std::size_t first_step, double& waited) {
   const std::size_t ns = ranges.sense_count();
   ScalingKind kind = ScalingKind::none;
   if (options.normalize == Normalize::minmax) kind = ScalingKind::minmax;
@@ -342,7 +348,8 @@ std::vector<SenseScaling> choose_scaling(detail::HistorySource& source, const Le
   std::optional<Pass<HistogramsState>> pass;
   detail::agree(team, [&] {
     pass = segmented_pass<HistogramsState>(
-        source, first_step, "sentinels", progress, [&](const HistoryHeader&) { return make(); },
+        source, first_step, "sentinels", progress, waited,
+        [&](const HistoryHeader&) { return make(); },
         [](HistogramsState& s, const HistoryChunk& c) { s.histograms.add(c); });
   });
   std::optional<HistogramsState> histograms = combine(team, std::move(pass->tree), true, make);
@@ -368,6 +375,7 @@ std::vector<SenseScaling> choose_scaling(detail::HistorySource& source, const Le
 Model learn_structure_from(detail::HistorySource& source, const LearnOptions& options,
                            const Progress& progress, detail::Team& team, std::size_t first_step) {
   const auto start = std::chrono::steady_clock::now();
+  double waited = 0.0;  // for the history, over every pass
   const bool solo = team.size() == 1;
   bool raw_usable = options.normalize != Normalize::minmax;
   // Whether this rank still keeps raw statistics (it stops once its values leave [-1, 1]).
@@ -384,7 +392,7 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
   std::optional<Pass<FirstState>> pass;
   detail::agree(team, [&] {
     pass = segmented_pass<FirstState>(
-        source, first_step, raw_usable ? "pass 1" : "ranges", progress,
+        source, first_step, raw_usable ? "pass 1" : "ranges", progress, waited,
         [&](const HistoryHeader& h) {
           ns = h.sense_count();
           na = h.action_count();
@@ -425,7 +433,7 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
     raw_usable = false;
   }
   std::vector<SenseScaling> scaling =
-      choose_scaling(source, options, ranges, progress, team, first_step);
+      choose_scaling(source, options, ranges, progress, team, first_step, waited);
   std::optional<SenseStatistics> statistics;
   if (raw_usable && first && first->statistics) statistics = std::move(first->statistics);
   if (!raw_usable || detail::scaling_changes_values(scaling, options.sentinel_mode)) {
@@ -436,7 +444,8 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
     std::optional<Pass<StatisticsState>> scaled;
     detail::agree(team, [&] {
       scaled = segmented_pass<StatisticsState>(
-          source, first_step, "pass 1", progress, [&](const HistoryHeader&) { return make(); },
+          source, first_step, "pass 1", progress, waited,
+          [&](const HistoryHeader&) { return make(); },
           [&](StatisticsState& s, HistoryChunk& c) {
             detail::apply_scaling(scaling, options.sentinel_mode, c);
             s.statistics.add(c);
@@ -457,6 +466,8 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
   detail::agree(team, [&] {
     if (team.rank() != 0) return;
     model.timings.stages.insert(model.timings.stages.begin(), {"pass 1", pass_seconds});
+    model.timings.parts.insert(model.timings.parts.begin(),
+                               {"pass 1", "waiting for the history", waited});
     model.normalization = scaling;
     // The boxes: as given, or the paper's 11 when the boxes do not span [-1, 1] (the robot's
     // actions fill part of them), or chosen from how the actions fill them.
@@ -669,9 +680,16 @@ void learn_actions_from(Model& model, const std::function<bool(HistoryChunk&, st
     return parts;
   };
   std::optional<detail::SegmentTree<detail::AmvfParts>> tree;
+  double waited = 0.0;
+  const auto timed_read = [&](HistoryChunk& chunk, std::size_t max_steps) {
+    const auto asked = std::chrono::steady_clock::now();
+    const bool more = read(chunk, max_steps);
+    waited += seconds_since(asked);
+    return more;
+  };
   detail::agree(team, [&] {
-    tree = detail::amvf_tree(detectors, ns, na, amvf, read, model.options.threads, model.box_ranges,
-                             first_step / detail::segment_steps(ns + na),
+    tree = detail::amvf_tree(detectors, ns, na, amvf, timed_read, model.options.threads,
+                             model.box_ranges, first_step / detail::segment_steps(ns + na),
                              detail::segment_steps(ns + na));
   });
   std::optional<detail::AmvfParts> whole = combine(team, std::move(*tree), false, make);
@@ -679,6 +697,7 @@ void learn_actions_from(Model& model, const std::function<bool(HistoryChunk&, st
   if (!whole) whole.emplace(make());
   const auto& accumulators = whole->parts;
   model.timings.stages.emplace_back("pass 2", seconds_since(start));
+  model.timings.parts.emplace_back("pass 2", "waiting for the history", waited);
   start = std::chrono::steady_clock::now();
   for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
     Sensorium& s = model.sensoria[k];
