@@ -102,12 +102,17 @@ void bin_series(const SenseStatisticsOptions& o, const double* x, std::size_t n,
 
 // The extremes of n values x[t * stride], NaN left out, folded into low and high.
 void extremes(const double* x, std::size_t n, std::size_t stride, double& low, double& high) {
+  // In locals: low and high could alias x, so through the references every step would store
+  // them and load them back (a fifth of pass 1's time on the critter world from NPY).
+  double lo = low, hi = high;
   for (std::size_t t = 0; t < n; ++t) {
     const double v = x[t * stride];
     if (std::isnan(v)) continue;
-    low = std::min(low, v);
-    high = std::max(high, v);
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
   }
+  low = lo;
+  high = hi;
 }
 
 bool any_missing(const double* x, std::size_t n) {
