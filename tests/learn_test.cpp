@@ -337,7 +337,10 @@ TEST(Learn, EachPassTellsHowLongItWaitedForTheHistory) {
   const auto& t = model.timings;
   ASSERT_EQ(t.parts.size(), 2u);
   for (std::size_t k = 0; k < 2; ++k) {
-    const auto& [stage, part, seconds] = t.parts[k];
+    // Named, not bound: clang 14 cannot capture a structured binding in a lambda.
+    const std::string& stage = std::get<0>(t.parts[k]);
+    const std::string& part = std::get<1>(t.parts[k]);
+    const double seconds = std::get<2>(t.parts[k]);
     EXPECT_EQ(stage, k == 0 ? "pass 1" : "pass 2");
     EXPECT_EQ(part, "waiting for the history");
     const auto of = std::find_if(t.stages.begin(), t.stages.end(),
