@@ -53,9 +53,8 @@
 // projections on the significant components equal the reference's within noise (chi-square test
 // at 1%) and every action component in which they differ is inert near one of them (the critter's
 // negative advances). Of those the most extreme action (largest sum of |centre|) is taken, as the
-// paper's
-// (+-0.91, -0.91). A component with no candidate has no primitive: "no action corresponds well".
-// dof counts the components that have at least one primitive.
+// paper's (+-0.91, -0.91). A component with no candidate has no primitive: "no action corresponds
+// well". dof counts the components that have at least one primitive.
 #pragma once
 
 #include <cstddef>

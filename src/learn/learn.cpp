@@ -24,6 +24,15 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+// reader(chunk, max_steps), its seconds added to waited.
+template <class Reader>
+bool timed_read(Reader&& reader, HistoryChunk& chunk, std::size_t max_steps, double& waited) {
+  const auto asked = std::chrono::steady_clock::now();
+  const bool more = reader(chunk, max_steps);
+  waited += seconds_since(asked);
+  return more;
+}
+
 // Checks what the field tables cannot: options that must agree with each other.
 void check_learn_options(const LearnOptions& options) {
   check_options(options);
@@ -60,11 +69,8 @@ Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step
   std::size_t index = first_step / steps, filled = 0;
   std::optional<State> current;
   HistoryChunk chunk;
-  for (;;) {
-    const auto asked = std::chrono::steady_clock::now();
-    const bool more = reader->read(chunk, steps - filled);
-    waited += seconds_since(asked);
-    if (!more) break;
+  const auto read = [&](HistoryChunk& into, std::size_t max) { return reader->read(into, max); };
+  while (timed_read(read, chunk, steps - filled, waited)) {
     if (!current) current.emplace(make(pass.header));
     add(*current, chunk);
     filled += chunk.steps;
@@ -681,14 +687,11 @@ void learn_actions_from(Model& model, const std::function<bool(HistoryChunk&, st
   };
   std::optional<detail::SegmentTree<detail::AmvfParts>> tree;
   double waited = 0.0;
-  const auto timed_read = [&](HistoryChunk& chunk, std::size_t max_steps) {
-    const auto asked = std::chrono::steady_clock::now();
-    const bool more = read(chunk, max_steps);
-    waited += seconds_since(asked);
-    return more;
+  const auto timed = [&](HistoryChunk& chunk, std::size_t max_steps) {
+    return timed_read(read, chunk, max_steps, waited);
   };
   detail::agree(team, [&] {
-    tree = detail::amvf_tree(detectors, ns, na, amvf, timed_read, model.options.threads,
+    tree = detail::amvf_tree(detectors, ns, na, amvf, timed, model.options.threads,
                              model.box_ranges, first_step / detail::segment_steps(ns + na),
                              detail::segment_steps(ns + na));
   });
