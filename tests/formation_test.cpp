@@ -157,6 +157,88 @@ TEST(Formation, CandidatesMadeInAnyOrderGiveTheSameFormation) {
   }
 }
 
+// A group above screen_above chooses its graph on landmark layouts and lays out only that one
+// in full. On a grid, an arc and a ring with gaps the screened choice is the full choice, so the
+// formations are equal in every bit; the hook is called once more (the chosen graph's full
+// layout). On a scattered disc of 150 the choices differ: the full layout of the 4-neighbour
+// graph keeps every sensor's two nearest by the scaled distances, which puts it first, though
+// it fits worse (Procrustes disparity 0.14 against the truth); the landmark layouts keep no
+// graph's nearest exactly, so the least stress chooses 12 neighbours (0.02).
+TEST(Formation, ScreenedCandidatesChooseAsTheFullLayoutsDo) {
+  std::vector<Point> gapped;
+  const auto ring = ring_positions(48);
+  for (std::size_t k = 0; k < ring.size(); ++k) {
+    if (k % 12 != 5) gapped.push_back(ring[k]);
+  }
+  const std::vector<std::vector<Point>> arrays = {grid_positions(16, 16), arc_positions(200, 180.0),
+                                                  gapped};
+  const std::vector<double> lengths = {2.0, 0.05, 0.3};
+  FormationOptions screen;
+  screen.screen_above = 0;
+  for (std::size_t a = 0; a < arrays.size(); ++a) {
+    const auto& truth = arrays[a];
+    const std::size_t m = truth.size();
+    const auto d1 = measured_d1(random_field_history(truth, 3000, lengths[a], 31));
+    std::size_t calls = 0;
+    const detail::CandidateLayouts counted = [&](std::size_t count,
+                                                 const std::function<Formation(std::size_t)>& one) {
+      ++calls;
+      return detail::layouts_on_threads(2)(count, one);
+    };
+    const Formation full = formation(d1, m, all(m), {}, 2);
+    const Formation screened = detail::formation(d1, m, all(m), screen, counted, 2);
+    EXPECT_TRUE(full == screened) << "array " << a << ": full " << full.neighbours << " "
+                                  << full.graph << ", screened " << screened.neighbours << " "
+                                  << screened.graph;
+    EXPECT_EQ(calls, 3u) << "array " << a;
+    // And the same for any thread count.
+    EXPECT_TRUE(formation(d1, m, all(m), screen, 1) == screened) << "array " << a;
+  }
+  Rng rng(5, 0);
+  std::vector<Point> disc;
+  while (disc.size() < 150) {
+    const double x = rng.uniform(-0.5, 0.5), y = rng.uniform(-0.5, 0.5);
+    if (x * x + y * y <= 0.25) disc.push_back({x, y});
+  }
+  const auto d1 = measured_d1(random_field_history(disc, 3000, 0.2, 31));
+  const Formation full = formation(d1, disc.size(), all(disc.size()));
+  const Formation screened = formation(d1, disc.size(), all(disc.size()), screen);
+  EXPECT_EQ(full.neighbours, 4u);
+  EXPECT_EQ(screened.neighbours, 12u);
+  EXPECT_GT(procrustes_disparity(full.positions, disc), 0.1);
+  EXPECT_LT(procrustes_disparity(screened.positions, disc), 0.05);
+}
+
+// Landmark layouts are chosen without regard to the sensors' order: the screened formation of
+// the sensors in another order is the same layout in that order.
+TEST(Formation, ScreenedFormationFollowsTheSensorsOrder) {
+  const auto truth = grid_positions(12, 12);
+  const std::size_t m = truth.size();
+  const auto d1 = measured_d1(random_field_history(truth, 3000, 2.0, 32));
+  std::vector<std::size_t> order(m);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  Rng rng(9, 0);
+  for (std::size_t i = m; i-- > 1;) {
+    std::swap(
+        order[i],
+        order[static_cast<std::size_t>(rng.uniform() * static_cast<double>(i + 1)) % (i + 1)]);
+  }
+  std::vector<double> shuffled(m * m);
+  for (std::size_t i = 0; i < m; ++i) {
+    for (std::size_t j = 0; j < m; ++j) shuffled[i * m + j] = d1[order[i] * m + order[j]];
+  }
+  FormationOptions screen;
+  screen.screen_above = 0;
+  const Formation a = formation(d1, m, all(m), screen);
+  const Formation b = formation(shuffled, m, all(m), screen);
+  EXPECT_EQ(a.neighbours, b.neighbours);
+  EXPECT_EQ(a.graph, b.graph);
+  EXPECT_NEAR(a.stress, b.stress, 1e-9);
+  std::vector<Point> back(m);
+  for (std::size_t i = 0; i < m; ++i) back[order[i]] = b.positions[i];
+  EXPECT_LT(procrustes_disparity(back, a.positions), 1e-9);
+}
+
 TEST(Formation, IsDeterministicAndRandomInitIsSeeded) {
   const auto truth = ring_positions(20);
   const History h = random_field_history(truth, 1500, 0.3, 13);

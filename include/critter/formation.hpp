@@ -39,6 +39,8 @@
 // nearest are a pair of several about equally near, which a chain through them keeps best. Without
 // local_scale (the formation before 2026-12-15) d1 is used as it is, with the graphs d1
 // chooses, and the layout with the least stress is kept.
+// A group of more than screen_above sensors makes the choice among quick layouts of its
+// candidates (from 64 landmarks, without refinement) and lays out only the chosen graph in full.
 // The result is deterministic: no random draw unless init = "random", and then from `seed`.
 //
 // Degenerate input: a group of 1 sensor sits at the origin; a group whose d1 distances are all
@@ -82,6 +84,11 @@ struct FormationOptions {
   double tolerance = 1e-7;
   // Seed of the random initial layout.
   std::uint64_t seed = 1;
+  // Groups of more sensors than this choose their graph on quick layouts (geodesics from 64
+  // landmarks, landmark MDS, no refinement), and only the graph chosen is laid out in full: a
+  // full layout costs O(m^2 log m) for its geodesics and O(m^3) for its Cholesky factor, about
+  // 2 s at 2 304 sensors, for each of 13 candidates.
+  std::size_t screen_above = 1024;
   friend bool operator==(const FormationOptions&, const FormationOptions&) = default;
 };
 
@@ -104,6 +111,11 @@ void for_each_field(O& o, Visit&& visit) {
       OptionField{"weight_power", "Pair weights in the refinement: geodesic^-weight_power", 0, 16},
       o.weight_power);
   visit(OptionField{"seed", "Seed of the random initial formation"}, o.seed);
+  visit(OptionField{"screen_above",
+                    "Formation: groups of more sensors choose their graph on quick landmark "
+                    "layouts and lay out only that one in full",
+                    0, 1e9},
+        o.screen_above);
 }
 
 using Point = std::array<double, 2>;
@@ -144,10 +156,12 @@ using CandidateLayouts = std::function<std::vector<Formation>(
 // The candidates laid out on `threads` threads (0: all cores); the same layouts for any count.
 CandidateLayouts layouts_on_threads(std::size_t threads);
 
-// formation() with its candidates laid out by make.
+// formation() with its candidates laid out by make; a single layout (of a screened group's
+// chosen graph, or when one graph is laid out again) runs its geodesics on `threads` threads
+// (0: all cores), the same bits for any count.
 Formation formation(const std::vector<double>& d1, std::size_t n,
                     const std::vector<std::size_t>& group, const FormationOptions& options,
-                    const CandidateLayouts& make);
+                    const CandidateLayouts& make, std::size_t threads = 1);
 
 }  // namespace detail
 

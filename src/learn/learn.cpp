@@ -631,7 +631,7 @@ std::vector<Formation> learn_formations(const std::vector<double>& d1, std::size
   std::vector<Formation> formations;
   for (const auto& group : groups) {
     if (group.size() < options.grouping.min_group) continue;
-    formations.push_back(detail::formation(d1, n, group, options.formation, make));
+    formations.push_back(detail::formation(d1, n, group, options.formation, make, options.threads));
   }
   return formations;
 }

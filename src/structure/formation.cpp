@@ -230,91 +230,111 @@ bool same_pairs(const Graph& a, const Graph& b) {
   return true;
 }
 
-// Shortest path lengths over a graph (Dijkstra from every sensor); infinite between sensors it
-// does not connect. Each length is the least of d(u) + length(u, v) over v's neighbours u, which
-// no order of visiting changes, so any Dijkstra gives the same bits; this one keeps the edges in
-// flat arrays, each pair once, and its queue as an indexed 4-ary heap (1.4 to 1.9 times faster
-// than a binary heap of (distance, sensor) entries on a 48 x 48 grid's graphs of 4 to 12
-// neighbours).
-std::vector<double> shortest_paths(const Graph& edges) {
-  const std::size_t m = edges.size();
-  // A pair that both sensors chose is listed twice: kept once, with the lesser length (the
-  // relaxation takes the least of both anyway).
-  std::vector<std::uint32_t> first(m + 1, 0), target;
+// A graph's edges in flat arrays, each pair once: sensor i's edges are first[i] to first[i + 1]
+// of target and length. A pair that both sensors chose is listed twice in a Graph: kept once,
+// with the lesser length (the relaxation takes the least of both anyway).
+struct FlatGraph {
+  std::vector<std::uint32_t> first, target;
   std::vector<double> length;
+};
+
+FlatGraph flat(const Graph& edges) {
+  const std::size_t m = edges.size();
+  FlatGraph out;
+  out.first.assign(m + 1, 0);
   std::vector<std::pair<std::size_t, double>> sorted;
   for (std::size_t i = 0; i < m; ++i) {
     sorted = edges[i];
     std::sort(sorted.begin(), sorted.end());
     for (std::size_t e = 0; e < sorted.size(); ++e) {
       if (e > 0 && sorted[e].first == sorted[e - 1].first) continue;  // its least came first
-      target.push_back(static_cast<std::uint32_t>(sorted[e].first));
-      length.push_back(sorted[e].second);
+      out.target.push_back(static_cast<std::uint32_t>(sorted[e].first));
+      out.length.push_back(sorted[e].second);
     }
-    first[i + 1] = static_cast<std::uint32_t>(target.size());
+    out.first[i + 1] = static_cast<std::uint32_t>(out.target.size());
   }
-  std::vector<double> out(m * m, kInfinity);
-  // The queue: an indexed 4-ary heap of sensors keyed by their distance so far, each sensor in
-  // it at most once (a shorter path moves it up instead of adding an entry).
-  constexpr std::uint32_t kOut = std::numeric_limits<std::uint32_t>::max();
-  std::vector<std::uint32_t> heap, place(m, kOut);
-  for (std::size_t source = 0; source < m; ++source) {
-    double* row = out.data() + source * m;
-    const auto up = [&](std::size_t at) {
-      const std::uint32_t node = heap[at];
-      while (at > 0) {
-        const std::size_t parent = (at - 1) / 4;
-        if (!(row[node] < row[heap[parent]])) break;
-        heap[at] = heap[parent];
+  return out;
+}
+
+// Dijkstra from one source over a flat graph: row (m values, all infinite on entry) receives the
+// shortest path lengths from source, infinite to sensors it does not reach. Each length is the
+// least of d(u) + length(u, v) over v's neighbours u, which no order of visiting changes, so any
+// Dijkstra gives the same bits; this one keeps its queue as an indexed 4-ary heap, each sensor in
+// it at most once (1.4 to 1.9 times faster than a binary heap of (distance, sensor) entries on a
+// 48 x 48 grid's graphs of 4 to 12 neighbours). heap and place are scratch space: place holds m
+// entries of kOut on entry and on return.
+constexpr std::uint32_t kOut = std::numeric_limits<std::uint32_t>::max();
+void paths_from(const FlatGraph& graph, std::size_t source, double* row,
+                std::vector<std::uint32_t>& heap, std::vector<std::uint32_t>& place) {
+  const auto up = [&](std::size_t at) {
+    const std::uint32_t node = heap[at];
+    while (at > 0) {
+      const std::size_t parent = (at - 1) / 4;
+      if (!(row[node] < row[heap[parent]])) break;
+      heap[at] = heap[parent];
+      place[heap[at]] = static_cast<std::uint32_t>(at);
+      at = parent;
+    }
+    heap[at] = node;
+    place[node] = static_cast<std::uint32_t>(at);
+  };
+  row[source] = 0.0;
+  heap.assign(1, static_cast<std::uint32_t>(source));
+  place[source] = 0;
+  while (!heap.empty()) {
+    const std::uint32_t node = heap.front();
+    place[node] = kOut;
+    const std::uint32_t last = heap.back();
+    heap.pop_back();
+    if (!heap.empty()) {
+      // The last entry sifts down from the root.
+      std::size_t at = 0;
+      for (;;) {
+        const std::size_t child = 4 * at + 1;
+        if (child >= heap.size()) break;
+        std::size_t least = child;
+        const std::size_t end = std::min(child + 4, heap.size());
+        for (std::size_t c = child + 1; c < end; ++c) {
+          if (row[heap[c]] < row[heap[least]]) least = c;
+        }
+        if (!(row[heap[least]] < row[last])) break;
+        heap[at] = heap[least];
         place[heap[at]] = static_cast<std::uint32_t>(at);
-        at = parent;
+        at = least;
       }
-      heap[at] = node;
-      place[node] = static_cast<std::uint32_t>(at);
-    };
-    row[source] = 0.0;
-    heap.assign(1, static_cast<std::uint32_t>(source));
-    place[source] = 0;
-    while (!heap.empty()) {
-      const std::uint32_t node = heap.front();
-      place[node] = kOut;
-      const std::uint32_t last = heap.back();
-      heap.pop_back();
-      if (!heap.empty()) {
-        // The last entry sifts down from the root.
-        std::size_t at = 0;
-        for (;;) {
-          const std::size_t child = 4 * at + 1;
-          if (child >= heap.size()) break;
-          std::size_t least = child;
-          const std::size_t end = std::min(child + 4, heap.size());
-          for (std::size_t c = child + 1; c < end; ++c) {
-            if (row[heap[c]] < row[heap[least]]) least = c;
-          }
-          if (!(row[heap[least]] < row[last])) break;
-          heap[at] = heap[least];
-          place[heap[at]] = static_cast<std::uint32_t>(at);
-          at = least;
-        }
-        heap[at] = last;
-        place[last] = static_cast<std::uint32_t>(at);
+      heap[at] = last;
+      place[last] = static_cast<std::uint32_t>(at);
+    }
+    const double distance = row[node];
+    for (std::uint32_t e = graph.first[node]; e < graph.first[node + 1]; ++e) {
+      const std::uint32_t next = graph.target[e];
+      const double through = distance + graph.length[e];
+      // A settled sensor is never nearer through a later one (lengths are not negative), so a
+      // sensor that is not queued here is one not reached before.
+      if (!(through < row[next])) continue;
+      row[next] = through;
+      if (place[next] == kOut) {
+        place[next] = static_cast<std::uint32_t>(heap.size());
+        heap.push_back(next);
       }
-      const double distance = row[node];
-      for (std::uint32_t e = first[node]; e < first[node + 1]; ++e) {
-        const std::uint32_t next = target[e];
-        const double through = distance + length[e];
-        // A settled sensor is never nearer through a later one (lengths are not negative), so a
-        // sensor that is not queued here is one not reached before.
-        if (!(through < row[next])) continue;
-        row[next] = through;
-        if (place[next] == kOut) {
-          place[next] = static_cast<std::uint32_t>(heap.size());
-          heap.push_back(next);
-        }
-        up(place[next]);
-      }
+      up(place[next]);
     }
   }
+}
+
+// Shortest path lengths over a graph (Dijkstra from every sensor, on `threads` threads, the
+// same bits for any count); infinite between sensors it does not connect.
+std::vector<double> shortest_paths(const Graph& edges, std::size_t threads = 1) {
+  const std::size_t m = edges.size();
+  const FlatGraph graph = flat(edges);
+  std::vector<double> out(m * m, kInfinity);
+  const std::size_t parts = std::clamp<std::size_t>(threads, 1, std::max<std::size_t>(m / 64, 1));
+  detail::run_on_threads(parts, [&](std::size_t part) {
+    std::vector<std::uint32_t> heap, place(m, kOut);
+    for (std::size_t source = part; source < m; source += parts) {
+      paths_from(graph, source, out.data() + source * m, heap, place);
+    }
+  });
   return out;
 }
 
@@ -398,11 +418,11 @@ namespace {
 
 // The formation of m sensors over a neighbourhood graph (with k neighbours per sensor); stress
 // is infinite when the graph is not connected.
-Formation layout(const Graph& graph, std::size_t m, std::size_t k,
-                 const FormationOptions& options) {
+Formation layout(const Graph& graph, std::size_t m, std::size_t k, const FormationOptions& options,
+                 std::size_t threads = 1) {
   Formation out;
   out.neighbours = k;
-  const std::vector<double> geodesic = shortest_paths(graph);
+  const std::vector<double> geodesic = shortest_paths(graph, threads);
   if (!std::all_of(geodesic.begin(), geodesic.end(), [](double v) { return std::isfinite(v); })) {
     out.stress = kInfinity;
     return out;
@@ -444,6 +464,103 @@ Formation layout(const Graph& graph, std::size_t m, std::size_t k,
   return out;
 }
 
+// Landmarks of a screened layout (see screened below).
+constexpr std::size_t kLandmarks = 64;
+
+// A quick layout of a candidate graph for choosing among candidates, in O(L m log m) for L
+// landmarks instead of a layout's O(m^2 log m + m^3): geodesics from L landmarks only, chosen
+// far apart (each the sensor farthest along the graph from those before, the first the sensor
+// whose distances to all others sum largest, ties by index, so a permutation of the sensors
+// permutes the choice), then landmark MDS (de Silva and Tenenbaum 2004: classical MDS of the
+// landmarks, every sensor placed by its geodesics to them) and no refinement. Its stress is the
+// normalized stress, at the best scale, over the pairs of a landmark and a sensor, weighted as
+// the refinement weighs them. Infinite when the graph is not connected, as layout() says.
+Formation screened(const Graph& graph, std::size_t m, std::size_t k,
+                   const std::vector<double>& distances, const FormationOptions& options) {
+  Formation out;
+  out.neighbours = k;
+  const FlatGraph edges = flat(graph);
+  const std::size_t count = std::min(m, kLandmarks);
+  std::vector<std::size_t> landmarks;
+  std::vector<double> rows(count * m, kInfinity);  // geodesics from each landmark
+  std::vector<double> nearest(m, kInfinity);       // to the nearest landmark so far
+  std::vector<std::uint32_t> heap, place(m, kOut);
+  std::size_t next = 0;
+  double widest = -1.0;
+  for (std::size_t i = 0; i < m; ++i) {
+    double sum = 0.0;
+    for (std::size_t j = 0; j < m; ++j) sum += distances[i * m + j];
+    if (sum > widest) {
+      widest = sum;
+      next = i;
+    }
+  }
+  for (std::size_t l = 0; l < count; ++l) {
+    landmarks.push_back(next);
+    double* row = rows.data() + l * m;
+    paths_from(edges, next, row, heap, place);
+    double farthest = -1.0;
+    for (std::size_t a = 0; a < m; ++a) {
+      if (!std::isfinite(row[a])) {
+        out.stress = kInfinity;
+        return out;
+      }
+      nearest[a] = std::min(nearest[a], row[a]);
+      if (nearest[a] > farthest) {
+        farthest = nearest[a];
+        next = a;
+      }
+    }
+  }
+  const auto size = static_cast<Eigen::Index>(count);
+  Matrix between(size, size);
+  for (Eigen::Index p = 0; p < size; ++p) {
+    for (Eigen::Index q = 0; q < size; ++q) {
+      between(p, q) =
+          rows[static_cast<std::size_t>(p) * m + landmarks[static_cast<std::size_t>(q)]];
+    }
+  }
+  // Landmark MDS: with the landmarks' MDS axes x_k = v_k sqrt(lambda_k), a sensor with squared
+  // geodesics delta to the landmarks sits at -1/2 (x_k / lambda_k) . (delta - mean delta).
+  const Layout axes = classical_mds(between);
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(size);
+  for (Eigen::Index p = 0; p < size; ++p) mean(p) = between.row(p).array().square().mean();
+  Layout x = Layout::Zero(static_cast<Eigen::Index>(m), 2);
+  for (int axis = 0; axis < 2; ++axis) {
+    const double value = axes.col(axis).squaredNorm();
+    if (!(value > 0.0)) continue;
+    for (std::size_t a = 0; a < m; ++a) {
+      double dot = 0.0;
+      for (std::size_t l = 0; l < count; ++l) {
+        const double g = rows[l * m + a];
+        dot +=
+            axes(static_cast<Eigen::Index>(l), axis) * (g * g - mean(static_cast<Eigen::Index>(l)));
+      }
+      x(static_cast<Eigen::Index>(a), axis) = -0.5 * dot / value;
+    }
+  }
+  // Normalized stress at the best scale s: sum w (g - s r)^2 / sum w g^2 is least at
+  // s = sum w g r / sum w r^2, where it is 1 - (sum w g r)^2 / (sum w g^2 sum w r^2).
+  double wgr = 0.0, wgg = 0.0, wrr = 0.0;
+  for (std::size_t l = 0; l < count; ++l) {
+    const auto p = static_cast<Eigen::Index>(landmarks[l]);
+    for (std::size_t a = 0; a < m; ++a) {
+      const double g = rows[l * m + a];
+      if (!(g > 0.0)) continue;
+      const auto q = static_cast<Eigen::Index>(a);
+      const double r = math::hypot(x(p, 0) - x(q, 0), x(p, 1) - x(q, 1));
+      const double w = math::pow_positive(g, -options.weight_power);
+      wgr += w * g * r;
+      wgg += w * g * g;
+      wrr += w * r * r;
+    }
+  }
+  out.stress = wgg > 0.0 && wrr > 0.0 ? std::max(0.0, 1.0 - wgr * wgr / (wgg * wrr)) : 1.0;
+  out.positions = normalized(x);
+  out.initial = out.positions;
+  return out;
+}
+
 }  // namespace
 
 namespace {
@@ -459,10 +576,12 @@ struct Candidate {
 // candidates are independent, and any choice among them is made in candidate order afterwards.
 std::vector<Formation> lay_out(const std::vector<Candidate>& candidates, std::size_t m,
                                const std::vector<double>& scaled, const FormationOptions& options,
-                               const detail::CandidateLayouts& make) {
+                               const detail::CandidateLayouts& make, bool screen = false,
+                               std::size_t threads = 1) {
   if (candidates.empty()) return {};
   return make(candidates.size(), [&](std::size_t c) {
-    Formation trial = layout(candidates[c].graph, m, candidates[c].k, options);
+    Formation trial = screen ? screened(candidates[c].graph, m, candidates[c].k, scaled, options)
+                             : layout(candidates[c].graph, m, candidates[c].k, options, threads);
     trial.graph = candidates[c].chosen_by;
     if (std::isfinite(trial.stress)) trial.kept_nearest = kept_nearest(trial.positions, scaled);
     return trial;
@@ -524,13 +643,14 @@ CandidateLayouts layouts_on_threads(std::size_t threads) {
 Formation formation(const std::vector<double>& d1, std::size_t n,
                     const std::vector<std::size_t>& group, const FormationOptions& options,
                     std::size_t threads) {
-  return detail::formation(d1, n, group, options, detail::layouts_on_threads(threads));
+  return detail::formation(d1, n, group, options, detail::layouts_on_threads(threads), threads);
 }
 
 Formation detail::formation(const std::vector<double>& d1, std::size_t n,
                             const std::vector<std::size_t>& group, const FormationOptions& options,
-                            const CandidateLayouts& make) {
+                            const CandidateLayouts& make, std::size_t threads) {
   fix_eigen_blocking();
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   Formation out;
   out.sensors = group;
   const std::size_t m = group.size();
@@ -586,8 +706,14 @@ Formation detail::formation(const std::vector<double>& d1, std::size_t n,
       }
     }
   }
-  std::vector<Formation> trials = lay_out(candidates, m, scaled, options, make);
+  // A large group's candidates are judged on quick layouts of landmarks, and only the one
+  // chosen is laid out in full (see screen_above in the header).
+  const bool screen = m > options.screen_above;
+  std::vector<Formation> trials = lay_out(candidates, m, scaled, options, make, screen);
   const std::optional<std::size_t> best = choose(candidates, trials, m, options.local_scale);
+  if (best && screen) {
+    trials[*best] = lay_out({candidates[*best]}, m, scaled, options, make, false, threads).front();
+  }
   if (!best) {
     // No candidate graph was connected: use every pair.
     Formation trial = layout(neighbour_graph(local, scaled, m, m - 1), m, m - 1, options);
@@ -623,7 +749,8 @@ Formation detail::formation(const std::vector<double>& d1, std::size_t n,
       again.push_back({neighbour_graph(chooser, local, m, candidates[c].k), candidates[c].k,
                        candidates[c].chosen_by});
     }
-    std::vector<Formation> plain = lay_out(again, m, scaled, options, make);
+    std::vector<Formation> plain =
+        lay_out(again, m, scaled, options, make, false, again.size() == 1 ? threads : 1);
     std::optional<std::size_t> pick;
     for (std::size_t c = 0; c < plain.size(); ++c) {
       if (!std::isfinite(plain[c].stress) || plain[c].kept_nearest + slack < chosen.kept_nearest) {
