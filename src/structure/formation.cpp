@@ -398,8 +398,20 @@ std::vector<double> locally_scaled(const std::vector<double>& distances, std::si
   return out;
 }
 
-std::size_t kept_nearest(const std::vector<Point>& positions,
-                         const std::vector<double>& distances) {
+namespace {
+
+// Each sensor's two nearest by a distance matrix (m x m), as two_nearest gives them.
+using NearestPairs = std::vector<std::pair<std::size_t, std::size_t>>;
+NearestPairs two_nearest_of(const std::vector<double>& distances, std::size_t m) {
+  NearestPairs out(m);
+  for (std::size_t i = 0; i < m; ++i) {
+    out[i] = two_nearest(i, m, [&](std::size_t j) { return distances[i * m + j]; });
+  }
+  return out;
+}
+
+// kept_nearest against each sensor's two nearest measured.
+std::size_t kept_nearest(const std::vector<Point>& positions, const NearestPairs& measured) {
   const std::size_t m = positions.size();
   if (m < 3) return m;
   std::size_t kept = 0;
@@ -408,10 +420,18 @@ std::size_t kept_nearest(const std::vector<Point>& positions,
     const auto laid = two_nearest(i, m, [&](std::size_t j) {
       return math::hypot(p[0] - positions[j][0], p[1] - positions[j][1]);
     });
-    const auto measured = two_nearest(i, m, [&](std::size_t j) { return distances[i * m + j]; });
-    kept += laid == measured ? 1 : 0;
+    kept += laid == measured[i] ? 1 : 0;
   }
   return kept;
+}
+
+}  // namespace
+
+std::size_t kept_nearest(const std::vector<Point>& positions,
+                         const std::vector<double>& distances) {
+  const std::size_t m = positions.size();
+  if (m < 3) return m;
+  return kept_nearest(positions, two_nearest_of(distances, m));
 }
 
 namespace {
@@ -428,14 +448,19 @@ Formation layout(const Graph& graph, std::size_t m, std::size_t k, const Formati
     return out;
   }
   Matrix g(m, m), w(m, m);
-  for (std::size_t i = 0; i < m; ++i) {
-    for (std::size_t j = 0; j < m; ++j) {
-      const double value = geodesic[i * m + j];
-      const auto r = static_cast<Eigen::Index>(i), c = static_cast<Eigen::Index>(j);
-      g(r, c) = value;
-      w(r, c) = i != j && value > 0.0 ? math::pow_positive(value, -options.weight_power) : 0.0;
+  // Each column on its own, so the columns are shared out among the threads.
+  const std::size_t parts = std::clamp<std::size_t>(threads, 1, std::max<std::size_t>(m / 64, 1));
+  detail::run_on_threads(parts, [&](std::size_t part) {
+    for (std::size_t j = part; j < m; j += parts) {
+      const auto c = static_cast<Eigen::Index>(j);
+      for (std::size_t i = 0; i < m; ++i) {
+        const double value = geodesic[i * m + j];
+        const auto r = static_cast<Eigen::Index>(i);
+        g(r, c) = value;
+        w(r, c) = i != j && value > 0.0 ? math::pow_positive(value, -options.weight_power) : 0.0;
+      }
     }
-  }
+  });
   // Pairs of identical sensors (distance 0) get the largest weight of the matrix, so that the
   // layout keeps them together without an infinite weight.
   const double heaviest = w.maxCoeff();
@@ -572,10 +597,12 @@ struct Candidate {
   std::string chosen_by;
 };
 
-// The layout of every candidate, with its kept_nearest against `scaled`, made by `make`. The
+// The layout of every candidate, with its kept_nearest against `nearest` (the two nearest by
+// `scaled`), made by `make`. The
 // candidates are independent, and any choice among them is made in candidate order afterwards.
 std::vector<Formation> lay_out(const std::vector<Candidate>& candidates, std::size_t m,
-                               const std::vector<double>& scaled, const FormationOptions& options,
+                               const std::vector<double>& scaled, const NearestPairs& nearest,
+                               const FormationOptions& options,
                                const detail::CandidateLayouts& make, bool screen = false,
                                std::size_t threads = 1) {
   if (candidates.empty()) return {};
@@ -583,7 +610,7 @@ std::vector<Formation> lay_out(const std::vector<Candidate>& candidates, std::si
     Formation trial = screen ? screened(candidates[c].graph, m, candidates[c].k, scaled, options)
                              : layout(candidates[c].graph, m, candidates[c].k, options, threads);
     trial.graph = candidates[c].chosen_by;
-    if (std::isfinite(trial.stress)) trial.kept_nearest = kept_nearest(trial.positions, scaled);
+    if (std::isfinite(trial.stress)) trial.kept_nearest = kept_nearest(trial.positions, nearest);
     return trial;
   });
 }
@@ -682,6 +709,7 @@ Formation detail::formation(const std::vector<double>& d1, std::size_t n,
 
   // The distances laid out: d1 itself, or d1 scaled locally (see the header).
   const std::vector<double> scaled = options.local_scale ? locally_scaled(local, m) : local;
+  const NearestPairs nearest = two_nearest_of(scaled, m);
 
   // Candidate neighbourhood sizes.
   std::vector<std::size_t> sizes;
@@ -709,16 +737,17 @@ Formation detail::formation(const std::vector<double>& d1, std::size_t n,
   // A large group's candidates are judged on quick layouts of landmarks, and only the one
   // chosen is laid out in full (see screen_above in the header).
   const bool screen = m > options.screen_above;
-  std::vector<Formation> trials = lay_out(candidates, m, scaled, options, make, screen);
+  std::vector<Formation> trials = lay_out(candidates, m, scaled, nearest, options, make, screen);
   const std::optional<std::size_t> best = choose(candidates, trials, m, options.local_scale);
   if (best && screen) {
-    trials[*best] = lay_out({candidates[*best]}, m, scaled, options, make, false, threads).front();
+    trials[*best] =
+        lay_out({candidates[*best]}, m, scaled, nearest, options, make, false, threads).front();
   }
   if (!best) {
     // No candidate graph was connected: use every pair.
     Formation trial = layout(neighbour_graph(local, scaled, m, m - 1), m, m - 1, options);
     trial.graph = "d1";
-    trial.kept_nearest = kept_nearest(trial.positions, scaled);
+    trial.kept_nearest = kept_nearest(trial.positions, nearest);
     trial.sensors = out.sensors;
     return trial;
   }
@@ -750,7 +779,7 @@ Formation detail::formation(const std::vector<double>& d1, std::size_t n,
                        candidates[c].chosen_by});
     }
     std::vector<Formation> plain =
-        lay_out(again, m, scaled, options, make, false, again.size() == 1 ? threads : 1);
+        lay_out(again, m, scaled, nearest, options, make, false, again.size() == 1 ? threads : 1);
     std::optional<std::size_t> pick;
     for (std::size_t c = 0; c < plain.size(); ++c) {
       if (!std::isfinite(plain[c].stress) || plain[c].kept_nearest + slack < chosen.kept_nearest) {

@@ -32,19 +32,25 @@ class DisjointSets {
     parent_[std::max(a, b)] = std::min(a, b);
     return true;
   }
+  // The sets, each in increasing order, by increasing first member (a set's root is its least
+  // member, since join makes the lesser root the parent).
   Groups groups() {
-    std::vector<std::vector<std::size_t>> by_root(parent_.size());
-    for (std::size_t x = 0; x < parent_.size(); ++x) by_root[find(x)].push_back(x);
-    Groups out;
-    for (auto& group : by_root) {
-      if (!group.empty()) out.push_back(std::move(group));
+    const std::size_t n = parent_.size();
+    roots_.resize(n);
+    slot_.assign(n, 0);
+    std::size_t count = 0;
+    for (std::size_t x = 0; x < n; ++x) {
+      roots_[x] = find(x);
+      if (roots_[x] == x) slot_[x] = count++;
     }
-    // Members were added in increasing order, and groups come out by increasing first member.
+    Groups out(count);
+    for (std::size_t x = 0; x < n; ++x) out[slot_[roots_[x]]].push_back(x);
     return out;
   }
 
  private:
   std::vector<std::size_t> parent_;
+  std::vector<std::size_t> roots_, slot_;  // scratch of groups()
 };
 
 std::size_t largest_group(const Groups& groups) {
