@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "critter/metric.hpp"
 #include "test_util.hpp"
+#include "util/rng.hpp"
 
 namespace critter {
 namespace {
@@ -120,6 +122,46 @@ TEST(Metric, IdenticalAndConstantSensors) {
   // Over whole periods sin takes each value and its negation equally often: 0 and its
   // negation have the same value distribution, up to values on bin edges.
   EXPECT_LT(d(d.d2, 0, 3), 0.05);
+}
+
+// The histogram distances are shared out among threads by rows: any count gives the same bits,
+// and each pair is the sum over bins of its two histograms' differences (checked for a few pairs
+// against that sum, scaled by the largest pair).
+TEST(Metric, TheSameDistancesForAnyThreadCount) {
+  const std::size_t n = 300;
+  SenseStatistics s(n);
+  Rng rng(3, 0);
+  std::vector<double> step(n);
+  for (int t = 0; t < 2000; ++t) {
+    for (std::size_t c = 0; c < n; ++c) {
+      step[c] = std::pow(rng.uniform(), 1.0 + static_cast<double>(c % 7));
+    }
+    s.add(std::span(step.data(), n));
+  }
+  const SensorDistances one = sensor_distances(s, {}, {}, 1);
+  for (std::size_t threads : {2u, 3u, 0u}) {
+    EXPECT_TRUE(sensor_distances(s, {}, {}, threads) == one) << threads << " threads";
+  }
+  std::vector<double> raw(n * n, 0.0);
+  double largest = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto hi = s.value_histogram(i);
+    for (std::size_t j = 0; j < n; ++j) {
+      const auto hj = s.value_histogram(j);
+      double sum = 0.0;
+      for (std::size_t x = 0; x < hi.size(); ++x) {
+        sum += std::abs(static_cast<double>(hi[x]) - static_cast<double>(hj[x]));
+      }
+      raw[i * n + j] = sum;
+      largest = std::max(largest, sum);
+    }
+  }
+  for (std::size_t i : {0u, 7u, 150u, 299u}) {
+    for (std::size_t j : {1u, 8u, 298u}) {
+      EXPECT_NEAR(one(one.d2, i, j), raw[i * n + j] / largest, 1e-12) << i << " " << j;
+    }
+  }
+  EXPECT_GT(one(one.d2, 0, 1), 0.1);
 }
 
 TEST(Metric, AbsoluteHistogramScaleIsTotalVariation) {

@@ -66,10 +66,11 @@ void for_each_field(O& o, Visit&& visit) {
 // is not live is capped at 1. Throws InputError when live has a size other than 0 or n. With
 // missing readings (SenseStatistics::pair_counts), d1 compares each pair's mean |difference| over
 // the steps at which both were present, and d2 and d3 compare distributions (counts over their
-// totals).
+// totals). The histogram distances are computed on `threads` threads (0: all cores), the same
+// bits for any count.
 SensorDistances sensor_distances(const SenseStatistics& statistics,
                                  const MetricOptions& options = {},
-                                 const std::vector<bool>& live = {});
+                                 const std::vector<bool>& live = {}, std::size_t threads = 1);
 
 // Scales a non-negative matrix so that its largest entry is 1; an all-zero matrix stays zero.
 void normalize_to_unit_max(std::vector<double>& matrix);

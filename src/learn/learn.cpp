@@ -595,8 +595,8 @@ Model learn_groups(const HistoryHeader& header, const SenseStatistics& statistic
 
   // §4.2 the metrics, §4.3 the groups, among the live senses.
   auto start = std::chrono::steady_clock::now();
-  model.distances =
-      sensor_distances(statistics, options.metric, model.dead.empty() ? std::vector<bool>{} : live);
+  model.distances = sensor_distances(
+      statistics, options.metric, model.dead.empty() ? std::vector<bool>{} : live, options.threads);
   const std::size_t m = alive.size();
   std::vector<double> d(m * m);
   for (std::size_t i = 0; i < m; ++i) {
@@ -613,7 +613,10 @@ Model learn_groups(const HistoryHeader& header, const SenseStatistics& statistic
     model.threshold = choice.threshold;
     model.threshold_reason = choice.reason;
   }
-  for (auto& interval : model.sweep) interval.groups = in_senses(interval.groups, alive);
+  // With no dead senses the live senses' indices are those of all senses.
+  if (!model.dead.empty()) {
+    for (auto& interval : model.sweep) interval.groups = in_senses(interval.groups, alive);
+  }
   const Groups related = mcrt(d, m, model.threshold);
   model.mcrt.assign(n, {});
   for (std::size_t i = 0; i < m; ++i) {

@@ -43,14 +43,17 @@ class DisjointSets {
       roots_[x] = find(x);
       if (roots_[x] == x) slot_[x] = count++;
     }
+    sizes_.assign(count, 0);
+    for (std::size_t x = 0; x < n; ++x) ++sizes_[slot_[roots_[x]]];
     Groups out(count);
+    for (std::size_t k = 0; k < count; ++k) out[k].reserve(sizes_[k]);
     for (std::size_t x = 0; x < n; ++x) out[slot_[roots_[x]]].push_back(x);
     return out;
   }
 
  private:
   std::vector<std::size_t> parent_;
-  std::vector<std::size_t> roots_, slot_;  // scratch of groups()
+  std::vector<std::size_t> roots_, slot_, sizes_;  // scratch of groups()
 };
 
 std::size_t largest_group(const Groups& groups) {

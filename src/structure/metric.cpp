@@ -5,8 +5,10 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <thread>
 
 #include "critter/error.hpp"
+#include "util/threads.hpp"
 
 namespace critter {
 namespace {
@@ -15,7 +17,8 @@ namespace {
 // divided by its total when `probabilities` (or when the totals differ, as they do when some
 // readings are missing: then a count would also compare how often each sensor was present).
 template <typename Histogram>
-std::vector<double> histogram_distances(std::size_t n, Histogram histogram, bool probabilities) {
+std::vector<double> histogram_distances(std::size_t n, Histogram histogram, bool probabilities,
+                                        std::size_t threads) {
   // Every histogram once, as doubles.
   std::vector<std::vector<double>> h(n);
   std::vector<double> totals(n, 0.0);
@@ -32,13 +35,17 @@ std::vector<double> histogram_distances(std::size_t n, Histogram histogram, bool
     }
   }
   std::vector<double> out(n * n, 0.0);
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t j = i + 1; j < n; ++j) {
-      double sum = 0.0;
-      for (std::size_t x = 0; x < h[i].size(); ++x) sum += std::abs(h[i][x] - h[j][x]);
-      out[i * n + j] = out[j * n + i] = sum;
+  // Rows dealt out in turn (row i has n - i - 1 pairs), each pair summed alone.
+  const std::size_t parts = std::clamp<std::size_t>(threads, 1, std::max<std::size_t>(n / 64, 1));
+  detail::run_on_threads(parts, [&](std::size_t part) {
+    for (std::size_t i = part; i < n; i += parts) {
+      for (std::size_t j = i + 1; j < n; ++j) {
+        double sum = 0.0;
+        for (std::size_t x = 0; x < h[i].size(); ++x) sum += std::abs(h[i][x] - h[j][x]);
+        out[i * n + j] = out[j * n + i] = sum;
+      }
     }
-  }
+  });
   return out;
 }
 
@@ -69,7 +76,8 @@ void normalize_to_unit_max(std::vector<double>& matrix) {
 }
 
 SensorDistances sensor_distances(const SenseStatistics& statistics, const MetricOptions& options,
-                                 const std::vector<bool>& live) {
+                                 const std::vector<bool>& live, std::size_t threads) {
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   const bool relative = options.histogram_scale == HistogramScale::relative;
   SensorDistances out;
   const std::size_t n = statistics.sense_count();
@@ -91,9 +99,9 @@ SensorDistances sensor_distances(const SenseStatistics& statistics, const Metric
   }
   for (std::size_t i = 0; i < n; ++i) out.d1[i * n + i] = 0.0;
   out.d2 = histogram_distances(
-      n, [&](std::size_t c) { return statistics.value_histogram(c); }, !relative);
+      n, [&](std::size_t c) { return statistics.value_histogram(c); }, !relative, threads);
   out.d3 = histogram_distances(
-      n, [&](std::size_t c) { return statistics.delta_histogram(c); }, !relative);
+      n, [&](std::size_t c) { return statistics.delta_histogram(c); }, !relative, threads);
   normalize_among(out.d1, n, live);
   if (relative) {
     normalize_among(out.d2, n, live);
