@@ -159,11 +159,10 @@ TEST(Formation, CandidatesMadeInAnyOrderGiveTheSameFormation) {
 
 // A group above screen_above chooses its graph on landmark layouts and lays out only that one
 // in full. On a grid, an arc and a ring with gaps the screened choice is the full choice, so the
-// formations are equal in every bit; the hook is called once more (the chosen graph's full
-// layout). On a scattered disc of 150 the choices differ: the full layout of the 4-neighbour
-// graph keeps every sensor's two nearest by the scaled distances, which puts it first, though
-// it fits worse (Procrustes disparity 0.14 against the truth); the landmark layouts keep no
-// graph's nearest exactly, so the least stress chooses 12 neighbours (0.02).
+// formations are equal in every bit. On a scattered disc of 150 the choices differ: no layout
+// keeps every sensor's two nearest, and the full layouts of the 4- and 12-neighbour graphs fit
+// about equally (normalized stress 0.0116 and 0.0120), so least stress takes 4, which fits the
+// truth worse (Procrustes disparity 0.14); the landmark layouts rank 12 first (0.02).
 TEST(Formation, ScreenedCandidatesChooseAsTheFullLayoutsDo) {
   std::vector<Point> gapped;
   const auto ring = ring_positions(48);
@@ -179,10 +178,10 @@ TEST(Formation, ScreenedCandidatesChooseAsTheFullLayoutsDo) {
     const auto& truth = arrays[a];
     const std::size_t m = truth.size();
     const auto d1 = measured_d1(random_field_history(truth, 3000, lengths[a], 31));
-    std::size_t calls = 0;
+    std::vector<std::size_t> made;  // layouts asked for, call by call
     const detail::CandidateLayouts counted = [&](std::size_t count,
                                                  const std::function<Formation(std::size_t)>& one) {
-      ++calls;
+      made.push_back(count);
       return detail::layouts_on_threads(2)(count, one);
     };
     const Formation full = formation(d1, m, all(m), {}, 2);
@@ -190,7 +189,12 @@ TEST(Formation, ScreenedCandidatesChooseAsTheFullLayoutsDo) {
     EXPECT_TRUE(full == screened) << "array " << a << ": full " << full.neighbours << " "
                                   << full.graph << ", screened " << screened.neighbours << " "
                                   << screened.graph;
-    EXPECT_EQ(calls, 3u) << "array " << a;
+    // The screened candidates, then the chosen graph with both lengths at once, then (for a
+    // chain, which keeps every sensor's two nearest) the smaller graphs with d1's lengths.
+    ASSERT_GE(made.size(), 2u) << "array " << a;
+    EXPECT_GE(made[0], 7u) << "array " << a;
+    EXPECT_EQ(made[1], 2u) << "array " << a;
+    EXPECT_LE(made.size(), a == 0 ? 2u : 3u) << "array " << a;
     // And the same for any thread count.
     EXPECT_TRUE(formation(d1, m, all(m), screen, 1) == screened) << "array " << a;
   }

@@ -37,14 +37,13 @@ Layout classical_mds(const Matrix& g) {
   const Eigen::Index m = g.rows();
   // B = -1/2 J S J with J = I - 11'/m, in O(m^2): S's entries less their row and column means,
   // plus the grand mean (S is symmetric, so row and column means agree).
-  const Matrix squared = g.array().square().matrix();
-  const Eigen::VectorXd mean = squared.rowwise().mean();
+  // The squares are centred in place: a big group's layouts keep no more m x m matrices than
+  // they must.
+  Matrix b = g.array().square().matrix();
+  const Eigen::VectorXd mean = b.rowwise().mean();
   const double grand = mean.mean();
-  Matrix b(m, m);
   for (Eigen::Index j = 0; j < m; ++j) {
-    for (Eigen::Index i = 0; i < m; ++i) {
-      b(i, j) = -0.5 * (squared(i, j) - mean(i) - mean(j) + grand);
-    }
+    for (Eigen::Index i = 0; i < m; ++i) b(i, j) = -0.5 * (b(i, j) - mean(i) - mean(j) + grand);
   }
   const detail::TopEigenpairs eigen = detail::top_eigenpairs(b, 2);
   Layout x(m, 2);
@@ -144,8 +143,10 @@ Layout smacof(Layout x, const Matrix& g, const Matrix& w, std::size_t iterations
   const Eigen::Index m = x.rows();
   Matrix v = -w;
   v.diagonal() = w.rowwise().sum() - w.diagonal();
-  // V is singular (its rows sum to 0); V + 11'/m is not, and gives V+ B X because 1'B = 0.
-  const Eigen::LLT<Matrix> solver(v + Matrix::Constant(m, m, 1.0 / static_cast<double>(m)));
+  // V is singular (its rows sum to 0); V + 11'/m is not, and gives V+ B X because 1'B = 0. Its
+  // factor takes V's own storage.
+  v.array() += 1.0 / static_cast<double>(m);
+  const Eigen::LLT<Eigen::Ref<Matrix>> solver(v);
   Layout bx(m, 2);
   PairScratch scratch;
   double stress = stress_and_bx(x, g, w, bx, scratch);
@@ -442,7 +443,7 @@ Formation layout(const Graph& graph, std::size_t m, std::size_t k, const Formati
                  std::size_t threads = 1) {
   Formation out;
   out.neighbours = k;
-  const std::vector<double> geodesic = shortest_paths(graph, threads);
+  std::vector<double> geodesic = shortest_paths(graph, threads);
   if (!std::all_of(geodesic.begin(), geodesic.end(), [](double v) { return std::isfinite(v); })) {
     out.stress = kInfinity;
     return out;
@@ -461,14 +462,13 @@ Formation layout(const Graph& graph, std::size_t m, std::size_t k, const Formati
       }
     }
   });
+  geodesic = {};  // g holds them now; a big group's layouts keep no third m x m matrix
   // Pairs of identical sensors (distance 0) get the largest weight of the matrix, so that the
   // layout keeps them together without an infinite weight.
   const double heaviest = w.maxCoeff();
-  for (std::size_t i = 0; i < m; ++i) {
-    for (std::size_t j = 0; j < m; ++j) {
-      if (i != j && geodesic[i * m + j] == 0.0) {
-        w(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = heaviest;
-      }
+  for (Eigen::Index j = 0; j < g.cols(); ++j) {
+    for (Eigen::Index i = 0; i < g.rows(); ++i) {
+      if (i != j && g(i, j) == 0.0) w(i, j) = heaviest;
     }
   }
   Layout x(m, 2);
@@ -739,9 +739,22 @@ Formation detail::formation(const std::vector<double>& d1, std::size_t n,
   const bool screen = m > options.screen_above;
   std::vector<Formation> trials = lay_out(candidates, m, scaled, nearest, options, make, screen);
   const std::optional<std::size_t> best = choose(candidates, trials, m, options.local_scale);
+  // Candidate c's graph with d1's own edge lengths (step 4 below).
+  const auto with_d1_lengths = [&](std::size_t c) {
+    const auto& chooser = candidates[c].chosen_by == "d1" ? local : scaled;
+    return Candidate{neighbour_graph(chooser, local, m, candidates[c].k), candidates[c].k,
+                     candidates[c].chosen_by};
+  };
+  // A screened group's chosen graph is laid out in full, and, beside it, with d1's lengths, which
+  // step 4 lays out whatever the full layout keeps.
+  std::optional<Formation> best_with_d1;
   if (best && screen) {
-    trials[*best] =
-        lay_out({candidates[*best]}, m, scaled, nearest, options, make, false, threads).front();
+    std::vector<Candidate> both = {candidates[*best]};
+    if (options.local_scale) both.push_back(with_d1_lengths(*best));
+    std::vector<Formation> made = lay_out(both, m, scaled, nearest, options, make, false,
+                                          std::max<std::size_t>(1, threads / both.size()));
+    trials[*best] = std::move(made.front());
+    if (made.size() > 1) best_with_d1 = std::move(made.back());
   }
   if (!best) {
     // No candidate graph was connected: use every pair.
@@ -770,16 +783,24 @@ Formation detail::formation(const std::vector<double>& d1, std::size_t n,
     // the tank's ring, 16 sonars, may lose none and keeps the scaled lengths on seed 1.
     const std::size_t slack = m / 25;
     std::vector<Candidate> again;
+    std::vector<std::size_t> of;  // the candidate each of again is
     for (std::size_t c = 0; c < candidates.size(); ++c) {
       const bool take =
           chosen.kept_nearest == m ? candidates[c].k <= candidates[*best].k : c == *best;
-      if (!take) continue;
-      const auto& chooser = candidates[c].chosen_by == "d1" ? local : scaled;
-      again.push_back({neighbour_graph(chooser, local, m, candidates[c].k), candidates[c].k,
-                       candidates[c].chosen_by});
+      if (!take || (c == *best && best_with_d1)) continue;
+      again.push_back(with_d1_lengths(c));
+      of.push_back(c);
     }
     std::vector<Formation> plain =
         lay_out(again, m, scaled, nearest, options, make, false, again.size() == 1 ? threads : 1);
+    if (best_with_d1) {
+      // In candidate order, as if laid out with the others.
+      const auto at =
+          static_cast<std::ptrdiff_t>(std::lower_bound(of.begin(), of.end(), *best) - of.begin());
+      plain.insert(plain.begin() + at, std::move(*best_with_d1));
+      again.insert(again.begin() + at,
+                   Candidate{{}, candidates[*best].k, candidates[*best].chosen_by});
+    }
     std::optional<std::size_t> pick;
     for (std::size_t c = 0; c < plain.size(); ++c) {
       if (!std::isfinite(plain[c].stress) || plain[c].kept_nearest + slack < chosen.kept_nearest) {
