@@ -103,6 +103,30 @@ TEST(SenseStatistics, MergeOfTwoHalvesEqualsTheWhole) {
   }
 }
 
+// A reset state is a new one: fed after a reset, it packs to the very bytes of a new state fed
+// the same steps, whatever it held (a missing reading, another episode, a part-filled block).
+TEST(SenseStatistics, AResetStateIsANewOne) {
+  const History before = random_history(1300, 6, 8), after = random_history(900, 6, 9);
+  for (std::size_t steps : {0u, 300u, 1300u}) {
+    SenseStatistics used(6);
+    for (std::size_t t = 0; t < steps; ++t) {
+      std::vector<double> step(before.senses.begin() + static_cast<std::ptrdiff_t>(t * 6),
+                               before.senses.begin() + static_cast<std::ptrdiff_t>(t * 6 + 6));
+      if (t == 17) step[3] = std::numeric_limits<double>::quiet_NaN();
+      used.add(step, t < 200 ? 0 : 5);
+    }
+    used.reset();
+    const SenseStatistics fresh = accumulate(after, 0, after.steps);
+    for (std::size_t t = 0; t < after.steps; ++t)
+      used.add(std::span(after.senses).subspan(t * 6, 6));
+    std::vector<std::byte> a, b;
+    used.pack(a);
+    fresh.pack(b);
+    EXPECT_TRUE(a == b) << "after " << steps << " steps";
+    EXPECT_EQ(used.steps(), after.steps);
+  }
+}
+
 TEST(SenseStatistics, HistogramsBinValuesAndDerivatives) {
   SenseStatisticsOptions o;
   o.bins = 4;  // value bins [-1,-.5) [-.5,0) [0,.5) [.5,1]; delta bins of width 1 over [-2,2]

@@ -77,6 +77,10 @@ class SenseStatistics {
   // the boundary is counted when both sides are of one episode). Both must have the same sense
   // count and options.
   void merge(const SenseStatistics& next);
+  // Back to the state of a new object of the same sense count and options, keeping the storage:
+  // a pass that starts a state for every segment of the history reuses the memory of a state
+  // merged away instead of mapping and zeroing fresh pages (a 2 304-sense state is 60 MB).
+  void reset();
   // The whole state as bytes, and a state set from such bytes, for another process of a
   // distributed run (the same build). unpack() keeps this object's thread count and throws
   // std::runtime_error when the bytes are not statistics of this sense count and binning.

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <exception>
+#include <functional>
 #include <limits>
 #include <optional>
 
@@ -61,9 +62,11 @@ struct Pass {
 
 template <class State, class Make, class Add>
 Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step, const char* stage,
-                           const Progress& progress, double& waited, Make&& make, Add&& add) {
+                           const Progress& progress, double& waited, Make&& make, Add&& add,
+                           std::function<void(State&)> merged = {}) {
   const auto reader = source.open();
   Pass<State> pass{reader->header(), {}};
+  pass.tree.on_merged(std::move(merged));
   const std::size_t steps =
       detail::segment_steps(pass.header.sense_count() + pass.header.action_count());
   std::size_t index = first_step / steps, filled = 0;
@@ -390,9 +393,17 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
   HistoryHeader header;
   std::optional<FirstState> first;
   std::size_t ns = 0, na = 0;
+  // The statistics of a segment merged away, reset for the next segment.
+  std::optional<SenseStatistics> spare;
   const auto make_first = [&] {
     FirstState state{detail::SenseRanges(ns), ActionMagnitudes(na), std::nullopt};
-    if (keep_raw) state.statistics.emplace(ns, options.statistics, options.threads);
+    if (keep_raw && spare) {
+      spare->reset();
+      state.statistics = std::move(spare);
+      spare.reset();
+    } else if (keep_raw) {
+      state.statistics.emplace(ns, options.statistics, options.threads);
+    }
     return state;
   };
   std::optional<Pass<FirstState>> pass;
@@ -414,8 +425,12 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
           }
           if (!keep_raw) s.statistics.reset();
           if (s.statistics) s.statistics->add(c);
+        },
+        [&](FirstState& merged) {
+          if (merged.statistics && !spare) spare = std::move(merged.statistics);
         });
   });
+  spare.reset();
   header = pass->header;
   ns = header.sense_count();
   na = header.action_count();

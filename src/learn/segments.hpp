@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -53,9 +54,14 @@ class SegmentTree {
       if (left.count != right.count || left.first % (2 * left.count) != 0) break;
       left.state.merge(right.state);
       left.count *= 2;
+      if (merged_) merged_(right.state);
       nodes_.pop_back();
     }
   }
+
+  // Called with each state merged into its left sibling, just before it is dropped: a pass may
+  // take its storage for a later segment.
+  void on_merged(std::function<void(State&)> merged) { merged_ = std::move(merged); }
 
   const std::vector<Node>& nodes() const { return nodes_; }
   std::vector<Node>& nodes() { return nodes_; }
@@ -72,6 +78,7 @@ class SegmentTree {
 
  private:
   std::vector<Node> nodes_;
+  std::function<void(State&)> merged_;
 };
 
 }  // namespace critter::detail

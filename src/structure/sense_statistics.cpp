@@ -63,6 +63,27 @@ SenseStatistics::SenseStatistics(std::size_t sense_count, SenseStatisticsOptions
   block_.assign(sense_count * kBlockSteps, 0.0);
 }
 
+void SenseStatistics::reset() {
+  steps_ = 0;
+  std::fill(pairs_.begin(), pairs_.end(), 0.0);
+  std::fill(values_.begin(), values_.end(), 0);
+  std::fill(deltas_.begin(), deltas_.end(), 0);
+  std::fill(out_of_range_.begin(), out_of_range_.end(), 0);
+  std::fill(minimum_.begin(), minimum_.end(), std::numeric_limits<double>::infinity());
+  std::fill(maximum_.begin(), maximum_.end(), -std::numeric_limits<double>::infinity());
+  counts_.clear();
+  full_steps_ = 0;
+  first_.clear();
+  last_.clear();
+  std::fill(buffer_.begin(), buffer_.end(), 0.0);
+  std::fill(starts_.begin(), starts_.end(), 0);
+  first_episode_ = 0;
+  last_episode_ = 0;
+  boundaries_ = 0;
+  block_steps_ = 0;
+  std::fill(block_.begin(), block_.end(), 0.0);
+}
+
 namespace {
 
 // The bin of a position measured in bins from the low edge; the top edge belongs to the last
