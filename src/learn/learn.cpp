@@ -430,6 +430,9 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
           if (merged.statistics && !spare) spare = std::move(merged.statistics);
         });
   });
+  // Past the pass, states are made only to unpack other ranks' states into: the merges of the
+  // combination below keep nothing for them.
+  pass->tree.on_merged({});
   spare.reset();
   header = pass->header;
   ns = header.sense_count();
