@@ -78,7 +78,8 @@ double spearman(const std::vector<double>& a, const std::vector<double>& b) {
 
 std::vector<double> pairwise_distances(const std::vector<Point>& points) {
   std::vector<double> out;
-  out.reserve(points.size() * (points.size() - std::min<std::size_t>(points.size(), 1)) / 2);
+  const std::size_t n = points.size();
+  out.reserve(n > 1 ? n * (n - 1) / 2 : 0);
   for (std::size_t i = 0; i < points.size(); ++i) {
     for (std::size_t j = i + 1; j < points.size(); ++j)
       out.push_back(distance(points[i], points[j]));

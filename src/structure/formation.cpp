@@ -329,7 +329,7 @@ std::vector<double> shortest_paths(const Graph& edges, std::size_t threads = 1) 
   const std::size_t m = edges.size();
   const FlatGraph graph = flat(edges);
   std::vector<double> out(m * m, kInfinity);
-  const std::size_t parts = std::clamp<std::size_t>(threads, 1, std::max<std::size_t>(m / 64, 1));
+  const std::size_t parts = detail::parts_for(threads, m);
   detail::run_on_threads(parts, [&](std::size_t part) {
     std::vector<std::uint32_t> heap, place(m, kOut);
     for (std::size_t source = part; source < m; source += parts) {
@@ -450,7 +450,7 @@ Formation layout(const Graph& graph, std::size_t m, std::size_t k, const Formati
   }
   Matrix g(m, m), w(m, m);
   // Each column on its own, so the columns are shared out among the threads.
-  const std::size_t parts = std::clamp<std::size_t>(threads, 1, std::max<std::size_t>(m / 64, 1));
+  const std::size_t parts = detail::parts_for(threads, m);
   detail::run_on_threads(parts, [&](std::size_t part) {
     for (std::size_t j = part; j < m; j += parts) {
       const auto c = static_cast<Eigen::Index>(j);
@@ -677,7 +677,7 @@ Formation detail::formation(const std::vector<double>& d1, std::size_t n,
                             const std::vector<std::size_t>& group, const FormationOptions& options,
                             const CandidateLayouts& make, std::size_t threads) {
   fix_eigen_blocking();
-  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  threads = detail::thread_count(threads);
   Formation out;
   out.sensors = group;
   const std::size_t m = group.size();

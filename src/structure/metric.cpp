@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
-#include <thread>
 
 #include "critter/error.hpp"
 #include "util/threads.hpp"
@@ -36,7 +35,7 @@ std::vector<double> histogram_distances(std::size_t n, Histogram histogram, bool
   }
   std::vector<double> out(n * n, 0.0);
   // Rows dealt out in turn (row i has n - i - 1 pairs), each pair summed alone.
-  const std::size_t parts = std::clamp<std::size_t>(threads, 1, std::max<std::size_t>(n / 64, 1));
+  const std::size_t parts = detail::parts_for(threads, n);
   detail::run_on_threads(parts, [&](std::size_t part) {
     for (std::size_t i = part; i < n; i += parts) {
       for (std::size_t j = i + 1; j < n; ++j) {
@@ -77,7 +76,7 @@ void normalize_to_unit_max(std::vector<double>& matrix) {
 
 SensorDistances sensor_distances(const SenseStatistics& statistics, const MetricOptions& options,
                                  const std::vector<bool>& live, std::size_t threads) {
-  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  threads = detail::thread_count(threads);
   const bool relative = options.histogram_scale == HistogramScale::relative;
   SensorDistances out;
   const std::size_t n = statistics.sense_count();

@@ -17,11 +17,6 @@
 namespace critter {
 namespace {
 
-std::size_t thread_count(std::size_t requested) {
-  if (requested > 0) return requested;
-  return std::max(1u, std::thread::hardware_concurrency());
-}
-
 // Adds the pair sums of a block (sense-major, row c at block + c * stride, `steps` values) to
 // the upper triangle of pairs, with threads only when the block holds enough work.
 void accumulate_block(const double* block, std::size_t stride, std::size_t steps, std::size_t ns,
@@ -35,7 +30,7 @@ void accumulate_block(const double* block, std::size_t stride, std::size_t steps
 
 SenseStatistics::SenseStatistics(std::size_t sense_count, SenseStatisticsOptions options,
                                  std::size_t threads)
-    : sense_count_(sense_count), options_(options), threads_(thread_count(threads)) {
+    : sense_count_(sense_count), options_(options), threads_(detail::thread_count(threads)) {
   if (options_.bins == 0) throw InputError("bins must be at least 1");
   // The pairwise sums grow with the square of the senses: say so before trying.
   const double pairs = static_cast<double>(sense_count) * static_cast<double>(sense_count) * 8.0;
