@@ -77,6 +77,7 @@ add_library(critter
   src/util/cleanup.cpp
   src/util/svg.cpp
   src/util/options.cpp
+  src/util/huge_pages.cpp
   src/history/history.cpp
   src/history/history_csv.cpp
   src/history/history_npy.cpp

@@ -1,13 +1,22 @@
 // The critter command line, run as a user runs it: exit codes, one-line errors, files written.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <spawn.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "test_util.hpp"
+#include "util/huge_pages.hpp"
+
+extern char** environ;
 
 namespace critter {
 namespace {
@@ -550,6 +559,101 @@ TEST(Cli, KilledCommandsLeaveNoFileNoSpillAndNoFolder) {
       std::filesystem::remove_all(dir / "out");
     }
   }
+}
+
+TEST(Cli, AsksForHugePagesOnlyWhereTheKernelWaitsToBeAsked) {
+  using detail::tunables_for_huge_pages;
+  const std::string_view madvise = "always [madvise] never\n";
+  EXPECT_EQ(tunables_for_huge_pages(nullptr, madvise), "glibc.malloc.hugetlb=1");
+  EXPECT_EQ(tunables_for_huge_pages("", madvise), "glibc.malloc.hugetlb=1");
+  EXPECT_EQ(tunables_for_huge_pages("glibc.cpu.hwcaps=-AVX2", madvise),
+            "glibc.cpu.hwcaps=-AVX2:glibc.malloc.hugetlb=1");
+  // A user who set the tunable, to 0 or to 1, keeps it; so does a process started again.
+  EXPECT_EQ(tunables_for_huge_pages("glibc.malloc.hugetlb=0", madvise), std::nullopt);
+  EXPECT_EQ(tunables_for_huge_pages("glibc.cpu.hwcaps=-AVX2:glibc.malloc.hugetlb=1", madvise),
+            std::nullopt);
+  EXPECT_EQ(tunables_for_huge_pages(nullptr, "[always] madvise never\n"), std::nullopt);
+  EXPECT_EQ(tunables_for_huge_pages(nullptr, "always madvise [never]\n"), std::nullopt);
+  EXPECT_EQ(tunables_for_huge_pages(nullptr, ""), std::nullopt);
+}
+
+// The GLIBC_TUNABLES that a critter process started with `tunables` (unset when nullptr) runs
+// under (as /proc shows them), once it reads its history: it is given a FIFO, whose opening for
+// writing returns once critter has opened it, after any restart. Then it is fed a small history and
+// must succeed.
+std::string tunables_of_a_running_critter(const TempDir& dir, const char* tunables) {
+  const auto fifo = dir / "fifo.csv";
+  std::filesystem::remove(fifo);
+  EXPECT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::vector<std::string> variables;
+  for (char** e = environ; *e != nullptr; ++e) {
+    if (!std::string_view(*e).starts_with("GLIBC_TUNABLES=")) variables.emplace_back(*e);
+  }
+  if (tunables != nullptr) variables.push_back(std::string("GLIBC_TUNABLES=") + tunables);
+  std::vector<char*> envp;
+  for (auto& v : variables) envp.push_back(v.data());
+  envp.push_back(nullptr);
+  std::string exe = CRITTER_EXE, command = "info", path = fifo.string();
+  std::vector<char*> argv = {exe.data(), command.data(), path.data(), nullptr};
+  pid_t pid = 0;
+  EXPECT_EQ(::posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), envp.data()), 0);
+  const int fd = ::open(fifo.c_str(), O_WRONLY);
+  EXPECT_GE(fd, 0);
+  const std::string environment = read_file("/proc/" + std::to_string(pid) + "/environ");
+  const std::string history = "s_a,s_b,a_c\n0,1,0.5\n1,0,-0.5\n0.5,0.5,0\n";
+  EXPECT_EQ(::write(fd, history.data(), history.size()), static_cast<ssize_t>(history.size()));
+  ::close(fd);
+  int status = 0;
+  EXPECT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+  std::string found = "<unset>";
+  for (std::size_t at = 0; at < environment.size();) {
+    const std::size_t end = std::min(environment.find('\0', at), environment.size());
+    const std::string_view variable(environment.data() + at, end - at);
+    if (variable.starts_with("GLIBC_TUNABLES=")) found = variable.substr(15);
+    at = end + 1;
+  }
+  return found;
+}
+
+TEST(Cli, RunsWithHugePagesWhereTheKernelWaitsToBeAsked) {
+  TempDir dir;
+  const std::string policy = read_file("/sys/kernel/mm/transparent_hugepage/enabled");
+  const bool asks = policy.find("[madvise]") != std::string::npos;
+  EXPECT_EQ(tunables_of_a_running_critter(dir, nullptr),
+            asks ? "glibc.malloc.hugetlb=1" : "<unset>")
+      << policy;
+  EXPECT_EQ(tunables_of_a_running_critter(dir, "glibc.malloc.hugetlb=0"), "glibc.malloc.hugetlb=0");
+  // With other tunables the process starts again once, and runs (glibc keeps only the first
+  // tunable in the text that /proc shows, so the value is not compared here).
+  tunables_of_a_running_critter(dir, "glibc.cpu.hwcaps=-AVX2");
+}
+
+TEST(Cli, HugePagesChangeNoModel) {
+  // A 24 x 24 eye: pass 1's pairwise sums and the formation's matrices (2.7 MB each) are big enough
+  // to be given huge pages.
+  TempDir dir;
+  const std::string history = (dir / "eye").string();
+  ASSERT_EQ(
+      run(dir, "simulate --world eye --retina 24 --steps 1000 --seed 2 --format npy -o " + history)
+          .code,
+      0);
+  const Outcome plain =
+      run(dir, "learn " + history + " -o " + (dir / "plain").string() + " --quiet");
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  const std::string refusing = "GLIBC_TUNABLES=glibc.malloc.hugetlb=0 " + std::string(CRITTER_EXE);
+  const int status = std::system((refusing + " learn " + history + " -o " +
+                                  (dir / "refused").string() + " --quiet >/dev/null 2>&1")
+                                     .c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  std::size_t files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir / "plain")) {
+    const auto name = entry.path().filename();
+    if (name.extension() != ".json" && name.extension() != ".npy") continue;
+    EXPECT_TRUE(read_file(entry.path()) == read_file(dir / "refused" / name)) << name;
+    ++files;
+  }
+  EXPECT_GE(files, 2u);
 }
 
 }  // namespace

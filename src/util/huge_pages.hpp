@@ -1,0 +1,27 @@
+// Transparent huge pages for the big arrays (internal). Pass 1's pairwise sums and the
+// formation's m x m matrices are tens of megabytes each, filled once and read a few times: in
+// 4 KB pages, a 48 x 48 eye spends a fifth of its run on page faults and TLB misses. A kernel
+// whose policy is "madvise" gives huge pages only to memory that asks for them, and glibc's
+// malloc asks when its tunable glibc.malloc.hugetlb is 1, which glibc reads as the process
+// starts; so the command line starts itself again with it set.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace critter::detail {
+
+// The GLIBC_TUNABLES value under which malloc asks for huge pages, given the process's value
+// (nullptr when unset) and the kernel's policy (the text of
+// /sys/kernel/mm/transparent_hugepage/enabled, the chosen one in brackets); nullopt when there
+// is nothing to ask: the tunable is set already (to 0 too, which is how a user refuses them),
+// or the policy gives huge pages to all memory ("always") or to none ("never"), or is unknown.
+std::optional<std::string> tunables_for_huge_pages(const char* tunables, std::string_view policy);
+
+// Starts the program again (the same executable and arguments) with those tunables, when there
+// are some, glibc knows the tunable (2.35 and later) and the process is not privileged; returns
+// when it does not, or when starting again fails (the process then goes on as it is).
+void restart_with_huge_pages(char** argv);
+
+}  // namespace critter::detail
