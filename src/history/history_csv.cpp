@@ -79,8 +79,9 @@ class CsvHistoryReader final : public HistoryReader {
     chunk.first = steps_read_;
     chunk.sense_count = ns;
     chunk.action_count = na;
-    // Room for the rows grows as they come, so a wide file with few rows stays small.
-    std::size_t room = std::min(max_steps, std::max<std::size_t>(1, (1u << 16) / (ns + na)));
+    // Room for the rows grows as they come, so a wide file with few rows stays small; 2^19
+    // values (4 MB) at first, so that the usual chunk of a narrow file is not copied as it grows.
+    std::size_t room = std::min(max_steps, std::max<std::size_t>(1, (1u << 19) / (ns + na)));
     const std::size_t ne = header_.episodes ? 1 : 0;
     chunk.senses.resize(room * ns);
     chunk.actions.resize(room * na);

@@ -5,6 +5,7 @@
 #include <exception>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include "critter/history.hpp"
 
@@ -76,6 +77,15 @@ class PrefetchReader final : public HistoryReader {
   void run() {
     for (;;) {
       Item item;
+      {
+        // The storage of a chunk handed out before, so that a chunk is neither allocated nor
+        // zeroed afresh.
+        const std::lock_guard lock(mutex_);
+        if (!spare_.empty()) {
+          item.chunk = std::move(spare_.back());
+          spare_.pop_back();
+        }
+      }
       try {
         item.more = inner_->read(item.chunk, chunk_steps_);
       } catch (...) {
@@ -100,6 +110,7 @@ class PrefetchReader final : public HistoryReader {
       changed_.wait(lock, [&] { return !ready_.empty(); });
       item = std::move(ready_.front());
       ready_.pop_front();
+      if (spare_.size() < 2) spare_.push_back(std::move(out));
     }
     changed_.notify_all();
     if (item.error) {
@@ -122,6 +133,7 @@ class PrefetchReader final : public HistoryReader {
   std::mutex mutex_;
   std::condition_variable changed_;
   std::deque<Item> ready_;
+  std::vector<HistoryChunk> spare_;  // chunks done with, for the worker to read into
   bool stop_ = false;
   std::thread worker_;  // last: started once everything above exists
 };

@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <limits>
@@ -27,12 +29,19 @@ class MemorySource final : public HistorySource {
   HistoryView history_;
 };
 
-// A history parsed once and kept in a binary file, each step's senses then its actions as
-// doubles (then the 8 bytes of its episode label when it has one), so that later passes need not
-// parse text again. The file is anonymous, in the
-// temporary directory: nothing is left of it when the process ends, however it ends.
+// A history parsed once and kept in a binary file, so that later passes need not parse text
+// again: each chunk as it came, its senses (steps x senses doubles), then its actions, then its
+// episode labels (8 bytes each, when the history has them), so that a chunk is written and read
+// back as its arrays are, without rearranging. The file is anonymous, in the temporary
+// directory: nothing is left of it when the process ends, however it ends.
 class Spill {
  public:
+  // A chunk's place in the file.
+  struct Block {
+    std::size_t steps;
+    std::uint64_t offset;  // in bytes
+  };
+
   // An unusable spill (no writable temporary directory) leaves ok() false.
   Spill() {
     std::error_code error;
@@ -61,24 +70,19 @@ class Spill {
 
   bool ok() const { return file_ != nullptr && !failed_; }
   void write(const HistoryChunk& chunk) {
-    if (!ok()) return;
-    const bool labelled = !chunk.episodes.empty();
-    const std::size_t width = chunk.sense_count + chunk.action_count + (labelled ? 1 : 0);
-    rows_.resize(chunk.steps * width);  // the whole chunk, written at once
-    for (std::size_t r = 0; r < chunk.steps; ++r) {
-      const auto s = chunk.sense(r);
-      const auto a = chunk.action(r);
-      const auto row = rows_.begin() + static_cast<long>(r * width);
-      std::copy(s.begin(), s.end(), row);
-      std::copy(a.begin(), a.end(), row + static_cast<long>(s.size()));
-      if (labelled) {
-        // The label's bits, exactly: the ranks of a distributed run each spill their own steps,
-        // and their labels must stay those of the whole history.
-        std::memcpy(&row[static_cast<long>(width) - 1], &chunk.episodes[r], sizeof(std::int64_t));
-      }
-    }
-    failed_ =
-        failed_ || std::fwrite(rows_.data(), sizeof(double), rows_.size(), file_) != rows_.size();
+    if (!ok() || chunk.steps == 0) return;
+    const std::size_t ns = chunk.sense_count, na = chunk.action_count;
+    const std::size_t labels = chunk.episodes.empty() ? 0 : chunk.steps;
+    // The labels' bits, exactly: the ranks of a distributed run each spill their own steps, and
+    // their labels must stay those of the whole history.
+    failed_ = failed_ ||
+              std::fwrite(chunk.senses.data(), sizeof(double), chunk.steps * ns, file_) !=
+                  chunk.steps * ns ||
+              std::fwrite(chunk.actions.data(), sizeof(double), chunk.steps * na, file_) !=
+                  chunk.steps * na ||
+              std::fwrite(chunk.episodes.data(), sizeof(std::int64_t), labels, file_) != labels;
+    blocks_.push_back({chunk.steps, bytes_});
+    bytes_ += chunk.steps * (ns + na) * sizeof(double) + labels * sizeof(std::int64_t);
     steps_ += chunk.steps;
   }
   // Whether the whole history went in.
@@ -87,11 +91,13 @@ class Spill {
     return ok();
   }
   std::size_t steps() const { return steps_; }
-  std::FILE* file() const { return file_; }
+  const std::vector<Block>& blocks() const { return blocks_; }
+  int descriptor() const { return ::fileno(file_); }
 
  private:
   std::FILE* file_ = nullptr;
-  std::vector<double> rows_;
+  std::vector<Block> blocks_;
+  std::uint64_t bytes_ = 0;
   std::size_t steps_ = 0;
   bool failed_ = false;
 };
@@ -101,12 +107,14 @@ class SpillReader final : public HistoryReader {
   SpillReader(const Spill& spill, const HistoryHeader& header, const std::filesystem::path& source)
       : HistoryReader(source), spill_(spill) {
     header_ = header;
-    std::fseek(spill_.file(), 0, SEEK_SET);
   }
+  // Hands out the rest of the current block, or max_steps of it.
   bool read(HistoryChunk& chunk, std::size_t max_steps) override {
     const std::size_t ns = header_.sense_count(), na = header_.action_count();
-    const std::size_t ne = header_.episodes ? 1 : 0, width = ns + na + ne;
-    const std::size_t steps = std::min(max_steps, spill_.steps() - steps_read_);
+    const std::size_t ne = header_.episodes ? 1 : 0;
+    const auto& blocks = spill_.blocks();
+    const std::size_t steps =
+        block_ < blocks.size() ? std::min(max_steps, blocks[block_].steps - within_) : 0;
     chunk.first = steps_read_;
     chunk.steps = steps;
     chunk.sense_count = ns;
@@ -115,24 +123,42 @@ class SpillReader final : public HistoryReader {
     chunk.actions.resize(steps * na);
     chunk.episodes.resize(steps * ne);
     if (steps == 0) return false;
-    buffer_.resize(steps * width);
-    if (std::fread(buffer_.data(), sizeof(double), buffer_.size(), spill_.file()) !=
-        buffer_.size()) {
-      throw std::runtime_error("the spill file of " + path_.string() + " could not be read back");
-    }
-    for (std::size_t r = 0; r < steps; ++r) {
-      const double* row = buffer_.data() + r * width;
-      std::copy(row, row + ns, chunk.senses.begin() + static_cast<long>(r * ns));
-      std::copy(row + ns, row + ns + na, chunk.actions.begin() + static_cast<long>(r * na));
-      if (ne == 1) std::memcpy(&chunk.episodes[r], row + ns + na, sizeof(std::int64_t));
+    const Spill::Block& block = blocks[block_];
+    const std::uint64_t actions = block.offset + block.steps * ns * sizeof(double);
+    const std::uint64_t labels = actions + block.steps * na * sizeof(double);
+    read_at(chunk.senses.data(), steps * ns * sizeof(double),
+            block.offset + within_ * ns * sizeof(double));
+    read_at(chunk.actions.data(), steps * na * sizeof(double),
+            actions + within_ * na * sizeof(double));
+    read_at(chunk.episodes.data(), steps * ne * sizeof(std::int64_t),
+            labels + within_ * ne * sizeof(std::int64_t));
+    within_ += steps;
+    if (within_ == block.steps) {
+      ++block_;
+      within_ = 0;
     }
     steps_read_ += steps;
     return true;
   }
 
  private:
+  void read_at(void* to, std::size_t bytes, std::uint64_t offset) const {
+    auto* at = static_cast<char*>(to);
+    while (bytes > 0) {
+      const ssize_t got = ::pread(spill_.descriptor(), at, bytes, static_cast<off_t>(offset));
+      if (got < 0 && errno == EINTR) continue;
+      if (got <= 0) {
+        throw std::runtime_error("the spill file of " + path_.string() + " could not be read back");
+      }
+      at += got;
+      bytes -= static_cast<std::size_t>(got);
+      offset += static_cast<std::uint64_t>(got);
+    }
+  }
+
   const Spill& spill_;
-  std::vector<double> buffer_;
+  std::size_t block_ = 0;   // the block read from
+  std::size_t within_ = 0;  // steps of it handed out
 };
 
 // A reader that hands out what `reader` reads and writes it to the spill; once the history is
