@@ -102,6 +102,7 @@ add_library(critter
   src/learn/sources.cpp
   src/learn/team.cpp
   src/learn/learn.cpp
+  src/learn/ceilings.cpp
   src/learn/model_io.cpp
   src/report/scoring.cpp
   src/report/truth.cpp

@@ -19,12 +19,14 @@
 #include <thread>
 
 #include "critter/critter.hpp"
+#include "learn/ceilings.hpp"
 #include "learn/team.hpp"
 #include "report/figures.hpp"
 #include "team.hpp"
 #include "util/atomic_file.hpp"
 #include "util/cleanup.hpp"
 #include "util/huge_pages.hpp"
+#include "util/threads.hpp"
 
 namespace fs = std::filesystem;
 using namespace critter;
@@ -315,6 +317,29 @@ struct DemoCommand {
   }
 };
 
+// Each stage's work that has a ceiling, set against what this machine does now
+// (learn/ceilings.hpp): how long the work would take at that speed, against the stage's time
+// above.
+void print_ceilings(const Model& model) {
+  for (const auto& [stage, what, amount] : model.timings.amounts) {
+    if (!(amount > 0)) continue;
+    if (what == "pair-steps") {
+      const double speed = detail::pair_kernel_speed(model.header.sense_count(),
+                                                     detail::thread_count(model.options.threads));
+      fmt::print(
+          "  ceiling of {}: its {:.3g} pair-steps take {:.3f} s at the pair kernel's speed here "
+          "now ({:.1f} G pair-steps/s)\n",
+          stage, amount, amount / speed, speed / 1e9);
+    } else if (what == "bytes from the spill") {
+      const double speed = detail::memory_copy_speed();
+      fmt::print(
+          "  ceiling of {}: its {:.0f} MB from the spill take {:.3f} s at memory speed here now "
+          "({:.1f} GB/s)\n",
+          stage, amount / 1e6, amount / speed, speed / 1e9);
+    }
+  }
+}
+
 struct LearnCommand {
   std::vector<fs::path> inputs;
   fs::path output;
@@ -412,6 +437,7 @@ struct LearnCommand {
         fmt::print("  time {}: {:.3f} s{}\n", stage, seconds,
                    parts.empty() ? "" : fmt::format(" ({})", parts));
       }
+      print_ceilings(model);
     }
     std::optional<Diagnosis> result;
     if (diagnose_given->count() > 0) {

@@ -194,6 +194,10 @@ void bind_learn(py::module_& m) {
           "timing_parts", [](const Model& model) { return model.timings.parts; },
           "(stage, part, seconds) of each timed part of a stage, such as pass 1's "
           "'waiting for the history'.")
+      .def_property_readonly(
+          "timing_amounts", [](const Model& model) { return model.timings.amounts; },
+          "(stage, what, how much) of the work that has a ceiling on the machine: pass 1's "
+          "'pair-steps' and pass 2's 'bytes from the spill'.")
       .def(
           "save",
           [](const Model& model, const std::filesystem::path& outdir, const py::object& history,

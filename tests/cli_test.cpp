@@ -177,6 +177,11 @@ TEST(Cli, LearnWritesTheModelAndSaysWhatItFound) {
     EXPECT_NE(timed.out.find(std::string("  time ") + stage + ": "), std::string::npos)
         << timed.out;
   }
+  // And pass 1's d1 sums against the pair kernel's speed here (the spill is off: no ceiling of
+  // pass 2).
+  EXPECT_NE(timed.out.find("  ceiling of pass 1: its "), std::string::npos) << timed.out;
+  EXPECT_NE(timed.out.find(" pair-steps take "), std::string::npos) << timed.out;
+  EXPECT_EQ(timed.out.find("  ceiling of pass 2"), std::string::npos) << timed.out;
   EXPECT_EQ(read_file(dir / "out3" / "model.json"), read_file(dir / "out" / "model.json"));
 }
 

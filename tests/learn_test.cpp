@@ -570,6 +570,29 @@ TEST(Learn, TheSpillChangesNothingInTheModel) {
     EXPECT_EQ(a, b) << name;
     EXPECT_FALSE(nlohmann::json::parse(a)["sensoria"].empty()) << name;
   }
+  // The work that --timings sets against this machine's ceilings: the pair-steps of one pass of
+  // statistics, also for values in physical units (the raw statistics stop at the first chunk
+  // outside [-1, 1], before adding it; the scaled pass adds every step); and the spill read back
+  // in pass 2, absent without a spill.
+  const double pairs = 3000.0 * 21.0 * 20.0 / 2.0;
+  const auto amount = [](const Model& m, const std::string& what) {
+    for (const auto& [stage, name, value] : m.timings.amounts) {
+      if (name == what) return value;
+    }
+    return -1.0;
+  };
+  LearnOptions parsed;
+  parsed.spill = false;
+  const Model plain = learn(dir / "h.csv", LearnOptions{});
+  EXPECT_EQ(amount(plain, "pair-steps"), pairs);
+  EXPECT_EQ(amount(plain, "bytes from the spill"), 3000.0 * (21 + 2) * 8);
+  EXPECT_EQ(amount(learn(dir / "h.csv", parsed), "bytes from the spill"), -1.0);
+  EXPECT_EQ(amount(learn(dir / "units.csv", LearnOptions{}), "pair-steps"), pairs);
+  // Two passes of statistics: the raw one, then (the sonars' saturation at 1 taken as missing)
+  // the scaled one.
+  LearnOptions missing;
+  missing.sentinel_mode = SentinelMode::missing;
+  EXPECT_EQ(amount(learn(dir / "h.csv", missing), "pair-steps"), 2 * pairs);
   // The spills were made there, and none is left.
   EXPECT_EQ(std::filesystem::temp_directory_path(), spills);
   EXPECT_TRUE(std::filesystem::is_empty(spills));

@@ -384,7 +384,8 @@ std::vector<SenseScaling> choose_scaling(detail::HistorySource& source, const Le
 Model learn_structure_from(detail::HistorySource& source, const LearnOptions& options,
                            const Progress& progress, detail::Team& team, std::size_t first_step) {
   const auto start = std::chrono::steady_clock::now();
-  double waited = 0.0;  // for the history, over every pass
+  double waited = 0.0;               // for the history, over every pass
+  std::size_t statistics_steps = 0;  // steps added to statistics, over every pass
   const bool solo = team.size() == 1;
   bool raw_usable = options.normalize != Normalize::minmax;
   // Whether this rank still keeps raw statistics (it stops once its values leave [-1, 1]).
@@ -424,7 +425,10 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
             keep_raw = false;
           }
           if (!keep_raw) s.statistics.reset();
-          if (s.statistics) s.statistics->add(c);
+          if (s.statistics) {
+            s.statistics->add(c);
+            statistics_steps += c.steps;
+          }
         },
         [&](FirstState& merged) {
           if (merged.statistics && !spare) spare = std::move(merged.statistics);
@@ -473,6 +477,7 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
           [&](StatisticsState& s, HistoryChunk& c) {
             detail::apply_scaling(scaling, options.sentinel_mode, c);
             s.statistics.add(c);
+            statistics_steps += c.steps;
           });
     });
     auto whole = combine(team, std::move(scaled->tree), false, make);
@@ -492,6 +497,10 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
     model.timings.stages.insert(model.timings.stages.begin(), {"pass 1", pass_seconds});
     model.timings.parts.insert(model.timings.parts.begin(),
                                {"pass 1", "waiting for the history", waited});
+    model.timings.amounts.insert(model.timings.amounts.begin(),
+                                 {"pass 1", "pair-steps",
+                                  static_cast<double>(statistics_steps) * static_cast<double>(ns) *
+                                      static_cast<double>(ns > 0 ? ns - 1 : 0) / 2.0});
     model.normalization = scaling;
     // The boxes: as given, or the paper's 11 when the boxes do not span [-1, 1] (the robot's
     // actions fill part of them), or chosen from how the actions fill them.
@@ -582,7 +591,15 @@ Model learn_from(detail::HistorySource& source, const LearnOptions& options,
   Model model = learn_structure_from(source, options, progress, team, first_step);
   std::unique_ptr<HistoryReader> reader;
   detail::agree(team, [&] { reader = source.open(); });
+  const bool spilled = source.spilled();
   learn_actions_from(model, pass_two_reader(model, *reader, progress), team, first_step);
+  if (spilled && reader->steps_read() > 0) {
+    const HistoryHeader& h = reader->header();
+    const std::size_t width = h.sense_count() + h.action_count() + (h.episodes ? 1 : 0);
+    model.timings.amounts.emplace_back(
+        "pass 2", "bytes from the spill",
+        static_cast<double>(reader->steps_read()) * static_cast<double>(width) * 8.0);
+  }
   return model;
 }
 

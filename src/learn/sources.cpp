@@ -234,6 +234,7 @@ class FileSource final : public HistorySource {
     if (spill && any_csv_) spill_ = std::make_unique<Spill>();
   }
 
+  bool spilled() const override { return complete_; }
   std::unique_ptr<HistoryReader> open() override {
     if (complete_) return std::make_unique<SpillReader>(*spill_, header_, paths_.front());
     auto reader = read_ahead();

@@ -20,6 +20,8 @@ class HistorySource {
   virtual ~HistorySource() = default;
   // A reader from the first step.
   virtual std::unique_ptr<HistoryReader> open() = 0;
+  // Whether the readers that open() now gives read the spill (a binary copy of the history).
+  virtual bool spilled() const { return false; }
 };
 
 // A history in memory (which must outlive the source), checked as it is read.

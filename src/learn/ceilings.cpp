@@ -1,0 +1,62 @@
+#include "learn/ceilings.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <vector>
+
+#include "critter/sense_statistics.hpp"
+#include "structure/pair_sums.hpp"
+#include "util/rng.hpp"
+
+namespace critter::detail {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// The best rate of three rounds of `work` (returning the amount it did), each repeated for at
+// least 10 ms.
+template <typename Work>
+double best_rate(const Work& work) {
+  double best = 0.0;
+  for (int round = 0; round < 3; ++round) {
+    const auto start = Clock::now();
+    double done = 0.0, seconds = 0.0;
+    do {
+      done += work();
+      seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    } while (seconds < 0.01);
+    best = std::max(best, done / seconds);
+  }
+  return best;
+}
+
+}  // namespace
+
+double pair_kernel_speed(std::size_t ns, std::size_t threads) {
+  ns = std::clamp<std::size_t>(ns, 2, 512);
+  constexpr std::size_t steps = SenseStatistics::kBlockSteps;
+  std::vector<double> block(ns * steps), pairs(ns * ns, 0.0);
+  Rng rng(1);
+  for (double& v : block) v = rng.uniform();
+  // As pass 1 shares a block out (sense_statistics.cpp): small blocks stay on one thread.
+  const std::size_t work = ns * ns * steps / 2;
+  threads = std::clamp<std::size_t>(threads, 1, std::max<std::size_t>(1, work / (1u << 20)));
+  const double pair_steps = static_cast<double>(ns * (ns - 1) / 2 * steps);
+  return best_rate([&] {
+    add_pair_sums(block.data(), steps, steps, ns, pairs.data(), threads);
+    return pair_steps;
+  });
+}
+
+double memory_copy_speed() {
+  constexpr std::size_t bytes = std::size_t{64} << 20;
+  std::vector<char> from(bytes, 1), to(bytes, 0);
+  return best_rate([&] {
+    std::memcpy(to.data(), from.data(), bytes);
+    from[to[bytes / 2] & 1] ^= 1;  // keeps the copies from being merged or dropped
+    return static_cast<double>(bytes);
+  });
+}
+
+}  // namespace critter::detail

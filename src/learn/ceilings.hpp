@@ -1,0 +1,19 @@
+// What this machine does now, for the ceilings that `learn --timings` sets a pass's work against
+// (internal). Each is measured on the spot in some tens of milliseconds, since this kind of
+// machine's speed drifts within minutes.
+#pragma once
+
+#include <cstddef>
+
+namespace critter::detail {
+
+// Pair-steps per second of pass 1's pair-sum kernel on a block of ns senses (at most 512) by
+// 512 steps held in the cache, on the threads pass 1 gives such a block: the most pass 1's d1
+// sums can do here.
+double pair_kernel_speed(std::size_t ns, std::size_t threads);
+
+// Bytes per second that memcpy moves between two buffers of 64 MB: the most that reading a
+// spill back (copied from the page cache) can do.
+double memory_copy_speed();
+
+}  // namespace critter::detail
