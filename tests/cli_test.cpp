@@ -605,6 +605,9 @@ std::string tunables_of_a_running_critter(const TempDir& dir, const char* tunabl
   const int fd = ::open(fifo.c_str(), O_WRONLY);
   EXPECT_GE(fd, 0);
   const std::string environment = read_file("/proc/" + std::to_string(pid) + "/environ");
+  // Started again or not, the process keeps its name (ps, top and pkill find it by it).
+  EXPECT_EQ(read_file("/proc/" + std::to_string(pid) + "/comm"),
+            std::filesystem::path(exe).filename().string() + "\n");
   const std::string history = "s_a,s_b,a_c\n0,1,0.5\n1,0,-0.5\n0.5,0.5,0\n";
   EXPECT_EQ(::write(fd, history.data(), history.size()), static_cast<ssize_t>(history.size()));
   ::close(fd);

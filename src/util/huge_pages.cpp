@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 
@@ -37,8 +38,13 @@ void restart_with_huge_pages(char** argv) {
   const std::optional<std::string> tunables =
       tunables_for_huge_pages(std::getenv("GLIBC_TUNABLES"), policy);
   if (!tunables) return;
+  // The executable by its own path, not as /proc/self/exe, whose name ("exe") the process would
+  // then take in ps, top and pkill. A binary replaced or removed meanwhile is not started.
+  std::error_code error;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
+  if (error || !std::filesystem::is_regular_file(self, error)) return;
   if (::setenv("GLIBC_TUNABLES", tunables->c_str(), 1) != 0) return;
-  ::execv("/proc/self/exe", argv);
+  ::execv(self.c_str(), argv);
 #else
   (void)argv;
 #endif
