@@ -39,9 +39,8 @@ double pair_kernel_speed(std::size_t ns, std::size_t threads) {
   std::vector<double> block(ns * steps), pairs(ns * ns, 0.0);
   Rng rng(1);
   for (double& v : block) v = rng.uniform();
-  // As pass 1 shares a block out (sense_statistics.cpp): small blocks stay on one thread.
-  const std::size_t work = ns * ns * steps / 2;
-  threads = std::clamp<std::size_t>(threads, 1, std::max<std::size_t>(1, work / (1u << 20)));
+  // As pass 1 shares a block out: small blocks stay on one thread.
+  threads = pair_sum_threads(ns, steps, threads);
   const double pair_steps = static_cast<double>(ns * (ns - 1) / 2 * steps);
   return best_rate([&] {
     add_pair_sums(block.data(), steps, steps, ns, pairs.data(), threads);

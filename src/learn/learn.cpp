@@ -591,14 +591,11 @@ Model learn_from(detail::HistorySource& source, const LearnOptions& options,
   Model model = learn_structure_from(source, options, progress, team, first_step);
   std::unique_ptr<HistoryReader> reader;
   detail::agree(team, [&] { reader = source.open(); });
-  const bool spilled = source.spilled();
+  const std::uint64_t spilled = source.spilled_bytes();
   learn_actions_from(model, pass_two_reader(model, *reader, progress), team, first_step);
-  if (spilled && reader->steps_read() > 0) {
-    const HistoryHeader& h = reader->header();
-    const std::size_t width = h.sense_count() + h.action_count() + (h.episodes ? 1 : 0);
-    model.timings.amounts.emplace_back(
-        "pass 2", "bytes from the spill",
-        static_cast<double>(reader->steps_read()) * static_cast<double>(width) * 8.0);
+  if (spilled > 0) {
+    model.timings.amounts.emplace_back("pass 2", "bytes from the spill",
+                                       static_cast<double>(spilled));
   }
   return model;
 }

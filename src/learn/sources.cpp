@@ -92,6 +92,7 @@ class Spill {
   }
   std::size_t steps() const { return steps_; }
   const std::vector<Block>& blocks() const { return blocks_; }
+  std::uint64_t bytes() const { return bytes_; }
   int descriptor() const { return ::fileno(file_); }
 
  private:
@@ -234,7 +235,7 @@ class FileSource final : public HistorySource {
     if (spill && any_csv_) spill_ = std::make_unique<Spill>();
   }
 
-  bool spilled() const override { return complete_; }
+  std::uint64_t spilled_bytes() const override { return complete_ ? spill_->bytes() : 0; }
   std::unique_ptr<HistoryReader> open() override {
     if (complete_) return std::make_unique<SpillReader>(*spill_, header_, paths_.front());
     auto reader = read_ahead();

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <span>
@@ -20,8 +21,9 @@ class HistorySource {
   virtual ~HistorySource() = default;
   // A reader from the first step.
   virtual std::unique_ptr<HistoryReader> open() = 0;
-  // Whether the readers that open() now gives read the spill (a binary copy of the history).
-  virtual bool spilled() const { return false; }
+  // The bytes of the spill (a binary copy of the history) that the readers open() now gives
+  // read; 0 when they read the history itself.
+  virtual std::uint64_t spilled_bytes() const { return 0; }
 };
 
 // A history in memory (which must outlive the source), checked as it is read.

@@ -10,6 +10,7 @@
 // and the rows j of a tile column are visited in bands that stay in the L2 cache.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 
 namespace critter::detail {
@@ -20,6 +21,13 @@ enum class PairKernel {
   avx2,       // 2 x 2 pairs per sub-tile, two 4-lane registers per pair
   portable,   // 2 x 2 pairs per sub-tile, in 2-lane vectors (SSE2 on x86-64)
 };
+
+// The threads worth giving a block of ns senses by `steps` steps, of the `threads` at hand: one
+// per 2^20 pair-steps of work, at least 1 (a small block is not worth waking threads for).
+inline std::size_t pair_sum_threads(std::size_t ns, std::size_t steps, std::size_t threads) {
+  const std::size_t work = ns * ns * steps / 2;
+  return std::max<std::size_t>(1, std::min(threads, work / (std::size_t{1} << 20)));
+}
 
 // Whether this processor can run the kernel (automatic and portable always can).
 bool pair_kernel_supported(PairKernel kernel);

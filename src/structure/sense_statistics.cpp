@@ -21,9 +21,8 @@ namespace {
 // the upper triangle of pairs, with threads only when the block holds enough work.
 void accumulate_block(const double* block, std::size_t stride, std::size_t steps, std::size_t ns,
                       double* pairs, std::size_t threads) {
-  const std::size_t work = ns * ns * steps / 2;
-  threads = std::min(threads, std::max<std::size_t>(1, work / (1u << 20)));
-  detail::add_pair_sums(block, stride, steps, ns, pairs, threads);
+  detail::add_pair_sums(block, stride, steps, ns, pairs,
+                        detail::pair_sum_threads(ns, steps, threads));
 }
 
 }  // namespace
@@ -224,9 +223,8 @@ void SenseStatistics::accumulate(const double* block, std::size_t stride, std::s
     return;
   }
   if (counts.empty()) counts.assign(ns * ns, 0.0);
-  const std::size_t work = ns * ns * steps / 2;
-  const std::size_t threads = std::min(threads_, std::max<std::size_t>(1, work / (1u << 20)));
-  detail::add_masked_pair_sums(block, stride, steps, ns, sums, counts.data(), threads);
+  detail::add_masked_pair_sums(block, stride, steps, ns, sums, counts.data(),
+                               detail::pair_sum_threads(ns, steps, threads_));
 }
 
 void SenseStatistics::merge(const SenseStatistics& next) {
