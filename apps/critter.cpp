@@ -472,8 +472,8 @@ struct ImportCommand {
     add_files(*dpslam);
     add_options(*dpslam, dpslam_options, "DP-SLAM");
     dpslam->callback([this] { report(import_dpslam(log, output, dpslam_options)); });
-    auto* carmen_log =
-        sub->add_subcommand("carmen", "A CARMEN log (FLASER or ROBOTLASER1 scans, ODOM lines)");
+    auto* carmen_log = sub->add_subcommand(
+        "carmen", "A CARMEN log (FLASER, RLASER, ROBOTLASER or RAWLASER scans, ODOM lines)");
     add_files(*carmen_log);
     add_options(*carmen_log, carmen, "CARMEN");
     carmen_log->callback([this] { report(import_carmen(log, output, carmen)); });

@@ -24,7 +24,8 @@ void bind_import(py::module_& m) {
       },
       py::arg("log"),
       ("import_carmen(log, **options) -> History\n\n"
-       "Reads a CARMEN log (FLASER or ROBOTLASER1 scans, gzip or not) as `critter import carmen` "
+       "Reads a CARMEN log (FLASER, RLASER, ROBOTLASER or RAWLASER scans, gzip or not) as "
+       "`critter import carmen` "
        "does: the beams are the senses, the motion to the next scan the action. Keywords:\n" +
        keyword_doc(text_options(defaults)))
           .c_str());

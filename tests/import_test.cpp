@@ -219,6 +219,15 @@ TEST(ImportCarmen, FlaserLinesGiveExactlyTheExpectedHistory) {
   EXPECT_EQ(meta["timestamps"].size(), 3u);
 }
 
+// Two ROBOTLASER scans (of the given kind) of 2 beams with 1 remission each, the robot at heading
+// 0.5 rad moving from (0, 0) to (0.4, 0).
+std::string two_robotlaser_scans(const std::string& kind) {
+  return kind +
+         " 0 -1.57 3.14 1.57 8.0 0.01 0 2 1.5 2.5 1 0.3 0 0 0 0 0 0.5 0 0 0 0 0 2.0 host 2.0\n" +
+         kind +
+         " 0 -1.57 3.14 1.57 8.0 0.01 0 2 1.6 2.4 1 0.3 0 0 0 0.4 0 0.5 0 0 0 0 0 2.1 host 2.1\n";
+}
+
 TEST(ImportCarmen, GzipAndOdomPosesAndRobotlaserLines) {
   TempDir dir;
   write_file(dir / "log", carmen_flaser_log());
@@ -239,11 +248,7 @@ TEST(ImportCarmen, GzipAndOdomPosesAndRobotlaserLines) {
   EXPECT_EQ(o.actions, (std::vector<double>{-1.0, 1.0, 0.0, 0.0}));
   // ROBOTLASER1: the robot pose follows the laser parameters, ranges, remissions and laser pose.
   write_file(dir / "robot.log",
-             "ROBOTLASER1 0 -1.57 3.14 1.57 8.0 0.01 0 2 1.5 2.5 1 0.3 0 0 0 0 0 0.5 0 0 0 0 0 "
-             "2.0 host 2.0\n"
-             "ROBOTLASER1 0 -1.57 3.14 1.57 8.0 0.01 0 2 1.6 2.4 1 0.3 0 0 0 0.4 0 0.5 0 0 0 0 0 "
-             "2.1 host 2.1\n"
-             "FLASER 2 1 2 7 7 7 7 7 7 2.2 host 2.2\n");
+             two_robotlaser_scans("ROBOTLASER1") + "FLASER 2 1 2 7 7 7 7 7 7 2.2 host 2.2\n");
   import_carmen(dir / "robot.log", dir / "robot.csv");
   const History r = read_history(dir / "robot.csv");
   EXPECT_EQ(r.senses, (std::vector<double>{1.5, 2.5, 1.6, 2.4}));
@@ -253,6 +258,71 @@ TEST(ImportCarmen, GzipAndOdomPosesAndRobotlaserLines) {
   EXPECT_EQ(meta["scan_lines"], "ROBOTLASER1");
   EXPECT_EQ(meta["skipped_lines"]["FLASER"], 1);
   EXPECT_NEAR(meta["actions"][1]["scale"].get<double>(), 0.4 * std::cos(0.5), 1e-12);
+}
+
+// The other laser messages: the rear laser (RLASER, ROBOTLASER2) and the raw lasers, whose
+// pose is the last ODOM line's.
+TEST(ImportCarmen, RearAndRawLaserLines) {
+  TempDir dir;
+  // A raw log: the robot advances 1 m and turns -0.2 rad between the two scans. The ODOM line
+  // after the second scan does not move it.
+  write_file(dir / "raw.log",
+             "ODOM 0 0 0 0 0 0 1.0 host 1.0\n"
+             "RAWLASER1 0 -1.57 3.14 1.57 8.0 0.01 0 2 1.5 2.5 0 1.1 host 1.1\n"
+             "ODOM 1 0 -0.2 0 0 0 1.2 host 1.2\n"
+             "RAWLASER2 0 -1.57 3.14 1.57 8.0 0.01 0 1 9.0 0 1.25 host 1.25\n"
+             "RAWLASER1 0 -1.57 3.14 1.57 8.0 0.01 0 2 1.6 2.4 2 0.1 0.2 1.4 host 1.4\n"
+             "ODOM 5 5 1 0 0 0 1.5 host 1.5\n");
+  import_carmen(dir / "raw.log", dir / "raw.csv");
+  const History raw = read_history(dir / "raw.csv");
+  EXPECT_EQ(raw.senses, (std::vector<double>{1.5, 2.5, 1.6, 2.4}));
+  EXPECT_EQ(raw.actions, (std::vector<double>{-1.0, 1.0, 0.0, 0.0}));
+  auto meta = nlohmann::json::parse(test::read_file(dir / "raw.import.json"));
+  EXPECT_EQ(meta["scan_lines"], "RAWLASER1");
+  EXPECT_EQ(meta["skipped_lines"]["RAWLASER2"], 1);
+  EXPECT_EQ(meta["pose"], "the last ODOM line before each scan (RAWLASER1 lines have no pose)");
+  EXPECT_EQ(meta["timestamps"], (std::vector<double>{1.1, 1.4}));
+  // Asked for, the second raw laser; it has only one scan here.
+  CarmenImportOptions second;
+  second.scans = CarmenScans::rawlaser2;
+  EXPECT_EQ(input_error_of([&] { import_carmen(dir / "raw.log", dir / "r2.csv", second); }),
+            (dir / "raw.log").string() + ": the log holds 1 scans; a history needs 2");
+
+  // A raw laser first, then the front laser with the robot's pose: the front laser is the scans,
+  // wherever it starts. RLASER lines have FLASER's layout.
+  const std::string raw_line = "RAWLASER1 0 -1.57 3.14 1.57 8.0 0.01 0 2 1.5 2.5 0 0.9 h 0.9\n";
+  write_file(dir / "both.log", raw_line +
+                                   "RLASER 2 5 6 7 7 7 0 0 0 1.0 host 1.0\n"
+                                   "FLASER 2 1 2 7 7 7 0 0 0 1.1 host 1.1\n"
+                                   "RLASER 2 7 8 7 7 7 0 0.5 0 1.15 host 1.15\n"
+                                   "FLASER 2 3 4 7 7 7 1 0 0 1.2 host 1.2\n");
+  import_carmen(dir / "both.log", dir / "front.csv");
+  const History front = read_history(dir / "front.csv");
+  EXPECT_EQ(front.senses, (std::vector<double>{1, 2, 3, 4}));
+  meta = nlohmann::json::parse(test::read_file(dir / "front.import.json"));
+  EXPECT_EQ(meta["scan_lines"], "FLASER");
+  EXPECT_EQ(meta["skipped_lines"]["RLASER"], 2);
+  EXPECT_EQ(meta["skipped_lines"]["RAWLASER1"], 1);
+  // The rear laser by name: its odometry moves 0.5 m to the left, no advance.
+  CarmenImportOptions rear;
+  rear.scans = CarmenScans::rlaser;
+  import_carmen(dir / "both.log", dir / "rear.csv", rear);
+  const History back = read_history(dir / "rear.csv");
+  EXPECT_EQ(back.senses, (std::vector<double>{5, 6, 7, 8}));
+  EXPECT_EQ(back.actions, (std::vector<double>{0.0, 0.0, 0.0, 0.0}));
+  meta = nlohmann::json::parse(test::read_file(dir / "rear.import.json"));
+  EXPECT_EQ(meta["pose"], "the RLASER line's odom_x odom_y odom_theta");
+  // A log with only the rear laser takes it by itself.
+  write_file(dir / "rear.log",
+             "RLASER 2 5 6 7 7 7 0 0 0 1.0 host 1.0\n"
+             "RLASER 2 7 8 7 7 7 2 0 0 1.15 host 1.15\n");
+  import_carmen(dir / "rear.log", dir / "rear_only.csv");
+  const History only = read_history(dir / "rear_only.csv");
+  EXPECT_EQ(only.actions, (std::vector<double>{0.0, 1.0, 0.0, 0.0}));
+  // ROBOTLASER2 has ROBOTLASER1's layout.
+  write_file(dir / "robot2.log", two_robotlaser_scans("ROBOTLASER2"));
+  import_carmen(dir / "robot2.log", dir / "robot2.csv");
+  EXPECT_EQ(read_history(dir / "robot2.csv").actions, (std::vector<double>{0.0, 1.0, 0.0, 0.0}));
 }
 
 TEST(ImportCarmen, BadLinesNameTheirLine) {
@@ -279,7 +349,24 @@ TEST(ImportCarmen, BadLinesNameTheirLine) {
             log + ":1: a FLASER line before any ODOM line");
   EXPECT_EQ(error("FLASER 1 1 0 0 0 0 0 0\nFLASER 2 1 1 0 0 0 0 0 0\n"),
             log + ":2: this scan has 2 beams but the first had 1");
-  EXPECT_EQ(error("PARAM a b\n"), log + ": the log holds 0 scans; a history needs 2");
+  EXPECT_EQ(error("PARAM a b\n"),
+            log +
+                ": the log holds no laser scans (FLASER, RLASER, ROBOTLASER1, ROBOTLASER2 or "
+                "RAWLASER1 to RAWLASER4 lines); its lines: PARAM 1; is this a CARMEN log?");
+  EXPECT_EQ(error("Odometry 0 0 0\nLaser 1 2.0\n"),
+            log +
+                ": the log holds no laser scans (FLASER, RLASER, ROBOTLASER1, ROBOTLASER2 or "
+                "RAWLASER1 to RAWLASER4 lines); its lines: Laser 1, Odometry 1; a DP-SLAM log "
+                "(Odometry and Laser lines) is read by 'critter import dpslam'");
+  EXPECT_EQ(error(""), log +
+                           ": the log holds no laser scans (FLASER, RLASER, ROBOTLASER1, "
+                           "ROBOTLASER2 or RAWLASER1 to RAWLASER4 lines); is this a CARMEN log?");
+  EXPECT_EQ(error("RAWLASER1 0 -1.57 3.14 1.57 8.0 0.01 0 1 1.5 0 1 h 1\n"),
+            log + ":1: a RAWLASER1 line before any ODOM line");
+  EXPECT_EQ(error("ODOM 0 0 0 0 0 0 1 h 1\nRAWLASER1 0 -1.57 3.14 1.57 8.0 0.01 0 2 1.5 2.5 3\n"),
+            log +
+                ":2: the RAWLASER1 line has 12 fields, fewer than the 15 it needs (2 ranges, 3 "
+                "remissions) (truncated?)");
   // A NUL at the end of a line does not join it to the next and lose an ODOM line.
   EXPECT_EQ(error(std::string("ODOM 0 0 0 0 0 0 1.0 host 1.0\0\nODOM 1 0 0 0 0 0 2 h 2\n", 54)),
             log + ":1:30: the line holds a NUL byte; a log is text");

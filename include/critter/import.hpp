@@ -16,17 +16,22 @@
 // ("run.csv" -> "run.import.json").
 //
 // CARMEN (Montemerlo, Roy and Thrun): one message per line, "NAME fields... ipc_timestamp
-// ipc_hostname logger_timestamp". The scans are the FLASER lines ("FLASER n r_1..r_n x y theta
-// odom_x odom_y odom_theta ...") or the ROBOTLASER1 lines ("ROBOTLASER1 type start_angle
-// field_of_view resolution maximum_range accuracy remission_mode n r_1..r_n m e_1..e_m laser_x
-// laser_y laser_theta robot_x robot_y robot_theta tv rv forward_safety side_safety turn_axis
-// ..."), whichever comes first in the log (lines of the other kind are skipped and counted).
-// The pose of a scan is the robot's own odometry: FLASER's odom fields, ROBOTLASER1's robot
-// pose, or with pose "odom" the last "ODOM x y theta tv rv accel ..." line before it. Comments
-// (#) and other messages (PARAM, SYNC, TRUEPOS, ...) are skipped and counted by name in the
-// metadata. A step is a scan whatever the time between scans; the metadata gives the
-// timestamps and how irregular their steps are. Logs may be gzip-compressed (".gz"), for both
-// importers.
+// ipc_hostname logger_timestamp". The scans are the lines of one laser message:
+//   FLASER, RLASER   "n r_1..r_n x y theta odom_x odom_y odom_theta ..." (front, rear laser)
+//   ROBOTLASER1, ROBOTLASER2   "type start_angle field_of_view resolution maximum_range accuracy
+//                    remission_mode n r_1..r_n m e_1..e_m laser_x laser_y laser_theta robot_x
+//                    robot_y robot_theta tv rv forward_safety side_safety turn_axis ..."
+//   RAWLASER1 .. RAWLASER4   "type start_angle field_of_view resolution maximum_range accuracy
+//                    remission_mode n r_1..r_n m e_1..e_m ..." (no pose)
+// By default (scans "auto") they are the FLASER or the ROBOTLASER1 lines, whichever comes first
+// in the log, the front laser with the robot's pose; a log with neither takes the first of the
+// other kinds that it holds. Lines of the other kinds are skipped and counted. The pose of a scan
+// is the robot's own odometry: FLASER's and RLASER's odom fields, ROBOTLASER's robot pose, or
+// with pose "odom" the last "ODOM x y theta tv rv accel ..." line before it, which is also where
+// the pose of a RAWLASER line (which has none) comes from. Comments (#) and other messages
+// (PARAM, SYNC, TRUEPOS, ...) are skipped and counted by name in the metadata. A step is a scan
+// whatever the time between scans; the metadata gives the timestamps and how irregular their
+// steps are. Logs may be gzip-compressed (".gz"), for both importers.
 #pragma once
 
 #include <filesystem>
@@ -74,7 +79,26 @@ enum class CarmenPose { scan, odom };
 template <>
 inline constexpr std::array<std::string_view, 2> enum_names<CarmenPose> = {"scan", "odom"};
 
+// Which laser lines are the scans: auto (FLASER or ROBOTLASER1, whichever comes first; in a log
+// with neither, the first of the others) or one kind by name.
+enum class CarmenScans {
+  automatic,
+  flaser,
+  rlaser,
+  robotlaser1,
+  robotlaser2,
+  rawlaser1,
+  rawlaser2,
+  rawlaser3,
+  rawlaser4
+};
+template <>
+inline constexpr std::array<std::string_view, 9> enum_names<CarmenScans> = {
+    "auto",      "FLASER",    "RLASER",    "ROBOTLASER1", "ROBOTLASER2",
+    "RAWLASER1", "RAWLASER2", "RAWLASER3", "RAWLASER4"};
+
 struct CarmenImportOptions {
+  CarmenScans scans = CarmenScans::automatic;
   CarmenPose pose = CarmenPose::scan;
   double action_quantile = 0.98;
   friend bool operator==(const CarmenImportOptions&, const CarmenImportOptions&) = default;
@@ -83,13 +107,19 @@ struct CarmenImportOptions {
 template <class O, class Visit>
 requires std::same_as<std::remove_const_t<O>, CarmenImportOptions>
 void for_each_field(O& o, Visit&& visit) {
+  visit(OptionField{"scans",
+                    "The laser lines that are the scans: auto (FLASER or ROBOTLASER1, else the "
+                    "first other kind) or a kind by name"},
+        o.scans);
   visit(OptionField{"pose",
-                    "A scan's pose: scan (its own line's odometry) or odom (the last ODOM line)"},
+                    "A scan's pose: scan (its own line's odometry; RAWLASER lines have none and "
+                    "take odom's) or odom (the last ODOM line)"},
         o.pose);
   visit(kActionQuantileField, o.action_quantile);
 }
 
-// Reads a CARMEN log (FLASER or ROBOTLASER1 scans, ODOM lines) the same way.
+// Reads a CARMEN log (FLASER, RLASER, ROBOTLASER1-2 or RAWLASER1-4 scans, ODOM lines) the same
+// way.
 ImportResult import_carmen(const std::filesystem::path& log, const std::filesystem::path& history,
                            const CarmenImportOptions& options = {});
 

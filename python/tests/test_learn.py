@@ -288,3 +288,22 @@ def test_import_dpslam_takes_the_action_quantile(shared_data):
     assert default.metadata["actions"][0]["clipped_steps"] > 0
     with pytest.raises(ValueError, match="option action_quantile takes a number greater than 0"):
         critter.import_dpslam(shared_data / "duke_loop5.log", action_quantile=0)
+
+
+def test_import_carmen_takes_the_scan_lines(tmp_path):
+    log = tmp_path / "raw.log"
+    log.write_text(
+        "ODOM 0 0 0 0 0 0 1.0 h 1.0\n"
+        "RAWLASER1 0 -1.57 3.14 1.57 8.0 0.01 0 2 1.5 2.5 0 1.1 h 1.1\n"
+        "RLASER 2 5 6 7 7 7 0 0 0 1.15 h 1.15\n"
+        "ODOM 1 0 0 0 0 0 1.2 h 1.2\n"
+        "RAWLASER1 0 -1.57 3.14 1.57 8.0 0.01 0 2 1.6 2.4 0 1.3 h 1.3\n"
+        "RLASER 2 7 8 7 7 7 2 0 0 1.35 h 1.35\n")
+    raw = critter.import_carmen(log)
+    assert raw.metadata["scan_lines"] == "RAWLASER1"
+    assert raw.senses.tolist() == [[1.5, 2.5], [1.6, 2.4]]
+    rear = critter.import_carmen(log, scans="RLASER")
+    assert rear.metadata["scan_lines"] == "RLASER"
+    assert rear.senses.tolist() == [[5, 6], [7, 8]]
+    with pytest.raises(ValueError, match="scans 'LASER' is not one of: auto, FLASER"):
+        critter.import_carmen(log, scans="LASER")

@@ -8,6 +8,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -187,19 +188,47 @@ std::size_t count_of(std::string_view field, const std::filesystem::path& log, s
   return static_cast<std::size_t>(v);
 }
 
-// Walks a CARMEN log, calling scan(Scan) for every laser line of the first kind it meets
-// (FLASER or ROBOTLASER1), with the pose from the line itself (pose_from "scan") or from the
-// last ODOM line before it ("odom"). Comments, PARAM, SYNC and other messages are skipped and
-// counted in `skipped`, by name.
+// The laser messages of CARMEN logs: the front laser with the robot's pose first, then the rear
+// laser and the raw lasers, which carry no pose.
+constexpr std::array<std::string_view, 2> kPosedFrontLasers = {"FLASER", "ROBOTLASER1"};
+constexpr std::array<std::string_view, 6> kOtherLasers = {"RLASER",    "ROBOTLASER2", "RAWLASER1",
+                                                          "RAWLASER2", "RAWLASER3",   "RAWLASER4"};
+
+bool one_of(std::string_view name, auto const& names) {
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
+
+// The laser lines that are a log's scans: the kind asked for, or for "auto" the first FLASER or
+// ROBOTLASER1 line's kind, else the first other laser line's; empty when the log holds none.
+// Reads only as far as the first FLASER or ROBOTLASER1 line.
+std::string scan_kind_of(const std::filesystem::path& log, CarmenScans scans) {
+  if (scans != CarmenScans::automatic) return std::string(to_string(scans));
+  LineSource in(log);
+  std::string text;
+  std::string other;
+  while (in.next(text)) {
+    const auto f = fields(text);
+    if (f.empty()) continue;
+    if (one_of(f[0], kPosedFrontLasers)) return std::string(f[0]);
+    if (other.empty() && one_of(f[0], kOtherLasers)) other = f[0];
+  }
+  return other;
+}
+
+// Walks a CARMEN log, calling scan(Scan) for every laser line of the given kind (see
+// scan_kind_of), with the pose from the line itself (pose_from "scan") or from the last ODOM line
+// before it ("odom", and always for RAWLASER lines). Comments, PARAM, SYNC and other messages
+// are skipped and counted in `skipped`, by name.
 template <typename F>
 void walk_carmen(const std::filesystem::path& log, const std::string& pose_from,
-                 std::map<std::string, std::size_t>& skipped, std::string& kind, F&& scan) {
+                 std::map<std::string, std::size_t>& skipped, const std::string& kind, F&& scan) {
   LineSource in(log);
   std::string text;
   std::vector<double> ranges;
   std::optional<Pose> odom;
-  kind.clear();
   skipped.clear();
+  const bool raw = kind.starts_with("RAWLASER");
+  const bool flaser_layout = kind == "FLASER" || kind == "RLASER";
   const auto need = [&](const std::vector<std::string_view>& f, std::size_t size, std::size_t line,
                         const std::string& what) {
     if (f.size() < size) {
@@ -222,11 +251,6 @@ void walk_carmen(const std::filesystem::path& log, const std::string& pose_from,
       odom = Pose{num(1), num(2), num(3)};
       continue;
     }
-    if (f[0] != "FLASER" && f[0] != "ROBOTLASER1") {
-      ++skipped[detail::printable(f[0])];
-      continue;
-    }
-    if (kind.empty()) kind = f[0];
     if (f[0] != kind) {
       ++skipped[detail::printable(f[0])];
       continue;
@@ -234,7 +258,7 @@ void walk_carmen(const std::filesystem::path& log, const std::string& pose_from,
     Pose pose{0, 0, 0};
     double time = 0;
     ranges.clear();
-    if (kind == "FLASER") {
+    if (flaser_layout) {
       // FLASER n r_1 .. r_n x y theta odom_x odom_y odom_theta [ipc_timestamp host logger_time]
       need(f, 2, line, "");
       const std::size_t n = count_of(f[1], log, line, 2, "the number of readings");
@@ -246,23 +270,28 @@ void walk_carmen(const std::filesystem::path& log, const std::string& pose_from,
     } else {
       // ROBOTLASER1 type start fov resolution max_range accuracy remission_mode n r_1 .. r_n
       // m e_1 .. e_m laser_x laser_y laser_theta robot_x robot_y robot_theta tv rv
-      // forward_safety side_safety turn_axis [timestamp host logger_time]
+      // forward_safety side_safety turn_axis [timestamp host logger_time]; RAWLASER1 the same
+      // up to the remissions, then [timestamp host logger_time].
       need(f, 9, line, " (laser parameters and the number of readings)");
       const std::size_t n = count_of(f[8], log, line, 9, "the number of readings");
       need(f, 9 + n + 1, line, fmt::format(" ({} ranges and the number of remissions)", n));
       const std::size_t m = count_of(f[9 + n], log, line, 10 + n, "the number of remissions");
       const std::size_t after = 9 + n + 1 + m;
-      need(f, after + 11, line,
-           fmt::format(" ({} ranges, {} remissions, then laser pose, robot pose, tv rv and the "
-                       "safety fields)",
-                       n, m));
+      if (raw) {
+        need(f, after, line, fmt::format(" ({} ranges, {} remissions)", n, m));
+      } else {
+        need(f, after + 11, line,
+             fmt::format(" ({} ranges, {} remissions, then laser pose, robot pose, tv rv and the "
+                         "safety fields)",
+                         n, m));
+      }
       for (std::size_t k = 0; k < n; ++k) ranges.push_back(num(9 + k));
-      pose = {num(after + 3), num(after + 4), num(after + 5)};
-      time = time_at(after + 11);
+      if (!raw) pose = {num(after + 3), num(after + 4), num(after + 5)};
+      time = time_at(raw ? after : after + 11);
     }
     if (ranges.empty())
       throw InputError(log, line, 0, fmt::format("the {} line holds no range", kind));
-    if (pose_from == "odom") {
+    if (pose_from == "odom" || raw) {
       if (!odom)
         throw InputError(log, line, 0, fmt::format("a {} line before any ODOM line", kind));
       pose = *odom;
@@ -453,20 +482,44 @@ ImportResult import_dpslam_to(const std::filesystem::path& log, const Destinatio
 
 ImportResult import_carmen_to(const std::filesystem::path& log, const Destination& destination,
                               const CarmenImportOptions& options) {
+  check_option(kActionQuantileField, options.action_quantile);
   const std::string pose(to_string(options.pose));
+  const std::string kind = scan_kind_of(log, options.scans);
   std::map<std::string, std::size_t> skipped;
-  std::string kind;
+  if (kind.empty()) {
+    // Its lines are read all the same, so that a bad ODOM line is named first.
+    walk_carmen(log, pose, skipped, kind, [](const Scan&) {});
+    std::string held;
+    for (const auto& [name, count] : skipped) {
+      held += fmt::format("{}{} {}", held.empty() ? "" : ", ", name, count);
+    }
+    const bool dpslam = skipped.contains("Laser") && skipped.contains("Odometry");
+    throw InputError(log, 0, 0,
+                     fmt::format("the log holds no laser scans (FLASER, RLASER, ROBOTLASER1, "
+                                 "ROBOTLASER2 or RAWLASER1 to RAWLASER4 lines){}; {}",
+                                 held.empty() ? "" : "; its lines: " + held,
+                                 dpslam ? "a DP-SLAM log (Odometry and Laser lines) is read by "
+                                          "'critter import dpslam'"
+                                        : "is this a CARMEN log?"));
+  }
   const auto walk = [&](auto&& scan) { walk_carmen(log, pose, skipped, kind, scan); };
-  // Described after the first walk, which finds the kind of scan line and the skipped lines.
+  // Described after the first walk, which counts the skipped lines.
   const auto describe = [&] {
+    const bool raw = kind.starts_with("RAWLASER");
+    std::string from;
+    if (raw) {
+      from = fmt::format("the last ODOM line before each scan ({} lines have no pose)", kind);
+    } else if (options.pose == CarmenPose::odom) {
+      from = "the last ODOM line before each scan";
+    } else if (kind == "FLASER" || kind == "RLASER") {
+      from = fmt::format("the {} line's odom_x odom_y odom_theta", kind);
+    } else {
+      from = fmt::format("the {} line's robot pose", kind);
+    }
     return nlohmann::json{
         {"log_format", "carmen"},
         {"scan_lines", kind},
-        {"pose", options.pose == CarmenPose::odom
-                     ? "the last ODOM line before each scan"
-                     : (kind == "FLASER" ? "the FLASER line's odom_x odom_y "
-                                           "odom_theta"
-                                         : "the ROBOTLASER1 line's robot pose")},
+        {"pose", from},
         {"skipped_lines", skipped},
         {"senses", "laser ranges in metres, in scanner order"},
         {"note",
