@@ -504,6 +504,15 @@ struct ImportCommand {
                  time["median_step"].get<double>(), time["irregular_steps"].get<std::size_t>(),
                  result.steps - 1);
     }
+    if (metadata.contains("skipped_scans")) {
+      fmt::print("  left out: {} scans of another beam count than {} (see the metadata)\n",
+                 metadata["skipped_scans"]["scans"].get<std::size_t>(), result.beams);
+    }
+    if (metadata.contains("non_finite_ranges")) {
+      fmt::print("  {} inf or nan readings written as the largest finite one, {:.6g}\n",
+                 metadata["non_finite_ranges"]["readings"].get<std::size_t>(),
+                 metadata["non_finite_ranges"]["written_as"].get<double>());
+    }
   }
 };
 

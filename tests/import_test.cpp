@@ -90,8 +90,13 @@ TEST(ImportDpslam, BadLinesNameTheirLine) {
             log + ":1: an Odometry line needs x, y and theta, got 2 fields");
   EXPECT_EQ(error("FLASER 3 1 2 3\n"),
             log + ":1:1: 'FLASER' is neither Odometry nor Laser; is this a DP-SLAM log?");
+  // One scan of each beam count: a tie, the first count is taken, and one scan is too few.
   EXPECT_EQ(error("Odometry 0 0 0\nLaser 2 1 2\nOdometry 0 0 0\nLaser 1 1\n"),
-            log + ":4: this scan has 1 beams but the first had 2");
+            log + ": the log holds 1 scans; a history needs 2");
+  EXPECT_EQ(error("Odometry 0 0 0\nLaser 1 x\n"),
+            log + ":2:3: field 3 'x' is not a number (a range may also be inf or nan)");
+  EXPECT_EQ(error("Odometry 0 0 0\nLaser 1 inf\nOdometry 1 0 0\nLaser 1 nan\n"),
+            log + ": the log's ranges are all inf or nan; a history needs numbers");
   EXPECT_EQ(error("Odometry 0 0 0\nLaser 1 1\n"),
             log + ": the log holds 1 scans; a history needs 2");
   EXPECT_EQ(error(std::string("Odometry 0 0 0\nLaser 1 1\0\nOdometry 1 0 0\nLaser 1 2\n", 51)),
@@ -338,7 +343,10 @@ TEST(ImportCarmen, BadLinesNameTheirLine) {
             log +
                 ":2: the FLASER line has 4 fields, fewer than the 11 it needs (3 ranges, then x y "
                 "theta odom_x odom_y odom_theta) (truncated?)");
-  EXPECT_EQ(error("FLASER 2 1 x 0 0 0 0 0 0\n"), log + ":1:4: field 4 'x' is not a finite number");
+  EXPECT_EQ(error("FLASER 2 1 x 0 0 0 0 0 0\n"),
+            log + ":1:4: field 4 'x' is not a number (a range may also be inf or nan)");
+  EXPECT_EQ(error("FLASER 2 1 2 0 0 0 inf 0 0\n"),
+            log + ":1:8: field 8 'inf' is not a finite number");
   EXPECT_EQ(error("FLASER 2.5 1 2 0 0 0 0 0 0\n"),
             log + ":1:2: the number of readings '2.5' is not a count");
   EXPECT_EQ(error("ODOM 1 2 3\n"),
@@ -348,7 +356,9 @@ TEST(ImportCarmen, BadLinesNameTheirLine) {
   EXPECT_EQ(error("FLASER 1 1 0 0 0 0 0 0\n", "odom"),
             log + ":1: a FLASER line before any ODOM line");
   EXPECT_EQ(error("FLASER 1 1 0 0 0 0 0 0\nFLASER 2 1 1 0 0 0 0 0 0\n"),
-            log + ":2: this scan has 2 beams but the first had 1");
+            log + ": the log holds 1 scans; a history needs 2");
+  EXPECT_EQ(error("FLASER 0 0 0 0 0 0 0\nFLASER 0 0 0 0 0 0 0\nFLASER 1 1 0 0 0 0 0 0\n"),
+            log + ": most of the log's scans hold no range");
   EXPECT_EQ(error("PARAM a b\n"),
             log +
                 ": the log holds no laser scans (FLASER, RLASER, ROBOTLASER1, ROBOTLASER2 or "
@@ -379,6 +389,39 @@ TEST(ImportCarmen, BadLinesNameTheirLine) {
   EXPECT_EQ(input_error_of([&] { import_carmen(dir / "missing", dir / "h.csv"); }),
             "cannot open the log " + (dir / "missing").string());
   EXPECT_FALSE(std::filesystem::exists(dir / "h.csv"));
+}
+
+// Scans of another beam count than most (also none) are left out, and the motion to the next kept
+// scan spans them; inf and nan readings (no return, as some converters write it) become the log's
+// largest finite reading.
+TEST(ImportCarmen, OddScansAreLeftOutAndInfiniteRangesBecomeTheLargest) {
+  TempDir dir;
+  write_file(dir / "log",
+             "FLASER 2 1 inf 0 0 0 0 0 0 1.0 h 1.0\n"
+             "FLASER 3 5 5 5 0 0 0 0.5 0 0 1.1 h 1.1\n"
+             "FLASER 0 0 0 0 0.7 0 0 1.15 h 1.15\n"
+             "FLASER 2 nan 2.5 0 0 0 1 0 0 1.2 h 1.2\n"
+             "FLASER 2 1.5 -inf 0 0 0 2 0 0 1.3 h 1.3\n");
+  const ImportResult result = import_carmen(dir / "log", dir / "h.csv");
+  EXPECT_EQ(result.steps, 3u);
+  EXPECT_EQ(result.beams, 2u);
+  const History h = read_history(dir / "h.csv");
+  EXPECT_EQ(h.senses, (std::vector<double>{1, 2.5, 2.5, 2.5, 1.5, 2.5}));
+  // Advances of 1 m (over the left-out scan) and 1 m.
+  EXPECT_EQ(h.actions, (std::vector<double>{0.0, 1.0, 0.0, 1.0, 0.0, 0.0}));
+  const auto meta = nlohmann::json::parse(test::read_file(dir / "h.import.json"));
+  EXPECT_EQ(meta["skipped_scans"]["scans"], 2);
+  EXPECT_EQ(meta["skipped_scans"]["by_beam_count"]["3"], 1);
+  EXPECT_EQ(meta["skipped_scans"]["by_beam_count"]["0"], 1);
+  EXPECT_EQ(meta["non_finite_ranges"]["readings"], 3);
+  EXPECT_EQ(meta["non_finite_ranges"]["written_as"], 2.5);
+  EXPECT_EQ(meta["timestamps"], (std::vector<double>{1.0, 1.2, 1.3}));
+  // A log without odd scans or infinite readings says nothing of them.
+  write_file(dir / "plain.log", carmen_flaser_log());
+  import_carmen(dir / "plain.log", dir / "p.csv");
+  const auto plain = nlohmann::json::parse(test::read_file(dir / "p.import.json"));
+  EXPECT_FALSE(plain.contains("skipped_scans"));
+  EXPECT_FALSE(plain.contains("non_finite_ranges"));
 }
 
 // A DP-SLAM log of 101 scans of 2 beams whose motions grow step by step: turn 0.002 k rad and

@@ -11,7 +11,10 @@
 // and scaled by its fastest turn (the Duke log: |turn| >= 0.6 on 1.1% of steps) its turns would
 // leave the boxes of the learner's action space at fast turns nearly empty. With the 0.98
 // quantile, 2% of the steps reach the end of the range. A log whose quantile is 0 is scaled by
-// its largest magnitude. The last step's action is 0 (it is not used). The scales, the quantile,
+// its largest magnitude. The last step's action is 0 (it is not used). Scans of another beam
+// count than most scans are left out (the motion to the next kept scan spans them), and a range
+// written "inf" or "nan" is written as the largest finite reading of the kept scans; the
+// metadata counts both ("skipped_scans", "non_finite_ranges"). The scales, the quantile,
 // the largest magnitudes and the steps clipped go to a metadata file beside the history
 // ("run.csv" -> "run.import.json").
 //

@@ -55,6 +55,20 @@ double number(std::string_view field, const std::filesystem::path& file, std::si
   return value;
 }
 
+// A range reading: a finite number, or "inf" or "nan" (as logs converted from other tools write
+// a beam with no return), which the import writes as the log's largest finite reading.
+double range_number(std::string_view field, const std::filesystem::path& file, std::size_t line,
+                    std::size_t column) {
+  double value = 0.0;
+  const auto [end, error] = std::from_chars(field.data(), field.data() + field.size(), value);
+  if (error != std::errc() || end != field.data() + field.size()) {
+    throw InputError(file, line, column,
+                     fmt::format("field {} '{}' is not a number (a range may also be inf or nan)",
+                                 column, field));
+  }
+  return value;
+}
+
 struct Pose {
   double x, y, theta;
 };
@@ -167,7 +181,9 @@ void walk_dpslam(const std::filesystem::path& log, F&& scan) {
                                      f[1], f.size() - 2));
       }
       ranges.clear();
-      for (std::size_t k = 2; k < f.size(); ++k) ranges.push_back(number(f[k], log, line, k + 1));
+      for (std::size_t k = 2; k < f.size(); ++k) {
+        ranges.push_back(range_number(f[k], log, line, k + 1));
+      }
       scan(Scan{pose, &ranges, std::numeric_limits<double>::quiet_NaN(), line});
       have_pose = false;
     } else {
@@ -243,6 +259,7 @@ void walk_carmen(const std::filesystem::path& log, const std::string& pose_from,
     const auto f = fields(text);
     if (f.empty() || f[0].front() == '#') continue;
     const auto num = [&](std::size_t k) { return number(f[k], log, line, k + 1); };
+    const auto range = [&](std::size_t k) { return range_number(f[k], log, line, k + 1); };
     const auto time_at = [&](std::size_t k) {
       return k < f.size() ? num(k) : std::numeric_limits<double>::quiet_NaN();
     };
@@ -264,7 +281,7 @@ void walk_carmen(const std::filesystem::path& log, const std::string& pose_from,
       const std::size_t n = count_of(f[1], log, line, 2, "the number of readings");
       need(f, 2 + n + 6, line,
            fmt::format(" ({} ranges, then x y theta odom_x odom_y odom_theta)", n));
-      for (std::size_t k = 0; k < n; ++k) ranges.push_back(num(2 + k));
+      for (std::size_t k = 0; k < n; ++k) ranges.push_back(range(2 + k));
       pose = {num(2 + n + 3), num(2 + n + 4), num(2 + n + 5)};
       time = time_at(2 + n + 6);
     } else {
@@ -285,12 +302,10 @@ void walk_carmen(const std::filesystem::path& log, const std::string& pose_from,
                          "safety fields)",
                          n, m));
       }
-      for (std::size_t k = 0; k < n; ++k) ranges.push_back(num(9 + k));
+      for (std::size_t k = 0; k < n; ++k) ranges.push_back(range(9 + k));
       if (!raw) pose = {num(after + 3), num(after + 4), num(after + 5)};
       time = time_at(raw ? after : after + 11);
     }
-    if (ranges.empty())
-      throw InputError(log, line, 0, fmt::format("the {} line holds no range", kind));
     if (pose_from == "odom" || raw) {
       if (!odom)
         throw InputError(log, line, 0, fmt::format("a {} line before any ODOM line", kind));
@@ -358,22 +373,55 @@ template <typename Walk, typename Describe>
 ImportResult import_scans(const std::filesystem::path& log, const Destination& destination,
                           double action_quantile, Walk&& walk, Describe&& describe) {
   check_option(kActionQuantileField, action_quantile);
+  // Pass 1: every scan's pose, time and beam count, its largest finite reading and how many are
+  // not finite.
+  std::vector<Pose> all_poses;
+  std::vector<double> all_times, all_largest;
+  std::vector<std::size_t> all_beams, all_non_finite;
+  walk([&](const Scan& scan) {
+    all_poses.push_back(scan.pose);
+    all_times.push_back(scan.time);
+    all_beams.push_back(scan.ranges->size());
+    double largest = -std::numeric_limits<double>::infinity();
+    std::size_t non_finite = 0;
+    for (double r : *scan.ranges) {
+      if (std::isfinite(r)) {
+        largest = std::max(largest, r);
+      } else {
+        ++non_finite;
+      }
+    }
+    all_largest.push_back(largest);
+    all_non_finite.push_back(non_finite);
+  });
+  // The scans are those of the most common beam count (on a tie, the one met first); a log
+  // whose laser changed its resolution for a few scans keeps the others.
+  std::map<std::size_t, std::size_t> beam_counts;
+  for (std::size_t b : all_beams) ++beam_counts[b];
+  std::size_t beams = all_beams.empty() ? 0 : all_beams.front();
+  for (std::size_t b : all_beams) {
+    if (beam_counts[b] > beam_counts[beams]) beams = b;
+  }
+  std::vector<bool> kept(all_beams.size());
   std::vector<Pose> poses;
   std::vector<double> times;
-  std::size_t beams = 0;
-  walk([&](const Scan& scan) {
-    if (beams == 0) beams = scan.ranges->size();
-    if (scan.ranges->size() != beams) {
-      throw InputError(
-          log, scan.line, 0,
-          fmt::format("this scan has {} beams but the first had {}", scan.ranges->size(), beams));
-    }
-    poses.push_back(scan.pose);
-    times.push_back(scan.time);
-  });
+  double largest_range = -std::numeric_limits<double>::infinity();
+  std::size_t non_finite = 0;
+  for (std::size_t k = 0; k < all_beams.size(); ++k) {
+    kept[k] = all_beams[k] == beams;
+    if (!kept[k]) continue;
+    poses.push_back(all_poses[k]);
+    times.push_back(all_times[k]);
+    largest_range = std::max(largest_range, all_largest[k]);
+    non_finite += all_non_finite[k];
+  }
   if (poses.size() < 2) {
     throw InputError(log, 0, 0,
                      fmt::format("the log holds {} scans; a history needs 2", poses.size()));
+  }
+  if (beams == 0) throw InputError(log, 0, 0, "most of the log's scans hold no range");
+  if (non_finite > 0 && !std::isfinite(largest_range)) {
+    throw InputError(log, 0, 0, "the log's ranges are all inf or nan; a history needs numbers");
   }
   nlohmann::json metadata = describe();
   // The motion between scans, in the robot's frame at the earlier scan.
@@ -401,11 +449,15 @@ ImportResult import_scans(const std::filesystem::path& log, const Destination& d
   for (std::size_t k = 0; k < beams; ++k) header.senses.push_back(fmt::format("s_beam_{}", k));
   header.actions = {"a_turn", "a_advance"};
   auto writer = destination.open(header);
-  std::size_t t = 0;
+  std::size_t t = 0, scan_index = 0;
+  std::vector<double> finite;
   walk([&](const Scan& scan) {
+    if (!kept[scan_index++]) return;
     const double action[2] = {scaled(turn[t], turn_scale, turn_clipped),
                               scaled(advance[t], advance_scale, advance_clipped)};
-    writer->write(*scan.ranges, action);
+    finite.assign(scan.ranges->begin(), scan.ranges->end());
+    for (double& r : finite) r = std::isfinite(r) ? r : largest_range;
+    writer->write(finite, action);
     ++t;
   });
   ImportResult result;
@@ -416,6 +468,24 @@ ImportResult import_scans(const std::filesystem::path& log, const Destination& d
   metadata["source"] = log.filename().string();
   metadata["scans"] = poses.size();
   metadata["beams"] = beams;
+  if (poses.size() < all_beams.size()) {
+    nlohmann::json others = nlohmann::json::object();
+    for (const auto& [b, count] : beam_counts) {
+      if (b != beams) others[std::to_string(b)] = count;
+    }
+    metadata["skipped_scans"] = {
+        {"scans", all_beams.size() - poses.size()},
+        {"by_beam_count", others},
+        {"note", fmt::format("scans of another beam count than the {} of most scans are left "
+                             "out; the motion to the next kept scan spans them",
+                             beams)}};
+  }
+  if (non_finite > 0) {
+    metadata["non_finite_ranges"] = {
+        {"readings", non_finite},
+        {"written_as", largest_range},
+        {"note", "inf and nan readings are written as the log's largest finite reading"}};
+  }
   metadata["actions"] = {{{"name", "a_turn"},
                           {"unit", "radians counterclockwise"},
                           {"scale", turn_scale},
