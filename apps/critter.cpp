@@ -465,6 +465,7 @@ struct ImportCommand {
   fs::path output;
   CarmenImportOptions carmen;
   DpslamImportOptions dpslam_options;
+  TableImportOptions table_options;
 
   void add_to(CLI::App& app) {
     auto* sub = app.add_subcommand("import", "Turn a real robot log into a history");
@@ -477,6 +478,11 @@ struct ImportCommand {
     add_files(*carmen_log);
     add_options(*carmen_log, carmen, "CARMEN");
     carmen_log->callback([this] { report(import_carmen(log, output, carmen)); });
+    auto* table = sub->add_subcommand(
+        "table", "A table (CSV) of any robot's readings with its pose (x, y, heading) per row");
+    add_files(*table);
+    add_options(*table, table_options, "Table");
+    table->callback([this] { report(import_table(log, output, table_options)); });
     sub->require_subcommand(1);
   }
 
@@ -487,9 +493,10 @@ struct ImportCommand {
   }
 
   void report(const ImportResult& result) const {
-    fmt::print("critter import: {} scans of {} beams from {}\n", result.steps, result.beams,
-               log.string());
     const auto metadata = nlohmann::json::parse(result.metadata);
+    const bool table = metadata["log_format"] == "table";
+    fmt::print("critter import: {} {} of {} {} from {}\n", result.steps, table ? "rows" : "scans",
+               result.beams, table ? "senses" : "beams", log.string());
     const auto& actions = metadata["actions"];
     fmt::print(
         "  history:  {}\n  metadata: {} (action scales: turn {:.4g} rad, advance {:.4g} m, the "

@@ -1,5 +1,5 @@
-// The real-log importers: the first byte chooses DP-SLAM or CARMEN (and its pose source or its
-// scan lines), the rest is the log, imported into memory.
+// The real-log importers: the first byte chooses DP-SLAM, CARMEN (and its pose source or its scan
+// lines) or a table, the rest is the log, imported into memory.
 #include "critter/import.hpp"
 #include "fuzz_util.hpp"
 
@@ -10,7 +10,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fuzz::write(path, std::string_view(reinterpret_cast<const char*>(data) + 1, size - 1));
   fuzz::expect_only_input_errors([&] {
     CarmenImportOptions options;
-    switch (data[0] % 4) {
+    switch (data[0] % 5) {
       case 0:
         read_dpslam(path);
         break;
@@ -21,10 +21,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         options.pose = CarmenPose::odom;
         read_carmen(path, options);
         break;
-      default:
+      case 3:
         // The second raw laser by name (a RAWLASER2 line takes its pose from ODOM lines).
         options.scans = CarmenScans::rawlaser2;
         read_carmen(path, options);
+        break;
+      default:
+        read_table(path);
         break;
     }
   });

@@ -56,6 +56,18 @@ std::string option_text(const OptionField& field, const py::handle& value) {
       return text;
     }
   }
+  // Names (a table's columns): a sequence of strings, as "x,y,yaw".
+  if (py::isinstance<py::sequence>(value)) {
+    const auto items = value.cast<py::sequence>();
+    const bool names = std::all_of(items.begin(), items.end(), [](const py::handle& item) {
+      return py::isinstance<py::str>(item);
+    });
+    if (names && py::len(items) > 0) {
+      std::string text;
+      for (const auto& item : items) text += (text.empty() ? "" : ",") + item.cast<std::string>();
+      return text;
+    }
+  }
   // Rectangles: a sequence of (x0, y0, x1, y1).
   if (py::isinstance<py::sequence>(value)) {
     std::string text;

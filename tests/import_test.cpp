@@ -424,6 +424,103 @@ TEST(ImportCarmen, OddScansAreLeftOutAndInfiniteRangesBecomeTheLargest) {
   EXPECT_FALSE(plain.contains("non_finite_ranges"));
 }
 
+// A table of any robot's readings with its pose: the senses are the other columns, by name.
+TEST(ImportTable, ColumnsBecomeSensesAndPosesBecomeActions) {
+  TempDir dir;
+  // Heading in degrees: -0.2 rad = -11.459... degrees; a move of 1 m ahead, then 0.5 m to the
+  // left, which at heading -0.2 rad is an advance of 0.5 sin(-0.2).
+  write_file(dir / "log.csv",
+             "# a robot's log\n"
+             "time,x,y,yaw,sonar_0,s_sonar_1,status\n"
+             "0.0,0,0,0,1.5,2.5,7\n"
+             "0.1,1,0,-11.459155902616464,1.6,2.4,7\n"
+             "\n"
+             "0.2, 1 ,0.5,-11.459155902616464,1.7,2.3,8\n");
+  TableImportOptions o;
+  parse_option(OptionField{"pose"}, "x,y,yaw", o.pose);
+  o.heading_unit = HeadingUnit::degrees;
+  parse_option(OptionField{"time"}, "time", o.time);
+  parse_option(OptionField{"leave_out"}, "status", o.leave_out);
+  const ImportResult result = import_table(dir / "log.csv", dir / "h.csv", o);
+  EXPECT_EQ(result.steps, 3u);
+  EXPECT_EQ(result.beams, 2u);
+  const History h = read_history(dir / "h.csv");
+  EXPECT_EQ(h.header.senses, (std::vector<std::string>{"s_sonar_0", "s_sonar_1"}));
+  EXPECT_EQ(h.senses, (std::vector<double>{1.5, 2.5, 1.6, 2.4, 1.7, 2.3}));
+  ASSERT_EQ(h.actions.size(), 6u);
+  EXPECT_DOUBLE_EQ(h.actions[0], -1.0);  // the turn of -0.2 rad is the largest
+  EXPECT_DOUBLE_EQ(h.actions[1], 1.0);
+  EXPECT_DOUBLE_EQ(h.actions[2], 0.0);
+  EXPECT_DOUBLE_EQ(h.actions[3], 0.5 * std::sin(-0.2));
+  const auto meta = nlohmann::json::parse(test::read_file(dir / "h.import.json"));
+  EXPECT_EQ(meta["log_format"], "table");
+  EXPECT_EQ(meta["pose"]["columns"], (std::vector<std::string>{"x", "y", "yaw"}));
+  EXPECT_EQ(meta["pose"]["heading_unit"], "deg");
+  EXPECT_EQ(meta["left_out_columns"], (std::vector<std::string>{"status"}));
+  EXPECT_EQ(meta["timestamps"], (std::vector<double>{0.0, 0.1, 0.2}));
+  EXPECT_EQ(format_option(o.pose), "x,y,yaw");
+}
+
+// The same scans and odometry as a CARMEN log and as a table give the same history.
+TEST(ImportTable, ATableOfACarmenLogsScansIsThatLogsHistory) {
+  TempDir dir;
+  write_file(dir / "log", carmen_flaser_log());
+  import_carmen(dir / "log", dir / "carmen.csv");
+  const History carmen = read_history(dir / "carmen.csv");
+  // The FLASER lines' odometry (x, y, theta per scan), as carmen_flaser_log writes it.
+  const double h1 = 0.1;
+  const std::vector<double> poses = {
+      1.0, 2.0, 0.0, 1.2, 2.0, 0.1, 1.2 + 0.1 * std::cos(h1), 2.0 + 0.1 * std::sin(h1), 0.05};
+  std::string table = "r0,r1,r2,x,y,theta\n";
+  for (std::size_t t = 0; t < 3; ++t) {
+    const double row[6] = {carmen.senses[3 * t], carmen.senses[3 * t + 1], carmen.senses[3 * t + 2],
+                           poses[3 * t],         poses[3 * t + 1],         poses[3 * t + 2]};
+    for (std::size_t c = 0; c < 6; ++c) {
+      char value[32];
+      std::snprintf(value, sizeof value, "%.17g", row[c]);
+      table += std::string(value) + (c + 1 < 6 ? "," : "\n");
+    }
+  }
+  write_file(dir / "table.csv", table);
+  const History from_table = read_table(dir / "table.csv");
+  EXPECT_EQ(from_table.senses, carmen.senses);
+  EXPECT_EQ(from_table.actions, carmen.actions);
+  EXPECT_EQ(from_table.header.senses, (std::vector<std::string>{"s_r0", "s_r1", "s_r2"}));
+}
+
+TEST(ImportTable, BadTablesAndOptionsNameTheirFault) {
+  TempDir dir;
+  const std::string log = (dir / "t.csv").string();
+  const auto error = [&](const std::string& text, TableImportOptions o = {}) {
+    write_file(dir / "t.csv", text);
+    return input_error_of([&] { import_table(dir / "t.csv", dir / "h.csv", o); });
+  };
+  EXPECT_EQ(error("x,y,heading,a\n0,0,0,1\n"),
+            log +
+                ":1: the header has no column 'theta' (the pose's heading); its columns are x, "
+                "y, heading, a");
+  EXPECT_EQ(error("x,y,theta,a,a\n"), log + ":1:5: header column 5 'a' repeats column 4");
+  EXPECT_EQ(error("x,y,theta,,a\n"), log + ":1:4: header column 4 has no name");
+  EXPECT_EQ(error("x,y,theta\n0,0,0\n"),
+            log +
+                ":1: the table has no sense column: every column is the pose, the time or left "
+                "out");
+  EXPECT_EQ(error("x,y,theta,a\n0,0,0,1\n0,0,0\n"),
+            log + ":3: the row has 3 fields but the header has 4");
+  EXPECT_EQ(error("x,y,theta,a\n0,0,0,1\n0,0,0,nan\n"),
+            log + ":3:4: field 4 'nan' is not a finite number");
+  EXPECT_EQ(error("x,y,theta,a\n0,0,0,1\n"), log + ": the log holds 1 scans; a history needs 2");
+  EXPECT_EQ(error("# only a comment\n"), log + ": the table is empty: no header line");
+  TableImportOptions two;
+  parse_option(OptionField{"time"}, "x", two.time);
+  EXPECT_EQ(error("x,y,theta,a\n0,0,0,1\n", two), log + ":1:1: column 'x' is named by two options");
+  TableImportOptions short_pose;
+  parse_option(OptionField{"pose"}, "x,y", short_pose.pose);
+  EXPECT_EQ(error("x,y,theta,a\n", short_pose),
+            "option pose takes three column names (x, y, heading), got 2");
+  EXPECT_FALSE(std::filesystem::exists(dir / "h.csv"));
+}
+
 // A DP-SLAM log of 101 scans of 2 beams whose motions grow step by step: turn 0.002 k rad and
 // advance 0.1 + 0.001 k m from scan k to k + 1.
 std::string growing_motion_log() {

@@ -39,6 +39,8 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "critter/history.hpp"
 #include "critter/options.hpp"
@@ -126,12 +128,61 @@ void for_each_field(O& o, Visit&& visit) {
 ImportResult import_carmen(const std::filesystem::path& log, const std::filesystem::path& history,
                            const CarmenImportOptions& options = {});
 
+// A table of readings and poses (CSV, gzip or not): a header of column names, then one row per
+// step, every field a finite number. Three columns are the robot's pose (x and y in metres, the
+// heading in radians or degrees), an optional one its time; every other column, unless left out,
+// is a sense, named after its column ("range_3" -> "s_range_3"; a name that has the prefix keeps
+// it). The actions are the motion to the next row in the robot's frame, as from the laser logs.
+// For a robot whose log is not CARMEN or DP-SLAM: sonars, a laser, a camera's pixels, anything,
+// beside its odometry.
+struct ColumnNames {
+  std::vector<std::string> names;
+  friend bool operator==(const ColumnNames&, const ColumnNames&) = default;
+};
+void parse_option(const OptionField& field, std::string_view text, ColumnNames& value);
+std::string format_option(const ColumnNames& value);
+std::string option_kind(const ColumnNames&);
+inline void check_option(const OptionField&, const ColumnNames&) {}
+
+enum class HeadingUnit { radians, degrees };
+template <>
+inline constexpr std::array<std::string_view, 2> enum_names<HeadingUnit> = {"rad", "deg"};
+
+struct TableImportOptions {
+  ColumnNames pose{{"x", "y", "theta"}};
+  HeadingUnit heading_unit = HeadingUnit::radians;
+  ColumnNames time;
+  ColumnNames leave_out;
+  double action_quantile = 0.98;
+  friend bool operator==(const TableImportOptions&, const TableImportOptions&) = default;
+};
+
+template <class O, class Visit>
+requires std::same_as<std::remove_const_t<O>, TableImportOptions>
+void for_each_field(O& o, Visit&& visit) {
+  visit(OptionField{"pose", "The pose's three columns: x, y (metres) and heading, e.g. x,y,theta"},
+        o.pose);
+  visit(OptionField{"heading_unit", "The heading column's unit: rad or deg"}, o.heading_unit);
+  visit(
+      OptionField{"time", "A column of times (seconds), described in the metadata; none if empty"},
+      o.time);
+  visit(OptionField{"leave_out", "Columns that are neither senses nor pose, e.g. index,status"},
+        o.leave_out);
+  visit(kActionQuantileField, o.action_quantile);
+}
+
+// Reads a table of readings and poses (above) and writes the history and its metadata file.
+ImportResult import_table(const std::filesystem::path& log, const std::filesystem::path& history,
+                          const TableImportOptions& options = {});
+
 // The same logs read into memory: the history, and in `result` (when given) the action scales
 // and the metadata that the file importers write beside the history.
 History read_dpslam(const std::filesystem::path& log, const DpslamImportOptions& options = {},
                     ImportResult* result = nullptr);
 History read_carmen(const std::filesystem::path& log, const CarmenImportOptions& options = {},
                     ImportResult* result = nullptr);
+History read_table(const std::filesystem::path& log, const TableImportOptions& options = {},
+                   ImportResult* result = nullptr);
 
 // "run.csv" -> "run.import.json"; an NPY folder "run" -> "run/import.json".
 std::filesystem::path import_metadata_path_for(const std::filesystem::path& history);

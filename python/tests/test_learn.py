@@ -307,3 +307,23 @@ def test_import_carmen_takes_the_scan_lines(tmp_path):
     assert rear.senses.tolist() == [[5, 6], [7, 8]]
     with pytest.raises(ValueError, match="scans 'LASER' is not one of: auto, FLASER"):
         critter.import_carmen(log, scans="LASER")
+
+
+def test_import_table_reads_any_robots_readings_and_pose(tmp_path):
+    log = tmp_path / "robot.csv"
+    log.write_text(
+        "t,x,y,yaw,left,right\n"
+        "0.0,0,0,0,1.5,2.5\n"
+        "0.1,0.5,0,90,1.6,2.4\n"
+        "0.2,0.5,0.25,90,1.7,2.3\n")
+    h = critter.import_table(log, pose="x,y,yaw", heading_unit="deg", time="t")
+    assert h.sense_names == ["s_left", "s_right"]
+    assert h.senses.tolist() == [[1.5, 2.5], [1.6, 2.4], [1.7, 2.3]]
+    # A quarter turn with 0.5 m ahead, then 0.25 m ahead along the new heading.
+    assert h.actions[:, 0].tolist() == [1.0, 0.0, 0.0]
+    assert h.actions[:2, 1].tolist() == pytest.approx([1.0, 0.5])
+    assert h.metadata["log_format"] == "table"
+    listed = critter.import_table(log, pose=["x", "y", "yaw"], heading_unit="deg", leave_out=["t"])
+    assert listed.senses.tolist() == h.senses.tolist()
+    with pytest.raises(ValueError, match="the header has no column 'theta'"):
+        critter.import_table(log)

@@ -2,6 +2,7 @@
 #include "util/math.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <nlohmann/json.hpp>
 
@@ -315,6 +316,122 @@ void walk_carmen(const std::filesystem::path& log, const std::string& pose_from,
   }
 }
 
+// The fields of a table's line, split at commas, each without the spaces around it.
+std::vector<std::string_view> comma_fields(std::string_view line) {
+  std::vector<std::string_view> out;
+  for (;;) {
+    const std::size_t comma = line.find(',');
+    std::string_view field = line.substr(0, comma);
+    while (!field.empty() && (field.front() == ' ' || field.front() == '\t'))
+      field.remove_prefix(1);
+    while (!field.empty() &&
+           (field.back() == ' ' || field.back() == '\t' || field.back() == '\r')) {
+      field.remove_suffix(1);
+    }
+    out.push_back(field);
+    if (comma == std::string_view::npos) return out;
+    line.remove_prefix(comma + 1);
+  }
+}
+
+// Walks a table of readings and poses (TableImportOptions), calling scan(Scan) for every row with
+// the senses' values, and sets `senses` to the senses' names (from the header).
+template <typename F>
+void walk_table(const std::filesystem::path& log, const TableImportOptions& options,
+                std::vector<std::string>& senses, F&& scan) {
+  LineSource in(log);
+  std::string text;
+  std::vector<std::string> names;
+  // Per column: -1 a sense, 0..2 the pose's x, y, heading, 3 the time, 4 left out.
+  std::vector<int> role;
+  std::vector<double> values;
+  senses.clear();
+  const double to_radians =
+      options.heading_unit == HeadingUnit::degrees ? std::numbers::pi / 180.0 : 1.0;
+  while (in.next(text)) {
+    const std::size_t line = in.number();
+    if (text.find_first_not_of(" \t\r") == std::string::npos || text.front() == '#') continue;
+    const auto f = comma_fields(text);
+    if (names.empty()) {
+      std::map<std::string_view, std::size_t> seen;
+      for (std::size_t c = 0; c < f.size(); ++c) {
+        if (f[c].empty()) {
+          throw InputError(log, line, c + 1, fmt::format("header column {} has no name", c + 1));
+        }
+        if (!seen.emplace(f[c], c + 1).second) {
+          throw InputError(log, line, c + 1,
+                           fmt::format("header column {} '{}' repeats column {}", c + 1,
+                                       detail::printable(f[c]), seen[f[c]]));
+        }
+        names.emplace_back(f[c]);
+      }
+      const auto column_of = [&](const std::string& name, const char* what) {
+        const auto at = std::find(names.begin(), names.end(), name);
+        if (at == names.end()) {
+          throw InputError(log, line, 0,
+                           fmt::format("the header has no column '{}' ({}); its columns are {}",
+                                       name, what, fmt::join(names, ", ")));
+        }
+        return static_cast<std::size_t>(at - names.begin());
+      };
+      role.assign(names.size(), -1);
+      const char* pose_parts[3] = {"the pose's x", "the pose's y", "the pose's heading"};
+      const auto claim = [&](std::size_t c, int r) {
+        if (role[c] != -1) {
+          throw InputError(log, line, c + 1,
+                           fmt::format("column '{}' is named by two options", names[c]));
+        }
+        role[c] = r;
+      };
+      for (int k = 0; k < 3; ++k) claim(column_of(options.pose.names[k], pose_parts[k]), k);
+      for (const auto& name : options.time.names) claim(column_of(name, "the time"), 3);
+      for (const auto& name : options.leave_out.names) claim(column_of(name, "left out"), 4);
+      for (std::size_t c = 0; c < names.size(); ++c) {
+        if (role[c] != -1) continue;
+        senses.push_back(names[c].starts_with("s_") ? names[c] : "s_" + names[c]);
+      }
+      if (senses.empty()) {
+        throw InputError(log, line, 0,
+                         "the table has no sense column: every column is the pose, "
+                         "the time or left out");
+      }
+      continue;
+    }
+    if (f.size() != names.size()) {
+      throw InputError(
+          log, line, 0,
+          fmt::format("the row has {} fields but the header has {}", f.size(), names.size()));
+    }
+    values.clear();
+    Pose pose{0, 0, 0};
+    double time = std::numeric_limits<double>::quiet_NaN();
+    for (std::size_t c = 0; c < f.size(); ++c) {
+      const double v = number(f[c], log, line, c + 1);
+      switch (role[c]) {
+        case -1:
+          values.push_back(v);
+          break;
+        case 0:
+          pose.x = v;
+          break;
+        case 1:
+          pose.y = v;
+          break;
+        case 2:
+          pose.theta = v * to_radians;
+          break;
+        case 3:
+          time = v;
+          break;
+        default:
+          break;
+      }
+    }
+    scan(Scan{pose, &values, time, line});
+  }
+  if (names.empty()) throw InputError(log, 0, 0, "the table is empty: no header line");
+}
+
 }  // namespace
 
 std::filesystem::path import_metadata_path_for(const std::filesystem::path& history) {
@@ -369,9 +486,11 @@ double quantile_scale(const std::vector<double>& motion, double q) {
 // Imports the scans a walker hands out: pass 1 takes the poses and times, pass 2 writes the
 // history. The metadata is what describe() returns after pass 1, with the scans, beams, action
 // scales and times added.
+// The senses are named `sense_names`, or s_beam_0.. when it is empty.
 template <typename Walk, typename Describe>
 ImportResult import_scans(const std::filesystem::path& log, const Destination& destination,
-                          double action_quantile, Walk&& walk, Describe&& describe) {
+                          double action_quantile, Walk&& walk, Describe&& describe,
+                          const std::vector<std::string>& sense_names = {}) {
   check_option(kActionQuantileField, action_quantile);
   // Pass 1: every scan's pose, time and beam count, its largest finite reading and how many are
   // not finite.
@@ -446,7 +565,9 @@ ImportResult import_scans(const std::filesystem::path& log, const Destination& d
     return std::clamp(v, -1.0, 1.0);
   };
   HistoryHeader header;
-  for (std::size_t k = 0; k < beams; ++k) header.senses.push_back(fmt::format("s_beam_{}", k));
+  for (std::size_t k = 0; k < beams; ++k) {
+    header.senses.push_back(sense_names.empty() ? fmt::format("s_beam_{}", k) : sense_names[k]);
+  }
   header.actions = {"a_turn", "a_advance"};
   auto writer = destination.open(header);
   std::size_t t = 0, scan_index = 0;
@@ -599,6 +720,51 @@ ImportResult import_carmen_to(const std::filesystem::path& log, const Destinatio
   return import_scans(log, destination, options.action_quantile, walk, describe);
 }
 
+ImportResult import_table_to(const std::filesystem::path& log, const Destination& destination,
+                             const TableImportOptions& options) {
+  check_option(kActionQuantileField, options.action_quantile);
+  if (options.pose.names.size() != 3) {
+    throw InputError(fmt::format("option pose takes three column names (x, y, heading), got {}",
+                                 options.pose.names.size()));
+  }
+  if (options.time.names.size() > 1) {
+    throw InputError(
+        fmt::format("option time takes one column name, got {}", options.time.names.size()));
+  }
+  std::vector<std::string> senses;
+  const auto walk = [&](auto&& scan) { walk_table(log, options, senses, scan); };
+  const auto describe = [&] {
+    return nlohmann::json{
+        {"log_format", "table"},
+        {"pose",
+         {{"columns", options.pose.names},
+          {"heading_unit", std::string(to_string(options.heading_unit))}}},
+        {"time_column", options.time.names.empty() ? "" : options.time.names.front()},
+        {"left_out_columns", options.leave_out.names},
+        {"senses", "every other column, in the table's order and units"},
+        {"note",
+         "action = motion to the next row in the robot's frame, divided by scale (the "
+         "quantile of its magnitude) and clipped to [-1, 1]; the last step's action is 0."}};
+  };
+  // The names are known once the walk has read the header, which import_scans's first walk does
+  // before it needs them.
+  return import_scans(log, destination, options.action_quantile, walk, describe, senses);
+}
+
+}  // namespace
+
+namespace {
+
+// A log read into memory by one of the import_*_to functions.
+template <class Options, class Import>
+History read_into_memory(const std::filesystem::path& log, const Options& options,
+                         ImportResult* result, Import import) {
+  History history;
+  const ImportResult r = import(log, to_memory(history), options);
+  if (result != nullptr) *result = r;
+  return history;
+}
+
 }  // namespace
 
 ImportResult import_dpslam(const std::filesystem::path& log, const std::filesystem::path& history,
@@ -611,20 +777,38 @@ ImportResult import_carmen(const std::filesystem::path& log, const std::filesyst
   return import_carmen_to(log, to_file(history), options);
 }
 
+ImportResult import_table(const std::filesystem::path& log, const std::filesystem::path& history,
+                          const TableImportOptions& options) {
+  return import_table_to(log, to_file(history), options);
+}
+
 History read_dpslam(const std::filesystem::path& log, const DpslamImportOptions& options,
                     ImportResult* result) {
-  History history;
-  const ImportResult r = import_dpslam_to(log, to_memory(history), options);
-  if (result != nullptr) *result = r;
-  return history;
+  return read_into_memory(log, options, result, import_dpslam_to);
 }
 
 History read_carmen(const std::filesystem::path& log, const CarmenImportOptions& options,
                     ImportResult* result) {
-  History history;
-  const ImportResult r = import_carmen_to(log, to_memory(history), options);
-  if (result != nullptr) *result = r;
-  return history;
+  return read_into_memory(log, options, result, import_carmen_to);
+}
+
+History read_table(const std::filesystem::path& log, const TableImportOptions& options,
+                   ImportResult* result) {
+  return read_into_memory(log, options, result, import_table_to);
+}
+
+void parse_option(const OptionField&, std::string_view text, ColumnNames& value) {
+  value.names.clear();
+  if (text.empty()) return;
+  for (std::string_view name : comma_fields(text)) value.names.emplace_back(name);
+}
+
+std::string format_option(const ColumnNames& value) {
+  return fmt::format("{}", fmt::join(value.names, ","));
+}
+
+std::string option_kind(const ColumnNames&) {
+  return "names";
 }
 
 }  // namespace critter
