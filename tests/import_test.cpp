@@ -435,7 +435,7 @@ TEST(ImportTable, ColumnsBecomeSensesAndPosesBecomeActions) {
              "0.0,0,0,0,1.5,2.5,7\n"
              "0.1,1,0,-11.459155902616464,1.6,2.4,7\n"
              "\n"
-             "0.2, 1 ,0.5,-11.459155902616464,1.7,2.3,8\n");
+             "0.2, 1 ,0.5,-11.459155902616464,1.7,2.3,ok\n");
   TableImportOptions o;
   parse_option(OptionField{"pose"}, "x,y,yaw", o.pose);
   o.heading_unit = HeadingUnit::degrees;
@@ -501,6 +501,8 @@ TEST(ImportTable, BadTablesAndOptionsNameTheirFault) {
                 "y, heading, a");
   EXPECT_EQ(error("x,y,theta,a,a\n"), log + ":1:5: header column 5 'a' repeats column 4");
   EXPECT_EQ(error("x,y,theta,,a\n"), log + ":1:4: header column 4 has no name");
+  EXPECT_EQ(error("x,y,theta,s_a,a\n"),
+            log + ":1:5: columns 's_a' and 'a' would both be the sense 's_a'");
   EXPECT_EQ(error("x,y,theta\n0,0,0\n"),
             log +
                 ":1: the table has no sense column: every column is the pose, the time or left "

@@ -130,11 +130,11 @@ ImportResult import_carmen(const std::filesystem::path& log, const std::filesyst
 
 // A table of readings and poses (CSV, gzip or not): a header of column names, then one row per
 // step, every field a finite number. Three columns are the robot's pose (x and y in metres, the
-// heading in radians or degrees), an optional one its time; every other column, unless left out,
-// is a sense, named after its column ("range_3" -> "s_range_3"; a name that has the prefix keeps
-// it). The actions are the motion to the next row in the robot's frame, as from the laser logs.
-// For a robot whose log is not CARMEN or DP-SLAM: sonars, a laser, a camera's pixels, anything,
-// beside its odometry.
+// heading in radians or degrees), an optional one its time; every other column, unless left out
+// (then it may hold anything), is a sense, named after its column ("range_3" -> "s_range_3"; a name
+// that has the prefix keeps it). The actions are the motion to the next row in the robot's frame,
+// as from the laser logs. For a robot whose log is not CARMEN or DP-SLAM: sonars, a laser, a
+// camera's pixels, anything, beside its odometry.
 struct ColumnNames {
   std::vector<std::string> names;
   friend bool operator==(const ColumnNames&, const ColumnNames&) = default;

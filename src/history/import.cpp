@@ -386,9 +386,16 @@ void walk_table(const std::filesystem::path& log, const TableImportOptions& opti
       for (int k = 0; k < 3; ++k) claim(column_of(options.pose.names[k], pose_parts[k]), k);
       for (const auto& name : options.time.names) claim(column_of(name, "the time"), 3);
       for (const auto& name : options.leave_out.names) claim(column_of(name, "left out"), 4);
+      std::map<std::string, std::size_t> sense_column;
       for (std::size_t c = 0; c < names.size(); ++c) {
         if (role[c] != -1) continue;
         senses.push_back(names[c].starts_with("s_") ? names[c] : "s_" + names[c]);
+        const auto [at, inserted] = sense_column.emplace(senses.back(), c);
+        if (!inserted) {
+          throw InputError(log, line, c + 1,
+                           fmt::format("columns '{}' and '{}' would both be the sense '{}'",
+                                       names[at->second], names[c], senses.back()));
+        }
       }
       if (senses.empty()) {
         throw InputError(log, line, 0,
@@ -406,6 +413,7 @@ void walk_table(const std::filesystem::path& log, const TableImportOptions& opti
     Pose pose{0, 0, 0};
     double time = std::numeric_limits<double>::quiet_NaN();
     for (std::size_t c = 0; c < f.size(); ++c) {
+      if (role[c] == 4) continue;  // left out, whatever it holds
       const double v = number(f[c], log, line, c + 1);
       switch (role[c]) {
         case -1:
