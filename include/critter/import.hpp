@@ -34,7 +34,7 @@
 // the pose of a RAWLASER line (which has none) comes from. Comments (#) and other messages
 // (PARAM, SYNC, TRUEPOS, ...) are skipped and counted by name in the metadata. A step is a scan
 // whatever the time between scans; the metadata gives the timestamps and how irregular their
-// steps are. Logs may be gzip-compressed (".gz"), for both importers.
+// steps are. Logs may be gzip-compressed (".gz"), for every importer.
 #pragma once
 
 #include <filesystem>
