@@ -45,29 +45,35 @@ std::vector<std::string_view> fields(std::string_view line) {
   return out;
 }
 
-double number(std::string_view field, const std::filesystem::path& file, std::size_t line,
-              std::size_t column) {
+// The number a field holds exactly as written, or none.
+std::optional<double> parsed(std::string_view field) {
   double value = 0.0;
   const auto [end, error] = std::from_chars(field.data(), field.data() + field.size(), value);
-  if (error != std::errc() || end != field.data() + field.size() || !std::isfinite(value)) {
+  if (error != std::errc() || end != field.data() + field.size()) return std::nullopt;
+  return value;
+}
+
+double number(std::string_view field, const std::filesystem::path& file, std::size_t line,
+              std::size_t column) {
+  const auto value = parsed(field);
+  if (!value || !std::isfinite(*value)) {
     throw InputError(file, line, column,
                      fmt::format("field {} '{}' is not a finite number", column, field));
   }
-  return value;
+  return *value;
 }
 
 // A range reading: a finite number, or "inf" or "nan" (as logs converted from other tools write
 // a beam with no return), which the import writes as the log's largest finite reading.
 double range_number(std::string_view field, const std::filesystem::path& file, std::size_t line,
                     std::size_t column) {
-  double value = 0.0;
-  const auto [end, error] = std::from_chars(field.data(), field.data() + field.size(), value);
-  if (error != std::errc() || end != field.data() + field.size()) {
+  const auto value = parsed(field);
+  if (!value) {
     throw InputError(file, line, column,
                      fmt::format("field {} '{}' is not a number (a range may also be inf or nan)",
                                  column, field));
   }
-  return value;
+  return *value;
 }
 
 struct Pose {
@@ -342,8 +348,8 @@ void walk_table(const std::filesystem::path& log, const TableImportOptions& opti
   LineSource in(log);
   std::string text;
   std::vector<std::string> names;
-  // Per column: -1 a sense, 0..2 the pose's x, y, heading, 3 the time, 4 left out.
-  std::vector<int> role;
+  enum class Role { sense, x, y, heading, time, left_out };
+  std::vector<Role> role;
   std::vector<double> values;
   senses.clear();
   const double to_radians =
@@ -374,21 +380,24 @@ void walk_table(const std::filesystem::path& log, const TableImportOptions& opti
         }
         return static_cast<std::size_t>(at - names.begin());
       };
-      role.assign(names.size(), -1);
-      const char* pose_parts[3] = {"the pose's x", "the pose's y", "the pose's heading"};
-      const auto claim = [&](std::size_t c, int r) {
-        if (role[c] != -1) {
+      role.assign(names.size(), Role::sense);
+      const auto claim = [&](std::size_t c, Role r) {
+        if (role[c] != Role::sense) {
           throw InputError(log, line, c + 1,
                            fmt::format("column '{}' is named by two options", names[c]));
         }
         role[c] = r;
       };
-      for (int k = 0; k < 3; ++k) claim(column_of(options.pose.names[k], pose_parts[k]), k);
-      for (const auto& name : options.time.names) claim(column_of(name, "the time"), 3);
-      for (const auto& name : options.leave_out.names) claim(column_of(name, "left out"), 4);
+      claim(column_of(options.pose.names[0], "the pose's x"), Role::x);
+      claim(column_of(options.pose.names[1], "the pose's y"), Role::y);
+      claim(column_of(options.pose.names[2], "the pose's heading"), Role::heading);
+      for (const auto& name : options.time.names) claim(column_of(name, "the time"), Role::time);
+      for (const auto& name : options.leave_out.names) {
+        claim(column_of(name, "left out"), Role::left_out);
+      }
       std::map<std::string, std::size_t> sense_column;
       for (std::size_t c = 0; c < names.size(); ++c) {
-        if (role[c] != -1) continue;
+        if (role[c] != Role::sense) continue;
         senses.push_back(names[c].starts_with("s_") ? names[c] : "s_" + names[c]);
         const auto [at, inserted] = sense_column.emplace(senses.back(), c);
         if (!inserted) {
@@ -413,25 +422,25 @@ void walk_table(const std::filesystem::path& log, const TableImportOptions& opti
     Pose pose{0, 0, 0};
     double time = std::numeric_limits<double>::quiet_NaN();
     for (std::size_t c = 0; c < f.size(); ++c) {
-      if (role[c] == 4) continue;  // left out, whatever it holds
+      if (role[c] == Role::left_out) continue;  // whatever it holds
       const double v = number(f[c], log, line, c + 1);
       switch (role[c]) {
-        case -1:
+        case Role::sense:
           values.push_back(v);
           break;
-        case 0:
+        case Role::x:
           pose.x = v;
           break;
-        case 1:
+        case Role::y:
           pose.y = v;
           break;
-        case 2:
+        case Role::heading:
           pose.theta = v * to_radians;
           break;
-        case 3:
+        case Role::time:
           time = v;
           break;
-        default:
+        case Role::left_out:
           break;
       }
     }
@@ -502,45 +511,42 @@ ImportResult import_scans(const std::filesystem::path& log, const Destination& d
   check_option(kActionQuantileField, action_quantile);
   // Pass 1: every scan's pose, time and beam count, its largest finite reading and how many are
   // not finite.
-  std::vector<Pose> all_poses;
-  std::vector<double> all_times, all_largest;
-  std::vector<std::size_t> all_beams, all_non_finite;
-  walk([&](const Scan& scan) {
-    all_poses.push_back(scan.pose);
-    all_times.push_back(scan.time);
-    all_beams.push_back(scan.ranges->size());
+  struct Summary {
+    Pose pose;
+    double time;
+    std::size_t beams;
     double largest = -std::numeric_limits<double>::infinity();
     std::size_t non_finite = 0;
+  };
+  std::vector<Summary> scans;
+  walk([&](const Scan& scan) {
+    Summary& s = scans.emplace_back(Summary{scan.pose, scan.time, scan.ranges->size()});
     for (double r : *scan.ranges) {
       if (std::isfinite(r)) {
-        largest = std::max(largest, r);
+        s.largest = std::max(s.largest, r);
       } else {
-        ++non_finite;
+        ++s.non_finite;
       }
     }
-    all_largest.push_back(largest);
-    all_non_finite.push_back(non_finite);
   });
   // The scans are those of the most common beam count (on a tie, the one met first); a log
   // whose laser changed its resolution for a few scans keeps the others.
   std::map<std::size_t, std::size_t> beam_counts;
-  for (std::size_t b : all_beams) ++beam_counts[b];
-  std::size_t beams = all_beams.empty() ? 0 : all_beams.front();
-  for (std::size_t b : all_beams) {
-    if (beam_counts[b] > beam_counts[beams]) beams = b;
+  for (const Summary& s : scans) ++beam_counts[s.beams];
+  std::size_t beams = scans.empty() ? 0 : scans.front().beams;
+  for (const Summary& s : scans) {
+    if (beam_counts[s.beams] > beam_counts[beams]) beams = s.beams;
   }
-  std::vector<bool> kept(all_beams.size());
   std::vector<Pose> poses;
   std::vector<double> times;
   double largest_range = -std::numeric_limits<double>::infinity();
   std::size_t non_finite = 0;
-  for (std::size_t k = 0; k < all_beams.size(); ++k) {
-    kept[k] = all_beams[k] == beams;
-    if (!kept[k]) continue;
-    poses.push_back(all_poses[k]);
-    times.push_back(all_times[k]);
-    largest_range = std::max(largest_range, all_largest[k]);
-    non_finite += all_non_finite[k];
+  for (const Summary& s : scans) {
+    if (s.beams != beams) continue;
+    poses.push_back(s.pose);
+    times.push_back(s.time);
+    largest_range = std::max(largest_range, s.largest);
+    non_finite += s.non_finite;
   }
   if (poses.size() < 2) {
     throw InputError(log, 0, 0,
@@ -581,12 +587,16 @@ ImportResult import_scans(const std::filesystem::path& log, const Destination& d
   std::size_t t = 0, scan_index = 0;
   std::vector<double> finite;
   walk([&](const Scan& scan) {
-    if (!kept[scan_index++]) return;
+    if (scans[scan_index++].beams != beams) return;
     const double action[2] = {scaled(turn[t], turn_scale, turn_clipped),
                               scaled(advance[t], advance_scale, advance_clipped)};
-    finite.assign(scan.ranges->begin(), scan.ranges->end());
-    for (double& r : finite) r = std::isfinite(r) ? r : largest_range;
-    writer->write(finite, action);
+    if (non_finite == 0) {
+      writer->write(*scan.ranges, action);
+    } else {
+      finite.assign(scan.ranges->begin(), scan.ranges->end());
+      for (double& r : finite) r = std::isfinite(r) ? r : largest_range;
+      writer->write(finite, action);
+    }
     ++t;
   });
   ImportResult result;
@@ -597,13 +607,13 @@ ImportResult import_scans(const std::filesystem::path& log, const Destination& d
   metadata["source"] = log.filename().string();
   metadata["scans"] = poses.size();
   metadata["beams"] = beams;
-  if (poses.size() < all_beams.size()) {
+  if (poses.size() < scans.size()) {
     nlohmann::json others = nlohmann::json::object();
     for (const auto& [b, count] : beam_counts) {
       if (b != beams) others[std::to_string(b)] = count;
     }
     metadata["skipped_scans"] = {
-        {"scans", all_beams.size() - poses.size()},
+        {"scans", scans.size() - poses.size()},
         {"by_beam_count", others},
         {"note", fmt::format("scans of another beam count than the {} of most scans are left "
                              "out; the motion to the next kept scan spans them",
@@ -681,6 +691,7 @@ ImportResult import_dpslam_to(const std::filesystem::path& log, const Destinatio
 
 ImportResult import_carmen_to(const std::filesystem::path& log, const Destination& destination,
                               const CarmenImportOptions& options) {
+  // Before the log is read for its scan lines (import_scans checks it too, for the others).
   check_option(kActionQuantileField, options.action_quantile);
   const std::string pose(to_string(options.pose));
   const std::string kind = scan_kind_of(log, options.scans);
@@ -730,7 +741,6 @@ ImportResult import_carmen_to(const std::filesystem::path& log, const Destinatio
 
 ImportResult import_table_to(const std::filesystem::path& log, const Destination& destination,
                              const TableImportOptions& options) {
-  check_option(kActionQuantileField, options.action_quantile);
   if (options.pose.names.size() != 3) {
     throw InputError(fmt::format("option pose takes three column names (x, y, heading), got {}",
                                  options.pose.names.size()));
