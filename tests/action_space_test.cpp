@@ -165,6 +165,41 @@ TEST(ActionSpaceSteps, PrincipalFieldsOfATableOfRankTwo) {
   EXPECT_EQ(plain.fields.cols(), 2);
 }
 
+TEST(ActionSpaceSteps, RowWeightsByCountAndSpread) {
+  const ActionBoxes boxes(2, 11);
+  // Four boxes: (count, standard error) = (16, 0.25), (64, 0.25), (16, 0.5) and (16, 0), so
+  // spreads (standard error times sqrt(count)) of 1, 2, 2 and 0.
+  BoxTable table = table_of(boxes, {{-0.9, 0}, {0, 0}, {0.9, 0}, {0, 0.9}}, critter_field);
+  const std::vector<std::pair<std::size_t, double>> rows = {
+      {16, 0.25}, {64, 0.25}, {16, 0.5}, {16, 0.0}};
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    table.amvf[table.used[r]].count = rows[r].first;
+    table.amvf[table.used[r]].standard_error = rows[r].second;
+  }
+  const auto weights = [&](BoxWeighting w) {
+    const Eigen::VectorXd v = detail::principal_fields(table, w, 2).weight;
+    return std::vector<double>(v.data(), v.data() + v.size());
+  };
+  // Each weight over the mean weight. The box of spread 0 takes the smallest spread, 1.
+  const auto over_mean = [](std::vector<double> v) {
+    double mean = 0.0;
+    for (double x : v) mean += x / static_cast<double>(v.size());
+    for (double& x : v) x /= mean;
+    return v;
+  };
+  const auto near = [](const std::vector<double>& got, const std::vector<double>& want) {
+    ASSERT_EQ(got.size(), want.size());
+    for (std::size_t i = 0; i < got.size(); ++i) EXPECT_NEAR(got[i], want[i], 1e-12) << i;
+  };
+  near(weights(BoxWeighting::count), over_mean({16, 64, 16, 16}));
+  near(weights(BoxWeighting::count_over_spread), over_mean({16, 32, 8, 16}));
+  near(weights(BoxWeighting::precision), over_mean({16, 16, 4, 16}));
+  near(weights(BoxWeighting::none), {1, 1, 1, 1});
+  // No box with a positive spread: count alone.
+  for (std::size_t r : table.used) table.amvf[r].standard_error = 0.0;
+  near(weights(BoxWeighting::count_over_spread), over_mean({16, 64, 16, 16}));
+}
+
 TEST(ActionSpaceSteps, SignificanceAgainstNoiseAndTheLargest) {
   const ActionBoxes boxes(2, 11);
   BoxTable table = table_of(boxes, {{-0.9, 0}, {0, 0}, {0.9, 0}, {0, 0.9}}, critter_field);

@@ -238,6 +238,30 @@ TEST(Learn, CritterPrimitivesAtFewStepsOverFifteenSeeds) {
   }
 }
 
+TEST(Learn, CritterTravelAtTwoThousandStepsOnTheSeedsCountAloneMissed) {
+  // Of seeds 1 to 60 at 2 000 steps, the SVD's rows weighted by count alone gave these four a
+  // PC2 less than 0.8 from the ideal translation field (cosines 0.718, 0.793, 0.796, 0.770).
+  // The fast turns' boxes scatter most (seed 9: spread 0.24 to 0.30 per value, against 0.06 to
+  // 0.09 for the boxes that stand still and 0.22 for the full travel), and weighted by count
+  // alone their noise pulls PC2 off the travel.
+  // Weighted by count over spread (the default), measured 0.805, 0.890, 0.849, 0.878, and the
+  // full travel (0, 6/7) is PC2's primitive.
+  const double e = 6.0 / 7.0;
+  for (const std::uint64_t seed : {9u, 32u, 44u, 51u}) {
+    const History h = critter_history(2000, seed);
+    const Model model = learn(h);
+    ASSERT_EQ(model.boxes_per_component, 7u) << "seed " << seed;
+    LearnOptions count;
+    count.action.weighting = BoxWeighting::count;
+    const double by_count = scores(learn(h, count)).translation;
+    const double by_spread = scores(model).translation;
+    EXPECT_GE(by_spread, 0.8) << "seed " << seed;
+    EXPECT_GT(by_spread, by_count + 0.04) << "seed " << seed;
+    const auto [pc1, pc2] = primitives_of(*model.sensoria.at(0).action_space);
+    EXPECT_EQ(pc2, (std::vector<std::vector<double>>{{0.0, e}})) << "seed " << seed;
+  }
+}
+
 TEST(Learn, TheTanksPrimitivesAreItsFullSpeedTurnsAndTravelsOverFiveSeeds) {
   // PC1: the turns in place (-+0.91, +-0.91); PC2: forward and backward travel (+-0.91, +-0.91),
   // although the travels at full speed turn a little (they meet walls more) and the travels
@@ -255,15 +279,17 @@ TEST(Learn, TheTanksPrimitivesAreItsFullSpeedTurnsAndTravelsOverFiveSeeds) {
 TEST(Learn, AveragedSpatialGradientKeepsTranslationOutOfTheRadialField) {
   // With E_x from the current frame only, turning adds a radial field that mixes into PC2.
   // Measured (PC2's cosine with the ideal translation field, averaged against current), seeds
-  // 1-3: 0.969 against 0.865, 0.944 against 0.810, 0.980 against 0.894 with the ring laid out
-  // over 2 neighbours (the margin asserted was 0.15 when it was laid out over 3).
+  // 1-3: 0.979 against 0.945, 0.959 against 0.901, 0.985 against 0.958. With the SVD's rows
+  // weighted by count alone, before count_over_spread, the gaps were 0.08 to 0.13 (0.969
+  // against 0.865, 0.944 against 0.810, 0.980 against 0.894): weighting the boxes whose steps
+  // scatter least more also keeps much of the radial field out.
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     const History h = critter_history(15000, seed);
     LearnOptions current;
     current.motion.spatial_gradient = SpatialGradient::current;
     const double averaged = scores(learn(h)).translation;
     const double paper = scores(learn(h, current)).translation;
-    EXPECT_GT(averaged, paper + 0.08) << "seed " << seed << ": " << averaged << " vs " << paper;
+    EXPECT_GT(averaged, paper + 0.02) << "seed " << seed << ": " << averaged << " vs " << paper;
   }
 }
 

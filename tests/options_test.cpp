@@ -140,7 +140,8 @@ TEST(Options, BadValuesAreInputErrorsThatSayWhatTheOptionTakes) {
             "option radius takes a number greater than 0 and of at most 10, got 'nan'");
   EXPECT_EQ(parse("value_low", "inf"), "option value_low takes a number, got 'inf'");
   EXPECT_EQ(parse("smooth", "maybe"), "option smooth takes true or false, got 'maybe'");
-  EXPECT_EQ(parse("weighting", "heavy"), "weighting 'heavy' is not one of: count, none");
+  EXPECT_EQ(parse("weighting", "heavy"),
+            "weighting 'heavy' is not one of: count_over_spread, count, precision, none");
   EXPECT_EQ(parse("threshold", "-0.1"),
             "option threshold takes auto or a number from 0 to 1000000, got '-0.1'");
   // Nothing was changed by the failed parses.

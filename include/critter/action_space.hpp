@@ -67,18 +67,26 @@
 
 namespace critter {
 
-// Rows of the SVD: count weights each box by its count over the mean count (its precision), so
-// that a robot's seldom-used actions, whose means are noisy, count for less; none weights all
-// boxes alike, as the paper does.
-enum class BoxWeighting { count, none };
+// Rows of the SVD, each weight over the mean weight. With n a box's steps and s its spread (the
+// root mean square, over the field's values, of a step's deviation from the box's mean field):
+// - count_over_spread (the default): n / s. A box's mean has standard error s / sqrt(n), so
+//   this is the square root of count times precision: seldom-used actions, whose means are
+//   noisy, count for less, and so do boxes whose steps scatter widely.
+// - count: n, as if every box scattered alike.
+// - precision: n / s^2, one over the squared standard error. Measured, it lets the calmest box
+//   dominate a real log (ACES' forward box, 116 steps with a third of the usual spread, weighs
+//   25 times the mean), and its travel falls under min_share.
+// - none: 1 for every box, as the paper does.
+enum class BoxWeighting { count_over_spread, count, precision, none };
 template <>
-inline constexpr std::array<std::string_view, 2> enum_names<BoxWeighting> = {"count", "none"};
+inline constexpr std::array<std::string_view, 4> enum_names<BoxWeighting> = {
+    "count_over_spread", "count", "precision", "none"};
 
 struct ActionSpaceOptions {
   // Boxes with fewer steps are listed but left out of the SVD and the primitives.
   std::size_t min_count = 5;
   // Rows of the SVD (see BoxWeighting). The mean removed is weighted the same.
-  BoxWeighting weighting = BoxWeighting::count;
+  BoxWeighting weighting = BoxWeighting::count_over_spread;
   // Principal components kept in the model.
   std::size_t max_components = 6;
   // A component is significant when its singular value is at least noise_factor times the
@@ -123,7 +131,8 @@ requires std::same_as<std::remove_const_t<O>, ActionSpaceOptions>
 void for_each_field(O& o, Visit&& visit) {
   visit(OptionField{"min_count", "Steps a box needs to enter the SVD", 1, 1e12}, o.min_count);
   visit(OptionField{"weighting",
-                    "SVD rows: count (each box by its count) or none (all alike, the paper's)"},
+                    "SVD rows: count_over_spread (each box by its steps over their spread), count, "
+                    "precision (steps over squared spread) or none (all alike, the paper's)"},
         o.weighting);
   visit(OptionField{"max_components", "Principal fields kept", 1, 1000}, o.max_components);
   visit(OptionField{"noise_factor",

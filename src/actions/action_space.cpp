@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <set>
@@ -198,6 +199,32 @@ double largest_correlation(const Eigen::MatrixXd& along) {
   return largest;
 }
 
+// Each used box's weight (see BoxWeighting) over the mean weight. A box's spread is its standard
+// error times sqrt(count); a box whose steps all had the same field (spread 0) takes the
+// smallest positive spread of the table, and a table with none weighs by count.
+Eigen::VectorXd row_weights(const detail::BoxTable& table, BoxWeighting weighting) {
+  const auto rows = static_cast<Eigen::Index>(table.used.size());
+  if (weighting == BoxWeighting::none) return Eigen::VectorXd::Ones(rows);
+  Eigen::VectorXd count(rows), spread(rows);
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    const BoxField& b = table.amvf[table.used[static_cast<std::size_t>(r)]];
+    count(r) = static_cast<double>(b.count);
+    spread(r) = b.standard_error * std::sqrt(count(r));
+  }
+  double least = std::numeric_limits<double>::infinity();
+  for (const double s : spread) {
+    if (s > 0.0) least = std::min(least, s);
+  }
+  Eigen::VectorXd weight = count;
+  if (weighting != BoxWeighting::count && std::isfinite(least)) {
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      const double relative = std::max(spread(r), least) / least;
+      weight(r) /= weighting == BoxWeighting::precision ? relative * relative : relative;
+    }
+  }
+  return weight / weight.mean();
+}
+
 }  // namespace
 
 namespace detail {
@@ -247,18 +274,7 @@ PrincipalFields principal_fields(const BoxTable& table, BoxWeighting weighting,
     const auto& f = amvf[used[static_cast<std::size_t>(r)]].field;
     for (Eigen::Index c = 0; c < cols; ++c) a(r, c) = f[static_cast<std::size_t>(c)];
   }
-  // Row weights: 1, or each box's count over the mean count (its precision), so that boxes
-  // the robot seldom used, whose means are noisy, count for less.
-  out.weight = Eigen::VectorXd::Ones(rows);
-  if (weighting == BoxWeighting::count) {
-    double mean_count = 0.0;
-    for (std::size_t b : used) mean_count += static_cast<double>(amvf[b].count);
-    mean_count /= static_cast<double>(used.size());
-    for (Eigen::Index r = 0; r < rows; ++r) {
-      out.weight(r) =
-          static_cast<double>(amvf[used[static_cast<std::size_t>(r)]].count) / mean_count;
-    }
-  }
+  out.weight = row_weights(table, weighting);
   const Eigen::RowVectorXd mean = (out.weight.transpose() * a) / out.weight.sum();
   out.mean.assign(mean.data(), mean.data() + cols);
   a.rowwise() -= mean;
