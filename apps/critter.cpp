@@ -330,6 +330,14 @@ void print_ceilings(const Model& model) {
           "  ceiling of {}: its {:.3g} pair-steps take {:.3f} s at the pair kernel's speed here "
           "now ({:.1f} G pair-steps/s)\n",
           stage, amount, amount / speed, speed / 1e9);
+    } else if (what == "steps") {
+      const std::size_t threads = detail::thread_count(model.options.threads);
+      const double speed = detail::motion_field_speed(model, threads);
+      if (!(speed > 0)) continue;
+      fmt::print(
+          "  ceiling of {}: its {:.0f} steps of motion fields take {:.3f} s at the detectors' "
+          "speed here now ({:.3g} M steps/s on {} thread{}, 512 steps over and over)\n",
+          stage, amount, amount / speed, speed / 1e6, threads, threads == 1 ? "" : "s");
     } else if (what == "bytes from the spill") {
       const double speed = detail::memory_copy_speed();
       fmt::print(

@@ -177,11 +177,16 @@ TEST(Cli, LearnWritesTheModelAndSaysWhatItFound) {
     EXPECT_NE(timed.out.find(std::string("  time ") + stage + ": "), std::string::npos)
         << timed.out;
   }
-  // And pass 1's d1 sums against the pair kernel's speed here (the spill is off: no ceiling of
-  // pass 2).
+  // And pass 1's d1 sums against the pair kernel's speed here, pass 2's motion fields of every
+  // step (3 000 steps) against the detectors' speed (the spill is off: no spill ceiling).
   EXPECT_NE(timed.out.find("  ceiling of pass 1: its "), std::string::npos) << timed.out;
   EXPECT_NE(timed.out.find(" pair-steps take "), std::string::npos) << timed.out;
-  EXPECT_EQ(timed.out.find("  ceiling of pass 2"), std::string::npos) << timed.out;
+  EXPECT_NE(timed.out.find("  ceiling of pass 2: its 3000 steps of motion fields take "),
+            std::string::npos)
+      << timed.out;
+  EXPECT_NE(timed.out.find(" M steps/s on 1 thread, 512 steps over and over)"), std::string::npos)
+      << timed.out;
+  EXPECT_EQ(timed.out.find("MB from the spill"), std::string::npos) << timed.out;
   EXPECT_EQ(read_file(dir / "out3" / "model.json"), read_file(dir / "out" / "model.json"));
 }
 

@@ -598,8 +598,8 @@ TEST(Learn, TheSpillChangesNothingInTheModel) {
   }
   // The work that --timings sets against this machine's ceilings: the pair-steps of one pass of
   // statistics, also for values in physical units (the raw statistics stop at the first chunk
-  // outside [-1, 1], before adding it; the scaled pass adds every step); and the spill read back
-  // in pass 2, absent without a spill.
+  // outside [-1, 1], before adding it; the scaled pass adds every step); pass 2's steps; and the
+  // spill read back in pass 2, absent without a spill.
   const double pairs = 3000.0 * 21.0 * 20.0 / 2.0;
   const auto amount = [](const Model& m, const std::string& what) {
     for (const auto& [stage, name, value] : m.timings.amounts) {
@@ -613,6 +613,9 @@ TEST(Learn, TheSpillChangesNothingInTheModel) {
   EXPECT_EQ(amount(plain, "pair-steps"), pairs);
   EXPECT_EQ(amount(plain, "bytes from the spill"), 3000.0 * (21 + 2) * 8);
   EXPECT_EQ(amount(learn(dir / "h.csv", parsed), "bytes from the spill"), -1.0);
+  // Pass 2 adds the motion fields of every step, from the spill or not.
+  EXPECT_EQ(amount(plain, "steps"), 3000.0);
+  EXPECT_EQ(amount(learn(dir / "h.csv", parsed), "steps"), 3000.0);
   EXPECT_EQ(amount(learn(dir / "units.csv", LearnOptions{}), "pair-steps"), pairs);
   // Two passes of statistics: the raw one, then (the sonars' saturation at 1 taken as missing)
   // the scaled one.

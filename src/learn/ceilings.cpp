@@ -5,6 +5,8 @@
 #include <cstring>
 #include <vector>
 
+#include "critter/amvf.hpp"
+#include "critter/motion.hpp"
 #include "critter/sense_statistics.hpp"
 #include "structure/pair_sums.hpp"
 #include "util/rng.hpp"
@@ -56,6 +58,34 @@ double memory_copy_speed() {
     from[to[bytes / 2] & 1] ^= 1;  // keeps the copies from being merged or dropped
     return static_cast<double>(bytes);
   });
+}
+
+double motion_field_speed(const Model& model, std::size_t threads) {
+  const std::size_t ns = model.header.sense_count(), na = model.header.action_count();
+  if (na == 0 || model.sensoria.empty()) return 0.0;
+  std::vector<MotionDetectors> detectors;
+  for (const auto& s : model.sensoria) {
+    detectors.emplace_back(s.formation, model.options.motion, s.motion_levels);
+  }
+  AmvfOptions amvf = model.options.amvf;
+  amvf.boxes_per_component = model.boxes_per_component;
+  std::vector<AmvfAccumulator> accumulators;
+  for (const auto& d : detectors) accumulators.emplace_back(d, na, amvf, model.box_ranges);
+  constexpr std::size_t kSteps = 512;
+  HistoryChunk chunk;
+  chunk.steps = kSteps;
+  chunk.sense_count = ns;
+  chunk.action_count = na;
+  chunk.senses.resize(kSteps * ns);
+  chunk.actions.resize(kSteps * na);
+  Rng rng(2);
+  for (double& v : chunk.senses) v = rng.uniform();
+  for (double& v : chunk.actions) v = 2.0 * rng.uniform() - 1.0;
+  const double one = best_rate([&] {
+    for (auto& a : accumulators) a.add(chunk);
+    return static_cast<double>(kSteps);
+  });
+  return one * static_cast<double>(std::max<std::size_t>(threads, 1));
 }
 
 }  // namespace critter::detail

@@ -5,6 +5,8 @@
 
 #include <cstddef>
 
+#include "critter/learn.hpp"
+
 namespace critter::detail {
 
 // Pair-steps per second of pass 1's pair-sum kernel on a block of ns senses (at most 512) by
@@ -15,5 +17,12 @@ double pair_kernel_speed(std::size_t ns, std::size_t threads);
 // Bytes per second that memcpy moves between two buffers of 64 MB: the most that reading a
 // spill back (copied from the page cache) can do.
 double memory_copy_speed();
+
+// Steps per second of pass 2's motion fields on `threads` threads: one thread adding a chunk of
+// 512 steps held in the cache to one accumulator per sensorium of the model (its own motion
+// detectors and action boxes), times the threads, among which pass 2 shares its segments out.
+// Random senses in [0, 1] and actions in [-1, 1]; the reading and scaling of the history are
+// not in it. 0 for a model without sensoria or actions.
+double motion_field_speed(const Model& model, std::size_t threads);
 
 }  // namespace critter::detail

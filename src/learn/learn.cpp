@@ -722,8 +722,11 @@ void learn_actions_from(Model& model, const std::function<bool(HistoryChunk&, st
   };
   std::optional<detail::SegmentTree<detail::AmvfParts>> tree;
   double waited = 0.0;
+  std::size_t steps_read = 0;
   const auto timed = [&](HistoryChunk& chunk, std::size_t max_steps) {
-    return timed_read(read, chunk, max_steps, waited);
+    if (!timed_read(read, chunk, max_steps, waited)) return false;
+    steps_read += chunk.steps;
+    return true;
   };
   detail::agree(team, [&] {
     tree = detail::amvf_tree(detectors, ns, na, amvf, timed, model.options.threads,
@@ -736,6 +739,7 @@ void learn_actions_from(Model& model, const std::function<bool(HistoryChunk&, st
   const auto& accumulators = whole->parts;
   model.timings.stages.emplace_back("pass 2", seconds_since(start));
   model.timings.parts.emplace_back("pass 2", "waiting for the history", waited);
+  model.timings.amounts.emplace_back("pass 2", "steps", static_cast<double>(steps_read));
   start = std::chrono::steady_clock::now();
   for (std::size_t k = 0; k < model.sensoria.size(); ++k) {
     Sensorium& s = model.sensoria[k];
