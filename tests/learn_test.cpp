@@ -241,7 +241,7 @@ TEST(Learn, CritterPrimitivesAtFewStepsOverFifteenSeeds) {
 TEST(Learn, CritterTravelAtTwoThousandStepsOnTheSeedsCountAloneMissed) {
   // Of seeds 1 to 60 at 2 000 steps, the SVD's rows weighted by count alone gave these four a
   // PC2 less than 0.8 from the ideal translation field (cosines 0.718, 0.793, 0.796, 0.770).
-  // The fast turns' boxes scatter most (seed 9: spread 0.24 to 0.30 per value, against 0.06 to
+  // The fast turns' boxes scatter most (seed 9: spread 0.23 to 0.30 per value, against 0.06 to
   // 0.09 for the boxes that stand still and 0.22 for the full travel), and weighted by count
   // alone their noise pulls PC2 off the travel.
   // Weighted by count over spread (the default), measured 0.805, 0.890, 0.849, 0.878, and the

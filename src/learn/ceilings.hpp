@@ -18,9 +18,10 @@ double pair_kernel_speed(std::size_t ns, std::size_t threads);
 // spill back (copied from the page cache) can do.
 double memory_copy_speed();
 
-// Steps per second of pass 2's motion fields on `threads` threads: one thread adding a chunk of
-// 512 steps held in the cache to one accumulator per sensorium of the model (its own motion
-// detectors and action boxes), times the threads, among which pass 2 shares its segments out.
+// Steps per second of pass 2's motion fields on `threads` threads: one thread adding the same
+// chunk of 512 steps, over and over, to one accumulator per sensorium of the model (its own
+// motion detectors and action boxes), times the threads, among which pass 2 shares its
+// segments out.
 // Random senses in [0, 1] and actions in [-1, 1]; the reading and scaling of the history are
 // not in it. 0 for a model without sensoria or actions.
 double motion_field_speed(const Model& model, std::size_t threads);
