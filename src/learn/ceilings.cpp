@@ -5,9 +5,8 @@
 #include <cstring>
 #include <vector>
 
-#include "critter/amvf.hpp"
-#include "critter/motion.hpp"
 #include "critter/sense_statistics.hpp"
+#include "learn/pass_two.hpp"
 #include "structure/pair_sums.hpp"
 #include "util/rng.hpp"
 
@@ -63,14 +62,8 @@ double memory_copy_speed() {
 double motion_field_speed(const Model& model, std::size_t threads) {
   const std::size_t ns = model.header.sense_count(), na = model.header.action_count();
   if (na == 0 || model.sensoria.empty()) return 0.0;
-  std::vector<MotionDetectors> detectors;
-  for (const auto& s : model.sensoria) {
-    detectors.emplace_back(s.formation, model.options.motion, s.motion_levels);
-  }
-  AmvfOptions amvf = model.options.amvf;
-  amvf.boxes_per_component = model.boxes_per_component;
-  std::vector<AmvfAccumulator> accumulators;
-  for (const auto& d : detectors) accumulators.emplace_back(d, na, amvf, model.box_ranges);
+  const std::vector<MotionDetectors> detectors = pass_two_detectors(model);
+  AmvfParts accumulators = pass_two_parts(model, detectors);
   constexpr std::size_t kSteps = 512;
   HistoryChunk chunk;
   chunk.steps = kSteps;
@@ -82,7 +75,7 @@ double motion_field_speed(const Model& model, std::size_t threads) {
   for (double& v : chunk.senses) v = rng.uniform();
   for (double& v : chunk.actions) v = 2.0 * rng.uniform() - 1.0;
   const double one = best_rate([&] {
-    for (auto& a : accumulators) a.add(chunk);
+    for (auto& a : accumulators.parts) a.add(chunk);
     return static_cast<double>(kSteps);
   });
   return one * static_cast<double>(std::max<std::size_t>(threads, 1));

@@ -14,6 +14,7 @@
 #include "actions/amvf_tree.hpp"
 #include "critter/error.hpp"
 #include "learn/normalization.hpp"
+#include "learn/pass_two.hpp"
 #include "learn/segments.hpp"
 #include "learn/sources.hpp"
 #include "learn/team.hpp"
@@ -707,19 +708,11 @@ namespace {
 void learn_actions_from(Model& model, const std::function<bool(HistoryChunk&, std::size_t)>& read,
                         detail::Team& team, std::size_t first_step) {
   if (model.header.action_count() == 0 || model.sensoria.empty()) return;
-  std::vector<MotionDetectors> detectors;
-  for (const auto& s : model.sensoria) {
-    detectors.emplace_back(s.formation, model.options.motion, s.motion_levels);
-  }
+  const std::vector<MotionDetectors> detectors = detail::pass_two_detectors(model);
   auto start = std::chrono::steady_clock::now();
   const std::size_t ns = model.header.sense_count(), na = model.header.action_count();
-  AmvfOptions amvf = model.options.amvf;
-  amvf.boxes_per_component = model.boxes_per_component;
-  const auto make = [&] {
-    detail::AmvfParts parts;
-    for (const auto& d : detectors) parts.parts.emplace_back(d, na, amvf, model.box_ranges);
-    return parts;
-  };
+  const AmvfOptions amvf = detail::pass_two_amvf(model);
+  const auto make = [&] { return detail::pass_two_parts(model, detectors); };
   std::optional<detail::SegmentTree<detail::AmvfParts>> tree;
   double waited = 0.0;
   std::size_t steps_read = 0;
