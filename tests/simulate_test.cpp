@@ -79,6 +79,28 @@ TEST(Simulate, TruthRecordsSeedStepsAndStatistics) {
   EXPECT_NEAR(truth["statistics"]["advancing_steps"].get<double>(), 1500.0, 150.0);
 }
 
+TEST(Simulate, HoldKeepsEachDrawnActionForItsSteps) {
+  CritterWorld world;
+  SimulateOptions run = small_run(9);
+  run.hold = 7;
+  const History held = simulate(world, run);
+  const History every = simulate(world, small_run(9));
+  // Step t holds draw t / 7, which is the one the run without hold takes at step t / 7.
+  for (std::size_t t = 0; t < held.steps; ++t) {
+    for (std::size_t c = 0; c < 2; ++c) {
+      ASSERT_EQ(held.actions[t * 2 + c], every.actions[(t / 7) * 2 + c]) << t;
+    }
+  }
+  EXPECT_NE(held.actions[6 * 2], held.actions[7 * 2]);
+  EXPECT_EQ(nlohmann::json::parse(held.truth)["hold"], 7);
+  EXPECT_FALSE(nlohmann::json::parse(every.truth).contains("hold"));
+  // The forward policy is held the same way.
+  run.policy = Policy::forward;
+  const History forward = simulate(world, run);
+  EXPECT_EQ(forward.actions[0], forward.actions[6 * 2]);
+  EXPECT_NE(forward.actions[0], forward.actions[7 * 2]);
+}
+
 // The statistics of a 50 000-step wander with the given wall contact.
 nlohmann::json wander_statistics(WallContact contact) {
   CritterWorldOptions o;

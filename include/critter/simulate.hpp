@@ -38,6 +38,10 @@ struct SimulateOptions {
   // Episodes the steps are split into, each from a start state of its own (a seed derived from
   // seed); with more than one the history carries episode labels 0, 1, ...
   std::size_t episodes = 1;
+  // Steps each drawn action is held for (1: a new action every step). A robot whose controller
+  // runs slower than its sensors, or that drives smoothly, holds its command over many frames;
+  // with the motion per step scaled down by as much, it drives the same paths as with 1.
+  std::size_t hold = 1;
   friend bool operator==(const SimulateOptions&, const SimulateOptions&) = default;
 };
 
@@ -53,6 +57,9 @@ void for_each_field(O& o, Visit&& visit) {
   visit(
       OptionField{"episodes", "Episodes, each from a new start state (steps split evenly)", 1, 1e9},
       o.episodes);
+  visit(
+      OptionField{"hold", "Steps each drawn action is held for (1: a new one every step)", 1, 1e6},
+      o.hold);
 }
 
 struct SimulateResult {

@@ -75,8 +75,10 @@ SimulateResult simulate_stream(World& world, const SimulateOptions& options, His
     }
     if (t < options.figure_steps) result.path.push_back(world.state());
     world.sense(senses);
-    for (double& a : action) a = rng.uniform(-1.0, 1.0);
-    if (forward) draw_forward(rng, action);
+    if (t % options.hold == 0) {
+      for (double& a : action) a = rng.uniform(-1.0, 1.0);
+      if (forward) draw_forward(rng, action);
+    }
     if (writer != nullptr) writer->write(senses, action, static_cast<std::int64_t>(episode));
     world.act(action);
     if (progress && (t + 1) % 4096 == 0) progress(t + 1, options.steps);
@@ -86,6 +88,7 @@ SimulateResult simulate_stream(World& world, const SimulateOptions& options, His
   truth["seed"] = options.seed;
   truth["steps"] = options.steps;
   if (options.episodes > 1) truth["episodes"] = options.episodes;
+  if (options.hold > 1) truth["hold"] = options.hold;
   truth["policy"] =
       forward ? "forward: mostly forward with small turns, a turn in place on 1 step in 10"
               : "uniform random actions in [-1, 1] per component";
