@@ -11,10 +11,12 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 
@@ -133,6 +135,22 @@ void print_dead(const Model& model) {
   if (model.dead.empty()) return;
   fmt::print("  {} dead senses (never changed, in no group): {}\n", model.dead.size(),
              fmt::join(model.dead, " "));
+}
+
+// Warns when the world about to diagnose a history's model is not the one its truth file says
+// the history was simulated in.
+void warn_of_another_body(const fs::path& history, const World& world) {
+  std::error_code error;
+  if (!fs::is_regular_file(truth_path_for(history), error)) return;
+  std::ifstream in(truth_path_for(history), std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  const auto differences = world_differences(text.str(), world);
+  if (differences.empty()) return;
+  fmt::print(stderr,
+             "critter: warning: the diagnosis acts in another body than {}'s truth file "
+             "describes ({}); give the world flags of its simulate again\n",
+             history.string(), fmt::join(differences, "; "));
 }
 
 // The truth file beside a history, when it is critter's; another tool's file is noted and left.
@@ -450,6 +468,7 @@ struct LearnCommand {
     std::optional<Diagnosis> result;
     if (diagnose_given->count() > 0) {
       const auto w = diagnose_world.make();
+      warn_of_another_body(inputs.front(), *w);
       result = diagnose(*w, model, diagnosis);
     }
     // Several files: the report names them all and compares with the first one's truth.

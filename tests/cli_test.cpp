@@ -334,6 +334,22 @@ TEST(Cli, TheEyeWithItsRetinaOptionThroughSimulateLearnAndDiagnose) {
       << r.out;
 }
 
+TEST(Cli, LearnWarnsWhenItDiagnosesInAnotherBodyThanTheHistorys) {
+  TempDir dir;
+  const auto history = (dir / "h.csv").string();
+  ASSERT_EQ(run(dir, "simulate -q --steps 600 --max_turn_deg 10 -o " + history).code, 0);
+  Outcome r = run(dir, "learn -q " + history + " -o " + (dir / "m").string() +
+                           " --diagnose critter --starts 2");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "critter: warning: the diagnosis acts in another body than " + history +
+                       "'s truth file describes (max_turn_deg: 10.0 in the history, 22.5 "
+                       "here); give the world flags of its simulate again\n");
+  r = run(dir, "learn -q " + history + " -o " + (dir / "m").string() +
+                   " --diagnose critter --starts 2 --max_turn_deg 10");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+}
+
 TEST(Cli, DiagnoseWritesBesideTheModelAndRefusesAMismatch) {
   TempDir dir;
   ASSERT_EQ(run(dir, "demo --steps 15000 -o " + (dir / "demo").string()).code, 0);

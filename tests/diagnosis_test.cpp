@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -162,6 +163,136 @@ TEST(Diagnosis, WorksOnAnyWorld) {
   EXPECT_NEAR(d.period, 24.0, 0.01);
   const double still[1] = {0.0};
   EXPECT_EQ(diagnose_action(dial, still).verdict, Verdict::travel);  // nothing ever changes
+}
+
+TEST(Diagnosis, ASlowTurnIsFollowedUntilItReturnsOftenEnough) {
+  // The dial turned by 0.75 degrees a step returns every 480 steps, the critter turning 2
+  // degrees a step (10/11 of --max_turn_deg 2) every 198: neither returns twice in the first 200
+  // repeats, after which the diagnosis of 2026-12-22 stopped and called both travels.
+  DialWorld dial;
+  const double slow[1] = {0.05};
+  const ActionDiagnosis d = diagnose_action(dial, slow);
+  EXPECT_EQ(d.verdict, Verdict::turn);
+  EXPECT_NEAR(d.period, 480.0, 0.01);
+  DiagnosisOptions first_only;
+  first_only.max_repeats = first_only.repeats;
+  EXPECT_EQ(diagnose_action(dial, slow, first_only).verdict, Verdict::travel);
+
+  CritterWorldOptions o;
+  o.max_turn_deg = 2.0;
+  CritterWorld critter(o);
+  const double turn[2] = {kTurn, -kTurn};
+  const ActionDiagnosis c = diagnose_action(critter, turn);
+  EXPECT_EQ(c.verdict, Verdict::turn);
+  EXPECT_NEAR(c.period, 360.0 / (2.0 * kTurn), 0.02 * 360.0 / (2.0 * kTurn));
+  EXPECT_EQ(diagnose_action(critter, turn, first_only).verdict, Verdict::travel);
+  const double advance[2] = {0.0, kTurn};
+  EXPECT_EQ(diagnose_action(critter, advance).verdict, Verdict::travel);
+}
+
+// One sense that reads 0 at the reset and at the given steps after it, 1 at every other step:
+// a run whose near-returns fall exactly where the test puts them.
+class ReturnsWorld final : public World {
+ public:
+  explicit ReturnsWorld(std::vector<std::size_t> returns) : returns_(std::move(returns)) {
+    header_ = {{"s_0"}, {"a_0"}};
+  }
+  std::string name() const override { return "returns"; }
+  const HistoryHeader& header() const override { return header_; }
+  void reset(std::uint64_t) override { t_ = 0; }
+  void sense(std::span<double> out) const override {
+    out[0] = t_ == 0 || std::find(returns_.begin(), returns_.end(), t_) != returns_.end() ? 0 : 1;
+  }
+  void act(std::span<const double>) override { ++t_; }
+  std::vector<double> state() const override { return {static_cast<double>(t_)}; }
+  std::string truth() const override { return "{}"; }
+  std::string figure_svg(std::span<const std::vector<double>>) const override { return ""; }
+
+ private:
+  HistoryHeader header_;
+  std::vector<std::size_t> returns_;
+  std::size_t t_ = 0;
+};
+
+TEST(Diagnosis, AContinuedRunNeedsOneReturnMoreThanTheFirstRepeats) {
+  const double any[1] = {0.5};
+  const auto diagnosed = [&](std::vector<std::size_t> returns) {
+    ReturnsWorld world(std::move(returns));
+    return diagnose_action(world, any);
+  };
+  // Two even returns within the first 200 repeats are enough, as they always were.
+  const ActionDiagnosis early = diagnosed({90, 180});
+  EXPECT_EQ(early.verdict, Verdict::turn);
+  EXPECT_DOUBLE_EQ(early.period, 90.0);
+  EXPECT_EQ(early.starts[0].returns, (std::vector<double>{90, 180}));
+  // Two even returns later are not: the run goes on to max_repeats and stays at two.
+  const ActionDiagnosis two = diagnosed({300, 600});
+  EXPECT_EQ(two.verdict, Verdict::travel);
+  EXPECT_EQ(two.starts[0].returns, (std::vector<double>{300, 600}));
+  // A third makes it a turn, judged on the run up to the end of the block that held it.
+  const ActionDiagnosis three = diagnosed({300, 600, 900, 1200, 1500});
+  EXPECT_EQ(three.verdict, Verdict::turn);
+  EXPECT_DOUBLE_EQ(three.period, 300.0);
+  EXPECT_EQ(three.starts[0].returns, (std::vector<double>{300, 600, 900}));
+  // A run with one early return goes on too.
+  EXPECT_EQ(diagnosed({150, 300, 450}).verdict, Verdict::turn);
+  EXPECT_EQ(diagnosed({150}).verdict, Verdict::travel);
+}
+
+TEST(Diagnosis, ASlowLaserDriveHasItsTurnsAtTheirLongPeriods) {
+  // A laser body that drives as a robot logged at 10 Hz does: a tenth of the default motion a
+  // step (2.25 degrees, 0.5 cells), each command held for 10 steps. Its learned turns return
+  // every 176 to 300 steps; from the first 200 repeats alone they were travels.
+  test::TempDir dir;
+  LaserWorldOptions o;
+  o.body.max_turn_deg = 2.25;
+  o.body.max_advance = 0.5;
+  LaserWorld laser(o);
+  SimulateOptions run;
+  run.steps = 20000;
+  run.policy = Policy::forward;
+  run.hold = 10;
+  run.figure_steps = 0;
+  simulate_to_files(laser, run, dir / "h.csv", HistoryFormat::csv, std::nullopt);
+  const Model model = learn(dir / "h.csv", {});
+  DiagnosisOptions first_only;
+  first_only.max_repeats = first_only.repeats;
+  const Diagnosis d = diagnose(laser, model), before = diagnose(laser, model, first_only);
+  ASSERT_EQ(d.primitives.size(), before.primitives.size());
+  std::size_t turns = 0, travels = 0;
+  for (std::size_t k = 0; k < d.primitives.size(); ++k) {
+    const auto& r = d.primitives[k].result;
+    const double a0 = std::abs(r.action[0]);
+    if (a0 >= 0.5) {
+      ++turns;
+      const double period = 360.0 / (a0 * 2.25);
+      EXPECT_EQ(r.verdict, Verdict::turn) << k;
+      EXPECT_NEAR(r.period, period, 0.02 * period) << k;
+      EXPECT_GT(period, 100.0);
+      EXPECT_NE(before.primitives[k].result.verdict, Verdict::turn) << k;
+    } else if (a0 == 0.0 && r.action[1] > 0.5) {
+      ++travels;
+      EXPECT_EQ(r.verdict, Verdict::travel) << k;
+    }
+  }
+  EXPECT_EQ(turns, 2u);
+  EXPECT_EQ(travels, 1u);
+}
+
+TEST(Diagnosis, WorldDifferencesNameEveryFlagThatDiffers) {
+  LaserWorldOptions slow;
+  slow.body.max_turn_deg = 4.5;
+  slow.body.max_advance = 1.0;
+  const LaserWorld history(slow), here;
+  EXPECT_EQ(world_differences(history.truth(), here),
+            (std::vector<std::string>{"max_advance: 1.0 in the history, 5.0 here",
+                                      "max_turn_deg: 4.5 in the history, 22.5 here"}));
+  EXPECT_TRUE(world_differences(history.truth(), LaserWorld(slow)).empty());
+  EXPECT_EQ(world_differences(history.truth(), CritterWorld()),
+            (std::vector<std::string>{"world: \"laser\" in the history, \"critter\" here"}));
+  // Not a simulator's truth file: nothing to compare.
+  EXPECT_TRUE(world_differences("{}", here).empty());
+  EXPECT_TRUE(world_differences("not json", here).empty());
 }
 
 TEST(Diagnosis, IsDeterministic) {

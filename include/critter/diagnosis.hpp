@@ -12,6 +12,10 @@
 //   - a run is periodic when it has at least min_returns returns and every interval between
 //     them (the first from t = 0) lies within cluster_tolerance of their median; its period is
 //     the time of the last return over the number of returns;
+//   - a run with fewer than min_returns returns is continued by `repeats` steps at a time, up
+//     to max_repeats, and judged again on all of it: a slow turn (a robot that turns 2 degrees
+//     a step returns every 180 steps) needs more than the 200 steps that judge a fast one, and
+//     a run that is periodic within the first `repeats` steps is judged on those alone;
 //   - a run whose senses never change (a travel pinned from the start) has median 0 and no
 //     return: flat is not a return at every step.
 // Verdict: "turn" when at least turn_fraction of the starts are periodic and their periods
@@ -45,8 +49,11 @@ struct DiagnosisOptions {
   // Start states, each World::reset from a seed drawn from `seed`.
   std::size_t starts = 12;
   std::uint64_t seed = 1;
-  // Repetitions of the action from each start.
+  // Repetitions of the action from each start. A run with fewer than min_returns near-returns
+  // goes on by as many again, up to max_repeats in all (at least repeats), so that a slow turn,
+  // whose period is longer than repeats / min_returns, still returns often enough to be judged.
   std::size_t repeats = 200;
+  std::size_t max_repeats = 2000;
   double return_fraction = 0.5;
   std::size_t min_returns = 2;
   double cluster_tolerance = 0.1;
@@ -65,6 +72,11 @@ void for_each_field(O& o, Visit&& visit) {
   visit(OptionField{"starts", "Start states", 1, 1e6}, o.starts);
   visit(OptionField{"diagnosis_seed", "Seed of the start states"}, o.seed);
   visit(OptionField{"repeats", "Repetitions from each start", 2, 1e8}, o.repeats);
+  visit(OptionField{"max_repeats",
+                    "A run with fewer than min_returns returns goes on by repeats more, up to "
+                    "this many in all",
+                    2, 1e8},
+        o.max_repeats);
   visit(OptionField{"return_fraction",
                     "A near-return: below this fraction of the run's median distance", 0, 1, true},
         o.return_fraction);
@@ -149,5 +161,12 @@ Diagnosis diagnose(World& world, const Model& model, const DiagnosisOptions& opt
 std::string diagnosis_json(const Diagnosis& diagnosis);
 // Writes diagnosis.json (all or nothing).
 void save_diagnosis(const Diagnosis& diagnosis, const std::filesystem::path& file);
+
+// How the world that would diagnose a model differs from the simulated world a history's truth
+// file describes (its "world" and "parameters"): one line per difference, e.g.
+// "max_turn_deg: 4.5 in the history, 22.5 here"; none when they agree or the truth file is not
+// a simulator's. A diagnosis in another body than the one the history came from times its turns
+// wrongly: the world flags of `simulate` must be given again.
+std::vector<std::string> world_differences(const std::string& truth_json, const World& world);
 
 }  // namespace critter

@@ -23,28 +23,38 @@ double median(std::vector<double> values) {
   return values[mid];
 }
 
-// The near-returns of a run of distances d[1..] (d[0] = 0 is the start itself).
-StartDiagnosis analyse(const std::vector<double>& d, const DiagnosisOptions& o) {
+// The near-returns of a run of distances d[1..] (d[0] = 0 is the start itself). A near-return
+// is one dip: a run of steps below the threshold, timed at its lowest. A slow turn stays near
+// its start for many steps, over which the senses' own steps make several local minima; each
+// dip counts once. Neither the dip the run starts in nor one still open at its end counts.
+StartDiagnosis analyse(const std::vector<double>& d, const DiagnosisOptions& o,
+                       std::size_t min_returns) {
   StartDiagnosis out;
   out.median_distance = median(std::vector<double>(d.begin() + 1, d.end()));
   const double threshold = o.return_fraction * out.median_distance;
-  for (std::size_t t = 1; t < d.size(); ++t) {
-    // A near-return is a local minimum below the threshold.
-    const bool low = d[t] < threshold && d[t] <= d[t - 1] && (t + 1 == d.size() || d[t] < d[t + 1]);
-    if (!low) continue;
+  std::size_t t = 1;
+  while (t < d.size() && d[t] < threshold) ++t;
+  while (t < d.size()) {
+    if (!(d[t] < threshold)) {
+      ++t;
+      continue;
+    }
+    std::size_t lowest = t;
+    for (; t < d.size() && d[t] < threshold; ++t) {
+      if (d[t] <= d[lowest]) lowest = t;
+    }
+    if (t == d.size()) break;
     // The dip is V-shaped around its true time: the slope comes from the steeper side.
-    double time = static_cast<double>(t);
-    if (t + 1 < d.size()) {
-      const double before = d[t - 1], after = d[t + 1], at = d[t];
-      if (after <= before && before > at) {
-        time += at / (before - at) < 0.5 ? at / (before - at) : 0.5;
-      } else if (after > at) {
-        time -= at / (after - at) < 0.5 ? at / (after - at) : 0.5;
-      }
+    double time = static_cast<double>(lowest);
+    const double before = d[lowest - 1], after = d[lowest + 1], at = d[lowest];
+    if (after <= before && before > at) {
+      time += at / (before - at) < 0.5 ? at / (before - at) : 0.5;
+    } else if (after > at) {
+      time -= at / (after - at) < 0.5 ? at / (after - at) : 0.5;
     }
     out.returns.push_back(time);
   }
-  if (out.returns.size() < o.min_returns) return out;
+  if (out.returns.size() < min_returns) return out;
   std::vector<double> intervals;
   double previous = 0.0;
   for (double r : out.returns) {
@@ -81,14 +91,27 @@ ActionDiagnosis diagnose_action(World& world, std::span<const double> action,
     }
     world.sense(first);
     std::vector<double> d = {0.0};
-    for (std::size_t t = 0; t < options.repeats; ++t) {
-      world.act(action);
-      world.sense(now);
-      double sum = 0.0;
-      for (std::size_t c = 0; c < now.size(); ++c) sum += (now[c] - first[c]) * (now[c] - first[c]);
-      d.push_back(std::sqrt(sum));
-    }
-    out.starts.push_back(analyse(d, options));
+    // A run continued past `repeats` is judged on all of it, and needs one return more: the
+    // longer a run, the likelier two chance resemblances (a travel over a textured surface)
+    // happen to fall at even intervals.
+    const std::size_t most = std::max(options.repeats, options.max_repeats);
+    StartDiagnosis start;
+    std::size_t needed = options.min_returns;
+    do {
+      const std::size_t until = std::min(most, d.size() - 1 + options.repeats);
+      while (d.size() - 1 < until) {
+        world.act(action);
+        world.sense(now);
+        double sum = 0.0;
+        for (std::size_t c = 0; c < now.size(); ++c) {
+          sum += (now[c] - first[c]) * (now[c] - first[c]);
+        }
+        d.push_back(std::sqrt(sum));
+      }
+      if (d.size() - 1 > options.repeats) needed = options.min_returns + 1;
+      start = analyse(d, options, needed);
+    } while (start.returns.size() < needed && d.size() - 1 < most);
+    out.starts.push_back(std::move(start));
   }
   std::vector<double> periods;
   for (const auto& s : out.starts) {
@@ -215,6 +238,28 @@ std::string diagnosis_json(const Diagnosis& diagnosis) {
 
 void save_diagnosis(const Diagnosis& diagnosis, const std::filesystem::path& file) {
   write_file_atomically(file, diagnosis_json(diagnosis));
+}
+
+std::vector<std::string> world_differences(const std::string& truth_json, const World& world) {
+  const nlohmann::json truth = nlohmann::json::parse(truth_json, nullptr, false);
+  const nlohmann::json here = nlohmann::json::parse(world.truth(), nullptr, false);
+  std::vector<std::string> out;
+  if (!truth.is_object() || !truth.contains("world") || !truth.contains("parameters")) return out;
+  if (truth["world"] != world.name()) {
+    out.push_back(fmt::format("world: {} in the history, {} here", truth["world"].dump(),
+                              nlohmann::json(world.name()).dump()));
+    return out;
+  }
+  if (!here.is_object() || !here.contains("parameters") || !truth["parameters"].is_object()) {
+    return out;
+  }
+  const nlohmann::json& ours = here["parameters"];
+  for (const auto& [key, value] : truth["parameters"].items()) {
+    if (!ours.contains(key) || ours[key] == value) continue;
+    out.push_back(
+        fmt::format("{}: {} in the history, {} here", key, value.dump(), ours[key].dump()));
+  }
+  return out;
 }
 
 }  // namespace critter
