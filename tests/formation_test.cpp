@@ -338,31 +338,46 @@ TEST(Formation, KeptNearestCountsTheSensorsWhoseTwoNearestStay) {
 
 TEST(Formation, ARingWithGapsIsLaidOutInItsOrder) {
   // A ring of 24 sensors over a field with a correlation length of 0.3, with sensors 5, 11, 12
-  // and 19 missing: over five fields the 20 left keep their cyclic order (Spearman against the
-  // true distances measured 0.927 to 0.962), and the layout says which distances chose its
-  // graph and how many sensors keep their two nearest. With d1 as it is (local_scale false)
-  // two of the five break the ring at its double gap into a line (Spearman 0.796).
+  // and 19 missing: over five fields the 20 left keep their cyclic order. Laid out over the
+  // ring of their tour where the chosen layout did not follow it (seeds 21, 22, 24), Spearman
+  // against the true distances is 0.975-0.992, against 0.958-0.963 before (ring false), at the
+  // cost of up to 3 sensors beside the gaps whose two nearest by the scaled distances are both
+  // on their own side. With d1 as it is (local_scale false) two of the five break the ring at
+  // its double gap into a line (Spearman 0.796).
   const auto full = ring_positions(24);
   std::vector<Point> truth;
   for (std::size_t k = 0; k < 24; ++k) {
     if (k != 5 && k != 11 && k != 12 && k != 19) truth.push_back(full[k]);
   }
   const std::size_t m = truth.size();
-  FormationOptions plain;
+  FormationOptions plain, no_ring;
   plain.local_scale = false;
-  std::size_t broken_before = 0;
+  no_ring.ring = false;
+  std::size_t broken_before = 0, tours = 0;
   for (std::uint64_t seed = 21; seed <= 25; ++seed) {
     const auto d1 = measured_d1(random_field_history(truth, 3000, 0.3, seed));
     const Formation f = formation(d1, m, all(m));
-    EXPECT_TRUE(f.graph == "d1" || f.graph == "scaled") << f.graph;
-    EXPECT_GE(f.kept_nearest, m - 1) << "seed " << seed;
+    const Formation chain_rule = formation(d1, m, all(m), no_ring);
+    EXPECT_TRUE(chain_rule.graph == "d1" || chain_rule.graph == "scaled") << chain_rule.graph;
+    EXPECT_GE(chain_rule.kept_nearest, m - 1) << "seed " << seed;
+    const double rho = spearman(pairwise_distances(f.positions), pairwise_distances(truth));
+    const double rho_before =
+        spearman(pairwise_distances(chain_rule.positions), pairwise_distances(truth));
     EXPECT_TRUE(in_cyclic_order(f.positions)) << "seed " << seed;
-    EXPECT_GE(spearman(pairwise_distances(f.positions), pairwise_distances(truth)), 0.9)
-        << "seed " << seed;
+    EXPECT_GE(rho, 0.96) << "seed " << seed;
+    if (f.graph == "tour") {
+      ++tours;
+      EXPECT_EQ(f.neighbours, 2u);
+      EXPECT_GE(f.kept_nearest, m - 3) << "seed " << seed;
+      EXPECT_GT(rho, rho_before + 0.01) << "seed " << seed;
+    } else {
+      EXPECT_EQ(f, chain_rule) << "seed " << seed;
+    }
     const Formation before = formation(d1, m, all(m), plain);
     EXPECT_EQ(before.graph, "d1");
     broken_before += in_cyclic_order(before.positions) ? 0 : 1;
   }
+  EXPECT_EQ(tours, 3u);
   EXPECT_GE(broken_before, 1u);
 }
 

@@ -50,10 +50,10 @@ void expect_golden(const History& history, std::uint64_t pinned) {
 }
 
 TEST(Golden, TheCritterWorld) {
-  expect_golden(wander("critter", 5000, 7), 0x3e12bd4a4089843eULL);
+  expect_golden(wander("critter", 5000, 7), 0xc62ff5658cca280ULL);
 }
 
-constexpr std::uint64_t kEye = 0x10acbb99d933dd9dULL;
+constexpr std::uint64_t kEye = 0x20aa1e23f23f16f7ULL;
 
 TEST(Golden, TheEye) {
   expect_golden(wander("eye", 5000, 3), kEye);
@@ -73,7 +73,7 @@ TEST(Golden, TheEyeWhereEigenFindsOtherCaches) {
 
 TEST(Golden, TheLaserFromPhysicalUnits) {
   // Ranges in world units, so the scaling of senses is part of the model.
-  expect_golden(wander("laser", 4000, 2), 0xc741e297ef98eee2ULL);
+  expect_golden(wander("laser", 4000, 2), 0xbfc58b50f12a7da8ULL);
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "critter/learn.hpp"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -162,6 +164,46 @@ TEST(Learn, ThreeDeadSonarsLeaveARingWithGaps) {
     folded_before += in_ring_order(learn(h, plain).sensoria.at(0).formation, live) ? 0 : 1;
   }
   EXPECT_GE(folded_before, 1u);
+}
+
+TEST(Learn, DeadSonarsAnywhereLeaveARingWithGaps) {
+  // Dead sonars (reading one value throughout) where the choice by kept two-nearest broke the
+  // ring open into a line or pulled its gaps shut (Spearman against the true angles 0.70 to
+  // 0.89, ring false): 8 of the 22 misses among 40 sets of three drawn at random, a double gap
+  // beside a single one, and four gaps. Laid out over the ring of d1's tour, each comes out
+  // at 0.9 or more.
+  const std::vector<std::vector<std::size_t>> sets = {
+      {1, 8, 14}, {0, 1, 6}, {1, 7, 8}, {0, 13, 15}, {0, 3, 12},
+      {1, 8, 13}, {1, 4, 8}, {0, 5, 8}, {0, 8, 15},  {0, 4, 8, 12}};
+  const History intact = critter_history(20000, 1);
+  const std::size_t n = intact.header.sense_count();
+  LearnOptions no_ring;
+  no_ring.formation.ring = false;
+  for (const auto& dead : sets) {
+    History h = intact;
+    std::vector<std::size_t> live;
+    for (std::size_t k = 0; k < 16; ++k) {
+      if (std::find(dead.begin(), dead.end(), k) == dead.end()) live.push_back(k + 1);
+    }
+    for (std::size_t t = 0; t < h.steps; ++t) {
+      for (std::size_t k : dead) h.senses[t * n + k + 1] = 1.0;
+    }
+    const auto rho = [&](const Model& model) {
+      const Formation& f = model.sensoria.at(0).formation;
+      EXPECT_EQ(f.sensors, live) << fmt::format("{}", fmt::join(dead, " "));
+      std::vector<Point> truth;
+      for (std::size_t s : f.sensors) {
+        const double a = -2.0 * 3.141592653589793 * static_cast<double>(s - 1) / 16.0;
+        truth.push_back({std::cos(a), std::sin(a)});
+      }
+      return spearman(pairwise_distances(f.positions), pairwise_distances(truth));
+    };
+    const Model model = learn(h);
+    ASSERT_EQ(model.sensoria.size(), 1u);
+    EXPECT_EQ(model.sensoria[0].formation.graph, "tour");
+    EXPECT_GE(rho(model), 0.9) << fmt::format("dead {}", fmt::join(dead, " "));
+    EXPECT_LT(rho(learn(h, no_ring)), 0.9) << fmt::format("dead {}", fmt::join(dead, " "));
+  }
 }
 
 // PC1 and PC2 of the sonar sensorium against the ideal rotation and translation fields.

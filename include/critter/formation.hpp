@@ -28,7 +28,9 @@
 //      4% of the sensors fewer, rounded down): the motion detectors divide by layout distances,
 //      which then follow d1, how far apart the sensors' readings are (the critter's ring comes out
 //      as the formation of d1 itself; the Duke log's advance is a primitive only so);
-//   5. the layout is centred and scaled so that its largest distance is 1.
+//   5. with ring (the default), a group of at most 64 sensors whose d1 is a ring's is laid out as
+//      that ring (see below);
+//   6. the layout is centred and scaled so that its largest distance is 1.
 // With neighbours = 0 (the default) steps 1-3 run for several neighbourhood sizes. With
 // local_scale, layouts that keep every sensor's two nearest (by the distances of step 0) come
 // first, graphs chosen by d1 before those chosen by the scaled distances, and among those the
@@ -39,9 +41,24 @@
 // nearest are a pair of several about equally near, which a chain through them keeps best. Without
 // local_scale (the formation before 2026-12-15) d1 is used as it is, with the graphs d1
 // chooses, and the layout with the least stress is kept.
-// A group of more than screen_above sensors makes the choice among quick layouts of its
-// candidates (from 64 landmarks, without refinement) and lays out only the chosen graph in full.
-// The result is deterministic: no random draw unless init = "random", and then from `seed`.
+// A ring with gaps (dead sensors) defeats the choice above: beside a gap a sensor's two nearest
+// are both on its own side, so a chain opened at one gap keeps every sensor's two nearest, and
+// layouts over more neighbours close the ring but pull the gaps shut. Step 5 therefore asks d1
+// itself which it is. It takes the shortest closed tour through the sensors by d1 that 2-opt
+// reaches (from nearest-neighbour tours begun at four sensors), and measures every pair's
+// distance along it both ways: around the closed tour (the shorter way round, d1's edge lengths)
+// and along the chain that opening its longest edge leaves. When d1 follows the closed tour
+// better (Spearman rank correlation over the pairs) and at least 0.8, the group is a ring; and
+// unless the chosen layout's distances already follow those around the ring (Spearman at least
+// 0.97, as the whole rings of the critter and the tank do), it is laid out over the graph of its
+// tour, each sensor joined to its two tour neighbours with d1's lengths (steps 2 and 3, the
+// refinement weighing every pair alike), so a gap keeps its length. A
+// 2-D array orders d1 along no tour (at most 0.6 on the 4 x 4 to 8 x 8 eyes), and an arc follows
+// its chain better than the ring that joins its ends (a 270-degree fan of 10 to 24 beams: 0.95
+// against 0.87-0.91). A group of more than screen_above sensors makes the choice among quick
+// layouts of its candidates (from 64 landmarks, without refinement) and lays out only the chosen
+// graph in full. The result is deterministic: no random draw unless init = "random", and then from
+// `seed`.
 //
 // Degenerate input: a group of 1 sensor sits at the origin; a group whose d1 distances are all
 // 0 (identical sensors) is placed evenly on a circle of diameter 1, with stress 0, since no
@@ -89,6 +106,9 @@ struct FormationOptions {
   // full layout costs O(m^2 log m) for its geodesics and O(m^3) for its Cholesky factor, about
   // 2 s at 2 304 sensors, for each of 13 candidates.
   std::size_t screen_above = 1024;
+  // Step 5, with local_scale: a group of at most 64 sensors that d1 orders as a ring is laid
+  // out over its tour; false: the formation before 2026-12-23.
+  bool ring = true;
   friend bool operator==(const FormationOptions&, const FormationOptions&) = default;
 };
 
@@ -116,6 +136,10 @@ void for_each_field(O& o, Visit&& visit) {
                     "layouts and lay out only that one in full",
                     0, 1e9},
         o.screen_above);
+  visit(OptionField{"ring",
+                    "Formation: lay out a group of at most 64 sensors that d1 orders as a ring "
+                    "over its shortest closed tour"},
+        o.ring);
 }
 
 using Point = std::array<double, 2>;
@@ -129,7 +153,8 @@ struct Formation {
   double stress = 0.0;
   std::size_t iterations = 0;  // majorization iterations run
   std::size_t neighbours = 0;  // neighbours per sensor of the graph used
-  // Which distances chose the graph's neighbours: "d1" or "scaled" (empty for degenerate groups).
+  // Which distances chose the graph's neighbours: "d1" or "scaled", or "tour" for a ring laid
+  // over its tour (step 5; empty for degenerate groups).
   std::string graph;
   // Sensors whose two nearest in the layout are their two nearest by the distances laid out
   // (scaled or not; ties by index).

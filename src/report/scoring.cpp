@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "util/eigen_blocking.hpp"
+#include "util/rank_correlation.hpp"
 
 namespace critter {
 namespace {
@@ -33,22 +34,6 @@ std::vector<std::size_t> nearest(const std::vector<Point>& points, std::size_t i
   return out;
 }
 
-std::vector<double> ranks(const std::vector<double>& values) {
-  std::vector<std::size_t> order(values.size());
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return values[a] < values[b]; });
-  std::vector<double> out(values.size());
-  for (std::size_t k = 0; k < order.size();) {
-    std::size_t end = k;
-    while (end + 1 < order.size() && values[order[end + 1]] == values[order[k]]) ++end;
-    const double rank = 0.5 * static_cast<double>(k + end);
-    for (std::size_t m = k; m <= end; ++m) out[order[m]] = rank;
-    k = end + 1;
-  }
-  return out;
-}
-
 }  // namespace
 
 double neighbour_score(const std::vector<Point>& learned, const std::vector<Point>& truth,
@@ -63,17 +48,7 @@ double neighbour_score(const std::vector<Point>& learned, const std::vector<Poin
 }
 
 double spearman(const std::vector<double>& a, const std::vector<double>& b) {
-  const std::vector<double> ra = ranks(a), rb = ranks(b);
-  const double n = static_cast<double>(a.size());
-  const double ma = std::accumulate(ra.begin(), ra.end(), 0.0) / n;
-  const double mb = std::accumulate(rb.begin(), rb.end(), 0.0) / n;
-  double sab = 0, saa = 0, sbb = 0;
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    sab += (ra[k] - ma) * (rb[k] - mb);
-    saa += (ra[k] - ma) * (ra[k] - ma);
-    sbb += (rb[k] - mb) * (rb[k] - mb);
-  }
-  return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0.0;
+  return detail::rank_correlation(a, b);
 }
 
 std::vector<double> pairwise_distances(const std::vector<Point>& points) {

@@ -19,6 +19,7 @@
 #include "critter/error.hpp"
 #include "structure/top_eigen.hpp"
 #include "util/eigen_blocking.hpp"
+#include "util/rank_correlation.hpp"
 #include "util/rng.hpp"
 #include "util/threads.hpp"
 
@@ -649,6 +650,134 @@ std::optional<std::size_t> choose(const std::vector<Candidate>& candidates,
   return best;
 }
 
+// Step 5 (see the header): groups of at most this many sensors are tested for a ring, which is
+// taken when d1 follows its closed tour at least this well.
+constexpr std::size_t kRingAtMost = 64;
+constexpr double kRingOrder = 0.8;
+// The chosen layout stays when its distances follow those around the ring this well (Spearman):
+// the whole rings of the critter (0.993-0.997, seeds 1-5 and 9 at 2 000 steps) and the tank
+// (0.977-0.992 at 20 000) stay as they were; the dead-sonar rings laid out wrongly had
+// 0.744-0.949.
+constexpr double kRingKept = 0.97;
+
+// A short closed tour through the m sensors by d (m x m): from nearest-neighbour tours begun at
+// sensors 0, m/4, m/2 and 3m/4 (the nearest unvisited next, ties by index), each shortened by
+// 2-opt (reversing a stretch whenever that shortens the tour, first such move first) until no
+// move does, the shortest (the first on ties).
+std::vector<std::size_t> short_tour(const std::vector<double>& d, std::size_t m) {
+  std::vector<std::size_t> best;
+  double best_length = kInfinity;
+  const auto at = [&](std::size_t a, std::size_t b) { return d[a * m + b]; };
+  for (std::size_t start = 0; start < m; start += std::max<std::size_t>(1, m / 4)) {
+    std::vector<std::size_t> tour = {start};
+    std::vector<bool> used(m, false);
+    used[start] = true;
+    while (tour.size() < m) {
+      std::size_t next = m;
+      for (std::size_t j = 0; j < m; ++j) {
+        if (!used[j] && (next == m || at(tour.back(), j) < at(tour.back(), next))) next = j;
+      }
+      used[next] = true;
+      tour.push_back(next);
+    }
+    // Each move shortens the tour by more than 1e-12 (d is at most 1), so this ends.
+    for (bool shorter = true; shorter;) {
+      shorter = false;
+      for (std::size_t i = 0; i + 2 < m; ++i) {
+        for (std::size_t k = i + 2; k < (i == 0 ? m - 1 : m); ++k) {
+          const std::size_t a = tour[i], b = tour[i + 1], c = tour[k], e = tour[(k + 1) % m];
+          if (at(a, c) + at(b, e) < at(a, b) + at(c, e) - 1e-12) {
+            std::reverse(tour.begin() + static_cast<std::ptrdiff_t>(i + 1),
+                         tour.begin() + static_cast<std::ptrdiff_t>(k + 1));
+            shorter = true;
+          }
+        }
+      }
+    }
+    double length = 0.0;
+    for (std::size_t k = 0; k < m; ++k) length += at(tour[k], tour[(k + 1) % m]);
+    if (length < best_length) {
+      best_length = length;
+      best = std::move(tour);
+    }
+  }
+  return best;
+}
+
+// How well d follows a closed tour and the chain its longest edge opens it into: the Spearman
+// rank correlation, over all pairs, of d with the distance along each (d's edge lengths; around
+// the closed tour, the shorter way round). Pairs (tour[a], tour[b]) for a < b, in that order.
+struct TourOrder {
+  double closed = 0.0;
+  double open = 0.0;
+  std::vector<double> around;  // each pair's distance around the closed tour
+};
+TourOrder tour_order(const std::vector<double>& d, std::size_t m,
+                     const std::vector<std::size_t>& tour) {
+  // along[k]: the length of the tour from tour[0] to tour[k]; edge k joins tour[k] and tour[k + 1].
+  std::vector<double> along(m + 1, 0.0);
+  std::size_t longest = 0;
+  for (std::size_t k = 0; k < m; ++k) {
+    const double edge = d[tour[k] * m + tour[(k + 1) % m]];
+    along[k + 1] = along[k] + edge;
+    if (edge > d[tour[longest] * m + tour[(longest + 1) % m]]) longest = k;
+  }
+  const double whole = along[m];
+  // The chain begins after the longest edge.
+  const auto on_chain = [&](std::size_t k) {
+    return k > longest ? along[k] - along[longest + 1] : along[k] + whole - along[longest + 1];
+  };
+  TourOrder out;
+  std::vector<double> pairs, open;
+  for (std::size_t a = 0; a < m; ++a) {
+    for (std::size_t b = a + 1; b < m; ++b) {
+      const double way = along[b] - along[a];
+      pairs.push_back(d[tour[a] * m + tour[b]]);
+      out.around.push_back(std::min(way, whole - way));
+      open.push_back(std::abs(on_chain(b) - on_chain(a)));
+    }
+  }
+  out.closed = detail::rank_correlation(pairs, out.around);
+  out.open = detail::rank_correlation(pairs, open);
+  return out;
+}
+
+// Step 5: the group laid out as the ring of its tour, when d1 (`local`) orders it as a ring and
+// the chosen layout does not already follow the ring (see the header).
+std::optional<Formation> ring_layout(const std::vector<double>& local, std::size_t m,
+                                     const Formation& chosen, const NearestPairs& nearest,
+                                     const FormationOptions& options, std::size_t threads) {
+  if (m < 5 || m > kRingAtMost) return std::nullopt;
+  const std::vector<std::size_t> tour = short_tour(local, m);
+  const TourOrder order = tour_order(local, m, tour);
+  if (!(order.closed > order.open && order.closed >= kRingOrder)) return std::nullopt;
+  std::vector<double> laid;
+  for (std::size_t a = 0; a < m; ++a) {
+    for (std::size_t b = a + 1; b < m; ++b) {
+      const Point& p = chosen.positions[tour[a]];
+      const Point& q = chosen.positions[tour[b]];
+      laid.push_back(math::hypot(p[0] - q[0], p[1] - q[1]));
+    }
+  }
+  if (detail::rank_correlation(laid, order.around) >= kRingKept) return std::nullopt;
+  Graph ring(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::size_t a = tour[k], b = tour[(k + 1) % m];
+    ring[a].emplace_back(b, local[a * m + b]);
+    ring[b].emplace_back(a, local[a * m + b]);
+  }
+  // Refined with every pair weighted alike: weighted towards near pairs, the refinement pulls
+  // every edge to its own d1 and bends the ring where edges differ (the tank's front and back
+  // sonars: on seed 1 at 20 000 steps one sonar of 16 lost a ring neighbour from its two
+  // nearest).
+  FormationOptions even = options;
+  even.weight_power = 0.0;
+  Formation out = layout(ring, m, 2, even, threads);
+  out.graph = "tour";
+  out.kept_nearest = kept_nearest(out.positions, nearest);
+  return out;
+}
+
 }  // namespace
 
 namespace detail {
@@ -812,6 +941,11 @@ Formation detail::formation(const std::vector<double>& d1, std::size_t n,
       if (!pick || key(c) < key(*pick)) pick = c;
     }
     if (pick) chosen = std::move(plain[*pick]);
+  }
+  if (options.ring && options.local_scale) {
+    if (auto ring = ring_layout(local, m, chosen, nearest, options, threads)) {
+      chosen = std::move(*ring);
+    }
   }
   chosen.sensors = out.sensors;
   return chosen;
