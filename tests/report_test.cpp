@@ -4,6 +4,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <map>
+#include <string>
+
 #include "critter/critter_world.hpp"
 #include "critter/diagnosis.hpp"
 #include "critter/simulate.hpp"
@@ -54,6 +57,36 @@ TEST(Report, EveryMeasureIsMetOnTheDefaultSeedAndFourOthers) {
     // Grouping 2, layout 3, action space 3, diagnosis 3.
     EXPECT_EQ(with_truth, 11u) << "seed " << seed;
   }
+}
+
+TEST(Report, ARingWithDeadSonarsIsMeasuredAsARing) {
+  // Sonars 0, 3 and 12 read 1.0 throughout, in a history edited after the simulation, whose
+  // truth file still names all 16. The 13 left no longer span the circle themselves (22.5 to
+  // 337.5 degrees), but the sonars are a ring: their angles are taken the short way round, and
+  // the two-nearest measure judges the 7 sonars away from the gaps. Measured as an arc, the
+  // same layout had Spearman 0.765 and the old chain layout 13 of 13 measures.
+  CritterWorld world;
+  SimulateOptions options;
+  options.figure_steps = 0;
+  History h = simulate(world, options);
+  const std::size_t n = h.header.sense_count();
+  for (std::size_t t = 0; t < h.steps; ++t) {
+    for (const std::size_t sonar : {0u, 3u, 12u}) h.senses[t * n + 1 + sonar] = 1.0;
+  }
+  const Model model = learn(h);
+  const auto truth = parse_truth(h.truth, "truth");
+  ASSERT_EQ(model.sensoria.size(), 1u);
+  EXPECT_EQ(model.sensoria[0].formation.graph, "tour");
+  const Diagnosis diagnosis = diagnose(world, model, {});
+  const auto measures = quality_measures(model, truth, diagnosis);
+  std::map<std::string, std::string> value;
+  for (const auto& m : measures) {
+    EXPECT_TRUE(m.met) << m.stage << " / " << m.name << " = " << m.value;
+    value[m.name] = m.value;
+  }
+  EXPECT_EQ(value.count("Procrustes disparity against the true directions"), 1u);
+  EXPECT_EQ(value.at("sensors whose two nearest are their true neighbours"), "1.000");
+  EXPECT_GE(std::stod(value.at("Spearman: learned distance vs true angular separation")), 0.95);
 }
 
 // A primitive is the pure turn when it moves the body as the pure turn does: for the critter,

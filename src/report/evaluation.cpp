@@ -9,6 +9,7 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <numeric>
 #include <optional>
 
 #include "critter/amvf.hpp"
@@ -182,15 +183,26 @@ bool spans_circle(const std::vector<double>& directions) {
   return *high - *low >= 359.0 - 360.0 / static_cast<double>(directions.size());
 }
 
-// Whether a formation's sensors all have true directions that make a ring.
+// Whether a formation's sensors all have true directions and belong to a ring: the directions
+// of every sense of their modalities in the truth span the circle. A ring some of whose sensors
+// are dead (left out of every group, or read constant in a history edited after the
+// simulation) is still a ring with gaps, whatever sensors are missing: measured as an arc, a
+// ring without its sonar 0 had the angles of its two ends counted the long way round.
 bool is_ring(const Formation& f, const Truth& truth) {
-  std::vector<double> directions;
+  std::vector<std::string> modalities;
   for (std::size_t s : f.sensors) {
     const auto& sense = truth.senses.at(s);
     if (!sense.direction_deg) return false;
-    directions.push_back(*sense.direction_deg);
+    modalities.push_back(sense.modality);
   }
-  return spans_circle(directions);
+  std::vector<double> directions;
+  for (const auto& sense : truth.senses) {
+    if (sense.direction_deg &&
+        std::find(modalities.begin(), modalities.end(), sense.modality) != modalities.end()) {
+      directions.push_back(*sense.direction_deg);
+    }
+  }
+  return !directions.empty() && spans_circle(directions);
 }
 
 void add_layout_measures(std::vector<QualityMeasure>& out, const Formation& f, const Truth& truth) {
@@ -209,11 +221,32 @@ void add_layout_measures(std::vector<QualityMeasure>& out, const Formation& f, c
   for (double d : directions)
     true_points.push_back({std::cos(d * kPi / 180), std::sin(d * kPi / 180)});
   const auto [low, high] = std::minmax_element(directions.begin(), directions.end());
-  const bool ring = spans_circle(directions);
+  const bool ring = is_ring(f, truth);
   std::vector<bool> inner(directions.size(), true);
   if (!ring) {
     inner[static_cast<std::size_t>(low - directions.begin())] = false;
     inner[static_cast<std::size_t>(high - directions.begin())] = false;
+  } else {
+    // Around a ring with gaps, a sensor beside a gap has two true nearest only by a tie (the one
+    // two along on its own side and the one across the gap): only the sensors both of whose
+    // ring neighbours sit at the ring's usual spacing are judged.
+    std::vector<std::size_t> order(directions.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::sort(order.begin(), order.end(),
+              [&](std::size_t a, std::size_t b) { return directions[a] < directions[b]; });
+    const std::size_t n = order.size();
+    std::vector<double> gap(n);  // gap[k]: from order[k] to the next one round the ring
+    for (std::size_t k = 0; k < n; ++k) {
+      const double next = directions[order[(k + 1) % n]] + (k + 1 == n ? 360.0 : 0.0);
+      gap[k] = next - directions[order[k]];
+    }
+    std::vector<double> sorted = gap;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(n / 2),
+                     sorted.end());
+    const double usual = sorted[n / 2];
+    for (std::size_t k = 0; k < n; ++k) {
+      inner[order[k]] = gap[k] <= 1.5 * usual && gap[(k + n - 1) % n] <= 1.5 * usual;
+    }
   }
   const double nn = neighbour_score(f.positions, true_points, 2, inner);
   const double needed = ring ? kRingOrder : kArcOrder;
