@@ -281,6 +281,34 @@ def test_dead_senses_sentinels_and_box_ranges(tmp_path):
     assert back == m and back.dead == m.dead
 
 
+def test_a_ring_with_dead_sonars_keeps_its_gaps():
+    # Sonars 1, 8 and 14 read one value in numpy arrays: the 13 left are one group, laid out
+    # over d1's tour as a ring with three gaps; ring=False gives the chain of before.
+    h = critter.simulate("critter", steps=20000, seed=1)
+    senses = h.senses.copy()
+    for sonar in (1, 8, 14):
+        senses[:, 1 + sonar] = 1.0
+    live = [1 + k for k in range(16) if k not in (1, 8, 14)]
+    angle = np.radians(22.5 * (np.array(live) - 1))
+    truth = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+
+    def rank_agreement(positions):
+        i, j = np.triu_indices(len(live), 1)
+        learned = np.linalg.norm(positions[i] - positions[j], axis=1)
+        true = np.linalg.norm(truth[i] - truth[j], axis=1)
+        rank = lambda v: np.argsort(np.argsort(v, kind="stable"), kind="stable")
+        return np.corrcoef(rank(learned), rank(true))[0, 1]
+
+    ring = critter.learn(senses, h.actions)
+    chain = critter.learn(senses, h.actions, ring=False)
+    assert ring.dead == [2, 9, 15] and ring.parameters["ring"] is True
+    assert list(ring.sensoria[0].sensors) == live
+    assert ring.sensoria[0].neighbours_chosen_by == "tour"
+    assert chain.sensoria[0].neighbours_chosen_by in ("d1", "scaled")
+    assert rank_agreement(np.asarray(ring.sensoria[0].positions)) > 0.95
+    assert rank_agreement(np.asarray(chain.sensoria[0].positions)) < 0.8
+
+
 def test_import_dpslam_takes_the_action_quantile(shared_data):
     duke = critter.import_dpslam(shared_data / "duke_loop5.log", action_quantile=1.0)
     assert duke.metadata["actions"][0]["quantile"] == 1.0
