@@ -48,9 +48,10 @@
 // reaches (from nearest-neighbour tours begun at four sensors), and measures every pair's
 // distance along it both ways: around the closed tour (the shorter way round, d1's edge lengths)
 // and along the chain that opening its longest edge leaves. When d1 follows the closed tour
-// better (Spearman rank correlation over the pairs) and at least 0.8, the group is a ring; and
-// unless the chosen layout's distances already follow those around the ring (Spearman at least
-// 0.97, as the whole rings of the critter and the tank do), it is laid out over the graph of its
+// better (Spearman rank correlation over the pairs) and at least 0.8, and when the tour has a
+// gap (an edge at least 1.35 times as long as both edges beside it), the group is a ring with
+// gaps; and unless the chosen layout's distances already follow those around the ring
+// (Spearman at least 0.97), it is laid out over the graph of its
 // tour, each sensor joined to its two tour neighbours with d1's lengths (steps 2 and 3, the
 // refinement weighing every pair alike), so a gap keeps its length. A
 // 2-D array orders d1 along no tour (at most 0.6 on the 4 x 4 to 8 x 8 eyes), and an arc follows

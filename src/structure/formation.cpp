@@ -659,6 +659,11 @@ constexpr double kRingOrder = 0.8;
 // (0.977-0.992 at 20 000) stay as they were; the dead-sonar rings laid out wrongly had
 // 0.744-0.949.
 constexpr double kRingKept = 0.97;
+// And only a ring with a gap: an edge of its tour at least this many times as long as both edges
+// beside it (2.08-2.24 beside a single dead sonar, 1.40-1.81 where gaps lie closer; whole rings
+// whose d1 merely varies around them, 1.08-1.30: the tank and the critter, also with
+// --sonar_range 25 and --max_turn_deg 10, on which the ring's own d1 lengths bent the layout).
+constexpr double kRingGap = 1.35;
 
 // A short closed tour through the m sensors by d (m x m): from nearest-neighbour tours begun at
 // sensors 0, m/4, m/2 and 3m/4 (the nearest unvisited next, ties by index), each shortened by
@@ -751,6 +756,14 @@ std::optional<Formation> ring_layout(const std::vector<double>& local, std::size
   const std::vector<std::size_t> tour = short_tour(local, m);
   const TourOrder order = tour_order(local, m, tour);
   if (!(order.closed > order.open && order.closed >= kRingOrder)) return std::nullopt;
+  // A gap: an edge of the tour much longer than both edges beside it.
+  double gap = 0.0;
+  for (std::size_t k = 0; k < m; ++k) {
+    const auto edge = [&](std::size_t e) { return local[tour[e % m] * m + tour[(e + 1) % m]]; };
+    const double beside = std::max(edge(k + m - 1), edge(k + 1));
+    if (beside > 0.0) gap = std::max(gap, edge(k) / beside);
+  }
+  if (gap < kRingGap) return std::nullopt;
   std::vector<double> laid;
   for (std::size_t a = 0; a < m; ++a) {
     for (std::size_t b = a + 1; b < m; ++b) {
