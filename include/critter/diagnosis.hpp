@@ -6,16 +6,19 @@
 //
 // Only the World interface (reset, sense, act) and the action are used: nothing about what the
 // senses are, so it works on every world. Thresholds are relative to each run's own data:
-//   - a near-return is a local minimum of |s_t - s_0| below return_fraction times the run's
-//     median distance; its time is refined between steps (by at most half a step) by fitting
-//     the V shape of the dip, since a turn seldom returns exactly on a step;
+//   - a near-return is a dip of |s_t - s_0| below return_fraction times the run's median
+//     distance (a run of steps below it, however many local minima the senses' own steps give
+//     it; not the dip the run starts in, nor one still open at its end), timed at its lowest
+//     step and refined between steps (by at most half a step) by fitting the V shape there,
+//     since a turn seldom returns exactly on a step;
 //   - a run is periodic when it has at least min_returns returns and every interval between
 //     them (the first from t = 0) lies within cluster_tolerance of their median; its period is
 //     the time of the last return over the number of returns;
 //   - a run with fewer than min_returns returns is continued by `repeats` steps at a time, up
-//     to max_repeats, and judged again on all of it: a slow turn (a robot that turns 2 degrees
-//     a step returns every 180 steps) needs more than the 200 steps that judge a fast one, and
-//     a run that is periodic within the first `repeats` steps is judged on those alone;
+//     to max_repeats, and judged again on all of it, then needing min_returns + 1: a slow turn
+//     (a robot that turns 2 degrees a step returns every 180 steps) needs more than the 200
+//     steps that judge a fast one, and a run with min_returns returns within the first
+//     `repeats` steps is judged on those alone;
 //   - a run whose senses never change (a travel pinned from the start) has median 0 and no
 //     return: flat is not a return at every step.
 // Verdict: "turn" when at least turn_fraction of the starts are periodic and their periods
