@@ -756,10 +756,11 @@ std::optional<Formation> ring_layout(const std::vector<double>& local, std::size
   const std::vector<std::size_t> tour = short_tour(local, m);
   const TourOrder order = tour_order(local, m, tour);
   if (!(order.closed > order.open && order.closed >= kRingOrder)) return std::nullopt;
+  // Edge e of the tour joins tour[e] and tour[e + 1] (round the ring).
+  const auto edge = [&](std::size_t e) { return local[tour[e % m] * m + tour[(e + 1) % m]]; };
   // A gap: an edge of the tour much longer than both edges beside it.
   double gap = 0.0;
   for (std::size_t k = 0; k < m; ++k) {
-    const auto edge = [&](std::size_t e) { return local[tour[e % m] * m + tour[(e + 1) % m]]; };
     const double beside = std::max(edge(k + m - 1), edge(k + 1));
     if (beside > 0.0) gap = std::max(gap, edge(k) / beside);
   }
@@ -776,8 +777,8 @@ std::optional<Formation> ring_layout(const std::vector<double>& local, std::size
   Graph ring(m);
   for (std::size_t k = 0; k < m; ++k) {
     const std::size_t a = tour[k], b = tour[(k + 1) % m];
-    ring[a].emplace_back(b, local[a * m + b]);
-    ring[b].emplace_back(a, local[a * m + b]);
+    ring[a].emplace_back(b, edge(k));
+    ring[b].emplace_back(a, edge(k));
   }
   // Refined with every pair weighted alike: weighted towards near pairs, the refinement pulls
   // every edge to its own d1 and bends the ring where edges differ (the tank's front and back
