@@ -550,7 +550,8 @@ TEST(HistoryCsv, WriterGivesTheTextOfRowsWrittenOneByOne) {
   TempDir dir;
   Rng rng(5, 1);
   // Widths of 2, 23 and 3 000 values a row: 2^18 values make a batch, so these run over 4, 2 and
-  // 12 batches, the last one partly filled (and formatted on as many threads as the machine has).
+  // 12 batches, the last one partly filled (each formatted on a thread of its own, with up to one
+  // batch more than the machine has cores in flight at once).
   for (const auto& [senses, steps] :
        {std::pair<std::size_t, std::size_t>{1, 500000}, {22, 12000}, {2999, 1000}}) {
     for (const bool episodes : {false, true}) {

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <future>
 #include <string_view>
 #include <thread>
 #include <unordered_map>
@@ -382,14 +384,16 @@ class CsvHistoryReader final : public HistoryReader {
   std::vector<Line> pending_;  // lines gathered for parsing
 };
 
-// Writes rows in batches: the values of up to kBatchValues are kept as they come; a full batch
-// is formatted on threads (each a run of whole rows into text of its own) and written in row
-// order by a worker thread, while the caller fills the next batch. The text is the same for any
-// number of threads. An error of the worker (a full disk) is thrown by the next write or close.
+// Writes rows in batches: the values of up to kBatchValues are kept as they come. A full batch
+// goes to a thread of its own, which formats it into text and then, once the batch before it is
+// written, writes it. Up to one batch more than there are cores is in flight while the caller
+// fills the next, so the cores stay busy without waiting for one another at every batch. The
+// text is the same for any number of threads. An error of a batch's thread (a full disk) is
+// thrown by a later write or by close, and no batch after it is written.
 class CsvHistoryWriter final : public HistoryWriter {
  public:
   CsvHistoryWriter(const std::filesystem::path& path, const HistoryHeader& header)
-      : file_(path), threads_(std::max(1u, std::thread::hardware_concurrency())) {
+      : file_(path), slots_(std::max(1u, std::thread::hardware_concurrency()) + 1) {
     header_ = header;
     path_ = path;
     std::string line;
@@ -404,35 +408,37 @@ class CsvHistoryWriter final : public HistoryWriter {
     file_.write(line);
     width_ = header.sense_count() + header.action_count();
     batch_rows_ = std::max<std::size_t>(1, kBatchValues / std::max<std::size_t>(1, width_));
-    for (Batch* batch : {&filling_, &writing_}) {
-      batch->values.reserve(batch_rows_ * width_);
-      batch->episodes.reserve(batch_rows_);
-      batch->texts.resize(threads_);
-      batch->lengths.resize(threads_);
-    }
+    slots_[0].values.reserve(batch_rows_ * width_);
+    slots_[0].episodes.reserve(batch_rows_);
   }
 
   CsvHistoryWriter(const CsvHistoryWriter&) = delete;
   CsvHistoryWriter& operator=(const CsvHistoryWriter&) = delete;
 
   ~CsvHistoryWriter() override {
-    // Not closed: the file is left out (AtomicFile), and an error of the worker with it.
-    if (worker_.joinable()) worker_.join();
+    // Not closed: the file is left out (AtomicFile), and an error of a thread with it.
+    failed_ = true;
+    for (Slot& slot : slots_) {
+      if (slot.thread.joinable()) slot.thread.join();
+    }
   }
 
   void write(std::span<const double> senses, std::span<const double> actions,
              std::int64_t episode) override {
     check_step(senses, actions);
-    filling_.values.insert(filling_.values.end(), senses.begin(), senses.end());
-    filling_.values.insert(filling_.values.end(), actions.begin(), actions.end());
-    filling_.episodes.push_back(episode);
+    if (error_) std::rethrow_exception(error_);
+    Slot& slot = slots_[filling_];
+    slot.values.insert(slot.values.end(), senses.begin(), senses.end());
+    slot.values.insert(slot.values.end(), actions.begin(), actions.end());
+    slot.episodes.push_back(episode);
     ++steps_written_;
-    if (filling_.episodes.size() == batch_rows_) hand_over();
+    if (slot.episodes.size() == batch_rows_) hand_over();
   }
 
   void close() override {
+    if (error_) std::rethrow_exception(error_);
     hand_over();
-    finish();
+    for (std::size_t k = 0; k < slots_.size(); ++k) settle(slots_[(filling_ + k) % slots_.size()]);
     file_.commit();
   }
 
@@ -441,14 +447,16 @@ class CsvHistoryWriter final : public HistoryWriter {
   static constexpr std::size_t kBatchValues = std::size_t{1} << 18;
   // Room for a value in its shortest form: a sign, 17 digits, a point and "e-308" are 24.
   static constexpr std::size_t kValueChars = 32;
-  // A batch is shared among threads only when each gets at least this many values.
-  static constexpr std::size_t kValuesPerThread = std::size_t{1} << 14;
 
-  struct Batch {
-    std::vector<double> values;            // its rows, senses then actions
-    std::vector<std::int64_t> episodes;    // its episode labels
-    std::vector<std::vector<char>> texts;  // one text per thread; they only grow
-    std::vector<std::size_t> lengths;      // and the length of each
+  // A batch and the thread that formats and writes it.
+  struct Slot {
+    std::vector<double> values;          // its rows, senses then actions
+    std::vector<std::int64_t> episodes;  // its episode labels
+    std::vector<char> text;              // its rows as text; it only grows
+    std::thread thread;                  // formats and writes it, while joinable
+    std::exception_ptr error;            // what the thread threw
+    // Set once the batch is written (or will never be): the next batch's thread waits for it.
+    std::promise<void> written;
   };
 
   // A value in the shortest form that std::to_chars gives it. An integer below 10^4 in
@@ -464,23 +472,23 @@ class CsvHistoryWriter final : public HistoryWriter {
     return std::to_chars(at, at + kValueChars, value).ptr;
   }
 
-  // Rows [first, last) of a batch as text in out; returns its length. A value with the bits of
+  // The rows of a slot's batch as text in its text; returns the length. A value with the bits of
   // the one above it in its column (a sensor that did not change) is copied from the row above.
-  std::size_t format_rows(const Batch& batch, std::size_t first, std::size_t last,
-                          std::vector<char>& out) const {
+  std::size_t format_rows(Slot& slot) const {
+    const std::size_t rows = slot.episodes.size();
     // A value takes at most kValueChars characters and its separator one more; an episode
     // label at most 20 and a separator.
-    const std::size_t room = (last - first) * ((width_ + 1) * (kValueChars + 1) + 21);
-    if (out.size() < room) out.resize(room);
+    const std::size_t room = rows * ((width_ + 1) * (kValueChars + 1) + 21);
+    if (slot.text.size() < room) slot.text.resize(room);
     struct Above {
       std::uint64_t bits = 0;
       std::size_t at = 0, length = 0;  // its text, none while length is 0
     };
     std::vector<Above> above(width_);
-    char* const text = out.data();
+    char* const text = slot.text.data();
     char* at = text;
-    for (std::size_t row = first; row < last; ++row) {
-      const double* value = batch.values.data() + row * width_;
+    for (std::size_t row = 0; row < rows; ++row) {
+      const double* value = slot.values.data() + row * width_;
       for (std::size_t k = 0; k < width_; ++k) {
         if (k > 0) *at++ = ',';
         std::uint64_t bits = 0;
@@ -499,58 +507,57 @@ class CsvHistoryWriter final : public HistoryWriter {
       }
       if (header_.episodes) {
         *at++ = ',';
-        at = std::to_chars(at, at + 20, batch.episodes[row]).ptr;
+        at = std::to_chars(at, at + 20, slot.episodes[row]).ptr;
       }
       *at++ = '\n';
     }
     return static_cast<std::size_t>(at - text);
   }
 
-  // Formats the batch being written and writes it.
-  void format_and_write() {
-    Batch& batch = writing_;
-    const std::size_t rows = batch.episodes.size();
-    const std::size_t parts =
-        std::clamp<std::size_t>(rows * width_ / kValuesPerThread, 1, std::min(threads_, rows));
-    run_on_threads(parts, [&](std::size_t part) {
-      batch.lengths[part] =
-          format_rows(batch, rows * part / parts, rows * (part + 1) / parts, batch.texts[part]);
-    });
-    for (std::size_t part = 0; part < parts; ++part) {
-      file_.write(batch.texts[part].data(), batch.lengths[part]);
-    }
+  // Waits for a slot's thread; the slot can then be filled again. Throws the first error of any
+  // batch, now and at every call after it.
+  void settle(Slot& slot) {
+    if (slot.thread.joinable()) slot.thread.join();
+    if (slot.error && !error_) error_ = slot.error;
+    slot.error = nullptr;
+    if (error_) std::rethrow_exception(error_);
   }
 
-  // Waits for the worker; throws its error, if any.
-  void finish() {
-    if (worker_.joinable()) worker_.join();
-    if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
-  }
-
-  // Gives the filled batch to a worker, after the one before is written.
+  // Gives the filled batch to a thread of its own and settles the slot to be filled next.
   void hand_over() {
-    finish();
-    if (filling_.episodes.empty()) return;
-    std::swap(filling_, writing_);
-    filling_.values.clear();
-    filling_.episodes.clear();
-    worker_ = std::thread([this] {
+    Slot& slot = slots_[filling_];
+    if (slot.episodes.empty()) return;
+    std::future<void> before = std::move(before_);
+    slot.written = std::promise<void>();
+    before_ = slot.written.get_future();
+    slot.thread = std::thread([this, &slot, before = std::move(before)]() mutable {
       try {
-        format_and_write();
+        const std::size_t length = format_rows(slot);
+        if (before.valid()) before.wait();
+        if (!failed_) file_.write(slot.text.data(), length);
       } catch (...) {
-        error_ = std::current_exception();
+        failed_ = true;
+        slot.error = std::current_exception();
       }
+      slot.written.set_value();
     });
+    filling_ = (filling_ + 1) % slots_.size();
+    Slot& next = slots_[filling_];
+    settle(next);
+    next.values.clear();
+    next.episodes.clear();
+    next.values.reserve(batch_rows_ * width_);
+    next.episodes.reserve(batch_rows_);
   }
 
   AtomicFile file_;
-  std::size_t threads_;
   std::size_t width_ = 0;
   std::size_t batch_rows_ = 1;
-  Batch filling_;  // rows written since the last batch was handed over
-  Batch writing_;  // the batch the worker formats and writes
-  std::thread worker_;
-  std::exception_ptr error_;
+  std::vector<Slot> slots_;          // filled in turn
+  std::size_t filling_ = 0;          // the slot that takes rows now
+  std::future<void> before_;         // set once the last batch handed over is written
+  std::atomic<bool> failed_{false};  // a batch failed or the writer is dropped: write no more
+  std::exception_ptr error_;         // the first error of a batch, once it is known
 };
 
 }  // namespace
