@@ -112,6 +112,40 @@ TEST(Normalization, ANoReturnWrittenAsZeroIsASentinelAtTheBottom) {
   EXPECT_GE(scaling[0].low, 0.3);
 }
 
+// A beam with a spike at each end: the robot pressed against a wall (its body's radius, 0.1 m)
+// on many steps, and "no return" at 4 m on fewer. The no-return lies apart from the ordinary
+// readings and is the sentinel whichever spike is larger, so that neighbouring beams whose
+// spikes differ in size get one scale. And the mirror: "no return" written as 0, below a sensor
+// that piles up at its range's end. Counting alone would have chosen the other spike of each.
+TEST(Normalization, OfTwoSpikesTheOneApartFromTheReadingsIsTheSentinel) {
+  Rng rng(6);
+  const SenseHistograms histograms =
+      histograms_of(chunk_of(2, 4000, [&](std::size_t c, std::size_t t) {
+        const double u = rng.uniform();
+        if (c == 0) {
+          if (t % 4 == 1) return 0.1;  // a quarter of the steps against the wall
+          if (t % 8 == 2) return 4.0;  // an eighth with no return
+          return 0.1 + 1.2 * u * u;    // ordinary: 0.1 to 1.3 m, heavier near
+        }
+        if (t % 8 == 2) return 0.0;  // an eighth with no return, as 0
+        if (t % 4 == 1) return 5.0;  // a quarter saturated at the range's end
+        return 5.0 - 1.5 * u * u;    // ordinary: 3.5 to 5 m, heavier far
+      }));
+  const auto found = find_sentinels(histograms);
+  ASSERT_TRUE(found[0].sentinel);
+  EXPECT_EQ(*found[0].sentinel, 4.0);
+  EXPECT_DOUBLE_EQ(found[0].sentinel_share, 0.125);
+  ASSERT_TRUE(found[1].sentinel);
+  EXPECT_EQ(*found[1].sentinel, 0.0);
+  EXPECT_DOUBLE_EQ(found[1].sentinel_share, 0.125);
+  // The scale is that of the readings without the no-return: the wall's pile is one of them.
+  const auto scaling = robust_scaling(histograms, found, 1.5);
+  EXPECT_EQ(scaling[0].low, 0.1);
+  EXPECT_LT(scaling[0].high, 1.3);
+  EXPECT_EQ(scaling[1].high, 5.0);
+  EXPECT_GT(scaling[1].low, 3.4);
+}
+
 TEST(Normalization, ContinuousSensorsAndSensorsOfFewLevelsHaveNoSentinel) {
   Rng rng(5);
   // 0: continuous; 1: five levels, the top one the most frequent; 2: a bumper, pressed on 5% of

@@ -173,19 +173,67 @@ std::size_t filled_without(const SenseHistograms::Sense& s, bool top) {
 
 enum class Zone { none, bottom, top };
 
-// The exact extremes of the readings outside one end zone (of all with Zone::none).
-std::pair<double, double> extremes_without(const SenseHistograms::Sense& s, Zone without) {
-  double low = std::numeric_limits<double>::infinity();
-  double high = -std::numeric_limits<double>::infinity();
-  const std::pair<const SenseHistograms::Region*, Zone> regions[] = {
-      {&s.bottom, Zone::bottom}, {&s.inner, Zone::none}, {&s.top, Zone::top}};
-  for (const auto& [region, zone] : regions) {
-    if ((zone != Zone::none && zone == without) || region->count == 0) continue;
-    low = std::min(low, region->low);
-    high = std::max(high, region->high);
+// The readings of a sensor outside the end zones left out, as cells (count, from, to): the
+// bottom zone, the fine bins, the top zone; with their exact extremes.
+class Readings {
+ public:
+  Readings(const SenseHistograms::Sense& s, bool without_bottom, bool without_top) {
+    const std::pair<const SenseHistograms::Region*, bool> zones[] = {
+        {&s.bottom, without_bottom}, {&s.inner, false}, {&s.top, without_top}};
+    for (const auto& [region, left_out] : zones) {
+      if (left_out || region->count == 0) continue;
+      first_ = std::min(first_, region->low);
+      last_ = std::max(last_, region->high);
+    }
+    if (!without_bottom && s.bottom.count > 0) {
+      cells_.push_back({s.bottom.count, s.bottom.low, s.bottom.high});
+    }
+    const double width = (s.top_edge - s.bottom_edge) / static_cast<double>(s.bins.size());
+    for (std::size_t k = 0; k < s.bins.size(); ++k) {
+      if (s.bins[k] == 0) continue;
+      cells_.push_back({s.bins[k], s.bottom_edge + width * static_cast<double>(k),
+                        s.bottom_edge + width * static_cast<double>(k + 1)});
+    }
+    if (!without_top && s.top.count > 0) cells_.push_back({s.top.count, s.top.low, s.top.high});
+    for (const Cell& cell : cells_) count_ += cell.count;
   }
-  return {low, high};
-}
+
+  double first() const { return first_; }
+  double last() const { return last_; }
+
+  // The value of rank r (1-based), exact at both ends, interpolated within its cell between.
+  double value_of_rank(std::uint64_t r) const {
+    if (r <= 1) return first_;
+    if (r >= count_) return last_;
+    std::uint64_t before = 0;
+    for (const Cell& cell : cells_) {
+      if (before + cell.count >= r) {
+        const double within =
+            (static_cast<double>(r - before) - 0.5) / static_cast<double>(cell.count);
+        return std::clamp(cell.from + within * (cell.to - cell.from), first_, last_);
+      }
+      before += cell.count;
+    }
+    return last_;
+  }
+
+  // The quantile p by nearest rank.
+  double quantile(double p) const {
+    if (count_ == 0) return first_;
+    return value_of_rank(std::clamp<std::uint64_t>(
+        static_cast<std::uint64_t>(std::ceil(p * static_cast<double>(count_))), 1, count_));
+  }
+
+ private:
+  struct Cell {
+    std::uint64_t count;
+    double from, to;
+  };
+  std::vector<Cell> cells_;
+  std::uint64_t count_ = 0;
+  double first_ = std::numeric_limits<double>::infinity();
+  double last_ = -std::numeric_limits<double>::infinity();
+};
 
 }  // namespace
 
@@ -201,16 +249,30 @@ std::vector<SenseScaling> find_sentinels(const SenseHistograms& histograms) {
              filled_without(s, top) >= 32;
     };
     const bool top = spike(s.top, true), bottom = spike(s.bottom, false);
-    Zone end = Zone::none;
-    if (top && (!bottom || s.top.count >= s.bottom.count)) {
-      end = Zone::top;
-    } else if (bottom) {
-      end = Zone::bottom;
+    Zone end = top ? Zone::top : bottom ? Zone::bottom : Zone::none;
+    if (top && bottom) {
+      // Of two spikes, the one that stands out more from the readings next to it (its count over
+      // theirs): a "no return" is unrelated to what the sensor reads near it, while a pile of
+      // real near readings (a robot that stood against a wall) has many readings just beyond it.
+      // By count, the choice flipped between neighbouring beams whose two spikes were about as
+      // large, and so did their scales (3 times apart). As sharp (nothing next to either): the
+      // larger.
+      const auto sharpness = [&](const SenseHistograms::Region& zone, bool at_top) {
+        const std::uint64_t next = next_to(s, at_top);
+        return next == 0 ? std::numeric_limits<double>::infinity()
+                         : static_cast<double>(zone.count) / static_cast<double>(next);
+      };
+      const double above = sharpness(s.top, true), below = sharpness(s.bottom, false);
+      if (above != below) {
+        end = above > below ? Zone::top : Zone::bottom;
+      } else {
+        end = s.top.count >= s.bottom.count ? Zone::top : Zone::bottom;
+      }
     }
     if (end == Zone::none) continue;
     // The readings left must not all be one value: a sensor of two levels has no sentinel.
-    const auto [low, high] = extremes_without(s, end);
-    if (!(low < high)) continue;
+    const Readings left(s, end == Zone::bottom, end == Zone::top);
+    if (!(left.first() < left.last())) continue;
     const auto& zone = end == Zone::top ? s.top : s.bottom;
     SenseScaling& scaling = out[c];
     scaling.sentinel = end == Zone::top ? s.max : s.min;
@@ -239,50 +301,10 @@ std::vector<SenseScaling> robust_scaling(const SenseHistograms& histograms,
     }
     Zone without = Zone::none;
     if (out.sentinel) without = *out.sentinel >= out.sentinel_edge ? Zone::top : Zone::bottom;
-    // Named, not a structured binding: the lambdas below use them (clang 14 cannot capture one).
-    const auto ends = extremes_without(s, without);
-    const double first = ends.first, last = ends.second;
-    // The ordinary readings as cells (count, from, to): the bottom zone, the bins, the top zone.
-    struct Cell {
-      std::uint64_t count;
-      double from, to;
-    };
-    std::vector<Cell> cells;
-    if (without != Zone::bottom && s.bottom.count > 0) {
-      cells.push_back({s.bottom.count, s.bottom.low, s.bottom.high});
-    }
-    const double width = (s.top_edge - s.bottom_edge) / static_cast<double>(s.bins.size());
-    for (std::size_t k = 0; k < s.bins.size(); ++k) {
-      if (s.bins[k] == 0) continue;
-      cells.push_back({s.bins[k], s.bottom_edge + width * static_cast<double>(k),
-                       s.bottom_edge + width * static_cast<double>(k + 1)});
-    }
-    if (without != Zone::top && s.top.count > 0) {
-      cells.push_back({s.top.count, s.top.low, s.top.high});
-    }
-    std::uint64_t n = 0;
-    for (const Cell& cell : cells) n += cell.count;
-    // The value of rank r (1-based), exact at both ends, interpolated within its cell between.
-    const auto value_of_rank = [&](std::uint64_t r) {
-      if (r <= 1) return first;
-      if (r >= n) return last;
-      std::uint64_t before = 0;
-      for (const Cell& cell : cells) {
-        if (before + cell.count >= r) {
-          const double within =
-              (static_cast<double>(r - before) - 0.5) / static_cast<double>(cell.count);
-          return std::clamp(cell.from + within * (cell.to - cell.from), first, last);
-        }
-        before += cell.count;
-      }
-      return last;
-    };
+    const Readings ordinary(s, without == Zone::bottom, without == Zone::top);
+    const double first = ordinary.first(), last = ordinary.last();
     // The quartiles (nearest rank) and Tukey's fences.
-    const auto rank = [&](double p) {
-      return std::clamp<std::uint64_t>(
-          static_cast<std::uint64_t>(std::ceil(p * static_cast<double>(n))), 1, n);
-    };
-    const double q1 = value_of_rank(rank(0.25)), q3 = value_of_rank(rank(0.75));
+    const double q1 = ordinary.quantile(0.25), q3 = ordinary.quantile(0.75);
     out.low = std::max(first, q1 - fence * (q3 - q1));
     out.high = std::min(last, q3 + fence * (q3 - q1));
     if (!(out.low < out.high)) {

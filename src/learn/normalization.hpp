@@ -37,7 +37,9 @@
 // widths next to it inside hold (its density at least 4 times theirs: a sensor's ordinary
 // readings thin out smoothly towards its ends, as a laser's near ranges do), and the readings
 // outside it are not a few levels (they fill at least 32 fine bins; a sensor of few levels keeps
-// its end levels). Of two spikes, the one with more readings.
+// its end levels). Of two spikes, the one that stands out more from the four zone widths next to
+// it (its count over theirs: a "no return" has no relation to the readings near it, a pile of
+// real near readings has many just beyond it); as sharp, the one with more readings.
 //
 // What a sentinel becomes (SentinelMode):
 //   saturate (the default): it is kept out of the quartiles and then maps beyond the end of the
