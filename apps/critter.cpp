@@ -283,9 +283,10 @@ struct DemoCommand {
         "demo", "Run the whole method on a built-in world and write the results and report");
     sub->add_option("-o,--output", output, "Folder for the results")->capture_default_str();
     world_choice.add_to(*sub, "--world", "Built-in world")->capture_default_str();
-    sub->add_option(flag("policy"), policy,
-                    "Actions: uniform or forward (default: forward for the laser, else uniform)")
-        ->check(CLI::IsMember({"uniform", "forward"}));
+    sub->add_option(
+           flag("policy"), policy,
+           "Actions: uniform, forward or drive (default: forward for the laser, else uniform)")
+        ->check(CLI::IsMember({"uniform", "forward", "drive"}));
     sub->add_option("--steps", steps,
                     "Steps to simulate (default: 20000; 80000 for the eye, whose 1331 action "
                     "boxes need more)");

@@ -86,7 +86,7 @@ TEST(LaserWorld, BadOptionsAndThePolicyAreInputErrors) {
   SimulateOptions run;
   EXPECT_EQ(
       test::input_error_of([&] { parse_option(OptionField{"policy"}, "greedy", run.policy); }),
-      "policy 'greedy' is not one of: uniform, forward");
+      "policy 'greedy' is not one of: uniform, forward, drive");
 }
 
 TEST(LaserWorld, TheForwardPolicyMostlyDrivesForwardWithSmallTurns) {
@@ -181,6 +181,53 @@ TEST(LaserWorld, AShortForwardDriveStillGivesATravelOnItsOwnComponent) {
     }
     EXPECT_EQ(turns, std::set<std::size_t>{0}) << "seed " << seed;
     EXPECT_EQ(travels, std::set<std::size_t>{1}) << "seed " << seed;
+  }
+}
+
+// A laser robot driven as real robots are (Policy::drive: driving forward, turning in place and
+// standing, in segments), 3 000 steps, at full speed and with a controller 5 times slower than
+// its laser and its motion per step a fifth (hold 5): what the outside check asks of a real log
+// of a few thousand scans. One group of every beam, in beam order, and a turn and a travel on
+// different components (measured: seeds 1 to 5 at full speed and 1 to 3 slow all pass, with
+// turns of +-0.73 or +-0.91 and no advance, and travels (0, 0.73) or (0, 0.91)).
+TEST(LaserWorld, ARobotDrivenInSegmentsHasTurnsAndTravelsOfItsOwn) {
+  test::TempDir dir;
+  for (const bool slow : {false, true}) {
+    for (const std::uint64_t seed : {1u, 2u}) {
+      LaserWorldOptions o;
+      if (slow) {
+        o.body.max_turn_deg = 4.5;
+        o.body.max_advance = 1.0;
+      }
+      LaserWorld laser(o);
+      SimulateOptions run;
+      run.steps = slow ? 5000 : 3000;
+      run.seed = seed;
+      run.policy = Policy::drive;
+      run.hold = slow ? 5 : 1;
+      run.figure_steps = 0;
+      simulate_to_files(laser, run, dir / "laser.csv", HistoryFormat::csv, std::nullopt);
+      const Model model = learn(dir / "laser.csv", {});
+      const std::string where = (slow ? "slow, seed " : "seed ") + std::to_string(seed);
+      std::vector<std::size_t> beams(180);
+      for (std::size_t k = 0; k < 180; ++k) beams[k] = k;
+      ASSERT_EQ(model.groups, Groups{beams}) << where;
+      const Sensorium& s = model.sensoria[0];
+      EXPECT_GE(spearman(pairwise_distances(s.formation.positions),
+                         pairwise_distances(arc_positions(180, 180.0))),
+                0.95)
+          << where;
+      ASSERT_TRUE(s.action_space) << where;
+      std::set<std::size_t> turns, travels;
+      for (const auto& p : s.action_space->primitives) {
+        if (std::abs(p.action[0]) >= 0.6 && std::abs(p.action[1]) <= 0.3) {
+          turns.insert(p.component);
+        }
+        if (std::abs(p.action[0]) <= 0.2 && p.action[1] >= 0.25) travels.insert(p.component);
+      }
+      EXPECT_EQ(turns, std::set<std::size_t>{0}) << where;
+      EXPECT_EQ(travels, std::set<std::size_t>{1}) << where;
+    }
   }
 }
 

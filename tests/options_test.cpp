@@ -214,7 +214,7 @@ TEST(Options, EnumNamesRoundTrip) {
   EXPECT_EQ(to_string(WallContact::align), "align");
   EXPECT_EQ(parse_enum<Motor>("tank", "motor"), Motor::tank);
   EXPECT_EQ(input_error_of([] { parse_enum<Policy>("greedy", "policy"); }),
-            "policy 'greedy' is not one of: uniform, forward");
+            "policy 'greedy' is not one of: uniform, forward, drive");
 }
 
 }  // namespace

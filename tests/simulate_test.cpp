@@ -101,6 +101,53 @@ TEST(Simulate, HoldKeepsEachDrawnActionForItsSteps) {
   EXPECT_NE(forward.actions[0], forward.actions[7 * 2]);
 }
 
+// The drive policy: segments of one kind of command with jitter, and a turn in place after every
+// advance that met a wall. The run is replayed step by step in a second world, which meets the
+// walls where the first did, to see which steps touched one.
+TEST(Simulate, TheDrivePolicyHoldsSegmentsAndTurnsAwayFromWalls) {
+  CritterWorld world;
+  SimulateOptions run = small_run(4);
+  run.steps = 20000;
+  run.policy = Policy::drive;
+  const History h = simulate(world, run);
+  EXPECT_NE(nlohmann::json::parse(h.truth)["policy"].get<std::string>().find("drive"),
+            std::string::npos);
+  enum Kind { stand, turn, forward, other };
+  const auto kind_of = [&](std::size_t t) {
+    const double a = h.actions[2 * t], b = h.actions[2 * t + 1];
+    if (a == 0.0 && b == 0.0) return stand;
+    if (std::abs(a) >= 0.15 && std::abs(b) <= 0.25) return turn;
+    if (b >= 0.1 && std::abs(a) <= 0.6) return forward;
+    return other;
+  };
+  std::size_t counts[4] = {}, same = 0;
+  for (std::size_t t = 0; t < h.steps; ++t) {
+    ++counts[kind_of(t)];
+    same += t > 0 && kind_of(t) == kind_of(t - 1) ? 1 : 0;
+  }
+  EXPECT_EQ(counts[other], 0u);
+  EXPECT_GT(counts[stand], h.steps / 20);
+  EXPECT_LT(counts[stand], h.steps / 6);
+  // Turns are 2 in 10 segments drawn and follow every bump: 34 % of the steps here.
+  EXPECT_GT(counts[forward], h.steps * 45 / 100);
+  EXPECT_GT(counts[turn], h.steps / 5);
+  // A new segment comes on 1 draw in 8 (4 while turning), of the same kind on some of them.
+  EXPECT_GT(same, h.steps * 8 / 10);
+  // The jitter: two forward steps of one segment differ.
+  EXPECT_NE(h.actions[2 * 0 + 1], h.actions[2 * 1 + 1]);
+  CritterWorld replay;
+  replay.reset(run.seed);
+  std::size_t touched = 0;
+  for (std::size_t t = 0; t + 1 < h.steps; ++t) {
+    replay.act({h.actions.data() + 2 * t, 2});
+    if (replay.touched() && kind_of(t) == forward) {
+      ++touched;
+      EXPECT_EQ(kind_of(t + 1), turn) << "step " << t + 1;
+    }
+  }
+  EXPECT_GT(touched, 100u);
+}
+
 // The statistics of a 50 000-step wander with the given wall contact.
 nlohmann::json wander_statistics(WallContact contact) {
   CritterWorldOptions o;

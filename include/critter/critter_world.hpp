@@ -158,6 +158,7 @@ class CritterWorld final : public World {
   void sense(std::span<double> out) const override;
   void act(std::span<const double> action) override;
   std::vector<double> state() const override { return {x_, y_, heading_}; }
+  bool touched() const override { return touched_; }
   std::string truth() const override;
   std::string figure_svg(std::span<const std::vector<double>> path) const override;
 
@@ -184,6 +185,7 @@ class CritterWorld final : public World {
   double sonar_cos_[kSonars];   // cos and sin of -k * 22.5 deg, the sonar offsets
   double sonar_sin_[kSonars];
   double x_ = 50.0, y_ = 50.0, heading_ = 0.0;
+  bool touched_ = false;  // the last act() met a wall or an obstacle
   CritterWorldStats stats_;
 };
 

@@ -84,6 +84,7 @@ class LaserWorld final : public World {
   void sense(std::span<double> out) const override;
   void act(std::span<const double> action) override { body_.act(action); }
   std::vector<double> state() const override { return body_.state(); }
+  bool touched() const override { return body_.touched(); }
   std::string truth() const override;
   std::string figure_svg(std::span<const std::vector<double>> path) const override {
     return body_.figure_svg(path);

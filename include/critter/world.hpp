@@ -36,6 +36,10 @@ class World {
   // Truth that only tests, scoring, figures and reports may read, never the learner.
   // The pose or other hidden state, as numbers (the critter: x, y, heading in radians).
   virtual std::vector<double> state() const = 0;
+  // Whether the last act() met a wall or an obstacle, as a bumper would tell a controller: for
+  // the policies that react to it (Policy::drive), never the learner. A world without walls
+  // never meets one.
+  virtual bool touched() const { return false; }
   // The truth file, as JSON text: every sense's kind and geometry, every action's meaning, the
   // parameters. The report's measures read "format": "critter-truth", "world", "senses" (each
   // with "index", "name", "modality", and "direction_deg" or "position" where it has one) and

@@ -170,6 +170,7 @@ void CritterWorld::reset(std::uint64_t seed) {
   } while (blocked_at(x, y));
   place(x, y, rng.uniform(-kPi, kPi));
   stats_ = {};
+  touched_ = false;
 }
 
 double CritterWorld::ray_distance(double x, double y, double angle) const {
@@ -269,9 +270,11 @@ void CritterWorld::act(std::span<const double> action) {
     turn_before = 0.5 * turn;
   }
   heading_ = wrap_angle(heading_ + turn_before);
+  touched_ = false;
   if (advance != 0.0) {
     const double x0 = x_, y0 = y_;
     const bool touched = move(advance * math::cos(heading_), advance * math::sin(heading_));
+    touched_ = touched;
     ++stats_.advancing;
     stats_.contact += touched ? 1 : 0;
     stats_.blocked += math::hypot(x_ - x0, y_ - y0) < 0.5 * std::abs(advance) ? 1 : 0;

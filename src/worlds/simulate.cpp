@@ -34,6 +34,43 @@ void draw_forward(Rng& rng, std::vector<double>& action) {
   action[1] = std::clamp(0.6 + 0.25 * normal(rng), -1.0, 1.0);
 }
 
+// The drive policy's segment (see SimulateOptions::policy): its kind, base command and whether
+// the robot met a wall since the last draw.
+struct Drive {
+  enum class Kind { forward, turn, stand } kind = Kind::stand;
+  double turn = 0.0, advance = 0.0;
+  bool started = false;
+  bool touched = false;
+};
+
+void draw_drive(Rng& rng, Drive& drive, std::vector<double>& action) {
+  const bool bumped = drive.touched && drive.kind == Drive::Kind::forward;
+  drive.touched = false;
+  // Segments last 8 draws on average, turns 4.
+  const double renew = drive.kind == Drive::Kind::turn ? 1.0 / 4.0 : 1.0 / 8.0;
+  if (!drive.started || bumped || rng.uniform() < renew) {
+    drive.started = true;
+    const double kind = bumped ? 0.0 : rng.uniform();
+    if (kind < 0.2) {
+      const double size = rng.uniform(0.4, 1.0);
+      drive = {Drive::Kind::turn, rng.uniform() < 0.5 ? -size : size, 0.0, true, false};
+    } else if (kind < 0.3) {
+      drive = {Drive::Kind::stand, 0.0, 0.0, true, false};
+    } else {
+      const double turn = 0.1 * normal(rng);
+      drive = {Drive::Kind::forward, turn, rng.uniform(0.3, 1.0), true, false};
+    }
+  }
+  if (drive.kind == Drive::Kind::stand) {
+    action[0] = action[1] = 0.0;
+    return;
+  }
+  const double turn = drive.turn + 0.05 * normal(rng);
+  const double advance = drive.advance + 0.05 * normal(rng);
+  action[0] = std::clamp(turn, -1.0, 1.0);
+  action[1] = std::clamp(advance, -1.0, 1.0);
+}
+
 // The header of the histories a run writes.
 HistoryHeader header_of(const World& world, const SimulateOptions& options) {
   HistoryHeader header = world.header();
@@ -55,17 +92,19 @@ SimulateResult simulate_stream(World& world, const SimulateOptions& options, His
                     options.episodes, options.steps));
   }
   const bool forward = options.policy == Policy::forward;
-  if (forward && world.action_count() < 2) {
+  const bool driven = options.policy == Policy::drive;
+  if ((forward || driven) && world.action_count() < 2) {
     throw InputError(
-        fmt::format("policy forward needs a turn and an advance component; world "
+        fmt::format("policy {} needs a turn and an advance component; world "
                     "'{}' has {} action components",
-                    world.name(), world.action_count()));
+                    to_string(options.policy), world.name(), world.action_count()));
   }
   world.reset(options.seed);
   Rng rng(options.seed, 2);
   std::vector<double> senses(world.sense_count());
   std::vector<double> action(world.action_count());
   SimulateResult result;
+  Drive drive;
   std::size_t episode = 0;
   for (std::size_t t = 0; t < options.steps; ++t) {
     // Episode k holds steps [k T / K, (k + 1) T / K) and starts where a seed of its own puts it.
@@ -78,9 +117,11 @@ SimulateResult simulate_stream(World& world, const SimulateOptions& options, His
     if (t % options.hold == 0) {
       for (double& a : action) a = rng.uniform(-1.0, 1.0);
       if (forward) draw_forward(rng, action);
+      if (driven) draw_drive(rng, drive, action);
     }
     if (writer != nullptr) writer->write(senses, action, static_cast<std::int64_t>(episode));
     world.act(action);
+    drive.touched = drive.touched || world.touched();
     if (progress && (t + 1) % 4096 == 0) progress(t + 1, options.steps);
   }
   result.steps = options.steps;
@@ -91,7 +132,11 @@ SimulateResult simulate_stream(World& world, const SimulateOptions& options, His
   if (options.hold > 1) truth["hold"] = options.hold;
   truth["policy"] =
       forward ? "forward: mostly forward with small turns, a turn in place on 1 step in 10"
-              : "uniform random actions in [-1, 1] per component";
+      : driven
+          ? "drive: segments of driving forward (70 %), turning in place (20 %) and standing (10 "
+            "%), 8 draws long on average (turns 4), with jitter; a turn in place after meeting a "
+            "wall"
+          : "uniform random actions in [-1, 1] per component";
   result.truth = truth.dump(2) + "\n";
   return result;
 }
