@@ -22,13 +22,13 @@ namespace critter {
 // component 0 (the turn) N(0, 0.25) and component 1 (the advance) 0.6 + N(0, 0.25), both
 // clipped to [-1, 1], except on 1 step in 10, a turn in place (component 0 uniform in
 // +-[0.5, 1], component 1 uniform in [-1, 0]); further components uniform. Or drive, a robot
-// driven as real robots are, in segments of draws (a new one on each draw with chance 1/8, 1/4
-// while turning):
-// forward (70 %: advance uniform in [0.3, 1], turn N(0, 0.1)), a turn in place (20 %: turn
-// +-[0.4, 1], advance 0) or standing still (10 %), every draw with N(0, 0.05) added to the
-// segment's turn and advance (none standing still), clipped to [-1, 1]; after an advance that met a
-// wall or an obstacle (World::touched, a bumper) the next draw starts a turn in place. forward
-// and drive are for turn-and-advance motors; no policy knows anything about the senses.
+// driven as real robots are, in segments of draws, a new segment on each draw with chance 1/8
+// (1/4 while turning): forward (70 % of the segments: advance uniform in [0.3, 1], turn
+// N(0, 0.1)), a turn in place (20 %: turn +-[0.4, 1], advance 0) or standing still (10 %: both
+// 0). Each draw adds N(0, 0.05) to the segment's turn and advance (but standing), clipped to
+// [-1, 1]. After an advance that met a wall or an obstacle (World::touched, a bumper) the next
+// draw starts a turn in place. forward and drive are for turn-and-advance motors; no policy
+// knows anything about the senses.
 enum class Policy { uniform, forward, drive };
 template <>
 inline constexpr std::array<std::string_view, 3> enum_names<Policy> = {"uniform", "forward",
