@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "critter/critter_world.hpp"
+#include "critter/eye_world.hpp"
 #include "test_util.hpp"
 
 namespace critter {
@@ -146,6 +147,68 @@ TEST(Simulate, TheDrivePolicyHoldsSegmentsAndTurnsAwayFromWalls) {
     }
   }
   EXPECT_GT(touched, 100u);
+}
+
+// The forward policy draws the same commands for every body; the tank's tracks carry them as
+// (advance - turn, advance + turn), clipped: the action of least norm that turns and advances by
+// the commanded fractions of the tank's largest turn and advance.
+TEST(Simulate, APolicysCommandsDriveTheTanksTracks) {
+  CritterWorld critter;
+  CritterWorldOptions o;
+  o.motor = Motor::tank;
+  CritterWorld tank(o);
+  SimulateOptions run = small_run(6);
+  run.policy = Policy::forward;
+  const History commands = simulate(critter, run), tracks = simulate(tank, run);
+  std::size_t turning = 0;
+  for (std::size_t t = 0; t < commands.steps; ++t) {
+    const double turn = commands.actions[2 * t], advance = commands.actions[2 * t + 1];
+    ASSERT_NEAR(tracks.actions[2 * t], std::clamp(advance - turn, -1.0, 1.0), 1e-12) << t;
+    ASSERT_NEAR(tracks.actions[2 * t + 1], std::clamp(advance + turn, -1.0, 1.0), 1e-12) << t;
+    turning += std::abs(turn) >= 0.5 ? 1 : 0;
+  }
+  EXPECT_GT(turning, commands.steps / 20);
+  // The eye advances along its x axis and turns; its sideways shift keeps its uniform draw, so
+  // where the drive stands still only that one moves.
+  EyeWorld eye;
+  SimulateOptions eye_run = small_run(6);
+  eye_run.policy = Policy::drive;
+  const History driven = simulate(eye, eye_run);
+  std::size_t standing = 0, sideways = 0;
+  for (std::size_t t = 0; t < driven.steps; ++t) {
+    if (driven.actions[3 * t] != 0.0 || driven.actions[3 * t + 2] != 0.0) continue;
+    ++standing;
+    sideways += driven.actions[3 * t + 1] != 0.0 ? 1 : 0;
+  }
+  EXPECT_GT(standing, driven.steps / 20);
+  EXPECT_EQ(sideways, standing);
+}
+
+// A body whose two action components both turn and advance alike.
+class Coupled final : public World {
+ public:
+  std::string name() const override { return "coupled"; }
+  const HistoryHeader& header() const override { return header_; }
+  void reset(std::uint64_t) override {}
+  void sense(std::span<double> out) const override { out[0] = 0.0; }
+  void act(std::span<const double>) override {}
+  std::vector<double> state() const override { return {}; }
+  std::string truth() const override {
+    return R"({"motion": {"turn_deg": [1, 1], "advance": [2, 2]}})";
+  }
+  std::string figure_svg(std::span<const std::vector<double>>) const override { return ""; }
+
+ private:
+  HistoryHeader header_{{"s_a"}, {"a_0", "a_1"}};
+};
+
+TEST(Simulate, APolicyNeedsActionsThatTurnAndAdvanceApart) {
+  Coupled world;
+  SimulateOptions run = small_run(1);
+  run.policy = Policy::drive;
+  EXPECT_EQ(test::input_error_of([&] { simulate(world, run); }),
+            "policy drive needs actions that turn and advance independently; world 'coupled' "
+            "has none");
 }
 
 // The statistics of a 50 000-step wander with the given wall contact.

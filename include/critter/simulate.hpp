@@ -27,8 +27,10 @@ namespace critter {
 // N(0, 0.1)), a turn in place (20 %: turn +-[0.4, 1], advance 0) or standing still (10 %: both
 // 0). Each draw adds N(0, 0.05) to the segment's turn and advance (but standing), clipped to
 // [-1, 1]. After an advance that met a wall or an obstacle (World::touched, a bumper) the next
-// draw starts a turn in place. forward and drive are for turn-and-advance motors; no policy
-// knows anything about the senses.
+// draw starts a turn in place. forward and drive command a turn and an advance, as fractions of
+// the body's largest: a turn-and-advance motor takes them as they are, any other motor (the
+// tank's tracks, the eye) the least-norm action that makes them (see simulate.cpp, MotorMap). No
+// policy knows anything about the senses.
 enum class Policy { uniform, forward, drive };
 template <>
 inline constexpr std::array<std::string_view, 3> enum_names<Policy> = {"uniform", "forward",

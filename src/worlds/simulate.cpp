@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
+#include <stdexcept>
 
 #include "critter/error.hpp"
 #include "util/atomic_file.hpp"
@@ -22,17 +24,81 @@ double normal(Rng& rng) {
   return std::sqrt(-2.0 * math::log(u)) * math::cos(2.0 * std::numbers::pi * rng.uniform());
 }
 
+// A policy's command: a turn and an advance, as fractions of the body's largest.
+struct Command {
+  double turn = 0.0, advance = 0.0;
+};
+
 // The forward policy's turn and advance (see SimulateOptions::policy).
-void draw_forward(Rng& rng, std::vector<double>& action) {
+Command draw_forward(Rng& rng) {
   if (rng.uniform() < 0.1) {
     const double size = rng.uniform(0.5, 1.0);
-    action[0] = rng.uniform() < 0.5 ? -size : size;
-    action[1] = rng.uniform(-1.0, 0.0);
-    return;
+    const double turn = rng.uniform() < 0.5 ? -size : size;
+    return {turn, rng.uniform(-1.0, 0.0)};
   }
-  action[0] = std::clamp(0.25 * normal(rng), -1.0, 1.0);
-  action[1] = std::clamp(0.6 + 0.25 * normal(rng), -1.0, 1.0);
+  const double turn = std::clamp(0.25 * normal(rng), -1.0, 1.0);
+  return {turn, std::clamp(0.6 + 0.25 * normal(rng), -1.0, 1.0)};
 }
+
+// How a command becomes the motor's components, from the world's truth ("motion": "turn_deg"
+// and "advance" of each component at +1). A turn-and-advance motor (component 0 turns alone,
+// component 1 advances alone) takes the command as it is. Any other motor takes the action of
+// least norm that makes the commanded fractions of its largest turn and advance (the sums of
+// the magnitudes), clipped to [-1, 1]: the tank's tracks (advance - turn, advance + turn), the
+// eye's shift along x and its turn; a component that neither turns nor advances keeps its
+// uniform draw.
+class MotorMap {
+ public:
+  MotorMap(const World& world, Policy policy) {
+    const auto motion = nlohmann::json::parse(world.truth()).at("motion");
+    const auto turn = motion.at("turn_deg").get<std::vector<double>>();
+    const auto advance = motion.at("advance").get<std::vector<double>>();
+    const std::size_t n = world.action_count();
+    if (turn.size() != n || advance.size() != n) {
+      throw std::logic_error("a world's truth gives its motion for other components");
+    }
+    direct_ = n >= 2 && turn[0] != 0.0 && advance[0] == 0.0 && turn[1] == 0.0 && advance[1] != 0.0;
+    for (std::size_t k = 2; k < n; ++k) direct_ = direct_ && turn[k] == 0.0 && advance[k] == 0.0;
+    if (direct_) return;
+    double tt = 0.0, ta = 0.0, aa = 0.0, largest_turn = 0.0, largest_advance = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      tt += turn[k] * turn[k];
+      ta += turn[k] * advance[k];
+      aa += advance[k] * advance[k];
+      largest_turn += std::abs(turn[k]);
+      largest_advance += std::abs(advance[k]);
+    }
+    const double det = tt * aa - ta * ta;
+    if (!(det > 1e-12 * tt * aa)) {
+      throw InputError(fmt::format(
+          "policy {} needs actions that turn and advance independently; world '{}' has none",
+          to_string(policy), world.name()));
+    }
+    // a = y0 turn + y1 advance with [tt ta; ta aa] y = (t T, v A): the least-norm solution.
+    for (std::size_t k = 0; k < n; ++k) {
+      per_turn_.push_back(largest_turn * (aa * turn[k] - ta * advance[k]) / det);
+      per_advance_.push_back(largest_advance * (tt * advance[k] - ta * turn[k]) / det);
+    }
+  }
+
+  // Writes the command into the action; its other components stay as drawn.
+  void apply(const Command& command, std::vector<double>& action) const {
+    if (direct_) {
+      action[0] = command.turn;
+      action[1] = command.advance;
+      return;
+    }
+    for (std::size_t k = 0; k < action.size(); ++k) {
+      if (per_turn_[k] == 0.0 && per_advance_[k] == 0.0) continue;
+      action[k] =
+          std::clamp(command.turn * per_turn_[k] + command.advance * per_advance_[k], -1.0, 1.0);
+    }
+  }
+
+ private:
+  bool direct_ = true;
+  std::vector<double> per_turn_, per_advance_;  // of each component
+};
 
 // The drive policy's segment (see SimulateOptions::policy): its kind, base command and whether
 // the robot met a wall since the last draw.
@@ -43,7 +109,7 @@ struct Drive {
   bool touched = false;
 };
 
-void draw_drive(Rng& rng, Drive& drive, std::vector<double>& action) {
+Command draw_drive(Rng& rng, Drive& drive) {
   const bool bumped = drive.touched && drive.kind == Drive::Kind::forward;
   drive.touched = false;
   // Segments last 8 draws on average, turns 4.
@@ -61,14 +127,10 @@ void draw_drive(Rng& rng, Drive& drive, std::vector<double>& action) {
       drive = {Drive::Kind::forward, turn, rng.uniform(0.3, 1.0), true, false};
     }
   }
-  if (drive.kind == Drive::Kind::stand) {
-    action[0] = action[1] = 0.0;
-    return;
-  }
+  if (drive.kind == Drive::Kind::stand) return {};
   const double turn = drive.turn + 0.05 * normal(rng);
   const double advance = drive.advance + 0.05 * normal(rng);
-  action[0] = std::clamp(turn, -1.0, 1.0);
-  action[1] = std::clamp(advance, -1.0, 1.0);
+  return {std::clamp(turn, -1.0, 1.0), std::clamp(advance, -1.0, 1.0)};
 }
 
 // The header of the histories a run writes.
@@ -99,6 +161,8 @@ SimulateResult simulate_stream(World& world, const SimulateOptions& options, His
                     "'{}' has {} action components",
                     to_string(options.policy), world.name(), world.action_count()));
   }
+  std::optional<MotorMap> motor;
+  if (forward || driven) motor.emplace(world, options.policy);
   world.reset(options.seed);
   Rng rng(options.seed, 2);
   std::vector<double> senses(world.sense_count());
@@ -116,8 +180,8 @@ SimulateResult simulate_stream(World& world, const SimulateOptions& options, His
     world.sense(senses);
     if (t % options.hold == 0) {
       for (double& a : action) a = rng.uniform(-1.0, 1.0);
-      if (forward) draw_forward(rng, action);
-      if (driven) draw_drive(rng, drive, action);
+      if (forward) motor->apply(draw_forward(rng), action);
+      if (driven) motor->apply(draw_drive(rng, drive), action);
     }
     if (writer != nullptr) writer->write(senses, action, static_cast<std::int64_t>(episode));
     world.act(action);
