@@ -184,21 +184,23 @@ TEST(Simulate, APolicysCommandsDriveTheTanksTracks) {
   EXPECT_EQ(sideways, standing);
 }
 
-// A body whose two action components both turn and advance alike.
+// A body whose two action components both turn and advance alike, or (with an empty truth) one
+// that does not say what its actions do.
 class Coupled final : public World {
  public:
+  explicit Coupled(std::string truth = R"({"motion": {"turn_deg": [1, 1], "advance": [2, 2]}})")
+      : truth_(std::move(truth)) {}
   std::string name() const override { return "coupled"; }
   const HistoryHeader& header() const override { return header_; }
   void reset(std::uint64_t) override {}
   void sense(std::span<double> out) const override { out[0] = 0.0; }
   void act(std::span<const double>) override {}
   std::vector<double> state() const override { return {}; }
-  std::string truth() const override {
-    return R"({"motion": {"turn_deg": [1, 1], "advance": [2, 2]}})";
-  }
+  std::string truth() const override { return truth_; }
   std::string figure_svg(std::span<const std::vector<double>>) const override { return ""; }
 
  private:
+  std::string truth_;
   HistoryHeader header_{{"s_a"}, {"a_0", "a_1"}};
 };
 
@@ -209,6 +211,12 @@ TEST(Simulate, APolicyNeedsActionsThatTurnAndAdvanceApart) {
   EXPECT_EQ(test::input_error_of([&] { simulate(world, run); }),
             "policy drive needs actions that turn and advance independently; world 'coupled' "
             "has none");
+  // A world that does not say takes the commands as they are: component 0 the turn, 1 the
+  // advance, as the critter does.
+  Coupled silent("{}");
+  CritterWorld critter;
+  run.policy = Policy::forward;
+  EXPECT_EQ(simulate(silent, run).actions, simulate(critter, run).actions);
 }
 
 // The statistics of a 50 000-step wander with the given wall contact.

@@ -9,7 +9,7 @@
 #include <cmath>
 #include <numbers>
 #include <optional>
-#include <stdexcept>
+#include <utility>
 
 #include "critter/error.hpp"
 #include "util/atomic_file.hpp"
@@ -50,13 +50,21 @@ Command draw_forward(Rng& rng) {
 class MotorMap {
  public:
   MotorMap(const World& world, Policy policy) {
-    const auto motion = nlohmann::json::parse(world.truth()).at("motion");
-    const auto turn = motion.at("turn_deg").get<std::vector<double>>();
-    const auto advance = motion.at("advance").get<std::vector<double>>();
+    // A world whose truth does not give its motion (one of a library user's) takes the command
+    // as it is, component 0 the turn and 1 the advance.
+    const auto truth = nlohmann::json::parse(world.truth(), nullptr, false);
+    if (truth.is_discarded() || !truth.is_object() || !truth.contains("motion")) return;
+    const auto& motion = truth["motion"];
     const std::size_t n = world.action_count();
-    if (turn.size() != n || advance.size() != n) {
-      throw std::logic_error("a world's truth gives its motion for other components");
+    std::vector<double> turn, advance;
+    for (const auto& [key, into] : {std::pair{"turn_deg", &turn}, std::pair{"advance", &advance}}) {
+      if (!motion.contains(key) || !motion[key].is_array()) return;
+      for (const auto& v : motion[key]) {
+        if (!v.is_number()) return;
+        into->push_back(v.get<double>());
+      }
     }
+    if (turn.size() != n || advance.size() != n) return;
     direct_ = n >= 2 && turn[0] != 0.0 && advance[0] == 0.0 && turn[1] == 0.0 && advance[1] != 0.0;
     for (std::size_t k = 2; k < n; ++k) direct_ = direct_ && turn[k] == 0.0 && advance[k] == 0.0;
     if (direct_) return;
