@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
 #include <utility>
 
 #include "critter/error.hpp"
@@ -173,18 +174,27 @@ std::size_t filled_without(const SenseHistograms::Sense& s, bool top) {
 
 enum class Zone { none, bottom, top };
 
+// The exact extremes of a sensor's readings outside the end zones left out.
+std::pair<double, double> extremes_without(const SenseHistograms::Sense& s, bool without_bottom,
+                                           bool without_top) {
+  double low = std::numeric_limits<double>::infinity();
+  double high = -std::numeric_limits<double>::infinity();
+  const std::pair<const SenseHistograms::Region*, bool> zones[] = {
+      {&s.bottom, without_bottom}, {&s.inner, false}, {&s.top, without_top}};
+  for (const auto& [region, left_out] : zones) {
+    if (left_out || region->count == 0) continue;
+    low = std::min(low, region->low);
+    high = std::max(high, region->high);
+  }
+  return {low, high};
+}
+
 // The readings of a sensor outside the end zones left out, as cells (count, from, to): the
 // bottom zone, the fine bins, the top zone; with their exact extremes.
 class Readings {
  public:
   Readings(const SenseHistograms::Sense& s, bool without_bottom, bool without_top) {
-    const std::pair<const SenseHistograms::Region*, bool> zones[] = {
-        {&s.bottom, without_bottom}, {&s.inner, false}, {&s.top, without_top}};
-    for (const auto& [region, left_out] : zones) {
-      if (left_out || region->count == 0) continue;
-      first_ = std::min(first_, region->low);
-      last_ = std::max(last_, region->high);
-    }
+    std::tie(first_, last_) = extremes_without(s, without_bottom, without_top);
     if (!without_bottom && s.bottom.count > 0) {
       cells_.push_back({s.bottom.count, s.bottom.low, s.bottom.high});
     }
@@ -231,8 +241,7 @@ class Readings {
   };
   std::vector<Cell> cells_;
   std::uint64_t count_ = 0;
-  double first_ = std::numeric_limits<double>::infinity();
-  double last_ = -std::numeric_limits<double>::infinity();
+  double first_ = 0.0, last_ = 0.0;  // from extremes_without
 };
 
 }  // namespace
@@ -271,8 +280,8 @@ std::vector<SenseScaling> find_sentinels(const SenseHistograms& histograms) {
     }
     if (end == Zone::none) continue;
     // The readings left must not all be one value: a sensor of two levels has no sentinel.
-    const Readings left(s, end == Zone::bottom, end == Zone::top);
-    if (!(left.first() < left.last())) continue;
+    const auto [low, high] = extremes_without(s, end == Zone::bottom, end == Zone::top);
+    if (!(low < high)) continue;
     const auto& zone = end == Zone::top ? s.top : s.bottom;
     SenseScaling& scaling = out[c];
     scaling.sentinel = end == Zone::top ? s.max : s.min;
