@@ -28,6 +28,7 @@ set(CRITTER_TESTS
   action_space_test
   episodes_test
   segments_test
+  in_order_test
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
   add_executable(${name} ${name}.cpp)

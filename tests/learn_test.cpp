@@ -436,6 +436,28 @@ TEST(Learn, ThreadCountDoesNotChangeTheModel) {
   }
 }
 
+// Pass 1 adds the segments of a narrow history side by side on threads. A value out of [-1, 1]
+// far into the history makes every raw statistic so far useless (the senses are scaled): the
+// segments on other threads drop theirs, and the model is the one of a single thread.
+TEST(Learn, AValueOutOfRangeLateInTheHistoryGivesTheSameModelOnAnyThreads) {
+  for (std::size_t late : {10u, 20000u, 39999u}) {
+    History h = critter_history(40000, 8);
+    h.senses[late * h.header.sense_count() + 18] = 3.5;
+    std::string first;
+    for (std::size_t threads : {1u, 2u, 3u}) {
+      LearnOptions o;
+      o.threads = threads;
+      const Model model = learn(h, o);
+      ASSERT_EQ(model.normalization.size(), h.header.sense_count());
+      EXPECT_EQ(model.normalization[18].kind, ScalingKind::robust) << late;
+      const std::string json = model_json(model);
+      if (first.empty()) first = json;
+      EXPECT_EQ(json, first) << "value out of range at step " << late << ", " << threads
+                             << " threads";
+    }
+  }
+}
+
 TEST(Learn, ModelJsonHasTheContractFields) {
   const Model model = learn(critter_history(2000, 6));
   const nlohmann::json j = nlohmann::json::parse(model_json(model));

@@ -9,6 +9,7 @@
 
 #include "actions/amvf_tree.hpp"
 #include "critter/error.hpp"
+#include "util/in_order.hpp"
 #include "util/pack.hpp"
 #include "util/threads.hpp"
 
@@ -359,7 +360,6 @@ SegmentTree<AmvfParts> amvf_tree(std::span<const MotionDetectors> detectors,
   if (detectors.empty()) return tree;
   const std::size_t ns = sense_count;
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  std::vector<HistoryChunk> segments(threads);
   // Fills a segment with the next segment_steps steps (fewer at the end of the history); a read
   // that returns them all at once goes straight into the segment.
   HistoryChunk more;
@@ -384,25 +384,34 @@ SegmentTree<AmvfParts> amvf_tree(std::span<const MotionDetectors> detectors,
     }
     return segment.steps;
   };
-  std::vector<AmvfParts> parts(threads);
-  auto credit = [&](std::size_t k) {
-    parts[k].parts.clear();
-    for (const auto& d : detectors) {
-      parts[k].parts.emplace_back(d, action_count, options, box_ranges);
-      parts[k].parts.back().add(segments[k]);
-    }
+  // A segment, read on the calling thread while up to `threads` segments before it are
+  // credited, each on a thread of its own.
+  struct Slot {
+    HistoryChunk segment;
+    AmvfParts parts;
+    std::size_t index = 0;
   };
   std::size_t index = first_segment;
-  for (bool more_to_read = true; more_to_read;) {
-    std::size_t used = 0;  // segments of this batch
-    while (more_to_read && used < threads) {
-      const std::size_t steps = fill(segments[used]);
-      if (steps > 0) ++used;
-      more_to_read = steps == segment_steps;
-    }
-    run_on_threads(used, credit);
-    for (std::size_t k = 0; k < used; ++k) tree.push(index++, 1, std::move(parts[k]));
-  }
+  bool more_to_read = true;
+  in_order<Slot>(
+      threads,
+      [&](Slot& slot) {
+        if (!more_to_read) return false;
+        const std::size_t steps = fill(slot.segment);
+        more_to_read = steps == segment_steps;
+        slot.index = index++;
+        // Made here rather than on the worker, so that the sums are allocated and freed on one
+        // thread: memory given back by the merges is reused for the next segments' sums.
+        slot.parts.parts.clear();
+        for (const auto& d : detectors) {
+          slot.parts.parts.emplace_back(d, action_count, options, box_ranges);
+        }
+        return steps > 0;
+      },
+      [&](Slot& slot) {
+        for (auto& part : slot.parts.parts) part.add(slot.segment);
+      },
+      [&](Slot& slot) { tree.push(slot.index, 1, std::move(slot.parts)); });
   return tree;
 }
 

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <exception>
 #include <functional>
@@ -18,6 +19,8 @@
 #include "learn/segments.hpp"
 #include "learn/sources.hpp"
 #include "learn/team.hpp"
+#include "util/in_order.hpp"
+#include "util/threads.hpp"
 
 namespace critter {
 namespace {
@@ -52,40 +55,78 @@ void check_learn_options(const LearnOptions& options) {
 
 // One pass over the steps of a source that begin at first_step (a multiple of the segment
 // length), cut into segments of segment_steps(width) counted from the history's first step:
-// each segment is accumulated from zero into make(header) by add(state, chunk), then pushed
-// into the segment tree (learn/segments.hpp), whose nodes are returned. The seconds it waited for
-// the reader are added to waited.
+// each segment is accumulated from zero into make(header, threads) by add(state, chunk), then
+// pushed into the segment tree (learn/segments.hpp), whose nodes are returned. A pass over few
+// senses adds its segments on `threads` threads at once, each state on one (make's threads);
+// over many, one segment after the other, each state sharing its blocks among the threads
+// (states made with `threads`). Either way the tree holds the same states. The seconds it waited
+// for the reader are added to waited.
 template <class State>
 struct Pass {
   HistoryHeader header;
   detail::SegmentTree<State> tree;
 };
 
+// The senses up to which a pass adds segments side by side. Above, a state shares each block of
+// its own among the threads, and segments side by side would each hold a state as large.
+constexpr std::size_t kMostSensesForSegmentsSideBySide = 96;
+
 template <class State, class Make, class Add>
 Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step, const char* stage,
-                           const Progress& progress, double& waited, Make&& make, Add&& add,
-                           std::function<void(State&)> merged = {}) {
+                           const Progress& progress, double& waited, std::size_t threads,
+                           Make&& make, Add&& add, std::function<void(State&)> merged = {}) {
   const auto reader = source.open();
   Pass<State> pass{reader->header(), {}};
   pass.tree.on_merged(std::move(merged));
   const std::size_t steps =
       detail::segment_steps(pass.header.sense_count() + pass.header.action_count());
-  std::size_t index = first_step / steps, filled = 0;
-  std::optional<State> current;
-  HistoryChunk chunk;
+  threads = detail::thread_count(threads);
+  const bool side_by_side =
+      threads > 1 && pass.header.sense_count() <= kMostSensesForSegmentsSideBySide;
+  const std::size_t workers = side_by_side ? threads : 1;
+  const std::size_t state_threads = side_by_side ? 1 : threads;
+  struct Slot {
+    std::vector<HistoryChunk> pieces;  // the segment's steps as the reader gave them
+    std::size_t used = 0;              // pieces of this segment still to add
+    std::size_t index = 0;             // the segment's
+    std::optional<State> state;
+  };
+  std::size_t index = first_step / steps;
+  bool ended = false;
   const auto read = [&](HistoryChunk& into, std::size_t max) { return reader->read(into, max); };
-  while (timed_read(read, chunk, steps - filled, waited)) {
-    if (!current) current.emplace(make(pass.header));
-    add(*current, chunk);
-    filled += chunk.steps;
-    if (filled == steps) {
-      pass.tree.push(index++, 1, std::move(*current));
-      current.reset();
-      filled = 0;
+  const auto fill = [&](Slot& slot) {
+    slot.used = 0;
+    std::size_t filled = 0;
+    while (!ended && filled < steps) {
+      if (slot.used == slot.pieces.size()) slot.pieces.emplace_back();
+      HistoryChunk& piece = slot.pieces[slot.used];
+      if (!timed_read(read, piece, steps - filled, waited)) {
+        ended = true;
+        break;
+      }
+      if (filled == 0) slot.state.emplace(make(pass.header, state_threads));
+      filled += piece.steps;
+      // Side by side, the pieces wait for a worker; one segment after the other, each is added
+      // as it comes, so that no more than a piece is held.
+      if (side_by_side) {
+        ++slot.used;
+      } else {
+        add(*slot.state, piece);
+      }
+      if (progress) progress(stage, reader->steps_read(), 0);
     }
-    if (progress) progress(stage, reader->steps_read(), 0);
-  }
-  if (current) pass.tree.push(index, 1, std::move(*current));
+    if (filled == 0) return false;
+    slot.index = index++;
+    return true;
+  };
+  const auto work = [&](Slot& slot) {
+    for (std::size_t k = 0; k < slot.used; ++k) add(*slot.state, slot.pieces[k]);
+  };
+  const auto done = [&](Slot& slot) {
+    pass.tree.push(slot.index, 1, std::move(*slot.state));
+    slot.state.reset();
+  };
+  detail::in_order<Slot>(workers, fill, work, done);
   return pass;
 }
 
@@ -358,8 +399,8 @@ std::vector<SenseScaling> choose_scaling(detail::HistorySource& source, const Le
   std::optional<Pass<HistogramsState>> pass;
   detail::agree(team, [&] {
     pass = segmented_pass<HistogramsState>(
-        source, first_step, "sentinels", progress, waited,
-        [&](const HistoryHeader&) { return make(); },
+        source, first_step, "sentinels", progress, waited, options.threads,
+        [&](const HistoryHeader&, std::size_t) { return make(); },
         [](HistogramsState& s, const HistoryChunk& c) { s.histograms.add(c); });
   });
   std::optional<HistogramsState> histograms = combine(team, std::move(pass->tree), true, make);
@@ -385,44 +426,46 @@ std::vector<SenseScaling> choose_scaling(detail::HistorySource& source, const Le
 Model learn_structure_from(detail::HistorySource& source, const LearnOptions& options,
                            const Progress& progress, detail::Team& team, std::size_t first_step) {
   const auto start = std::chrono::steady_clock::now();
-  double waited = 0.0;               // for the history, over every pass
-  std::size_t statistics_steps = 0;  // steps added to statistics, over every pass
+  double waited = 0.0;                            // for the history, over every pass
+  std::atomic<std::size_t> statistics_steps = 0;  // steps added to statistics, over every pass
   const bool solo = team.size() == 1;
   bool raw_usable = options.normalize != Normalize::minmax;
-  // Whether this rank still keeps raw statistics (it stops once its values leave [-1, 1]).
-  bool keep_raw = raw_usable;
-  std::optional<detail::SenseRanges> seen;  // the ranges of this rank's steps so far
+  // Whether this rank still keeps raw statistics (it stops once its values leave [-1, 1]); the
+  // segments of pass 1 may be added on several threads.
+  std::atomic<bool> keep_raw = raw_usable;
   HistoryHeader header;
   std::optional<FirstState> first;
   std::size_t ns = 0, na = 0;
   // The statistics of a segment merged away, reset for the next segment.
   std::optional<SenseStatistics> spare;
-  const auto make_first = [&] {
+  // (A spare's threads are those of the pass that made it.)
+  const auto make_first = [&](std::size_t threads) {
     FirstState state{detail::SenseRanges(ns), ActionMagnitudes(na), std::nullopt};
     if (keep_raw && spare) {
       spare->reset();
       state.statistics = std::move(spare);
       spare.reset();
     } else if (keep_raw) {
-      state.statistics.emplace(ns, options.statistics, options.threads);
+      state.statistics.emplace(ns, options.statistics, threads);
     }
     return state;
   };
   std::optional<Pass<FirstState>> pass;
   detail::agree(team, [&] {
     pass = segmented_pass<FirstState>(
-        source, first_step, raw_usable ? "pass 1" : "ranges", progress, waited,
-        [&](const HistoryHeader& h) {
+        source, first_step, raw_usable ? "pass 1" : "ranges", progress, waited, options.threads,
+        [&](const HistoryHeader& h, std::size_t threads) {
           ns = h.sense_count();
           na = h.action_count();
-          if (!seen) seen.emplace(ns);
-          return make_first();
+          return make_first(threads);
         },
         [&](FirstState& s, const HistoryChunk& c) {
           s.ranges.add(c);
           s.magnitudes.add(c);
-          seen->add(c);
-          if (keep_raw && options.normalize == Normalize::automatic && seen->outside_unit_range()) {
+          // A segment's own values out of [-1, 1] put the whole history's out: its raw
+          // statistics, and those of every segment made after, will not be used.
+          if (keep_raw && options.normalize == Normalize::automatic &&
+              s.ranges.outside_unit_range()) {
             keep_raw = false;
           }
           if (!keep_raw) s.statistics.reset();
@@ -445,7 +488,7 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
   // The states unpacked on rank 0 have room for statistics; a rank that stopped keeping them
   // sends states without, and merge keeps statistics only when both sides have them.
   keep_raw = raw_usable;
-  first = combine(team, std::move(pass->tree), false, make_first);
+  first = combine(team, std::move(pass->tree), false, [&] { return make_first(options.threads); });
   // The ranges of the whole history on every rank.
   detail::SenseRanges ranges(ns);
   {
@@ -467,21 +510,22 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
   if (raw_usable && first && first->statistics) statistics = std::move(first->statistics);
   if (!raw_usable || detail::scaling_changes_values(scaling, options.sentinel_mode)) {
     statistics.reset();
-    const auto make = [&] {
-      return StatisticsState{SenseStatistics(ns, options.statistics, options.threads)};
+    const auto make = [&](std::size_t threads) {
+      return StatisticsState{SenseStatistics(ns, options.statistics, threads)};
     };
     std::optional<Pass<StatisticsState>> scaled;
     detail::agree(team, [&] {
       scaled = segmented_pass<StatisticsState>(
-          source, first_step, "pass 1", progress, waited,
-          [&](const HistoryHeader&) { return make(); },
+          source, first_step, "pass 1", progress, waited, options.threads,
+          [&](const HistoryHeader&, std::size_t threads) { return make(threads); },
           [&](StatisticsState& s, HistoryChunk& c) {
             detail::apply_scaling(scaling, options.sentinel_mode, c);
             s.statistics.add(c);
             statistics_steps += c.steps;
           });
     });
-    auto whole = combine(team, std::move(scaled->tree), false, make);
+    auto whole =
+        combine(team, std::move(scaled->tree), false, [&] { return make(options.threads); });
     if (whole) statistics = std::move(whole->statistics);
   }
   const double pass_seconds = seconds_since(start);

@@ -1,0 +1,153 @@
+// Work in order on threads (util/in_order.hpp): items are done one after the other in the order
+// they were filled, whatever the threads and however long each takes; no more than `threads` are
+// worked on at once; and an error is the one a run on one thread would throw.
+#include "util/in_order.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "util/rng.hpp"
+
+namespace critter {
+namespace {
+
+struct Item {
+  std::size_t index = 0;
+  std::size_t result = 0;
+  int pause_us = 0;
+};
+
+// Fills items 0, 1, ... count - 1, each with a pause of its own for work.
+struct Numbers {
+  std::size_t count;
+  std::size_t next = 0;
+  Rng rng{7};
+  bool operator()(Item& item) {
+    if (next == count) return false;
+    item.index = next++;
+    item.pause_us = static_cast<int>(rng.uniform(0.0, 300.0));
+    return true;
+  }
+};
+
+void pause(int us) {
+  std::this_thread::sleep_for(std::chrono::microseconds(us));
+}
+
+TEST(InOrder, ItemsAreDoneInTheOrderTheyWereFilled) {
+  for (std::size_t threads : {1u, 2u, 3u, 8u}) {
+    std::vector<std::size_t> done;
+    std::atomic<std::size_t> busy = 0, most_busy = 0;
+    detail::in_order<Item>(
+        threads, Numbers{200},
+        [&](Item& item) {
+          const std::size_t now = ++busy;
+          for (std::size_t seen = most_busy;
+               now > seen && !most_busy.compare_exchange_weak(seen, now);) {
+          }
+          pause(item.pause_us);
+          item.result = item.index * item.index;
+          --busy;
+        },
+        [&](Item& item) {
+          EXPECT_EQ(item.result, item.index * item.index);
+          done.push_back(item.index);
+        });
+    ASSERT_EQ(done.size(), 200u) << threads;
+    for (std::size_t k = 0; k < done.size(); ++k) EXPECT_EQ(done[k], k) << threads;
+    EXPECT_LE(most_busy.load(), std::max<std::size_t>(threads, 1)) << threads;
+  }
+}
+
+// A slot keeps its storage from one item to the next: a slot that is filled again was done.
+TEST(InOrder, ASlotIsFilledAgainOnlyOnceItsItemIsDone) {
+  struct Slot {
+    std::vector<int> data;
+    bool in_use = false;
+  };
+  std::size_t filled = 0, done = 0;
+  detail::in_order<Slot>(
+      2,
+      [&](Slot& slot) {
+        EXPECT_FALSE(slot.in_use) << "slot filled again while its item " << filled << " is out";
+        if (filled == 100) return false;
+        slot.in_use = true;
+        slot.data.assign(1000, static_cast<int>(filled++));
+        return true;
+      },
+      [&](Slot& slot) {
+        pause(static_cast<int>(slot.data[0] % 7) * 50);
+        for (int& v : slot.data) v += 1;
+      },
+      [&](Slot& slot) {
+        EXPECT_EQ(slot.data[999], static_cast<int>(done) + 1);
+        slot.in_use = false;
+        ++done;
+      });
+  EXPECT_EQ(done, 100u);
+}
+
+// Throws "work k" in the work of the items in `failing`, "fill k" when filling item k, and counts
+// the works that ended. Every work begun has ended when in_order returns: none ends later.
+std::string first_error(std::size_t threads, std::vector<std::size_t> failing,
+                        std::size_t fill_fails_at, std::atomic<std::size_t>& ended,
+                        std::size_t& filled) {
+  std::size_t next = 0;
+  filled = 0;
+  try {
+    detail::in_order<Item>(
+        threads,
+        [&](Item& item) {
+          if (next == fill_fails_at) throw std::runtime_error("fill " + std::to_string(next));
+          if (next == 50) return false;
+          item.index = next++;
+          ++filled;
+          return true;
+        },
+        [&](Item& item) {
+          // Later items end sooner, so that their errors come first in time.
+          pause(static_cast<int>(600 - 10 * item.index));
+          ++ended;
+          for (std::size_t k : failing) {
+            if (item.index == k) throw std::runtime_error("work " + std::to_string(k));
+          }
+        },
+        [](Item&) {});
+  } catch (const std::runtime_error& e) {
+    const std::size_t at_return = ended;
+    pause(2000);
+    EXPECT_EQ(ended.load(), at_return) << "a work ended after in_order returned";
+    return e.what();
+  }
+  return "";
+}
+
+TEST(InOrder, TheFirstErrorInItemOrderIsThrown) {
+  for (std::size_t threads : {1u, 2u, 4u}) {
+    std::atomic<std::size_t> ended = 0;
+    std::size_t filled = 0;
+    EXPECT_EQ(first_error(threads, {5, 6}, 99, ended, filled), "work 5") << threads;
+    EXPECT_LE(ended.load(), filled) << threads;
+    // A fill that fails comes after the works of the items before it.
+    ended = 0;
+    EXPECT_EQ(first_error(threads, {6}, 7, ended, filled), "work 6") << threads;
+    EXPECT_LE(ended.load(), filled) << threads;
+    ended = 0;
+    // Every item filled before a failing fill is worked on: its error could come first.
+    EXPECT_EQ(first_error(threads, {8}, 7, ended, filled), "fill 7") << threads;
+    EXPECT_EQ(ended.load(), filled) << threads;
+    EXPECT_EQ(filled, 7u) << threads;
+    ended = 0;
+    EXPECT_EQ(first_error(threads, {}, 99, ended, filled), "") << threads;
+    EXPECT_EQ(filled, 50u) << threads;
+  }
+}
+
+}  // namespace
+}  // namespace critter
