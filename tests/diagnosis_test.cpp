@@ -373,8 +373,11 @@ TEST(Diagnosis, TheTankLearnedWithTheSameLearnerOverThreeSeeds) {
     simulate_to_files(tank, run, dir / "h.csv", HistoryFormat::csv, std::nullopt);
     const Model model = learn(dir / "h.csv", {});
     ASSERT_EQ(model.sensoria.size(), 1u) << "seed " << seed;
-    EXPECT_EQ(model.sensoria[0].formation.sensors.size(), 16u) << "seed " << seed;
-    EXPECT_EQ(model.sensoria[0].formation.sensors.front(), 1u);
+    // The 16 sonars; on seed 1 the smell too (see Learn.TheTanksSonarRingIsExactOverFiveSeeds).
+    const auto& sensors = model.sensoria[0].formation.sensors;
+    EXPECT_EQ(sensors.size(), seed == 1 ? 17u : 16u) << "seed " << seed;
+    EXPECT_EQ(sensors.front(), 1u);
+    EXPECT_EQ(sensors.at(15), 16u) << "seed " << seed;
     EXPECT_EQ(model.sensoria[0].action_space->dof, 2u) << "seed " << seed;
     const nlohmann::json d = diagnosis_json_of(tank, model);
     std::vector<std::vector<double>> turns, travels;

@@ -54,12 +54,20 @@ TEST(Grouping, SweepListsTheStableIntervals) {
 }
 
 TEST(Grouping, AutoThresholdTakesTheWidestIntervalWithABigEnoughGroup) {
-  // Log widths: [0.1, 0.2) 0.69, [0.2, 0.9) 1.50, and the one group of all from 0.9 up to the
-  // diameter 0.9: 0.
+  // The chain {0, 1, 2} holds from 0.1 to 0.9, and the pair joining at 0.2, a group smaller than
+  // min_group = 3, does not end its stable interval: [0.1, 0.9), log width 2.20, against the
+  // one group of all from 0.9 up to the diameter 0.9: 0. The threshold, 0.5, lies in the
+  // sweep's interval [0.2, 0.9).
   const auto sweep = threshold_sweep(chain_and_pair(), 5, 0.0, 1.5);
   const ThresholdChoice choice = choose_threshold(sweep, 5, 3, 0.9);
   EXPECT_EQ(choice.interval, 2u);
-  EXPECT_DOUBLE_EQ(choice.threshold, 0.55);
+  EXPECT_DOUBLE_EQ(choice.threshold, 0.5);
+  EXPECT_NE(choice.reason.find("middle of [0.1000, 0.9000)"), std::string::npos) << choice.reason;
+  // With min_group = 2 the pair is large too, and its joining ends the chain's interval: then
+  // [0.2, 0.9) (1.50) is wider than [0.1, 0.2) (0.69).
+  const ThresholdChoice pairs = choose_threshold(sweep, 5, 2, 0.9);
+  EXPECT_EQ(pairs.interval, 2u);
+  EXPECT_DOUBLE_EQ(pairs.threshold, 0.55);
   // Only the all-in-one interval has a group of 4 or more: it is taken, and said so. Its
   // threshold lies inside it, above the last merge.
   const ThresholdChoice all = choose_threshold(sweep, 5, 4, 0.9);
@@ -72,6 +80,45 @@ TEST(Grouping, AutoThresholdTakesTheWidestIntervalWithABigEnoughGroup) {
   const ThresholdChoice none = choose_threshold(sweep, 5, 6, 0.9);
   EXPECT_EQ(none.interval, 0u);
   EXPECT_NE(none.reason.find("no threshold gives a group of min_group = 6"), std::string::npos);
+}
+
+// A ring of 12 sensors (neighbours 0.3 to 0.425 apart, across 0.8 to 0.9), whole from 0.4125
+// to 0.85, and 4 other sensors that pair off inside that range (at 0.5 and 0.6, then all four at
+// 0.7) and join the ring at 0.85; the last sensor joins at 1.2, diameter 1.6. So robust scaling
+// places the critter's smell, x and y when one sense is in units of its own. Counting every
+// merge as the end of a stable interval, the ring's widest is [0.7, 0.85) (log width 0.19), and
+// the ring with the four others, [0.85, 1.2) (0.34), is taken; but the ring itself is stable
+// over [0.4125, 0.85) (0.72).
+TEST(Grouping, MergesOfSmallGroupsDoNotEndTheStableIntervalOfALargeOne) {
+  const std::size_t ring = 12, n = 17;
+  std::vector<double> d(n * n, 0.0);
+  const auto set = [&](std::size_t i, std::size_t j, double v) { d[i * n + j] = d[j * n + i] = v; };
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i + 1; j < n; ++j) set(i, j, 1.3);
+  }
+  for (std::size_t i = 0; i < ring; ++i) {
+    for (std::size_t j = i + 1; j < ring; ++j) {
+      const std::size_t steps = std::min(j - i, ring - (j - i));
+      set(i, j, steps == 1 ? 0.3 + 0.15 * static_cast<double>(i) / ring : 0.8 + 0.1 * steps / 6.0);
+    }
+  }
+  set(12, 13, 0.5);
+  set(14, 15, 0.6);
+  set(13, 14, 0.7);
+  set(0, 12, 0.85);
+  set(0, 16, 1.2);
+  set(1, 16, 1.6);
+  const auto sweep = threshold_sweep(d, n, 0.0, 1.7);
+  const ThresholdChoice choice = choose_threshold(sweep, n, 10, 1.6);
+  const Groups groups = closure(mcrt(d, n, choice.threshold));
+  ASSERT_FALSE(groups.empty());
+  EXPECT_EQ(groups.front(), (std::vector<std::size_t>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}))
+      << choice.reason;
+  EXPECT_EQ(groups.back(), (std::vector<std::size_t>{16})) << choice.reason;
+  EXPECT_NE(choice.reason.find("middle of [0.4125, 0.8500)"), std::string::npos) << choice.reason;
+  // Where no group reaches min_group, every merge still ends an interval: the singles' [0, 0.3).
+  const ThresholdChoice none = choose_threshold(sweep, n, 20, 1.6);
+  EXPECT_EQ(none.interval, 0u);
 }
 
 TEST(Grouping, SensorsThatChainFarBelowTheirDiameterAreOneGroup) {

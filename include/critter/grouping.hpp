@@ -38,19 +38,21 @@ std::vector<SweepInterval> threshold_sweep(const std::vector<double>& d, std::si
 
 struct ThresholdChoice {
   double threshold = 0.0;
-  std::size_t interval = 0;  // index into the sweep
+  std::size_t interval = 0;  // index into the sweep: the interval that holds the threshold
   std::string reason;
 };
 
-// The automatic threshold: the middle of the widest interval of the sweep (width measured as
+// The automatic threshold: the middle of the widest stable interval (width measured as
 // log(to / from), since distances are ratios) whose largest group has at least min_group
-// members. The interval of one group of all sensors has no end; it is measured up to
-// `diameter`, the largest distance between two sensors. So a set of sensors that chain
-// together at distances far below its diameter (a retina, a laser fan: every sensor is close to
-// its neighbours, far from the other end) is one group, while sensors of several modalities,
-// whose last merge comes near the largest distance (the critter: 1.05 against 1.44), are not.
-// When no group can reach min_group, the widest interval of all, which gives no sensorium. The
-// reason says which.
+// members. A stable interval is a run of consecutive intervals of the sweep over which the
+// groups of at least min_group members stay the same: merges among smaller groups (a smell with
+// a position) do not end it. The interval of one group of all sensors has no end; it is
+// measured up to `diameter`, the largest distance between two sensors. So a set of sensors that
+// chain together at distances far below its diameter (a retina, a laser fan: every sensor is
+// close to its neighbours, far from the other end) is one group, while sensors of several
+// modalities, whose last merge comes near the largest distance (the critter: 1.05 against
+// 1.44), are not. When no group can reach min_group, the widest interval of the sweep, every
+// merge ending one, which gives no sensorium. The reason says which.
 ThresholdChoice choose_threshold(const std::vector<SweepInterval>& sweep, std::size_t n,
                                  std::size_t min_group, double diameter);
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <tuple>
 
 #include "critter/error.hpp"
@@ -136,21 +137,56 @@ ThresholdChoice choose_threshold(const std::vector<SweepInterval>& sweep, std::s
     if (everything(s)) return diameter > s.from ? math::log(diameter / s.from) : 0.0;
     return math::log(s.to / s.from);
   };
-  // The widest interval whose largest group has at least `smallest` members.
-  const auto pick = [&](std::size_t smallest) {
-    std::size_t best = sweep.size();
+  // Stable: the groups of at least `smallest` members stay as they are. Merges among smaller
+  // groups (a smell and a position) do not end a stable interval, so consecutive intervals of
+  // the sweep with the same large groups are one; with smallest 0, every merge ends one.
+  struct Run {
+    std::size_t first = 0, last = 0;  // sweep intervals [first, last]
+    double from = 0.0, to = 0.0;
+  };
+  const auto large_groups = [](const SweepInterval& s, std::size_t smallest) {
+    Groups large;
+    for (const auto& g : s.groups) {
+      if (g.size() >= smallest) large.push_back(g);
+    }
+    return large;
+  };
+  const auto runs_of = [&](std::size_t smallest) {
+    std::vector<Run> runs;
+    Groups before;
     for (std::size_t k = 0; k < sweep.size(); ++k) {
-      if (sweep[k].largest < smallest) continue;
-      if (best == sweep.size() || width(sweep[k]) > width(sweep[best])) best = k;
+      Groups large = large_groups(sweep[k], std::max<std::size_t>(smallest, 1));
+      if (smallest > 0 && !runs.empty() && large == before) {
+        runs.back().last = k;
+        runs.back().to = sweep[k].to;
+      } else {
+        runs.push_back({k, k, sweep[k].from, sweep[k].to});
+      }
+      before = std::move(large);
+    }
+    return runs;
+  };
+  const auto run_width = [&](const Run& r) {
+    SweepInterval span = sweep[r.last];
+    span.from = r.from;
+    return width(span);
+  };
+  // The widest stable interval whose largest group has at least `smallest` members.
+  const auto pick = [&](std::size_t smallest) {
+    const std::vector<Run> runs = runs_of(smallest);
+    std::optional<Run> best;
+    for (const Run& r : runs) {
+      if (sweep[r.last].largest < smallest) continue;
+      if (!best || run_width(r) > run_width(*best)) best = r;
     }
     return best;
   };
   std::string why;
-  std::size_t best = pick(min_group);
-  if (best != sweep.size()) {
+  std::optional<Run> best = pick(min_group);
+  if (best) {
     why = fmt::format("the widest stable interval whose largest group has at least {} members",
                       min_group);
-    if (everything(sweep[best])) {
+    if (everything(sweep[best->last])) {
       why += fmt::format(
           ": one group of all sensors, from the last merge up to the largest distance, {:.4f}",
           diameter);
@@ -162,14 +198,20 @@ ThresholdChoice choose_threshold(const std::vector<SweepInterval>& sweep, std::s
         "the widest stable interval",
         min_group);
   }
-  const auto& s = sweep[best];
-  ThresholdChoice choice;
-  choice.interval = best;
   // The one group of all sensors ends at the diameter when that lies inside the sweep.
-  const double to = everything(s) && diameter > s.from && diameter < s.to ? diameter : s.to;
-  choice.threshold = 0.5 * (s.from + to);
+  const SweepInterval& end = sweep[best->last];
+  const double to =
+      everything(end) && diameter > end.from && diameter < end.to ? diameter : best->to;
+  ThresholdChoice choice;
+  choice.threshold = 0.5 * (best->from + to);
+  // The sweep interval that holds the threshold, whose groups are the ones chosen.
+  choice.interval = best->first;
+  while (choice.interval < best->last && sweep[choice.interval].to <= choice.threshold) {
+    ++choice.interval;
+  }
+  const auto& s = sweep[choice.interval];
   choice.reason = fmt::format("middle of [{:.4f}, {:.4f}), {} ({} groups, the largest of {})",
-                              s.from, to, why, s.groups.size(), s.largest);
+                              best->from, to, why, s.groups.size(), s.largest);
   return choice;
 }
 
