@@ -349,6 +349,15 @@ void print_ceilings(const Model& model) {
           "  ceiling of {}: its {:.3g} pair-steps take {:.3f} s at the pair kernel's speed here "
           "now ({:.1f} G pair-steps/s)\n",
           stage, amount, amount / speed, speed / 1e9);
+    } else if (what == "steps of statistics") {
+      const std::size_t threads = detail::thread_count(model.options.threads);
+      const double speed =
+          detail::statistics_speed(model.header.sense_count(), model.options.statistics, threads);
+      if (!(speed > 0)) continue;
+      fmt::print(
+          "  ceiling of {}: its {:.0f} steps of statistics take {:.3f} s at their speed here now "
+          "({:.3g} M steps/s on {} thread{}, 512 steps over and over)\n",
+          stage, amount, amount / speed, speed / 1e6, threads, threads == 1 ? "" : "s");
     } else if (what == "steps") {
       const std::size_t threads = detail::thread_count(model.options.threads);
       const double speed = detail::motion_field_speed(model, threads);
@@ -561,14 +570,10 @@ struct InfoCommand {
   }
 
   void run() {
-    // A CSV is parsed on every core and read ahead while the ranges are taken, as learn reads it;
-    // the same values and the same errors as one thread.
+    // A CSV is parsed on every core, ahead of the ranges being taken, as learn reads it; the
+    // same values and the same errors as one thread.
     std::unique_ptr<HistoryReader> reader = open_history(input);
-    const std::size_t threads = std::max(1u, std::thread::hardware_concurrency());
-    if (history_format_of(input) == HistoryFormat::csv && threads > 1) {
-      reader->set_threads(threads);
-      reader = prefetch_history(std::move(reader));
-    }
+    reader->set_threads(0);
     const HistoryHeader& header = reader->header();
     const std::size_t ns = header.sense_count(), na = header.action_count();
     std::vector<double> low(ns + na, std::numeric_limits<double>::infinity());

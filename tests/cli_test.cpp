@@ -181,6 +181,10 @@ TEST(Cli, LearnWritesTheModelAndSaysWhatItFound) {
   // step (3 000 steps) against the detectors' speed (the spill is off: no spill ceiling).
   EXPECT_NE(timed.out.find("  ceiling of pass 1: its "), std::string::npos) << timed.out;
   EXPECT_NE(timed.out.find(" pair-steps take "), std::string::npos) << timed.out;
+  // And its statistics, of the 3 000 steps, against a state adding a block over and over.
+  EXPECT_NE(timed.out.find("  ceiling of pass 1: its 3000 steps of statistics take "),
+            std::string::npos)
+      << timed.out;
   EXPECT_NE(timed.out.find("  ceiling of pass 2: its 3000 steps of motion fields take "),
             std::string::npos)
       << timed.out;

@@ -99,7 +99,9 @@ TEST(Grouping, MergesOfSmallGroupsDoNotEndTheStableIntervalOfALargeOne) {
   for (std::size_t i = 0; i < ring; ++i) {
     for (std::size_t j = i + 1; j < ring; ++j) {
       const std::size_t steps = std::min(j - i, ring - (j - i));
-      set(i, j, steps == 1 ? 0.3 + 0.15 * static_cast<double>(i) / ring : 0.8 + 0.1 * steps / 6.0);
+      set(i, j,
+          steps == 1 ? 0.3 + 0.15 * static_cast<double>(i) / ring
+                     : 0.8 + 0.1 * static_cast<double>(steps) / 6.0);
     }
   }
   set(12, 13, 0.5);

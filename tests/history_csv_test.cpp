@@ -5,6 +5,7 @@
 #include <bit>
 #include <charconv>
 #include <cmath>
+#include <tuple>
 #include <utility>
 
 #include "critter/history.hpp"
@@ -276,6 +277,127 @@ TEST(HistoryCsv, ReadingAheadHandsOutTheSameStepsAndErrors) {
   HistoryChunk chunk;
   EXPECT_TRUE(dropped->read(chunk, 10));
   dropped.reset();
+}
+
+// Parsing ahead in blocks of whole lines, each ending at the last line end before a multiple of
+// kCsvParseBlockBytes (1 MiB) of the file: blank lines and errors where blocks meet are what one
+// thread says. A file of about 8 MB whose rows are 20 to 40 bytes; each case puts its lines
+// at the last line that ends before 4, 5, 6 and 7 MiB, where blocks end, and reads it with 1,
+// 2 and 3 threads, in chunks of 4 096 and of 1 000 steps.
+TEST(HistoryCsv, ParsingAheadInBlocksKeepsWhatOneThreadReadsAndThrows) {
+  TempDir dir;
+  std::vector<std::string> lines = {"s_a,s_b,a_c"};
+  std::vector<std::size_t> ends;  // byte offset after each line's end
+  std::size_t bytes = 0;
+  for (int t = 0; bytes < (std::size_t{8} << 20); ++t) {
+    lines.push_back(fmt::format("{},{},{}", t * 0.001, std::sin(t), (t % 7) / 7.0));
+    bytes += lines.back().size() + 1;
+  }
+  bytes = 0;
+  for (const auto& l : lines) ends.push_back(bytes += l.size() + 1);
+  // The 0-based index of the last line that ends before `offset`.
+  const auto last_before = [&](std::size_t offset) {
+    return static_cast<std::size_t>(std::upper_bound(ends.begin(), ends.end(), offset) -
+                                    ends.begin()) -
+           1;
+  };
+  const auto text_of = [](const std::vector<std::string>& rows, bool final_newline) {
+    std::string text;
+    for (const auto& r : rows) text += r + "\n";
+    if (!final_newline) text.pop_back();
+    return text;
+  };
+  const auto read_all = [&](const std::string& text, std::size_t threads, std::size_t most) {
+    write_file(dir / "h.csv", text);
+    std::vector<double> values;
+    std::size_t steps = 0;
+    const std::string error = input_error_of([&] {
+      auto reader = open_history(dir / "h.csv");
+      reader->set_threads(threads);
+      values = steps_of(*reader, most);
+      steps = reader->steps_read();
+    });
+    return std::make_tuple(values, steps, error);
+  };
+  struct Case {
+    const char* what;
+    std::vector<std::string> rows;
+    bool final_newline = true;
+    std::string error;  // what its message starts with after the path, "" for none
+  };
+  std::vector<Case> cases;
+  cases.push_back({"clean", lines, true, ""});
+  cases.push_back({"no final line end, blank lines at the end", lines, false, ""});
+  // Messages name the line (1-based, the header line 1) and no column.
+  const auto at_line = [](std::size_t index, const char* message) {
+    return fmt::format(":{}: {}", index + 1, message);
+  };
+  for (std::size_t mib : {4u, 5u, 6u, 7u}) {
+    const std::size_t at = last_before(mib << 20);
+    {
+      Case c{"two blank lines ending a block, a row after", lines, true,
+             at_line(at - 1, "empty line")};
+      c.rows[at - 1] = c.rows[at] = "";
+      cases.push_back(c);
+    }
+    {
+      Case c{"a blank line ending a block, a bad row first in the next", lines, true,
+             at_line(at, "empty line")};
+      c.rows[at] = "";
+      c.rows[at + 1] = "1,x,0";
+      cases.push_back(c);
+    }
+    {
+      Case c{"a bad row at the start of a block, a ragged one before it", lines, true,
+             at_line(at - 3, "the row has 4 fields")};
+      c.rows[at + 2] = "1,x,0";
+      c.rows[at - 3] = "1,2,0,4";
+      cases.push_back(c);
+    }
+  }
+  {
+    // A block of nothing but blank lines (1.5 million of them), then a row.
+    const std::size_t at = last_before(std::size_t{5} << 20);
+    Case c{"a whole block of blank lines, then a row", lines, true, at_line(at, "empty line")};
+    c.rows.insert(c.rows.begin() + static_cast<long>(at), 1500000, "");
+    cases.push_back(c);
+    // The same at the end of the file: allowed.
+    Case end{"a whole block of blank lines at the end", lines, true, ""};
+    end.rows.insert(end.rows.end(), 1500000, "");
+    cases.push_back(end);
+  }
+  // A reader dropped after its first chunk stops its threads, with blocks still being parsed.
+  write_file(dir / "h.csv", text_of(lines, true));
+  for (std::size_t threads : {2u, 3u}) {
+    auto reader = open_history(dir / "h.csv");
+    reader->set_threads(threads);
+    HistoryChunk chunk;
+    EXPECT_TRUE(reader->read(chunk, 10));
+    EXPECT_EQ(chunk.steps, 10u);
+    reader.reset();
+  }
+  for (const Case& c : cases) {
+    const std::string text = text_of(c.rows, c.final_newline);
+    const auto one = read_all(text, 1, 4096);
+    const std::string& error = std::get<2>(one);
+    if (c.error.empty()) {
+      EXPECT_EQ(error, "<no exception>") << c.what;
+      EXPECT_EQ(std::get<1>(one), lines.size() - 1) << c.what;
+    } else {
+      const std::string prefix = (dir / "h.csv").string() + c.error;
+      EXPECT_EQ(error.rfind(prefix, 0), 0u) << c.what << ": " << error;
+    }
+    for (std::size_t threads : {2u, 3u}) {
+      for (std::size_t most : {4096u, 1000u}) {
+        const auto ahead = read_all(text, threads, most);
+        EXPECT_EQ(std::get<2>(ahead), error) << c.what << ", " << threads << " threads";
+        if (c.error.empty()) {
+          EXPECT_EQ(std::get<0>(ahead), std::get<0>(one)) << c.what << ", " << threads;
+          EXPECT_EQ(std::get<1>(ahead), std::get<1>(one)) << c.what << ", " << threads;
+        }
+      }
+    }
+  }
 }
 
 // skip() passes over rows by their line ends: CRLF, rows longer than the read block and trailing

@@ -89,8 +89,10 @@ class HistoryReader {
   // later range of the steps: the processes before it read those); the others read them.
   virtual std::size_t skip(std::size_t steps);
 
-  // Threads that read() may use to parse text (the CSV reader does); 0 means all cores, the
-  // default is 1. The values read do not depend on it.
+  // Threads that read() may use to parse text; 0 means all cores, the default is 1. The values
+  // read and the errors do not depend on it. With more than one, a CSV reader parses ahead from
+  // its first read on: a thread of its own reads blocks of whole lines, the threads parse them,
+  // and read() hands their rows out in file order.
   void set_threads(std::size_t threads);
 
  protected:

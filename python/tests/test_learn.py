@@ -40,9 +40,10 @@ def test_the_papers_results(critter_model):
     for stage, part, seconds in m.timing_parts:
         assert part == "waiting for the history" and 0 <= seconds <= stages[stage]
     assert [stage for stage, _, _ in m.timing_parts] == ["pass 1", "pass 2"]
-    # A history in memory: pass 1's pair-steps, 210 a step over one pass, pass 2's motion fields
-    # of every step, and no spill.
+    # A history in memory: pass 1's pair-steps, 210 a step over one pass, and its steps of
+    # statistics; pass 2's motion fields of every step, and no spill.
     assert m.timing_amounts == [("pass 1", "pair-steps", 210.0 * m.steps),
+                                ("pass 1", "steps of statistics", float(m.steps)),
                                 ("pass 2", "steps", float(m.steps))]
     a = s.action_space
     assert a.dof == 2

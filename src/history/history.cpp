@@ -105,6 +105,33 @@ std::string action_range_message(std::string_view name, double value) {
   return fmt::format("action '{}' is {}, outside [-1, 1]; scale actions into [-1, 1]", name, value);
 }
 
+std::size_t hand_out_rows(HistoryChunk& from, std::size_t& offset, std::size_t max_steps,
+                          HistoryChunk& into) {
+  const std::size_t rows = std::min(max_steps, from.steps - offset);
+  if (offset == 0 && rows == from.steps) {
+    std::swap(into, from);
+    from.steps = offset = 0;
+    return rows;
+  }
+  const std::size_t ns = from.sense_count, na = from.action_count;
+  into.first = from.first + offset;
+  into.steps = rows;
+  into.sense_count = ns;
+  into.action_count = na;
+  const auto first = static_cast<long>(offset), last = static_cast<long>(offset + rows);
+  into.senses.assign(from.senses.begin() + first * static_cast<long>(ns),
+                     from.senses.begin() + last * static_cast<long>(ns));
+  into.actions.assign(from.actions.begin() + first * static_cast<long>(na),
+                      from.actions.begin() + last * static_cast<long>(na));
+  if (from.episodes.empty()) {
+    into.episodes.clear();
+  } else {
+    into.episodes.assign(from.episodes.begin() + first, from.episodes.begin() + last);
+  }
+  offset += rows;
+  return rows;
+}
+
 }  // namespace detail
 
 void HistoryReader::check_length_at_end() const {

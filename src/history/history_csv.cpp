@@ -7,11 +7,14 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <condition_variable>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <deque>
 #include <exception>
 #include <future>
+#include <mutex>
 #include <string_view>
 #include <thread>
 #include <unordered_map>
@@ -21,12 +24,32 @@
 #include "history/history_internal.hpp"
 #include "util/atomic_file.hpp"
 #include "util/file.hpp"
-#include "util/threads.hpp"
+#include "util/in_order.hpp"
 
 namespace critter::detail {
 namespace {
 
 constexpr std::size_t kBlockBytes = std::size_t{1} << 22;
+
+// The line ends ('\n') among n bytes, eight at a time: a byte of w ^ "\n\n\n\n\n\n\n\n" is zero
+// exactly where w holds a line end; ((x & 0x7f..) + 0x7f..) | x sets the top bit of every byte of
+// x that is not zero, without carries between bytes; and multiplying the zero bytes' top bits,
+// moved to the bottom, by 0x0101.. adds them up in the top byte (no popcount instruction in the
+// default x86-64 target).
+std::size_t line_ends(const char* p, std::size_t n) {
+  constexpr std::uint64_t kLow7 = 0x7f7f7f7f7f7f7f7fULL, kEnds = 0x0a0a0a0a0a0a0a0aULL;
+  constexpr std::uint64_t kOnes = 0x0101010101010101ULL;
+  std::size_t count = 0, k = 0;
+  for (; k + 8 <= n; k += 8) {
+    std::uint64_t w = 0;
+    std::memcpy(&w, p + k, 8);
+    const std::uint64_t x = w ^ kEnds;
+    const std::uint64_t zero = ~(((x & kLow7) + kLow7) | x) & ~kLow7;
+    count += static_cast<std::size_t>(((zero >> 7) * kOnes) >> 56);
+  }
+  for (; k < n; ++k) count += p[k] == '\n' ? 1 : 0;
+  return count;
+}
 
 std::string_view trim(std::string_view text) {
   while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);
@@ -58,12 +81,22 @@ class CsvHistoryReader final : public HistoryReader {
   }
   CsvHistoryReader(const CsvHistoryReader&) = delete;
   CsvHistoryReader& operator=(const CsvHistoryReader&) = delete;
+  ~CsvHistoryReader() override {
+    if (!producer_.joinable()) return;
+    {
+      const std::lock_guard lock(pipe_mutex_);
+      stopping_ = true;
+    }
+    pipe_changed_.notify_all();
+    producer_.join();
+  }
 
   // Passes over rows by their line ends alone, as fast as lines are found: their values are not
   // parsed, so an error in them is left to whoever reads those rows (under mpirun, the process
   // whose range holds them). An empty line inside the history is an error here too, since
   // passing over it would miscount the rows.
   std::size_t skip(std::size_t steps) override {
+    if (producer_.joinable()) return HistoryReader::skip(steps);  // rows already parsed ahead
     std::size_t passed = 0;
     std::string_view line;
     while (passed < steps && next_line(line)) {
@@ -76,6 +109,7 @@ class CsvHistoryReader final : public HistoryReader {
   }
 
   bool read(HistoryChunk& chunk, std::size_t max_steps) override {
+    if (threads_ > 1 || producer_.joinable()) return read_parsed(chunk, max_steps);
     const std::size_t ns = header_.sense_count();
     const std::size_t na = header_.action_count();
     chunk.first = steps_read_;
@@ -148,33 +182,240 @@ class CsvHistoryReader final : public HistoryReader {
                       "empty line inside the history; remove it (only the end may be blank)");
   }
 
-  // Parses the pending lines into consecutive rows. With several threads, each parses a run of
-  // lines; the first error in file order is the one thrown, as a single thread would.
+  // Parses the pending lines into consecutive rows (one thread; with more, read_parsed).
   void parse_rows(double* senses, double* actions, std::int64_t* episodes) const {
-    const std::size_t n = pending_.size(), ns = header_.sense_count(), na = header_.action_count();
+    const std::size_t ns = header_.sense_count(), na = header_.action_count();
     const std::size_t ne = header_.episodes ? 1 : 0;
-    auto parse = [&](std::size_t first, std::size_t last) {
-      for (std::size_t k = first; k < last; ++k) {
-        parse_row(pending_[k], senses + k * ns, actions + k * na, episodes + k * ne);
+    for (std::size_t k = 0; k < pending_.size(); ++k) {
+      parse_row(pending_[k], senses + k * ns, actions + k * na, episodes + k * ne);
+    }
+  }
+
+  // Parsing ahead, with more than one thread: from the first read on, a thread of its own (the
+  // producer) reads blocks of whole lines of about kCsvParseBlockBytes, threads_ workers parse
+  // them (util/in_order.hpp), and the producer queues their rows in file order, at most two
+  // blocks ahead of read(). An error is the one a single thread meets first: a worker keeps the
+  // first error of its block, and the producer, in file order, throws it after the rows of the
+  // blocks before; read() throws it once those rows are handed out (the rows of the failing
+  // block before its error are not).
+  struct Block {
+    std::vector<char> text;  // [0, bytes): whole lines, the last may end the file without an end
+    std::size_t bytes = 0;
+    std::size_t first_line = 0, lines = 0;  // set by the producer, in file order
+    HistoryChunk rows;
+    // What a worker finds, its lines numbered from 1: the first error, whether a line is not
+    // blank, and the first line of the blank lines that end the block (0: none).
+    std::exception_ptr error;
+    bool any_row = false;
+    std::size_t blank_at_end = 0;
+  };
+  struct Stopped {};  // the reader is being destroyed
+
+  bool read_parsed(HistoryChunk& chunk, std::size_t max_steps) {
+    if (!producer_.joinable()) producer_ = std::thread([this] { produce(); });
+    if (offset_ == current_.steps) {
+      std::unique_lock lock(pipe_mutex_);
+      pipe_changed_.wait(lock, [&] { return !ready_.empty() || pipe_ended_; });
+      if (ready_.empty()) {
+        lock.unlock();
+        if (pipe_error_) std::rethrow_exception(pipe_error_);
+        chunk =
+            HistoryChunk{steps_read_, 0, header_.sense_count(), header_.action_count(), {}, {}, {}};
+        check_length_at_end();
+        return false;
+      }
+      // Chunks handed back are kept for the producer, up to more than the pipeline and its caller
+      // hold at once: a chunk dropped and made again would leave the threads' heaps fragmented.
+      if (spare_rows_.size() < 8) spare_rows_.push_back(std::move(current_));
+      current_ = std::move(ready_.front());
+      ready_.pop_front();
+      offset_ = 0;
+      lock.unlock();
+      pipe_changed_.notify_all();
+    }
+    const std::size_t rows = hand_out_rows(current_, offset_, max_steps, chunk);
+    chunk.first = steps_read_;
+    steps_read_ += rows;
+    return true;
+  }
+
+  // The producer: from what the buffer holds after the header (and any skipped rows) on.
+  void produce() {
+    // What the buffer holds is the first text (the file's bytes from `offset` on); the buffer
+    // itself is no longer needed.
+    std::vector<char> carry;
+    carry.swap(buffer_);
+    carry.resize(end_);
+    std::size_t carry_from = begin_;  // carry's text not yet in a block
+    std::uint64_t offset = static_cast<std::uint64_t>(::ftello(file_.get())) - (end_ - begin_);
+    begin_ = end_ = 0;
+    std::size_t next_line = line_ + 1;
+    std::size_t blank = blank_lines_;  // the first blank line since the last row, 0 if none
+    bool at_end = eof_;
+    // Appends to b up to `bytes` bytes in all, what was carried over first, then from the file
+    // (fewer at its end).
+    const auto gather = [&](Block& b, std::size_t bytes) {
+      if (b.text.size() < bytes) b.text.resize(bytes + bytes / 8);  // zeroed where it grows
+      while (b.bytes < bytes) {
+        if (carry_from < carry.size()) {
+          const std::size_t n = std::min(bytes - b.bytes, carry.size() - carry_from);
+          std::copy_n(carry.begin() + static_cast<long>(carry_from), n,
+                      b.text.begin() + static_cast<long>(b.bytes));
+          b.bytes += n;
+          carry_from += n;
+          if (carry_from == carry.size()) {
+            carry.clear();
+            if (carry.capacity() > 2 * kCsvParseBlockBytes) std::vector<char>().swap(carry);
+            carry_from = 0;
+          }
+          continue;
+        }
+        if (at_end) return;
+        const std::size_t got =
+            std::fread(b.text.data() + b.bytes, 1, bytes - b.bytes, file_.get());
+        b.bytes += got;
+        if (got == 0) {
+          if (std::ferror(file_.get()) != 0) {
+            throw InputError(
+                fmt::format("reading {} failed: {}", path_.string(), std::strerror(errno)));
+          }
+          at_end = true;
+        }
       }
     };
-    const std::size_t parts = std::min(threads_, n / 256);
-    if (parts <= 1) {
-      parse(0, n);
-      return;
-    }
-    std::vector<std::exception_ptr> errors(parts);
-    auto part = [&](std::size_t p) {
-      try {
-        parse(n * p / parts, n * (p + 1) / parts);
-      } catch (...) {
-        errors[p] = std::current_exception();
+    // A block ends at the last line end before a multiple of kCsvParseBlockBytes of the file (or
+    // at the first after it, for a line that crosses it), or at the end of the file; what follows
+    // its end is carried over to the next block.
+    const auto fill = [&](Block& b) {
+      {
+        const std::lock_guard lock(pipe_mutex_);
+        if (stopping_) return false;
+        if (b.rows.senses.capacity() == 0 && !spare_rows_.empty()) {
+          b.rows = std::move(spare_rows_.back());
+          spare_rows_.pop_back();
+        }
       }
+      b.bytes = 0;
+      // The first multiple at least half a block on (the block before ended just below one).
+      const std::uint64_t target =
+          ((offset + kCsvParseBlockBytes / 2) / kCsvParseBlockBytes + 1) * kCsvParseBlockBytes;
+      gather(b, static_cast<std::size_t>(target - offset));
+      if (b.bytes == 0) return false;
+      const char* end = static_cast<const char*>(::memrchr(b.text.data(), '\n', b.bytes));
+      for (std::size_t searched = 0; end == nullptr;) {
+        // A line across the multiple: up to its end.
+        searched = b.bytes;
+        gather(b, b.bytes + kCsvParseBlockBytes);
+        if (b.bytes == searched) break;  // the end of the file
+        end = static_cast<const char*>(
+            std::memchr(b.text.data() + searched, '\n', b.bytes - searched));
+      }
+      if (end != nullptr) {
+        const auto keep = static_cast<std::size_t>(end - b.text.data()) + 1;
+        const std::size_t excess = b.bytes - keep;
+        if (!carry.empty()) {
+          carry_from -= excess;  // all of it came from the carry
+        } else {
+          carry.assign(b.text.begin() + static_cast<long>(keep),
+                       b.text.begin() + static_cast<long>(b.bytes));
+          carry_from = 0;
+        }
+        b.bytes = keep;
+      }
+      offset += b.bytes;
+      return true;
     };
-    run_on_threads(parts, part);
-    for (const auto& error : errors) {
-      if (error) std::rethrow_exception(error);
+    const auto work = [this](Block& b) { parse_block(b, 1); };
+    const auto done = [&](Block& b) {
+      b.first_line = next_line;
+      next_line += b.lines;
+      // A blank line before this block's first row, in a block before it, comes first.
+      if (b.any_row && blank != 0) throw blank_line_error(blank);
+      if (b.error) {
+        // Again with the lines' own numbers, for the message.
+        parse_block(b, b.first_line);
+        std::rethrow_exception(b.error);
+      }
+      if (b.blank_at_end != 0 && (b.any_row || blank == 0)) {
+        blank = b.first_line + b.blank_at_end - 1;
+      } else if (b.any_row) {
+        blank = 0;
+      }
+      if (b.rows.steps == 0) return;
+      std::unique_lock lock(pipe_mutex_);
+      pipe_changed_.wait(lock, [&] { return stopping_ || ready_.size() < 2; });
+      if (stopping_) throw Stopped{};
+      ready_.push_back(std::move(b.rows));
+      b.rows = HistoryChunk{};
+      lock.unlock();
+      pipe_changed_.notify_all();
+    };
+    std::exception_ptr error;
+    try {
+      in_order<Block>(threads_, fill, work, done);
+    } catch (const Stopped&) {
+    } catch (...) {
+      error = std::current_exception();
     }
+    {
+      const std::lock_guard lock(pipe_mutex_);
+      pipe_ended_ = true;
+      pipe_error_ = error;
+    }
+    pipe_changed_.notify_all();
+  }
+
+  // A worker's part: the rows of a block, and what its blank lines say, its first line numbered
+  // `first_line`.
+  void parse_block(Block& b, std::size_t first_line) const {
+    const std::size_t ns = header_.sense_count(), na = header_.action_count();
+    const std::size_t ne = header_.episodes ? 1 : 0;
+    const char* cursor = b.text.data();
+    const char* const end = cursor + b.bytes;
+    b.lines = line_ends(cursor, b.bytes) + (b.bytes > 0 && end[-1] != '\n' ? 1 : 0);
+    HistoryChunk& c = b.rows;
+    c.sense_count = ns;
+    c.action_count = na;
+    // With a quarter to spare: blocks differ by some lines, and storage that grew by doubling
+    // would be passed around between readers and passes at twice the size.
+    const auto room = [&b](auto& values, std::size_t per_row) {
+      const std::size_t need = b.lines * per_row;
+      if (values.capacity() < need) values.reserve(need + need / 4);
+      values.resize(need);
+    };
+    room(c.senses, ns);
+    room(c.actions, na);
+    room(c.episodes, ne);
+    b.error = nullptr;
+    b.any_row = false;
+    std::size_t rows = 0, blank = 0, number = first_line;
+    try {
+      for (; cursor < end; ++number) {
+        const char* newline = static_cast<const char*>(
+            std::memchr(cursor, '\n', static_cast<std::size_t>(end - cursor)));
+        const char* stop = newline != nullptr ? newline : end;
+        std::string_view text(cursor, static_cast<std::size_t>(stop - cursor));
+        cursor = stop + 1;
+        if (!text.empty() && text.back() == '\r') text.remove_suffix(1);
+        if (text.empty()) {
+          if (blank == 0) blank = number - first_line + 1;
+          continue;
+        }
+        b.any_row = true;
+        if (blank != 0) throw blank_line_error(first_line + blank - 1);
+        parse_row({text, number}, c.senses.data() + rows * ns, c.actions.data() + rows * na,
+                  c.episodes.data() + rows * ne);
+        ++rows;
+        blank = 0;
+      }
+    } catch (...) {
+      b.error = std::current_exception();
+    }
+    b.blank_at_end = blank;
+    c.steps = rows;
+    c.senses.resize(rows * ns);
+    c.actions.resize(rows * na);
+    c.episodes.resize(rows * ne);
   }
 
   // Sets line to the next line without its end-of-line characters, when it lies whole in the
@@ -382,6 +623,18 @@ class CsvHistoryReader final : public HistoryReader {
   std::vector<ColumnRole> roles_;
   std::vector<std::string> names_;
   std::vector<Line> pending_;  // lines gathered for parsing
+  // Parsing ahead (read_parsed): the rows handed out from current_, row offset_ on; the blocks'
+  // rows queued by the producer; storage for it to reuse; its end and error.
+  HistoryChunk current_;
+  std::size_t offset_ = 0;
+  std::mutex pipe_mutex_;
+  std::condition_variable pipe_changed_;
+  std::deque<HistoryChunk> ready_;
+  std::vector<HistoryChunk> spare_rows_;
+  bool pipe_ended_ = false;
+  bool stopping_ = false;
+  std::exception_ptr pipe_error_;
+  std::thread producer_;  // last: started once everything above exists
 };
 
 // Writes rows in batches: the values of up to kBatchValues are kept as they come. A full batch

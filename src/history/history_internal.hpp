@@ -31,6 +31,16 @@ ColumnRole classify_column(std::string_view name, const std::filesystem::path& f
 // The message for an action value outside [-1, 1].
 std::string action_range_message(std::string_view name, double value);
 
+// Hands out up to max_steps rows of `from`, row `offset` on, into `into`, and moves offset past
+// them: all that is left by swapping the two chunks (no copy; `from` is then empty), else a copy.
+// into.first is the first row's step. Returns the rows.
+std::size_t hand_out_rows(HistoryChunk& from, std::size_t& offset, std::size_t max_steps,
+                          HistoryChunk& into);
+
+// A CSV reader with more than one thread (set_threads) parses blocks of about this many bytes of
+// whole lines on its threads, while a thread of its own reads the next block, and hands the rows
+// out in file order.
+inline constexpr std::size_t kCsvParseBlockBytes = std::size_t{1} << 20;
 std::unique_ptr<HistoryReader> open_csv_history(const std::filesystem::path& path);
 std::unique_ptr<HistoryReader> open_npy_history(const std::filesystem::path& folder);
 // The steps of an NPY history, from the header of its senses.npy.

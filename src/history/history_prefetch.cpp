@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "critter/history.hpp"
+#include "history/history_internal.hpp"
 
 namespace critter {
 namespace {
@@ -39,28 +40,7 @@ class PrefetchReader final : public HistoryReader {
       }
       offset_ = 0;
     }
-    const std::size_t rows = std::min(max_steps, current_.steps - offset_);
-    if (offset_ == 0 && rows == current_.steps) {
-      std::swap(chunk, current_);  // the whole chunk: no copy
-      current_.steps = offset_ = 0;
-    } else {
-      const std::size_t ns = current_.sense_count, na = current_.action_count;
-      chunk.first = current_.first + offset_;
-      chunk.steps = rows;
-      chunk.sense_count = ns;
-      chunk.action_count = na;
-      const auto from = static_cast<long>(offset_), to = static_cast<long>(offset_ + rows);
-      chunk.senses.assign(current_.senses.begin() + from * static_cast<long>(ns),
-                          current_.senses.begin() + to * static_cast<long>(ns));
-      chunk.actions.assign(current_.actions.begin() + from * static_cast<long>(na),
-                           current_.actions.begin() + to * static_cast<long>(na));
-      if (current_.episodes.empty()) {
-        chunk.episodes.clear();
-      } else {
-        chunk.episodes.assign(current_.episodes.begin() + from, current_.episodes.begin() + to);
-      }
-      offset_ += rows;
-    }
+    const std::size_t rows = detail::hand_out_rows(current_, offset_, max_steps, chunk);
     steps_read_ += rows;
     return true;
   }

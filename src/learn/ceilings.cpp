@@ -7,6 +7,7 @@
 
 #include "critter/sense_statistics.hpp"
 #include "learn/pass_two.hpp"
+#include "learn/segments.hpp"
 #include "structure/pair_sums.hpp"
 #include "util/rng.hpp"
 
@@ -47,6 +48,25 @@ double pair_kernel_speed(std::size_t ns, std::size_t threads) {
     add_pair_sums(block.data(), steps, steps, ns, pairs.data(), threads);
     return pair_steps;
   });
+}
+
+double statistics_speed(std::size_t ns, const SenseStatisticsOptions& options,
+                        std::size_t threads) {
+  if (ns == 0 || ns > 512) return 0.0;
+  const bool side_by_side = segments_side_by_side(ns, threads);
+  SenseStatistics statistics(ns, options, side_by_side ? 1 : threads);
+  constexpr std::size_t kSteps = SenseStatistics::kBlockSteps;
+  HistoryChunk chunk;
+  chunk.steps = kSteps;
+  chunk.sense_count = ns;
+  chunk.senses.resize(kSteps * ns);
+  Rng rng(3);
+  for (double& v : chunk.senses) v = rng.uniform();
+  const double one = best_rate([&] {
+    statistics.add(chunk);
+    return static_cast<double>(kSteps);
+  });
+  return side_by_side ? one * static_cast<double>(threads) : one;
 }
 
 double memory_copy_speed() {

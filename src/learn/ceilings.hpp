@@ -6,6 +6,7 @@
 #include <cstddef>
 
 #include "critter/learn.hpp"
+#include "critter/sense_statistics.hpp"
 
 namespace critter::detail {
 
@@ -13,6 +14,13 @@ namespace critter::detail {
 // 512 steps held in the cache, on the threads pass 1 gives such a block: the most pass 1's d1
 // sums can do here.
 double pair_kernel_speed(std::size_t ns, std::size_t threads);
+
+// Steps per second of pass 1's statistics of ns senses on `threads` threads, as pass 1 runs them
+// (detail::segments_side_by_side): a state adding the same chunk of 512 steps over and over,
+// its values binned, summed in pairs and their extremes kept; times the threads when segments
+// are added side by side. Random values in [0, 1]; the reading, the ranges and the action
+// magnitudes are not in it. 0 above 512 senses, where the pair kernel is the ceiling.
+double statistics_speed(std::size_t ns, const SenseStatisticsOptions& options, std::size_t threads);
 
 // Bytes per second that memcpy moves between two buffers of 64 MB: the most that reading a
 // spill back (copied from the page cache) can do.

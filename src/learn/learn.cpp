@@ -57,19 +57,15 @@ void check_learn_options(const LearnOptions& options) {
 // length), cut into segments of segment_steps(width) counted from the history's first step:
 // each segment is accumulated from zero into make(header, threads) by add(state, chunk), then
 // pushed into the segment tree (learn/segments.hpp), whose nodes are returned. A pass over few
-// senses adds its segments on `threads` threads at once, each state on one (make's threads);
-// over many, one segment after the other, each state sharing its blocks among the threads
-// (states made with `threads`). Either way the tree holds the same states. The seconds it waited
-// for the reader are added to waited.
+// senses adds its segments on `threads` threads at once, each state on one (make's threads;
+// detail::segments_side_by_side); over many, one segment after the other, each state sharing its
+// blocks among the threads (states made with `threads`). Either way the tree holds the same states.
+// The seconds it waited for the reader are added to waited.
 template <class State>
 struct Pass {
   HistoryHeader header;
   detail::SegmentTree<State> tree;
 };
-
-// The senses up to which a pass adds segments side by side. Above, a state shares each block of
-// its own among the threads, and segments side by side would each hold a state as large.
-constexpr std::size_t kMostSensesForSegmentsSideBySide = 96;
 
 template <class State, class Make, class Add>
 Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step, const char* stage,
@@ -81,8 +77,7 @@ Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step
   const std::size_t steps =
       detail::segment_steps(pass.header.sense_count() + pass.header.action_count());
   threads = detail::thread_count(threads);
-  const bool side_by_side =
-      threads > 1 && pass.header.sense_count() <= kMostSensesForSegmentsSideBySide;
+  const bool side_by_side = detail::segments_side_by_side(pass.header.sense_count(), threads);
   const std::size_t workers = side_by_side ? threads : 1;
   const std::size_t state_threads = side_by_side ? 1 : threads;
   struct Slot {
@@ -542,10 +537,12 @@ Model learn_structure_from(detail::HistorySource& source, const LearnOptions& op
     model.timings.stages.insert(model.timings.stages.begin(), {"pass 1", pass_seconds});
     model.timings.parts.insert(model.timings.parts.begin(),
                                {"pass 1", "waiting for the history", waited});
-    model.timings.amounts.insert(model.timings.amounts.begin(),
-                                 {"pass 1", "pair-steps",
-                                  static_cast<double>(statistics_steps) * static_cast<double>(ns) *
-                                      static_cast<double>(ns > 0 ? ns - 1 : 0) / 2.0});
+    model.timings.amounts.insert(
+        model.timings.amounts.begin(),
+        {{"pass 1", "pair-steps",
+          static_cast<double>(statistics_steps) * static_cast<double>(ns) *
+              static_cast<double>(ns > 0 ? ns - 1 : 0) / 2.0},
+         {"pass 1", "steps of statistics", static_cast<double>(statistics_steps)}});
     model.normalization = scaling;
     // The boxes: as given, or the paper's 11 when the boxes do not span [-1, 1] (the robot's
     // actions fill part of them), or chosen from how the actions fill them.

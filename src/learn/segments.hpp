@@ -33,6 +33,13 @@ constexpr std::size_t segment_steps(std::size_t width) {
   return steps;
 }
 
+// Whether a pass over `senses` senses on `threads` threads adds its segments side by side, each
+// state on one thread: up to 96 senses. Above, a state shares each block of its own among the
+// threads, and segments side by side would each hold a state as large.
+constexpr bool segments_side_by_side(std::size_t senses, std::size_t threads) {
+  return threads > 1 && senses <= 96;
+}
+
 // A stack of tree nodes over consecutive segments. State: movable, with
 // merge(const State& next), which adds the state of the steps that follow.
 template <class State>

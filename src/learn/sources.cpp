@@ -238,7 +238,7 @@ class FileSource final : public HistorySource {
   std::uint64_t spilled_bytes() const override { return complete_ ? spill_->bytes() : 0; }
   std::unique_ptr<HistoryReader> open() override {
     if (complete_) return std::make_unique<SpillReader>(*spill_, header_, paths_.front());
-    auto reader = read_ahead();
+    auto reader = open_reader();
     header_ = reader->header();
     // The first pass fills the spill; a later pass finds it complete, or parses again when the
     // spill failed or the first pass stopped early.
@@ -250,23 +250,14 @@ class FileSource final : public HistorySource {
   }
 
  private:
-  // A CSV is parsed by threads_ threads and, with more than one, read ahead on a thread of its
-  // own while the pass works on the chunk before, in chunks of about 4 MB (2^19 values). Binary
-  // files need neither.
-  // A range of the steps is cut before the reading ahead, so that the thread that reads ahead
-  // passes over the steps before the range (a CSV reader without parsing them) and reads none
-  // after it.
-  std::unique_ptr<HistoryReader> read_ahead() const {
+  // A CSV is parsed by threads_ threads; with more than one, it is parsed ahead of the pass, in
+  // blocks handed out in order (kCsvParseBlockBytes). Binary files need neither. A range of the
+  // steps passes over the steps before it by their line ends, without parsing them.
+  std::unique_ptr<HistoryReader> open_reader() const {
     std::unique_ptr<HistoryReader> reader = open_histories(paths_);
-    const bool ahead = any_csv_ && threads_ > 1;
-    if (ahead) reader->set_threads(threads_);
+    if (any_csv_ && threads_ > 1) reader->set_threads(threads_);
     if (first_ != 0 || count_ != std::numeric_limits<std::size_t>::max()) {
       reader = std::make_unique<RangeReader>(std::move(reader), first_, count_);
-    }
-    if (ahead) {
-      const std::size_t width = reader->header().sense_count() + reader->header().action_count();
-      reader = prefetch_history(
-          std::move(reader), std::clamp<std::size_t>((1u << 19) / width, 16, kDefaultChunkSteps));
     }
     return reader;
   }

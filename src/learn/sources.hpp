@@ -30,7 +30,7 @@ class HistorySource {
 std::unique_ptr<HistorySource> memory_source(const HistoryView& history);
 
 // History files, read in order as one history (open_histories). With threads > 1 a CSV is
-// parsed by that many threads and read ahead on a thread of its own (0: all cores). With spill,
+// parsed ahead by that many threads, in blocks handed out in order (0: all cores). With spill,
 // the first complete pass over histories holding a CSV is kept in a temporary file that later
 // passes read; a spill that cannot be written (no temporary folder, a full disk) is dropped and
 // the files are parsed again.
