@@ -11,9 +11,12 @@ trap 'rm -rf "$work"' EXIT
 build/critter simulate --steps "$steps" --seed 1 -o "$work/h.csv" -q 2>/dev/null
 mv "$work/h.truth.json" "$work/truth.json"  # the learner's report needs no truth here
 echo "history: $steps critter steps, $(du -h "$work/h.csv" | cut -f1)"
+# The whole run without --timings, whose ceilings take some tenths of a second of their own;
+# then the stages from a second run with it.
 start=$(date +%s.%N)
-build/critter learn "$work/h.csv" -o "$work/model" -q --timings >"$work/critter.txt"
+build/critter learn "$work/h.csv" -o "$work/model" -q >/dev/null
 critter_seconds=$(echo "$(date +%s.%N) - $start" | bc)
+build/critter learn "$work/h.csv" -o "$work/model" -q --timings >"$work/critter.txt"
 echo "--- baseline (numpy $(/usr/bin/python3 -c 'import numpy; print(numpy.__version__)'))"
 /usr/bin/python3 bench/baseline/baseline.py "$work/h.csv" --json "$work/baseline.json" 2>/dev/null
 /usr/bin/python3 - "$work" "$critter_seconds" <<'PY'
