@@ -247,7 +247,11 @@ class CsvHistoryReader final : public HistoryReader {
     carry.swap(buffer_);
     carry.resize(end_);
     std::size_t carry_from = begin_;  // carry's text not yet in a block
-    std::uint64_t offset = static_cast<std::uint64_t>(::ftello(file_.get())) - (end_ - begin_);
+    // (Where the file cannot tell its position, a pipe, blocks are counted from the carried text.)
+    const off_t position = ::ftello(file_.get());
+    std::uint64_t offset = position >= static_cast<off_t>(end_ - begin_)
+                               ? static_cast<std::uint64_t>(position) - (end_ - begin_)
+                               : 0;
     begin_ = end_ = 0;
     std::size_t next_line = line_ + 1;
     std::size_t blank = blank_lines_;  // the first blank line since the last row, 0 if none
