@@ -201,7 +201,7 @@ class CsvHistoryReader final : public HistoryReader {
   struct Block {
     std::vector<char> text;  // [0, bytes): whole lines, the last may end the file without an end
     std::size_t bytes = 0;
-    std::size_t first_line = 0, lines = 0;  // set by the producer, in file order
+    std::size_t lines = 0;
     HistoryChunk rows;
     // What a worker finds, its lines numbered from 1: the first error, whether a line is not
     // blank, and the first line of the blank lines that end the block (0: none).
@@ -331,17 +331,17 @@ class CsvHistoryReader final : public HistoryReader {
     };
     const auto work = [this](Block& b) { parse_block(b, 1); };
     const auto done = [&](Block& b) {
-      b.first_line = next_line;
+      const std::size_t first_line = next_line;
       next_line += b.lines;
       // A blank line before this block's first row, in a block before it, comes first.
       if (b.any_row && blank != 0) throw blank_line_error(blank);
       if (b.error) {
         // Again with the lines' own numbers, for the message.
-        parse_block(b, b.first_line);
+        parse_block(b, first_line);
         std::rethrow_exception(b.error);
       }
       if (b.blank_at_end != 0 && (b.any_row || blank == 0)) {
-        blank = b.first_line + b.blank_at_end - 1;
+        blank = first_line + b.blank_at_end - 1;
       } else if (b.any_row) {
         blank = 0;
       }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstring>
 #include <vector>
 
@@ -33,6 +34,20 @@ double best_rate(const Work& work) {
   return best;
 }
 
+// A chunk of `steps` steps of random senses in [0, 1] and actions in [-1, 1].
+HistoryChunk random_chunk(std::size_t steps, std::size_t ns, std::size_t na, std::uint64_t seed) {
+  HistoryChunk chunk;
+  chunk.steps = steps;
+  chunk.sense_count = ns;
+  chunk.action_count = na;
+  chunk.senses.resize(steps * ns);
+  chunk.actions.resize(steps * na);
+  Rng rng(seed);
+  for (double& v : chunk.senses) v = rng.uniform();
+  for (double& v : chunk.actions) v = 2.0 * rng.uniform() - 1.0;
+  return chunk;
+}
+
 }  // namespace
 
 double pair_kernel_speed(std::size_t ns, std::size_t threads) {
@@ -56,12 +71,7 @@ double statistics_speed(std::size_t ns, const SenseStatisticsOptions& options,
   const bool side_by_side = segments_side_by_side(ns, threads);
   SenseStatistics statistics(ns, options, side_by_side ? 1 : threads);
   constexpr std::size_t kSteps = SenseStatistics::kBlockSteps;
-  HistoryChunk chunk;
-  chunk.steps = kSteps;
-  chunk.sense_count = ns;
-  chunk.senses.resize(kSteps * ns);
-  Rng rng(3);
-  for (double& v : chunk.senses) v = rng.uniform();
+  const HistoryChunk chunk = random_chunk(kSteps, ns, 0, 3);
   const double one = best_rate([&] {
     statistics.add(chunk);
     return static_cast<double>(kSteps);
@@ -85,15 +95,7 @@ double motion_field_speed(const Model& model, std::size_t threads) {
   const std::vector<MotionDetectors> detectors = pass_two_detectors(model);
   AmvfParts accumulators = pass_two_parts(model, detectors);
   constexpr std::size_t kSteps = 512;
-  HistoryChunk chunk;
-  chunk.steps = kSteps;
-  chunk.sense_count = ns;
-  chunk.action_count = na;
-  chunk.senses.resize(kSteps * ns);
-  chunk.actions.resize(kSteps * na);
-  Rng rng(2);
-  for (double& v : chunk.senses) v = rng.uniform();
-  for (double& v : chunk.actions) v = 2.0 * rng.uniform() - 1.0;
+  const HistoryChunk chunk = random_chunk(kSteps, ns, na, 2);
   const double one = best_rate([&] {
     for (auto& a : accumulators.parts) a.add(chunk);
     return static_cast<double>(kSteps);

@@ -132,11 +132,6 @@ ThresholdChoice choose_threshold(const std::vector<SweepInterval>& sweep, std::s
   // infinitely wide; it holds only single sensors, which min_group leaves out. The one group of
   // all sensors never ends; it counts up to the diameter, the largest distance of all.
   const auto everything = [&](const SweepInterval& s) { return s.largest == n && n > 1; };
-  const auto width = [&](const SweepInterval& s) {
-    if (s.from <= 0.0) return std::numeric_limits<double>::infinity();
-    if (everything(s)) return diameter > s.from ? math::log(diameter / s.from) : 0.0;
-    return math::log(s.to / s.from);
-  };
   // Stable: the groups of at least `smallest` members stay as they are. Merges among smaller
   // groups (a smell and a position) do not end a stable interval, so consecutive intervals of
   // the sweep with the same large groups are one; with smallest 0, every merge ends one.
@@ -167,9 +162,9 @@ ThresholdChoice choose_threshold(const std::vector<SweepInterval>& sweep, std::s
     return runs;
   };
   const auto run_width = [&](const Run& r) {
-    SweepInterval span = sweep[r.last];
-    span.from = r.from;
-    return width(span);
+    if (r.from <= 0.0) return std::numeric_limits<double>::infinity();
+    if (everything(sweep[r.last])) return diameter > r.from ? math::log(diameter / r.from) : 0.0;
+    return math::log(r.to / r.from);
   };
   // The widest stable interval whose largest group has at least `smallest` members.
   const auto pick = [&](std::size_t smallest) {
