@@ -80,6 +80,7 @@ add_library(critter
   src/util/huge_pages.cpp
   src/history/history.cpp
   src/history/history_csv.cpp
+  src/history/plain_row.cpp
   src/history/history_npy.cpp
   src/history/history_prefetch.cpp
   src/history/import.cpp

@@ -1,8 +1,10 @@
 // CSV history reading throughput on a critter-world history of 200 000 steps (about 73 MB) written
 // once to the temporary folder, against its ceiling in the same run: BM_PageCacheRead reads the
 // file as `cat file > /dev/null` does (read(2) into one buffer, from the page cache). BM_CsvRead's
-// argument is the parsing threads; its CPU time is the whole process's. BM_FromChars parses the
-// file's fields alone with std::from_chars, the reader's parser.
+// arguments are the parsing threads and whether rows take the plain way (history/plain_row.hpp,
+// AVX-512) or only the general one; its CPU time is the whole process's. BM_FromChars parses the
+// file's fields alone with std::from_chars, the general way's parser, and BM_PlainRows its rows
+// alone the plain way.
 #include <benchmark/benchmark.h>
 #include <fcntl.h>
 #include <unistd.h>
@@ -16,6 +18,7 @@
 #include "critter/critter_world.hpp"
 #include "critter/history.hpp"
 #include "critter/simulate.hpp"
+#include "history/plain_row.hpp"
 
 namespace {
 
@@ -55,6 +58,10 @@ BENCHMARK(BM_PageCacheRead)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_CsvRead(benchmark::State& state) {
   const auto& path = history_file();
+  if (state.range(1) == 1 && !critter::detail::plain_rows_available()) {
+    state.SkipWithError("this machine lacks the AVX-512 the plain way through rows needs");
+  }
+  const bool before = critter::detail::use_plain_rows(state.range(1) == 1);
   critter::HistoryChunk chunk;
   for (auto _ : state) {
     auto reader = critter::open_history(path);
@@ -63,11 +70,16 @@ void BM_CsvRead(benchmark::State& state) {
     while (reader->read(chunk)) sum += chunk.senses[0];
     benchmark::DoNotOptimize(sum);
   }
+  critter::detail::use_plain_rows(before);
   state.SetBytesProcessed(state.iterations() * file_bytes());
 }
+// Arguments: parsing threads, and whether rows take the plain way (1) or only the general one.
 BENCHMARK(BM_CsvRead)
-    ->Arg(1)
-    ->Arg(2)
+    ->ArgNames({"threads", "plain"})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Args({1, 0})
+    ->Args({2, 0})
     ->Unit(benchmark::kMillisecond)
     ->MeasureProcessCPUTime()
     ->UseRealTime();
@@ -119,6 +131,43 @@ void BM_FromChars(benchmark::State& state) {
   });
 }
 BENCHMARK(BM_FromChars)->Unit(benchmark::kMillisecond);
+
+void BM_PlainRows(benchmark::State& state) {
+  if (!critter::detail::plain_rows_available()) {
+    state.SkipWithError("this machine lacks the AVX-512 the plain way through rows needs");
+  }
+  const Fields& f = fields();
+  const auto header = critter::open_history(history_file())->header();
+  std::vector<critter::detail::ColumnRole> roles(header.sense_count(),
+                                                 critter::detail::ColumnRole::sense);
+  roles.resize(roles.size() + header.action_count(), critter::detail::ColumnRole::action);
+  std::vector<double> senses(header.sense_count()), actions(header.action_count());
+  // The rows: from a line's first field to the next line's.
+  std::vector<std::string_view> rows;
+  for (std::size_t k = 0; k < f.spans.size(); k += roles.size()) {
+    const std::size_t first = f.spans[k].first, last = f.spans[k + roles.size() - 1].second;
+    rows.emplace_back(f.text.data() + first, last - first);
+  }
+  // A row the plain way declines (a value written with an exponent, as 2.6e-05) is left out.
+  std::int64_t declined = 0;
+  for (auto _ : state) {
+    double sum = 0;
+    declined = 0;
+    for (const auto row : rows) {
+      if (critter::detail::parse_plain_row(row, roles.size(), roles.data(), senses.data(),
+                                           actions.data())) {
+        sum += senses[0];
+      } else {
+        ++declined;
+      }
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.counters["declined_rows"] = static_cast<double>(declined);
+  state.SetBytesProcessed(state.iterations() * file_bytes());
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(f.spans.size()));
+}
+BENCHMARK(BM_PlainRows)->Unit(benchmark::kMillisecond);
 
 void BM_CsvWrite(benchmark::State& state) {
   const auto source = critter::read_history(history_file());

@@ -5,6 +5,7 @@ set(CRITTER_FUZZ_RUNS 50000 CACHE STRING "Executions of each fuzz target in ctes
 foreach(name IN ITEMS fuzz_history_csv fuzz_history_npy fuzz_import fuzz_model_json)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE critter::critter critter_warnings)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   if(CRITTER_BUILD_TESTS)

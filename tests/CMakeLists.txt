@@ -4,6 +4,7 @@ include(GoogleTest)
 # One test program per source module, named after it.
 set(CRITTER_TESTS
   history_csv_test
+  plain_row_test
   history_npy_test
   critter_world_test
   eye_world_test

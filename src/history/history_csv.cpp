@@ -1,5 +1,8 @@
-// History CSV reading and writing. Reading is a hot path: the file is read in large blocks, lines
-// and fields are found with memchr and numbers parsed with std::from_chars, never iostreams.
+// History CSV reading and writing. Reading is a hot path: the file is read in large blocks, and
+// lines found with memchr. A row whose fields are all plain decimals is read with AVX-512 where
+// the machine has it (history/plain_row.hpp); any other row, or one on another machine, has its
+// fields found with memchr and its numbers parsed with std::from_chars, never iostreams, and that
+// way also says what is wrong with a row.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -22,6 +25,7 @@
 
 #include "critter/error.hpp"
 #include "history/history_internal.hpp"
+#include "history/plain_row.hpp"
 #include "util/atomic_file.hpp"
 #include "util/file.hpp"
 #include "util/in_order.hpp"
@@ -505,6 +509,10 @@ class CsvHistoryReader final : public HistoryReader {
       throw InputError(path_, line_, 0,
                        "the header has no sense column; name sense columns 's_<name>'");
     }
+    plain_ = detail::plain_rows_available() &&
+             std::all_of(roles_.begin(), roles_.end(), [](ColumnRole role) {
+               return role == ColumnRole::sense || role == ColumnRole::action;
+             });
   }
 
   [[noreturn]] void ragged(const Line& line) const {
@@ -517,6 +525,10 @@ class CsvHistoryReader final : public HistoryReader {
   }
 
   void parse_row(const Line& line, double* senses, double* actions, std::int64_t* episode) const {
+    if (plain_ &&
+        detail::parse_plain_row(line.text, roles_.size(), roles_.data(), senses, actions)) {
+      return;
+    }
     const char* cursor = line.text.data();
     const char* const end = line.text.data() + line.text.size();
     const std::size_t columns = roles_.size();
@@ -625,6 +637,9 @@ class CsvHistoryReader final : public HistoryReader {
   std::size_t line_ = 0;         // number of the line last returned, 1-based
   std::size_t blank_lines_ = 0;  // first blank line seen since the last row, 0 if none
   std::vector<ColumnRole> roles_;
+  // Whether rows are tried the plain way first (history/plain_row.hpp): every column a sense or
+  // an action, on a machine that has the instructions.
+  bool plain_ = false;
   std::vector<std::string> names_;
   std::vector<Line> pending_;  // lines gathered for parsing
   // Parsing ahead (read_parsed): the rows handed out from current_, row offset_ on; the blocks'

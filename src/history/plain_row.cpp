@@ -1,0 +1,237 @@
+#include "history/plain_row.hpp"
+
+#include <array>
+#include <atomic>
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <system_error>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+namespace critter::detail {
+namespace {
+
+std::atomic<bool> g_plain_rows{true};
+
+#if defined(__x86_64__)
+#define CRITTER_PLAIN_ROWS 1
+
+#define kPlainTarget "avx512f,avx512bw,avx512vl,avx512vbmi,avx512vbmi2,avx2,bmi,bmi2,popcnt"
+
+bool machine_has_them() {
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512vbmi") &&
+         __builtin_cpu_supports("avx512vbmi2") && __builtin_cpu_supports("bmi") &&
+         __builtin_cpu_supports("bmi2") && __builtin_cpu_supports("popcnt");
+}
+
+// w / 10^k rounded to the nearest double, for 1 <= k <= 30 and 0 < w < 2^64, by one
+// multiplication: w, shifted left until its top bit is set (by z places), times r_k =
+// floor(2^(63 + b) / 10^k) + 1, b the bit length of 10^k (r_k lies in [2^63, 2^64), as no 10^k is
+// a power of two), is T + e, T = w 2^z 2^(63 + b) / 10^k the exact product and 0 < e < 2^64. T lies
+// in [2^126, 2^128); the top 54 bits of the product are T's, and T has bits below them, whenever
+// the 9 or 10 bits of the product between them and its low 64 are not all zero (they can only
+// have come from T, e being below 2^64). The value is then those 54 bits rounded up or down by
+// the last of them (no tie: T has more below), times a power of two. Otherwise (T exact, as for
+// 0.5, or within 2^64 of a point where those bits change) they cannot be told: one field in 270 of
+// the critter world's, two in three of them with an exact w and 10^k.
+struct Reciprocal {
+  std::uint64_t r = 0;
+  int bits = 0;  // of 10^k
+};
+
+__extension__ using Wide = unsigned __int128;  // (__extension__: GCC's and Clang's own type)
+
+// Every k a plain field can have after its point (it has at most 31 bytes).
+constexpr std::size_t kMostAfterPoint = 30;
+
+constexpr std::array<Reciprocal, kMostAfterPoint + 1> reciprocals() {
+  std::array<Reciprocal, kMostAfterPoint + 1> out{};
+  Wide power = 1;  // 10^k < 2^100
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    int bits = 0;
+    while ((power >> bits) != 0) ++bits;
+    if (k > 0) {
+      // floor(2^(63 + bits) / 10^k) by long division, a bit at a time: the remainder stays below
+      // 10^k, and the quotient below 2^64.
+      Wide remainder = 0;
+      std::uint64_t quotient = 0;
+      for (int bit = 63 + bits; bit >= 0; --bit) {
+        remainder = 2 * remainder + (bit == 63 + bits ? 1 : 0);
+        quotient = 2 * quotient;
+        if (remainder >= power) {
+          remainder -= power;
+          quotient += 1;
+        }
+      }
+      out[k] = {quotient + 1, bits};
+    }
+    power *= 10;
+  }
+  return out;
+}
+
+constexpr auto kReciprocals = reciprocals();
+
+// 10^k, exact in a double for k <= 22.
+constexpr double kPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                   1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                   1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+// The bits of w / 10^k as above, and in told whether they could be told; without a branch, so
+// that fields of every kind in turn cost no mispredictions.
+__attribute__((always_inline)) inline std::uint64_t divided_by_power_of_ten(std::uint64_t w,
+                                                                            std::uint64_t k,
+                                                                            bool& told) {
+  const int zeros = __builtin_clzll(w | 1);
+  const Wide product = static_cast<Wide>(w << zeros) * kReciprocals[k].r;
+  const auto high = static_cast<std::uint64_t>(product >> 64);
+  const auto top = static_cast<int>(high >> 63);  // whether T reaches 2^127
+  const int below = 9 + top;                      // bits of high below the 54
+  told = (high & ((std::uint64_t{1} << below) - 1)) != 0;
+  std::uint64_t mantissa = high >> below;
+  mantissa = (mantissa + (mantissa & 1)) >> 1;                   // in [2^52, 2^53]
+  const int exponent = top + 11 - zeros - kReciprocals[k].bits;  // value = mantissa 2^exponent
+  // The exponent field one below, plus the mantissa with its leading bit: a mantissa rounded up
+  // to 2^53 carries into the exponent, as it should.
+  return (static_cast<std::uint64_t>(exponent + 52 + 1022) << 52) + mantissa;
+}
+
+// The bits of a plain field's value with the field's sign, or false when the field is not plain
+// (history/plain_row.hpp) or its value cannot be told here, in four steps. (1) Its bytes (at most
+// 31) are compared with '0'..'9', '.' and '-': every byte must be one of them, a '-' only in front.
+// (2) Its digits are packed together and moved to the end of 32 bytes, zeros in front.
+// (3) Multiplying and adding neighbours turns the 32 digits into four numbers of eight, of which
+// the last three make the digits' integer w (which must lie below 10^19). (4) The value: w itself
+// without a point, else w / 10^k for k digits after the point, exactly rounded
+// (divided_by_power_of_ten), or where that cannot tell, by one division when w and 10^k are exact
+// doubles, else (one field in 1 100 of the critter world's) std::from_chars's.
+__attribute__((target(kPlainTarget), always_inline)) inline bool plain_field(const char* p,
+                                                                             std::size_t length,
+                                                                             std::uint64_t& bits) {
+  if (length == 0 || length > 31) return false;
+  const std::uint32_t field = _bzhi_u32(~0u, static_cast<unsigned>(length));
+  const __m256i bytes = _mm256_maskz_loadu_epi8(field, p);
+  const __m256i values = _mm256_sub_epi8(bytes, _mm256_set1_epi8('0'));
+  const std::uint32_t digits = _mm256_cmplt_epu8_mask(values, _mm256_set1_epi8(10)) & field;
+  const std::uint32_t points = _mm256_cmpeq_epi8_mask(bytes, _mm256_set1_epi8('.')) & field;
+  const std::uint32_t negative = _mm256_cmpeq_epi8_mask(bytes, _mm256_set1_epi8('-')) & 1u;
+  if ((digits | points | negative) != field || digits == 0) return false;
+  const auto n = static_cast<unsigned>(__builtin_popcount(digits));
+  std::uint64_t after = 0;  // digits after the point
+  if (points != 0) {
+    if ((points & (points - 1)) != 0) return false;
+    const std::uint64_t at = _tzcnt_u32(points);
+    if (at == negative || at + 1 == length) return false;
+    after = length - 1 - at;
+  }
+  const __m256i packed = _mm256_maskz_compress_epi8(digits, values);
+  const __m256i iota = _mm256_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16,
+                                        17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31);
+  const __m256i aligned = _mm256_maskz_permutexvar_epi8(
+      static_cast<__mmask32>(~std::uint64_t{0} << (32 - n)),
+      _mm256_add_epi8(iota, _mm256_set1_epi8(static_cast<char>(n))), packed);
+  const __m256i pairs = _mm256_maddubs_epi16(aligned, _mm256_set1_epi16(0x010A));  // 10, 1
+  const __m256i fours = _mm256_madd_epi16(pairs, _mm256_set1_epi32(0x00010064));   // 100, 1
+  const __m256i eights = _mm256_madd_epi16(_mm256_packus_epi32(fours, fours),
+                                           _mm256_set1_epi32(0x00012710));  // 10000, 1
+  // Eights 1, 4 and 5: digits 8-15, 16-23 and 24-31 of the 32. With zeros in 0-7 and at most
+  // three digits in 8-15, at most 19 are not leading zeros: w is below 10^19.
+  const auto top = static_cast<std::uint32_t>(_mm256_extract_epi32(eights, 1));
+  if (_mm256_extract_epi32(eights, 0) != 0 || top > 999) return false;
+  const auto low =
+      static_cast<std::uint64_t>(_mm_cvtsi128_si64(_mm256_extracti128_si256(eights, 1)));
+  const std::uint64_t w = top * std::uint64_t{10'000'000'000'000'000} +
+                          (low & 0xffffffffu) * std::uint64_t{100'000'000} + (low >> 32);
+  // No point, or zero: the integer w rounded once by the conversion.
+  bool told = true;
+  if (after == 0 || w == 0) {
+    bits = std::bit_cast<std::uint64_t>(static_cast<double>(w));
+  } else {
+    bits = divided_by_power_of_ten(w, after, told);
+  }
+  if (!told && w <= (std::uint64_t{1} << 53) && after <= 22) {
+    // w and 10^k are exact doubles: their quotient is rounded once (Clinger's fast path), as
+    // for 0.5, which the multiplication cannot tell.
+    bits = std::bit_cast<std::uint64_t>(static_cast<double>(w) / kPowersOfTen[after]);
+  } else if (!told) {
+    double value = 0.0;
+    const auto [stop, error] = std::from_chars(p + negative, p + length, value);
+    if (error != std::errc() || stop != p + length) return false;
+    bits = std::bit_cast<std::uint64_t>(value);
+  }
+  bits |= static_cast<std::uint64_t>(negative) << 63;
+  return true;
+}
+
+// Reads a field into the next sense or action (in [-1, 1]) as its role says.
+__attribute__((target(kPlainTarget), always_inline)) inline bool store(
+    const char* p, std::size_t length, ColumnRole role, double*& senses, double*& actions) {
+  std::uint64_t bits = 0;
+  if (!plain_field(p, length, bits)) return false;
+  const auto value = std::bit_cast<double>(bits);
+  if (role == ColumnRole::action) {
+    if (!(value >= -1.0 && value <= 1.0)) return false;
+    *actions++ = value;
+  } else {
+    *senses++ = value;
+  }
+  return true;
+}
+
+// The row 64 bytes at a time: the commas of each give the fields that end in it, which are read
+// independently of each other (no field waits for the one before to find its end).
+__attribute__((target(kPlainTarget))) bool parse_fields(const char* text, std::size_t size,
+                                                        std::size_t columns,
+                                                        const ColumnRole* roles, double* senses,
+                                                        double* actions) {
+  std::size_t column = 0, start = 0;
+  for (std::size_t block = 0; block < size; block += 64) {
+    const std::size_t left = size - block;
+    const __mmask64 in_row = left >= 64 ? ~std::uint64_t{0} : _bzhi_u64(~std::uint64_t{0}, left);
+    std::uint64_t commas = _mm512_cmpeq_epi8_mask(_mm512_maskz_loadu_epi8(in_row, text + block),
+                                                  _mm512_set1_epi8(','));
+    for (; commas != 0; commas = _blsr_u64(commas)) {
+      const std::size_t end = block + _tzcnt_u64(commas);
+      if (column + 1 >= columns ||
+          !store(text + start, end - start, roles[column], senses, actions)) {
+        return false;
+      }
+      ++column;
+      start = end + 1;
+    }
+  }
+  return column + 1 == columns && store(text + start, size - start, roles[column], senses, actions);
+}
+#endif
+
+}  // namespace
+
+bool plain_rows_available() {
+#if defined(CRITTER_PLAIN_ROWS)
+  static const bool machine = machine_has_them();
+  return machine && g_plain_rows.load(std::memory_order_relaxed);
+#else
+  return false;
+#endif
+}
+
+bool use_plain_rows(bool on) {
+  return g_plain_rows.exchange(on);
+}
+
+bool parse_plain_row(std::string_view text, std::size_t columns, const ColumnRole* roles,
+                     double* senses, double* actions) {
+#if defined(CRITTER_PLAIN_ROWS)
+  return parse_fields(text.data(), text.size(), columns, roles, senses, actions);
+#else
+  (void)text, (void)columns, (void)roles, (void)senses, (void)actions;
+  return false;
+#endif
+}
+
+}  // namespace critter::detail

@@ -1,0 +1,31 @@
+// The CSV reader's way through the usual row (internal): every field a plain decimal, read with
+// AVX-512 a field at a time where the machine has it. Any other row, and any row on a machine
+// without it, goes the general way (history_csv.cpp), which also says what is wrong with a row.
+#pragma once
+
+#include <cstddef>
+#include <string_view>
+
+#include "history/history_internal.hpp"
+
+namespace critter::detail {
+
+// Whether parse_plain_row can run here: the machine has AVX-512 (F, BW, VL, VBMI and VBMI2) and
+// the way has not been switched off.
+bool plain_rows_available();
+
+// Switches the way on or off for the whole process (tests and benchmarks compare the two ways on
+// the same files); returns whether it was on. It starts on.
+bool use_plain_rows(bool on);
+
+// Reads `text`, one CSV row without its line end, when it holds exactly `columns` fields and each
+// is plain: at most 31 bytes, an optional '-', then digits, of which at most 19 follow the leading
+// zeros, with at most one '.', which has a digit on each side. Every role must be a sense or an
+// action: field c goes to *senses++ or, when roles[c] is an action, to *actions++, and an action
+// must lie in [-1, 1]. The values are std::from_chars's, bit for bit. Returns false for any other
+// row, after writing some of its values or none: the general way then reads it from its start.
+// Call only where plain_rows_available().
+bool parse_plain_row(std::string_view text, std::size_t columns, const ColumnRole* roles,
+                     double* senses, double* actions);
+
+}  // namespace critter::detail

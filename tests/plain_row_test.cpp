@@ -1,0 +1,278 @@
+// The plain way through CSV rows (history/plain_row.hpp) against std::from_chars field by field,
+// and the CSV reader with it against the reader without it.
+#include "history/plain_row.hpp"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "critter/critter_world.hpp"
+#include "critter/history.hpp"
+#include "critter/simulate.hpp"
+#include "test_util.hpp"
+#include "util/rng.hpp"
+
+namespace critter {
+namespace {
+
+using detail::ColumnRole;
+using test::input_error_of;
+using test::TempDir;
+using test::write_file;
+
+// Skips a test on a machine without the instructions, saying so.
+#define SKIP_WITHOUT_PLAIN_ROWS()                                                               \
+  if (!detail::plain_rows_available()) {                                                        \
+    GTEST_SKIP() << "this machine lacks AVX-512 (F, BW, VL, VBMI, VBMI2): rows go the general " \
+                    "way only";                                                                 \
+  }
+
+// std::from_chars's double for a whole field, which must take it all.
+double from_chars_of(const std::string& field) {
+  double value = 0.0;
+  const auto [stop, error] = std::from_chars(field.data(), field.data() + field.size(), value);
+  EXPECT_TRUE(error == std::errc() && stop == field.data() + field.size()) << field;
+  return value;
+}
+
+// The fields of a row, parsed the plain way as senses (empty when it declines).
+std::vector<double> plain(const std::string& row, std::size_t columns) {
+  std::vector<ColumnRole> roles(columns, ColumnRole::sense);
+  std::vector<double> values(columns, -7.0);
+  if (!detail::parse_plain_row(row, columns, roles.data(), values.data(), nullptr)) return {};
+  return values;
+}
+
+// Checks that the plain way reads every field of fields, as one row, to from_chars's bits.
+void expect_from_chars_bits(const std::vector<std::string>& fields) {
+  std::string row;
+  for (const auto& f : fields) row += (row.empty() ? "" : ",") + f;
+  const auto values = plain(row, fields.size());
+  ASSERT_EQ(values.size(), fields.size()) << "declined: " << row;
+  for (std::size_t k = 0; k < fields.size(); ++k) {
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(values[k]),
+              std::bit_cast<std::uint64_t>(from_chars_of(fields[k])))
+        << fields[k] << " read as " << fmt::format("{}", values[k]);
+  }
+}
+
+// A random plain field: 1 to 19 digits, some leading zeros now and then (at most 29 digits in
+// all), a point among them or none, a sign or none.
+std::string random_field(Rng& rng) {
+  const std::size_t zeros = rng.next() % 4 == 0 ? rng.next() % 11 : 0;
+  const std::size_t digits = zeros + 1 + rng.next() % 19;
+  std::string field = rng.next() % 3 == 0 ? "-" : "";
+  const std::size_t point = rng.next() % 2 == 0 ? 0 : 1 + rng.next() % digits;  // before digit k
+  for (std::size_t k = 0; k < digits; ++k) {
+    if (point != 0 && k == point && k != 0) field += '.';
+    // Zeros in front, and now and then among the digits.
+    field += static_cast<char>('0' + (k < zeros || rng.next() % 8 == 0 ? 0 : rng.next() % 10));
+  }
+  return field;
+}
+
+TEST(PlainRow, GivesFromCharsBitsOnRandomDecimals) {
+  SKIP_WITHOUT_PLAIN_ROWS();
+  Rng rng(11);
+  for (int row = 0; row < 20'000; ++row) {
+    std::vector<std::string> fields(1 + rng.next() % 40);
+    for (auto& f : fields) f = random_field(rng);
+    expect_from_chars_bits(fields);
+  }
+}
+
+TEST(PlainRow, GivesFromCharsBitsOnTheShortestFormsOfDoubles) {
+  SKIP_WITHOUT_PLAIN_ROWS();
+  // What the simulators and the CSV writer write: each double's shortest exact form, as fixed
+  // decimals (the forms with exponents go the general way).
+  Rng rng(12);
+  std::vector<std::string> fields;
+  for (int k = 0; k < 200'000; ++k) {
+    const double scale = std::pow(10.0, static_cast<double>(rng.next() % 12) - 6.0);
+    const double x = rng.uniform(-1.0, 1.0) * scale;
+    char text[64];
+    const auto [end, error] = std::to_chars(text, text + sizeof text, x, std::chars_format::fixed);
+    ASSERT_TRUE(error == std::errc());
+    std::string field(text, end);
+    std::size_t digits = 0;
+    for (char c : field) digits += c >= '0' && c <= '9' ? 1 : 0;
+    if (digits <= 19) fields.push_back(field);
+    if (fields.size() == 25) {
+      expect_from_chars_bits(fields);
+      fields.clear();
+    }
+  }
+}
+
+TEST(PlainRow, GivesFromCharsBitsOnTiesAndTheirNeighbours) {
+  SKIP_WITHOUT_PLAIN_ROWS();
+  // Decimals halfway between two doubles, rounded to the even one, and the decimals one unit of
+  // their last digit away: in [2^52, 2^53) the doubles are 1 apart, so n + 0.5 is a tie; in
+  // [2^51, 2^52) they are 0.5 apart (ties at .25 and .75), and so on down to 2^49 (.0625).
+  Rng rng(13);
+  for (int k = 0; k < 20'000; ++k) {
+    const int below = static_cast<int>(rng.next() % 4);  // the binade [2^(52 - below), ...)
+    const std::uint64_t base = (std::uint64_t{1} << (52 - below)) + rng.next() % (1u << 30);
+    const std::uint64_t ulp_units = std::uint64_t{1} << (below + 1);  // ulp / 2 in 2^-(below+1)
+    // base + (2j + 1) / 2^(below + 1) for a random odd numerator below 2^(below + 1).
+    const std::uint64_t odd = 2 * (rng.next() % (ulp_units / 2)) + 1;
+    std::string fraction;
+    std::uint64_t numerator = odd;
+    for (int d = 0; d <= below; ++d) {  // odd / 2^(below + 1) in decimal: below + 1 digits
+      numerator *= 10;
+      fraction += static_cast<char>('0' + numerator / ulp_units);
+      numerator %= ulp_units;
+    }
+    const std::string tie = fmt::format("{}.{}", base, fraction);
+    // The neighbours: the last digit one up and one down (a fraction ending in 5 is never 0 or 9).
+    std::string up = tie, down = tie;
+    ++up.back();
+    --down.back();
+    expect_from_chars_bits({tie, up, down, "-" + tie});
+  }
+  // The integers about 2^53 and 2^64 (no point: one rounding by the conversion).
+  expect_from_chars_bits({"9007199254740993", "9007199254740995", "9999999999999999999",
+                          "9223372036854775808", "-9223372036854775807"});
+  // Exact binary fractions, where the multiplication cannot tell and std::from_chars says.
+  expect_from_chars_bits({"0.5", "0.25", "-0.125", "3.75", "0.0625", "1.0", "1.000", "-0.0", "0"});
+  // Leading zeros do not count among the 19 digits: fractions down to 10^-29 in 31 bytes.
+  expect_from_chars_bits({"0.0027800771048124714", "-0.000000001234567890123456789",
+                          "0.00000000000000000000000000001", "00000000001234567890123456789",
+                          "0.00000000000000000000000000005", "-0.0000000000000000000000000007"});
+  // The smallest and longest values a plain field holds.
+  expect_from_chars_bits({"0.000000000000000001", "-0.000000000000000009", "0.999999999999999999",
+                          "999999999999999999.9", "1.234567890123456789", "0000000000000000001"});
+}
+
+TEST(PlainRow, DeclinesEveryOtherRow) {
+  SKIP_WITHOUT_PLAIN_ROWS();
+  // Rows of 3 fields with one not plain, or of another count.
+  for (const char* field : {"",
+                            "-",
+                            ".5",
+                            "5.",
+                            "-.5",
+                            "1.2.3",
+                            "1e5",
+                            "1E5",
+                            "+1",
+                            " 1",
+                            "1 ",
+                            "--1",
+                            "1-",
+                            "0x10",
+                            "inf",
+                            "nan",
+                            "1,",
+                            "\t1",
+                            "12345678901234567890",
+                            "0.12345678901234567890",
+                            "0.0000000000012345678901234567891",
+                            "0.0000000000000000000000000000001",
+                            "1_000"}) {
+    for (std::size_t at = 0; at < 3; ++at) {
+      std::vector<std::string> fields = {"0.5", "-2", "3.25"};
+      fields[at] = field;
+      const std::string row = fields[0] + "," + fields[1] + "," + fields[2];
+      EXPECT_TRUE(plain(row, 3).empty()) << "took '" << row << "'";
+    }
+  }
+  EXPECT_TRUE(plain("1,2", 3).empty());
+  EXPECT_TRUE(plain("1,2,3,4", 3).empty());
+  EXPECT_TRUE(plain("", 1).empty());
+  EXPECT_EQ(plain("1,2,3", 3), (std::vector<double>{1, 2, 3}));
+  // A field of 40 digits after many fields that fit: the row is declined whole.
+  std::string row;
+  for (int k = 0; k < 30; ++k) row += "0.5,";
+  EXPECT_TRUE(plain(row + std::string(40, '7'), 31).empty());
+  EXPECT_EQ(plain(row + "7", 31).size(), 31u);
+  // Actions must lie in [-1, 1]; senses need not.
+  const ColumnRole roles[] = {ColumnRole::sense, ColumnRole::action};
+  double sense = 0.0, action = 0.0;
+  EXPECT_TRUE(detail::parse_plain_row("5,-1", 2, roles, &sense, &action));
+  EXPECT_EQ(sense, 5.0);
+  EXPECT_EQ(action, -1.0);
+  EXPECT_FALSE(detail::parse_plain_row("5,-1.01", 2, roles, &sense, &action));
+  EXPECT_FALSE(detail::parse_plain_row("5,2", 2, roles, &sense, &action));
+}
+
+// A history read whole, or the error it gives, with the plain way on or off.
+struct Read {
+  History history;
+  std::string error;
+};
+
+Read read_with(const std::filesystem::path& path, bool plain_rows, std::size_t threads) {
+  const bool before = detail::use_plain_rows(plain_rows);
+  Read out;
+  out.error = input_error_of([&] {
+    auto reader = open_history(path);
+    reader->set_threads(threads);
+    out.history.header = reader->header();
+    HistoryChunk chunk;
+    while (reader->read(chunk, 1000)) {
+      out.history.senses.insert(out.history.senses.end(), chunk.senses.begin(), chunk.senses.end());
+      out.history.actions.insert(out.history.actions.end(), chunk.actions.begin(),
+                                 chunk.actions.end());
+      out.history.episodes.insert(out.history.episodes.end(), chunk.episodes.begin(),
+                                  chunk.episodes.end());
+      out.history.steps += chunk.steps;
+    }
+  });
+  detail::use_plain_rows(before);
+  return out;
+}
+
+TEST(PlainRow, TheReaderReadsTheSameValuesAndErrorsEitherWay) {
+  SKIP_WITHOUT_PLAIN_ROWS();
+  TempDir dir;
+  // A simulated history, as critter simulate writes it.
+  SimulateOptions options;
+  options.steps = 3000;
+  options.seed = 5;
+  CritterWorld world;
+  const History simulated = simulate(world, options);
+  write_history(dir / "sim.csv", simulated, HistoryFormat::csv);
+  // Rows of every kind among plain ones, and rows with errors in them.
+  const std::string head = "s_a,s_b,a_c\n";
+  const std::vector<std::string> texts = {
+      head + "0.5,1,0.25\n 1.5 ,+2,-0.5\n1e3,2E-2,1\n3,4,0.125\n",
+      head + "0.5,1,0.25\n1,2,1.5\n",
+      head + "0.5,1,0.25\n1,x,0.5\n",
+      head + "0.5,1,0.25\n1,2\n",
+      head + "0.5,1,0.25\n1,2,3,4\n",
+      head + "0.5,1,0.25\n1,,0.5\n",
+      head + "0.5,1,0.25\n\n1,2,0.5\n",
+      head + "0.5,1,0.25\r\n1,2,0.5\r\n",
+      head + "0.5,1,0.25\n1,2,-1.0000000000000000001\n",
+      head + "0.5,1,0.25\n1,99999999999999999999999,0\n",
+      "s_a,episode,a_c\n0.5,1,0.25\n0.5,2,0.25\n",
+      "t,s_a,a_c\n0,0.5,0.25\n1,0.5,0.25\n"};
+  std::vector<std::filesystem::path> paths = {dir / "sim.csv"};
+  for (std::size_t k = 0; k < texts.size(); ++k) {
+    paths.push_back(dir / fmt::format("t{}.csv", k));
+    write_file(paths.back(), texts[k]);
+  }
+  for (const auto& path : paths) {
+    for (std::size_t threads : {1u, 2u}) {
+      const Read general = read_with(path, false, threads);
+      const Read fast = read_with(path, true, threads);
+      EXPECT_EQ(fast.error, general.error) << path << ", " << threads << " threads";
+      EXPECT_EQ(fast.history, general.history) << path << ", " << threads << " threads";
+    }
+  }
+  // The simulated history read back is the one written.
+  const Read fast = read_with(dir / "sim.csv", true, 2);
+  EXPECT_EQ(fast.error, "<no exception>");
+  EXPECT_EQ(fast.history.senses, simulated.senses);
+  EXPECT_EQ(fast.history.actions, simulated.actions);
+}
+
+}  // namespace
+}  // namespace critter
