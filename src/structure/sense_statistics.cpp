@@ -80,21 +80,41 @@ void SenseStatistics::reset() {
 
 namespace {
 
-// The bin of a position measured in bins from the low edge; the top edge belongs to the last
-// bin. Anything outside goes to an end bin and is counted in outside.
-std::size_t bin_of(double position, std::size_t bins, std::uint64_t& outside) {
-  const auto nb = static_cast<double>(bins);
-  if (position >= 0.0 && position < nb) return static_cast<std::size_t>(position);
+// The bin of a position measured in bins from the low edge (nb = bins, as a double); the top edge
+// belongs to the last bin. Anything outside goes to an end bin and is counted in outside.
+std::size_t bin_of(double position, std::size_t bins, double nb, std::uint64_t& outside) {
+  // (Through a signed integer: the conversion to an unsigned one tests for 2^63 and more.)
+  if (position >= 0.0 && position < nb) {
+    return static_cast<std::size_t>(static_cast<std::int64_t>(position));
+  }
   if (!(position == nb)) ++outside;
   return position < 0.0 ? 0 : bins - 1;
 }
 
-// Derivatives are binned over [-width, width], width = value_high - value_low.
+// The options' binning, in locals: read through the options while counts are stored, which might
+// alias them, each was loaded and converted again at every step.
+struct Binning {
+  explicit Binning(const SenseStatisticsOptions& o)
+      : bins(o.bins),
+        nb(static_cast<double>(o.bins)),
+        low(o.value_low),
+        width(o.value_high - o.value_low),
+        scale(nb / width),
+        two_width(2.0 * width) {}
+  std::size_t value_bin(double v, std::uint64_t& outside) const {
+    return bin_of((v - low) * scale, bins, nb, outside);
+  }
+  // Derivatives are binned over [-width, width], width = value_high - value_low.
+  std::size_t delta_bin(double delta, std::uint64_t& outside) const {
+    return bin_of((delta + width) * nb / two_width, bins, nb, outside);
+  }
+  std::size_t bins;
+  double nb, low, width, scale, two_width;
+};
+
 void bin_delta(const SenseStatisticsOptions& o, double delta, std::uint64_t* deltas,
                std::uint64_t& outside) {
-  const double width = o.value_high - o.value_low;
-  const double position = (delta + width) * static_cast<double>(o.bins) / (2.0 * width);
-  ++deltas[bin_of(position, o.bins, outside)];
+  ++deltas[Binning(o).delta_bin(delta, outside)];
 }
 
 // Bins the n values x[t * stride] of one component, and their derivatives, the first one taken
@@ -103,16 +123,18 @@ void bin_delta(const SenseStatisticsOptions& o, double delta, std::uint64_t* del
 void bin_series(const SenseStatisticsOptions& o, const double* x, std::size_t n, std::size_t stride,
                 const double* previous, const std::uint8_t* starts, std::uint64_t* values,
                 std::uint64_t* deltas, std::uint64_t& outside) {
-  const double scale = static_cast<double>(o.bins) / (o.value_high - o.value_low);
+  const Binning binning(o);
+  std::uint64_t out = 0;  // a local, for the same reason
   for (std::size_t t = 0; t < n; ++t) {
     const double v = x[t * stride];
     const double* before = t > 0 ? x + (t - 1) * stride : previous;
     if (std::isnan(v)) continue;
-    ++values[bin_of((v - o.value_low) * scale, o.bins, outside)];
+    ++values[binning.value_bin(v, out)];
     if (before != nullptr && starts[t] == 0 && !std::isnan(*before)) {
-      bin_delta(o, v - *before, deltas, outside);
+      ++deltas[binning.delta_bin(v - *before, out)];
     }
   }
+  outside += out;
 }
 
 // The extremes of n values x[t * stride], NaN left out, folded into low and high.
