@@ -4,7 +4,6 @@
 #include <atomic>
 #include <bit>
 #include <charconv>
-#include <cmath>
 #include <cstdint>
 #include <system_error>
 
@@ -20,7 +19,7 @@ std::atomic<bool> g_plain_rows{true};
 #if defined(__x86_64__)
 #define CRITTER_PLAIN_ROWS 1
 
-#define kPlainTarget "avx512f,avx512bw,avx512vl,avx512vbmi,avx512vbmi2,avx2,bmi,bmi2,popcnt"
+#define CRITTER_PLAIN_TARGET "avx512f,avx512bw,avx512vl,avx512vbmi,avx512vbmi2,avx2,bmi,bmi2,popcnt"
 
 bool machine_has_them() {
   return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
@@ -82,8 +81,7 @@ constexpr double kPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7
                                    1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
                                    1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
-// The bits of w / 10^k as above, and in told whether they could be told; without a branch, so
-// that fields of every kind in turn cost no mispredictions.
+// The bits of w / 10^k as above, and in told whether they could be told.
 __attribute__((always_inline)) inline std::uint64_t divided_by_power_of_ten(std::uint64_t w,
                                                                             std::uint64_t k,
                                                                             bool& told) {
@@ -110,9 +108,8 @@ __attribute__((always_inline)) inline std::uint64_t divided_by_power_of_ten(std:
 // without a point, else w / 10^k for k digits after the point, exactly rounded
 // (divided_by_power_of_ten), or where that cannot tell, by one division when w and 10^k are exact
 // doubles, else (one field in 1 100 of the critter world's) std::from_chars's.
-__attribute__((target(kPlainTarget), always_inline)) inline bool plain_field(const char* p,
-                                                                             std::size_t length,
-                                                                             std::uint64_t& bits) {
+__attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool plain_field(
+    const char* p, std::size_t length, std::uint64_t& bits) {
   if (length == 0 || length > 31) return false;
   const std::uint32_t field = _bzhi_u32(~0u, static_cast<unsigned>(length));
   const __m256i bytes = _mm256_maskz_loadu_epi8(field, p);
@@ -169,7 +166,7 @@ __attribute__((target(kPlainTarget), always_inline)) inline bool plain_field(con
 }
 
 // Reads a field into the next sense or action (in [-1, 1]) as its role says.
-__attribute__((target(kPlainTarget), always_inline)) inline bool store(
+__attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool store(
     const char* p, std::size_t length, ColumnRole role, double*& senses, double*& actions) {
   std::uint64_t bits = 0;
   if (!plain_field(p, length, bits)) return false;
@@ -185,10 +182,10 @@ __attribute__((target(kPlainTarget), always_inline)) inline bool store(
 
 // The row 64 bytes at a time: the commas of each give the fields that end in it, which are read
 // independently of each other (no field waits for the one before to find its end).
-__attribute__((target(kPlainTarget))) bool parse_fields(const char* text, std::size_t size,
-                                                        std::size_t columns,
-                                                        const ColumnRole* roles, double* senses,
-                                                        double* actions) {
+__attribute__((target(CRITTER_PLAIN_TARGET))) bool parse_fields(const char* text, std::size_t size,
+                                                                std::size_t columns,
+                                                                const ColumnRole* roles,
+                                                                double* senses, double* actions) {
   std::size_t column = 0, start = 0;
   for (std::size_t block = 0; block < size; block += 64) {
     const std::size_t left = size - block;
