@@ -148,7 +148,7 @@ void BM_PlainRows(benchmark::State& state) {
     const std::size_t first = f.spans[k].first, last = f.spans[k + roles.size() - 1].second;
     rows.emplace_back(f.text.data() + first, last - first);
   }
-  // A row the plain way declines (a value written with an exponent, as 2.6e-05) is left out.
+  // A row the plain way declines is left out, and counted.
   std::int64_t declined = 0;
   for (auto _ : state) {
     double sum = 0;

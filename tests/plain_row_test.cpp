@@ -63,7 +63,8 @@ void expect_from_chars_bits(const std::vector<std::string>& fields) {
 }
 
 // A random plain field: 1 to 19 digits, some leading zeros now and then (at most 29 digits in
-// all), a point among them or none, a sign or none.
+// all), a point among them or none, a sign or none, an exponent or none. (Over 31 bytes, it is
+// cut back to its digits.)
 std::string random_field(Rng& rng) {
   const std::size_t zeros = rng.next() % 4 == 0 ? rng.next() % 11 : 0;
   const std::size_t digits = zeros + 1 + rng.next() % 19;
@@ -74,6 +75,16 @@ std::string random_field(Rng& rng) {
     // Zeros in front, and now and then among the digits.
     field += static_cast<char>('0' + (k < zeros || rng.next() % 8 == 0 ? 0 : rng.next() % 10));
   }
+  // An exponent now and then, as 'e', 'E', 'e+' or 'e-' and 1 to 3 digits (leading zeros too).
+  if (rng.next() % 4 == 0) {
+    const char* marks[] = {"e", "E", "e+", "e-"};
+    field += marks[rng.next() % 4];
+    const std::size_t exponent_digits = 1 + rng.next() % 3;
+    for (std::size_t k = 0; k < exponent_digits; ++k) {
+      field += static_cast<char>(
+          '0' + (k == 0 && exponent_digits == 3 ? rng.next() % 2 : rng.next() % 10));
+    }
+  }
   return field;
 }
 
@@ -82,27 +93,35 @@ TEST(PlainRow, GivesFromCharsBitsOnRandomDecimals) {
   Rng rng(11);
   for (int row = 0; row < 20'000; ++row) {
     std::vector<std::string> fields(1 + rng.next() % 40);
-    for (auto& f : fields) f = random_field(rng);
+    for (auto& f : fields) {
+      f = random_field(rng);
+      if (f.size() > 31) f.resize(f.find_first_of("eE"));
+    }
     expect_from_chars_bits(fields);
   }
 }
 
-TEST(PlainRow, GivesFromCharsBitsOnTheShortestFormsOfDoubles) {
+TEST(PlainRow, GivesFromCharsBitsOnTheFormsWritersGiveDoubles) {
   SKIP_WITHOUT_PLAIN_ROWS();
-  // What the simulators and the CSV writer write: each double's shortest exact form, as fixed
-  // decimals (the forms with exponents go the general way).
+  // What the simulators and the CSV writer write (each double's shortest exact form, with an
+  // exponent where that is shorter), the same as fixed decimals, and numpy.savetxt's default
+  // %.18e: 19 digits and an exponent. Those of more than 31 bytes go the general way.
   Rng rng(12);
   std::vector<std::string> fields;
   for (int k = 0; k < 200'000; ++k) {
-    const double scale = std::pow(10.0, static_cast<double>(rng.next() % 12) - 6.0);
+    const double scale = std::pow(10.0, static_cast<double>(rng.next() % 40) - 25.0);
     const double x = rng.uniform(-1.0, 1.0) * scale;
     char text[64];
-    const auto [end, error] = std::to_chars(text, text + sizeof text, x, std::chars_format::fixed);
-    ASSERT_TRUE(error == std::errc());
-    std::string field(text, end);
+    const auto form =
+        k % 3 == 0 ? std::to_chars(text, text + sizeof text, x)
+        : k % 3 == 1
+            ? std::to_chars(text, text + sizeof text, x, std::chars_format::fixed)
+            : std::to_chars(text, text + sizeof text, x, std::chars_format::scientific, 18);
+    ASSERT_TRUE(form.ec == std::errc());
+    std::string field(text, form.ptr);
     std::size_t digits = 0;
-    for (char c : field) digits += c >= '0' && c <= '9' ? 1 : 0;
-    if (digits <= 19) fields.push_back(field);
+    for (char c : field.substr(0, field.find('e'))) digits += c >= '0' && c <= '9' ? 1 : 0;
+    if (digits <= 19 && field.size() <= 31) fields.push_back(field);
     if (fields.size() == 25) {
       expect_from_chars_bits(fields);
       fields.clear();
@@ -134,12 +153,21 @@ TEST(PlainRow, GivesFromCharsBitsOnTiesAndTheirNeighbours) {
     std::string up = tie, down = tie;
     ++up.back();
     --down.back();
-    expect_from_chars_bits({tie, up, down, "-" + tie});
+    // And each as numpy.savetxt would write it: one digit before the point, then an exponent.
+    const auto scientific = [](const std::string& decimal) {
+      const std::size_t point = decimal.find('.');
+      std::string digits = decimal;
+      digits.erase(point, 1);
+      return fmt::format("{}.{}e+{:02}", digits.front(), std::string_view(digits).substr(1),
+                         point - 1);
+    };
+    expect_from_chars_bits({tie, up, down, "-" + tie, scientific(tie), scientific(up),
+                            fmt::format("-{}", scientific(down))});
   }
   // The integers about 2^53 and 2^64 (no point: one rounding by the conversion).
   expect_from_chars_bits({"9007199254740993", "9007199254740995", "9999999999999999999",
                           "9223372036854775808", "-9223372036854775807"});
-  // Exact binary fractions, where the multiplication cannot tell and std::from_chars says.
+  // Exact binary fractions, where the multiplication cannot tell and one division does.
   expect_from_chars_bits({"0.5", "0.25", "-0.125", "3.75", "0.0625", "1.0", "1.000", "-0.0", "0"});
   // Leading zeros do not count among the 19 digits: fractions down to 10^-29 in 31 bytes.
   expect_from_chars_bits({"0.0027800771048124714", "-0.000000001234567890123456789",
@@ -159,8 +187,18 @@ TEST(PlainRow, DeclinesEveryOtherRow) {
                             "5.",
                             "-.5",
                             "1.2.3",
-                            "1e5",
-                            "1E5",
+                            "1e",
+                            "1e+",
+                            "e5",
+                            "1e5.0",
+                            "1e1234",
+                            "1.e5",
+                            "1e-5e3",
+                            ".5e3",
+                            "1e 5",
+                            "1e--5",
+                            "1e400",
+                            "1e-400",
                             "+1",
                             " 1",
                             "1 ",

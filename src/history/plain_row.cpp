@@ -28,19 +28,19 @@ bool machine_has_them() {
          __builtin_cpu_supports("bmi2") && __builtin_cpu_supports("popcnt");
 }
 
-// w / 10^k rounded to the nearest double, for 1 <= k <= 30 and 0 < w < 2^64, by one
-// multiplication: w, shifted left until its top bit is set (by z places), times r_k =
-// floor(2^(63 + b) / 10^k) + 1, b the bit length of 10^k (r_k lies in [2^63, 2^64), as no 10^k is
-// a power of two), is T + e, T = w 2^z 2^(63 + b) / 10^k the exact product and 0 < e < 2^64. T lies
-// in [2^126, 2^128); the top 54 bits of the product are T's, and T has bits below them, whenever
-// the 9 or 10 bits of the product between them and its low 64 are not all zero (they can only
-// have come from T, e being below 2^64). The value is then those 54 bits rounded up or down by
-// the last of them (no tie: T has more below), times a power of two. Otherwise (T exact, as for
-// 0.5, or within 2^64 of a point where those bits change) they cannot be told: one field in 270 of
-// the critter world's, two in three of them with an exact w and 10^k.
+// w / 10^k rounded to the nearest double, for 1 <= k <= 30 and 0 < w < 2^64, by two 64 x 64-bit
+// multiplications: w, shifted left until its top bit is set (by z places), times the 128 bits
+// r_k = floor(2^(127 + b) / 10^k) + 1, b the bit length of 10^k (r_k lies in [2^127, 2^128), as no
+// 10^k is a power of two), is T + e, T = w 2^z 2^(127 + b) / 10^k the exact product and
+// 0 < e < 2^64. T lies in [2^190, 2^192); the top 54 bits of the product are T's, and T has bits
+// below them, whenever the 73 or 74 bits of the product between them and its low 64 are not all
+// zero (they can only have come from T, e being below 2^64). The value is then those 54 bits
+// rounded up or down by the last of them (no tie: T has more below), times a power of two.
+// Otherwise (T exact, as for 0.5, or, about once in 2^73, within 2^64 of a point where those bits
+// change) they cannot be told.
 struct Reciprocal {
-  std::uint64_t r = 0;
-  int bits = 0;  // of 10^k
+  std::uint64_t high = 0, low = 0;  // r_k
+  int bits = 0;                     // of 10^k
 };
 
 __extension__ using Wide = unsigned __int128;  // (__extension__: GCC's and Clang's own type)
@@ -55,19 +55,20 @@ constexpr std::array<Reciprocal, kMostAfterPoint + 1> reciprocals() {
     int bits = 0;
     while ((power >> bits) != 0) ++bits;
     if (k > 0) {
-      // floor(2^(63 + bits) / 10^k) by long division, a bit at a time: the remainder stays below
-      // 10^k, and the quotient below 2^64.
-      Wide remainder = 0;
-      std::uint64_t quotient = 0;
-      for (int bit = 63 + bits; bit >= 0; --bit) {
-        remainder = 2 * remainder + (bit == 63 + bits ? 1 : 0);
+      // floor(2^(127 + bits) / 10^k) by long division, a bit at a time: the remainder stays below
+      // 10^k, and the quotient below 2^128.
+      Wide remainder = 0, quotient = 0;
+      for (int bit = 127 + bits; bit >= 0; --bit) {
+        remainder = 2 * remainder + (bit == 127 + bits ? 1 : 0);
         quotient = 2 * quotient;
         if (remainder >= power) {
           remainder -= power;
           quotient += 1;
         }
       }
-      out[k] = {quotient + 1, bits};
+      quotient += 1;
+      out[k] = {static_cast<std::uint64_t>(quotient >> 64), static_cast<std::uint64_t>(quotient),
+                bits};
     }
     power *= 10;
   }
@@ -86,45 +87,103 @@ __attribute__((always_inline)) inline std::uint64_t divided_by_power_of_ten(std:
                                                                             std::uint64_t k,
                                                                             bool& told) {
   const int zeros = __builtin_clzll(w | 1);
-  const Wide product = static_cast<Wide>(w << zeros) * kReciprocals[k].r;
-  const auto high = static_cast<std::uint64_t>(product >> 64);
-  const auto top = static_cast<int>(high >> 63);  // whether T reaches 2^127
+  const std::uint64_t shifted = w << zeros;
+  const Reciprocal& r = kReciprocals[k];
+  // The top 128 of the product's 192 bits: the low half's product adds its carry.
+  const Wide upper = static_cast<Wide>(shifted) * r.high +
+                     static_cast<std::uint64_t>((static_cast<Wide>(shifted) * r.low) >> 64);
+  const auto high = static_cast<std::uint64_t>(upper >> 64);
+  const auto middle = static_cast<std::uint64_t>(upper);
+  const auto top = static_cast<int>(high >> 63);  // whether T reaches 2^191
   const int below = 9 + top;                      // bits of high below the 54
-  told = (high & ((std::uint64_t{1} << below) - 1)) != 0;
+  told = ((high & ((std::uint64_t{1} << below) - 1)) | middle) != 0;
   std::uint64_t mantissa = high >> below;
-  mantissa = (mantissa + (mantissa & 1)) >> 1;                   // in [2^52, 2^53]
-  const int exponent = top + 11 - zeros - kReciprocals[k].bits;  // value = mantissa 2^exponent
+  mantissa = (mantissa + (mantissa & 1)) >> 1;     // in [2^52, 2^53]
+  const int exponent = top + 11 - zeros - r.bits;  // value = mantissa 2^exponent
   // The exponent field one below, plus the mantissa with its leading bit: a mantissa rounded up
   // to 2^53 carries into the exponent, as it should.
   return (static_cast<std::uint64_t>(exponent + 52 + 1022) << 52) + mantissa;
 }
 
+// The exponent of a field's e-part, the text after its 'e' (1 to 3 digits after an optional
+// sign), or false.
+inline bool exponent_of(const char* p, const char* end, int& exponent) {
+  const bool minus = p < end && *p == '-';
+  if (p < end && (*p == '-' || *p == '+')) ++p;
+  if (p == end || end - p > 3) return false;
+  int e = 0;
+  for (; p < end; ++p) {
+    if (*p < '0' || *p > '9') return false;
+    e = 10 * e + (*p - '0');
+  }
+  exponent = minus ? -e : e;
+  return true;
+}
+
+// The bits of w 10^q, read from [first, last) where need be: where the multiplication cannot
+// tell, as for 0.5, or q > 0. When w and 10^|q| are exact doubles, one division or
+// multiplication rounds once (Clinger's fast path); otherwise std::from_chars reads the text.
+// Out of the loop over the fields, which then keeps its constants in registers.
+__attribute__((noinline)) bool rare_value(const char* first, const char* last, std::uint64_t w,
+                                          std::int64_t q, std::uint64_t& bits) {
+  if (w <= (std::uint64_t{1} << 53) && q >= -22 && q <= 22) {
+    const double exact = static_cast<double>(w);
+    bits = std::bit_cast<std::uint64_t>(q < 0 ? exact / kPowersOfTen[-q] : exact * kPowersOfTen[q]);
+    return true;
+  }
+  double value = 0.0;
+  const auto [stop, error] = std::from_chars(first, last, value);
+  if (error != std::errc() || stop != last) return false;
+  bits = std::bit_cast<std::uint64_t>(value);
+  return true;
+}
+
 // The bits of a plain field's value with the field's sign, or false when the field is not plain
 // (history/plain_row.hpp) or its value cannot be told here, in four steps. (1) Its bytes (at most
-// 31) are compared with '0'..'9', '.' and '-': every byte must be one of them, a '-' only in front.
-// (2) Its digits are packed together and moved to the end of 32 bytes, zeros in front.
-// (3) Multiplying and adding neighbours turns the 32 digits into four numbers of eight, of which
-// the last three make the digits' integer w (which must lie below 10^19). (4) The value: w itself
-// without a point, else w / 10^k for k digits after the point, exactly rounded
-// (divided_by_power_of_ten), or where that cannot tell, by one division when w and 10^k are exact
-// doubles, else (one field in 1 100 of the critter world's) std::from_chars's.
+// 31) are compared with '0'..'9', '.', '-' and 'e' or 'E': before an 'e' every byte must be a
+// digit or the point, a '-' only in front; after it, the exponent. (2) The digits before the 'e'
+// are packed together and moved to the end of 32 bytes, zeros in front. (3) Multiplying and
+// adding neighbours turns the 32 digits into four numbers of eight, of which the last three make
+// the digits' integer w (which must lie below 10^19). (4) The value is w 10^q, q the exponent less
+// the digits after the point: w itself for q = 0, for -30 <= q < 0 w / 10^-q exactly rounded
+// (divided_by_power_of_ten), and where that cannot tell, or for 0 < q <= 22, one division or
+// multiplication when w and 10^|q| are exact doubles; std::from_chars's otherwise (one field in
+// 1 100 of the critter world's).
 __attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool plain_field(
     const char* p, std::size_t length, std::uint64_t& bits) {
   if (length == 0 || length > 31) return false;
   const std::uint32_t field = _bzhi_u32(~0u, static_cast<unsigned>(length));
   const __m256i bytes = _mm256_maskz_loadu_epi8(field, p);
   const __m256i values = _mm256_sub_epi8(bytes, _mm256_set1_epi8('0'));
-  const std::uint32_t digits = _mm256_cmplt_epu8_mask(values, _mm256_set1_epi8(10)) & field;
-  const std::uint32_t points = _mm256_cmpeq_epi8_mask(bytes, _mm256_set1_epi8('.')) & field;
+  const std::uint32_t all_digits = _mm256_cmplt_epu8_mask(values, _mm256_set1_epi8(10)) & field;
+  const std::uint32_t all_points = _mm256_cmpeq_epi8_mask(bytes, _mm256_set1_epi8('.')) & field;
   const std::uint32_t negative = _mm256_cmpeq_epi8_mask(bytes, _mm256_set1_epi8('-')) & 1u;
-  if ((digits | points | negative) != field || digits == 0) return false;
+  std::uint32_t mantissa = field;  // the bytes before the 'e'
+  std::uint64_t e_at = length;     // where the 'e' is
+  int exponent = 0;
+  if ((all_digits | all_points | negative) != field) {
+    // Another byte: the field is plain only if it is the first 'e' and an exponent follows.
+    const std::uint32_t es = (_mm256_cmpeq_epi8_mask(bytes, _mm256_set1_epi8('e')) |
+                              _mm256_cmpeq_epi8_mask(bytes, _mm256_set1_epi8('E'))) &
+                             field;
+    if (es == 0) return false;
+    e_at = _tzcnt_u32(es);
+    mantissa = _bzhi_u32(field, static_cast<unsigned>(e_at));
+    if (((all_digits | all_points | negative) & mantissa) != mantissa ||
+        !exponent_of(p + e_at + 1, p + length, exponent)) {
+      return false;
+    }
+  }
+  const std::uint32_t digits = all_digits & mantissa;
+  const std::uint32_t points = all_points & mantissa;
+  if (digits == 0) return false;
   const auto n = static_cast<unsigned>(__builtin_popcount(digits));
   std::uint64_t after = 0;  // digits after the point
   if (points != 0) {
     if ((points & (points - 1)) != 0) return false;
     const std::uint64_t at = _tzcnt_u32(points);
-    if (at == negative || at + 1 == length) return false;
-    after = length - 1 - at;
+    if (at == negative || at + 1 == e_at) return false;
+    after = e_at - 1 - at;
   }
   const __m256i packed = _mm256_maskz_compress_epi8(digits, values);
   const __m256i iota = _mm256_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16,
@@ -144,22 +203,18 @@ __attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool plain_f
       static_cast<std::uint64_t>(_mm_cvtsi128_si64(_mm256_extracti128_si256(eights, 1)));
   const std::uint64_t w = top * std::uint64_t{10'000'000'000'000'000} +
                           (low & 0xffffffffu) * std::uint64_t{100'000'000} + (low >> 32);
-  // No point, or zero: the integer w rounded once by the conversion.
+  const std::int64_t q = exponent - static_cast<std::int64_t>(after);
   bool told = true;
-  if (after == 0 || w == 0) {
+  if (q == 0 || w == 0) {
+    // The integer w, rounded once by the conversion.
     bits = std::bit_cast<std::uint64_t>(static_cast<double>(w));
+  } else if (q < 0 && q >= -static_cast<std::int64_t>(kMostAfterPoint)) [[likely]] {
+    bits = divided_by_power_of_ten(w, static_cast<std::uint64_t>(-q), told);
   } else {
-    bits = divided_by_power_of_ten(w, after, told);
+    told = false;
   }
-  if (!told && w <= (std::uint64_t{1} << 53) && after <= 22) {
-    // w and 10^k are exact doubles: their quotient is rounded once (Clinger's fast path), as
-    // for 0.5, which the multiplication cannot tell.
-    bits = std::bit_cast<std::uint64_t>(static_cast<double>(w) / kPowersOfTen[after]);
-  } else if (!told) {
-    double value = 0.0;
-    const auto [stop, error] = std::from_chars(p + negative, p + length, value);
-    if (error != std::errc() || stop != p + length) return false;
-    bits = std::bit_cast<std::uint64_t>(value);
+  if (!told) [[unlikely]] {
+    if (!rare_value(p + negative, p + length, w, q, bits)) return false;
   }
   bits |= static_cast<std::uint64_t>(negative) << 63;
   return true;

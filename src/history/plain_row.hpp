@@ -20,7 +20,8 @@ bool use_plain_rows(bool on);
 
 // Reads `text`, one CSV row without its line end, when it holds exactly `columns` fields and each
 // is plain: at most 31 bytes, an optional '-', then digits, of which at most 19 follow the leading
-// zeros, with at most one '.', which has a digit on each side. Every role must be a sense or an
+// zeros, with at most one '.', which has a digit on each side, then an exponent or none ('e' or
+// 'E', an optional sign and 1 to 3 digits, as in 2.5e-05). Every role must be a sense or an
 // action: field c goes to *senses++ or, when roles[c] is an action, to *actions++, and an action
 // must lie in [-1, 1]. The values are std::from_chars's, bit for bit. Returns false for any other
 // row, after writing some of its values or none: the general way then reads it from its start.
