@@ -169,6 +169,11 @@ TEST(PlainRow, GivesFromCharsBitsOnTiesAndTheirNeighbours) {
                           "9223372036854775808", "-9223372036854775807"});
   // Exact binary fractions, where the multiplication cannot tell and one division does.
   expect_from_chars_bits({"0.5", "0.25", "-0.125", "3.75", "0.0625", "1.0", "1.000", "-0.0", "0"});
+  // The same as numpy.savetxt writes them: 19 digits, most of them trailing zeros.
+  expect_from_chars_bits({"1.000000000000000000e+00", "5.000000000000000000e-01",
+                          "-2.500000000000000000e+01", "1.250000000000000000e-01",
+                          "9.007199254740992000e+15", "1.000000000000000000e+22",
+                          "1.000000000000000000e+23", "6.103515625000000000e-05"});
   // Leading zeros do not count among the 19 digits: fractions down to 10^-29 in 31 bytes.
   expect_from_chars_bits({"0.0027800771048124714", "-0.000000001234567890123456789",
                           "0.00000000000000000000000000001", "00000000001234567890123456789",

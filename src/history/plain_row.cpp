@@ -77,6 +77,14 @@ constexpr std::array<Reciprocal, kMostAfterPoint + 1> reciprocals() {
 
 constexpr auto kReciprocals = reciprocals();
 
+// 10^k for the 19 digits w can have.
+constexpr std::array<std::uint64_t, 20> kIntegerPowersOfTen = [] {
+  std::array<std::uint64_t, 20> out{};
+  out[0] = 1;
+  for (std::size_t k = 1; k < out.size(); ++k) out[k] = 10 * out[k - 1];
+  return out;
+}();
+
 // 10^k, exact in a double for k <= 22.
 constexpr double kPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
                                    1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
@@ -123,9 +131,24 @@ inline bool exponent_of(const char* p, const char* end, int& exponent) {
 // The bits of w 10^q, read from [first, last) where need be: where the multiplication cannot
 // tell, as for 0.5, or q > 0. When w and 10^|q| are exact doubles, one division or
 // multiplication rounds once (Clinger's fast path); otherwise std::from_chars reads the text.
-// Out of the loop over the fields, which then keeps its constants in registers.
 __attribute__((noinline)) bool rare_value(const char* first, const char* last, std::uint64_t w,
                                           std::int64_t q, std::uint64_t& bits) {
+  // Trailing zeros dropped first (found in the text, then divided out at once):
+  // 1.000000000000000000e+00, as numpy.savetxt writes 1, is the integer 1.
+  const char* end = first;
+  while (end < last && *end != 'e' && *end != 'E') ++end;
+  int zeros = 0;
+  for (const char* c = end; c > first && (c[-1] == '0' || c[-1] == '.'); --c) {
+    zeros += c[-1] == '0' ? 1 : 0;
+  }
+  if (w != 0 && zeros > 0) {
+    w /= kIntegerPowersOfTen[zeros];
+    q += zeros;
+  }
+  if (q == 0) {
+    bits = std::bit_cast<std::uint64_t>(static_cast<double>(w));
+    return true;
+  }
   if (w <= (std::uint64_t{1} << 53) && q >= -22 && q <= 22) {
     const double exact = static_cast<double>(w);
     bits = std::bit_cast<std::uint64_t>(q < 0 ? exact / kPowersOfTen[-q] : exact * kPowersOfTen[q]);
@@ -147,8 +170,8 @@ __attribute__((noinline)) bool rare_value(const char* first, const char* last, s
 // the digits' integer w (which must lie below 10^19). (4) The value is w 10^q, q the exponent less
 // the digits after the point: w itself for q = 0, for -30 <= q < 0 w / 10^-q exactly rounded
 // (divided_by_power_of_ten), and where that cannot tell, or for 0 < q <= 22, one division or
-// multiplication when w and 10^|q| are exact doubles; std::from_chars's otherwise (one field in
-// 1 100 of the critter world's).
+// multiplication when w and 10^|q| are exact doubles, its trailing zeros dropped; std::from_chars's
+// otherwise (no field of the critter world's, nor of numpy.savetxt's copy of it).
 __attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool plain_field(
     const char* p, std::size_t length, std::uint64_t& bits) {
   if (length == 0 || length > 31) return false;
