@@ -128,15 +128,14 @@ inline bool exponent_of(const char* p, const char* end, int& exponent) {
   return true;
 }
 
-// The bits of w 10^q, read from [first, last) where need be: where the multiplication cannot
-// tell, as for 0.5, or q > 0. When w and 10^|q| are exact doubles, one division or
-// multiplication rounds once (Clinger's fast path); otherwise std::from_chars reads the text.
-__attribute__((noinline)) bool rare_value(const char* first, const char* last, std::uint64_t w,
-                                          std::int64_t q, std::uint64_t& bits) {
+// The bits of w 10^q, read from the text [first, last), whose digits end at `end` (its 'e', or
+// last), where need be: where the multiplication cannot tell, as for 0.5, or q > 0. When w and
+// 10^|q| are exact doubles, one division or multiplication rounds once (Clinger's fast path);
+// otherwise std::from_chars reads the text.
+__attribute__((noinline)) bool rare_value(const char* first, const char* end, const char* last,
+                                          std::uint64_t w, std::int64_t q, std::uint64_t& bits) {
   // Trailing zeros dropped first (found in the text, then divided out at once):
   // 1.000000000000000000e+00, as numpy.savetxt writes 1, is the integer 1.
-  const char* end = first;
-  while (end < last && *end != 'e' && *end != 'E') ++end;
   int zeros = 0;
   for (const char* c = end; c > first && (c[-1] == '0' || c[-1] == '.'); --c) {
     zeros += c[-1] == '0' ? 1 : 0;
@@ -237,7 +236,7 @@ __attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool plain_f
     told = false;
   }
   if (!told) [[unlikely]] {
-    if (!rare_value(p + negative, p + length, w, q, bits)) return false;
+    if (!rare_value(p + negative, p + e_at, p + length, w, q, bits)) return false;
   }
   bits |= static_cast<std::uint64_t>(negative) << 63;
   return true;

@@ -80,17 +80,6 @@ void SenseStatistics::reset() {
 
 namespace {
 
-// The bin of a position measured in bins from the low edge (nb = bins, as a double); the top edge
-// belongs to the last bin. Anything outside goes to an end bin and is counted in outside.
-std::size_t bin_of(double position, std::size_t bins, double nb, std::uint64_t& outside) {
-  // (Through a signed integer: the conversion to an unsigned one tests for 2^63 and more.)
-  if (position >= 0.0 && position < nb) {
-    return static_cast<std::size_t>(static_cast<std::int64_t>(position));
-  }
-  if (!(position == nb)) ++outside;
-  return position < 0.0 ? 0 : bins - 1;
-}
-
 // The options' binning, in locals: read through the options while counts are stored, which might
 // alias them, each was loaded and converted again at every step.
 struct Binning {
@@ -102,11 +91,21 @@ struct Binning {
         scale(nb / width),
         two_width(2.0 * width) {}
   std::size_t value_bin(double v, std::uint64_t& outside) const {
-    return bin_of((v - low) * scale, bins, nb, outside);
+    return bin_of((v - low) * scale, outside);
   }
   // Derivatives are binned over [-width, width], width = value_high - value_low.
   std::size_t delta_bin(double delta, std::uint64_t& outside) const {
-    return bin_of((delta + width) * nb / two_width, bins, nb, outside);
+    return bin_of((delta + width) * nb / two_width, outside);
+  }
+  // The bin of a position measured in bins from the low edge; the top edge belongs to the last
+  // bin. Anything outside goes to an end bin and is counted in outside.
+  std::size_t bin_of(double position, std::uint64_t& outside) const {
+    // (Through a signed integer: the conversion to an unsigned one tests for 2^63 and more.)
+    if (position >= 0.0 && position < nb) {
+      return static_cast<std::size_t>(static_cast<std::int64_t>(position));
+    }
+    if (!(position == nb)) ++outside;
+    return position < 0.0 ? 0 : bins - 1;
   }
   std::size_t bins;
   double nb, low, width, scale, two_width;
