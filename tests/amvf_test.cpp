@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <map>
 
+#include "actions/motion_lanes.hpp"
 #include "critter/action_space.hpp"
 #include "test_util.hpp"
 #include "util/rng.hpp"
@@ -253,6 +256,57 @@ void expect_same_sums(const AmvfAccumulator& a, const AmvfAccumulator& whole) {
       EXPECT_NEAR(part.sum[k], box.sum[k], 1e-9 * (1.0 + std::abs(box.sum[k])));
     }
   }
+}
+
+// Chunks of any size give the bits of the same steps added one by one, with missing readings and
+// episodes among them, on every lane count of this processor.
+TEST(Amvf, ChunksCreditTheSameBitsAsSteps) {
+  LineWorld world;
+  auto h = world.history(5000, 5);
+  for (std::size_t t = 5; t < h.size(); t += 613) h[t].first[3] = std::nan("");
+  const auto episode = [](std::size_t t) { return static_cast<std::int64_t>(t / 777); };
+  AmvfAccumulator steps(world.detectors, 2);
+  for (std::size_t t = 0; t < h.size(); ++t) steps.add(h[t].first, h[t].second, episode(t));
+  const auto bits = [](const std::vector<double>& v) {
+    std::vector<std::uint64_t> out;
+    for (double x : v) out.push_back(std::bit_cast<std::uint64_t>(x));
+    return out;
+  };
+  for (std::size_t lanes : {2u, 4u, 8u}) {
+    if (!detail::motion_lanes_available(lanes)) continue;
+    detail::use_motion_lanes(lanes);
+    AmvfAccumulator chunks(world.detectors, 2);
+    const std::size_t sizes[] = {1, 7, 300, 1000, 2, 3000};
+    for (std::size_t t = 0, k = 0; t < h.size(); ++k) {
+      HistoryChunk chunk{t, std::min(sizes[k % 6], h.size() - t), 11, 2, {}, {}, {}};
+      for (std::size_t r = t; r < t + chunk.steps; ++r) {
+        chunk.senses.insert(chunk.senses.end(), h[r].first.begin(), h[r].first.end());
+        chunk.actions.insert(chunk.actions.end(), h[r].second.begin(), h[r].second.end());
+        chunk.episodes.push_back(episode(r));
+      }
+      chunks.add(chunk);
+      t += chunk.steps;
+    }
+    EXPECT_EQ(chunks.transitions(), steps.transitions()) << lanes;
+    ASSERT_EQ(chunks.sums().size(), steps.sums().size()) << lanes;
+    for (const auto& [id, box] : steps.sums()) {
+      const auto& other = chunks.sums().at(id);
+      EXPECT_EQ(other.count, box.count) << lanes;
+      EXPECT_EQ(bits(other.sum), bits(box.sum)) << lanes;
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(other.squared_norms),
+                std::bit_cast<std::uint64_t>(box.squared_norms))
+          << lanes;
+      EXPECT_EQ(other.missing, box.missing) << lanes;
+    }
+  }
+  detail::use_motion_lanes(0);
+  // Some box saw a missing motion; a chunk of another action count is an error, as a step is.
+  EXPECT_TRUE(std::any_of(steps.sums().begin(), steps.sums().end(),
+                          [](const auto& box) { return !box.second.missing.empty(); }));
+  AmvfAccumulator three(world.detectors, 3);
+  const HistoryChunk two{0, 1, 11, 2, std::vector<double>(11, 0.0), {0.0, 0.0}, {}};
+  EXPECT_EQ(test::input_error_of([&] { three.add(two); }),
+            "a step has 2 action components; the boxes are for 3");
 }
 
 TEST(Amvf, MergeOfTwoPartsEqualsTheWhole) {

@@ -2,11 +2,17 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <numbers>
+#include <vector>
 
+#include "actions/motion_lanes.hpp"
 #include "test_util.hpp"
 #include "testing/synthetic.hpp"
+#include "util/rng.hpp"
 
 namespace critter {
 namespace {
@@ -158,6 +164,104 @@ TEST(Motion, IsolatedUnitsSeeNothing) {
   detectors.field(std::vector<double>{0, 1, 0}, std::vector<double>{1, 0, 1}, field);
   EXPECT_EQ(field[4], 0.0);
   EXPECT_EQ(field[5], 0.0);
+}
+
+// Each step's field from the readings of a block (previous, then rows of ns senses).
+std::vector<double> field_at(const MotionDetectors& d, const std::vector<double>& previous,
+                             const std::vector<double>& rows, std::size_t ns, std::size_t t) {
+  const auto row = [&](std::size_t r) { return std::span(rows).subspan(r * ns, ns); };
+  std::vector<double> field(2 * d.size());
+  d.field(t == 0 ? std::span<const double>(previous) : row(t - 1), row(t), field);
+  return field;
+}
+
+// The lane counts of this processor, tried in turn; the widest again afterwards.
+template <class Test>
+void on_every_lane_count(Test&& test) {
+  for (std::size_t lanes : {2u, 4u, 8u}) {
+    if (!detail::motion_lanes_available(lanes)) continue;
+    detail::use_motion_lanes(lanes);
+    SCOPED_TRACE(lanes);
+    test();
+  }
+  detail::use_motion_lanes(0);
+}
+
+TEST(Motion, TheFieldsOfABlockAreEachStepsFieldToTheBit) {
+  // 40 units scattered in the unit square, and one far from them all; their senses are among 50,
+  // in another order.
+  Rng rng(7);
+  Formation f;
+  for (std::size_t i = 0; i < 40; ++i) {
+    f.sensors.push_back(49 - i);
+    f.positions.push_back({rng.uniform(), rng.uniform()});
+  }
+  f.sensors.push_back(3);
+  f.positions.push_back({5.0, 5.0});
+  const std::size_t ns = 50;
+  for (std::size_t levels : {1u, 3u}) {
+    for (SpatialGradient gradient : {SpatialGradient::average, SpatialGradient::current}) {
+      const MotionDetectors d(f, {0.3, 6, gradient}, levels);
+      EXPECT_EQ(d.isolated(), 1u);
+      for (std::size_t steps : {1u, 8u, 37u, 256u}) {
+        SCOPED_TRACE(testing::Message() << levels << " levels, " << steps << " steps");
+        std::vector<double> previous(ns), rows(steps * ns);
+        for (double& v : previous) v = rng.uniform(-1, 1);
+        for (double& v : rows) v = rng.uniform(-1, 1);
+        on_every_lane_count([&] {
+          MotionDetectors::Fields out;
+          ASSERT_TRUE(d.fields(previous, rows, ns, steps, out));
+          ASSERT_EQ(out.steps, steps);
+          std::size_t differ = 0;
+          for (std::size_t t = 0; t < steps; ++t) {
+            const std::vector<double> one = field_at(d, previous, rows, ns, t);
+            for (std::size_t k = 0; k < one.size(); ++k) {
+              differ += std::bit_cast<std::uint64_t>(out.at(k, t)) !=
+                        std::bit_cast<std::uint64_t>(one[k]);
+            }
+          }
+          EXPECT_EQ(differ, 0u);
+        });
+      }
+    }
+  }
+}
+
+TEST(Motion, ABlockWithAReadingThatIsNotFiniteIsLeftToField) {
+  // The line, and sense 11 far from it: no links, but a change that must be finite.
+  Formation f = line();
+  f.sensors.push_back(11);
+  f.positions.push_back({5.0, 5.0});
+  const MotionDetectors d(f, {0.15, 8, SpatialGradient::average}, 2);
+  ASSERT_EQ(d.isolated(), 1u);
+  const std::size_t ns = 13, steps = 20;  // sense 12 is not the sensorium's
+  std::vector<double> previous(ns), rows(steps * ns);
+  for (std::size_t k = 0; k < rows.size(); ++k) rows[k] = std::sin(0.1 * static_cast<double>(k));
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  on_every_lane_count([&] {
+    MotionDetectors::Fields out;
+    EXPECT_TRUE(d.fields(previous, rows, ns, steps, out));
+    // Where the sensorium does not look, anything goes.
+    std::vector<double> elsewhere = rows;
+    elsewhere[5 * ns + 12] = nan;
+    EXPECT_TRUE(d.fields(previous, elsewhere, ns, steps, out));
+    for (const double bad : {nan, inf, -inf}) {
+      std::vector<double> in_last = rows, in_previous = previous;
+      in_last[(steps - 1) * ns + 10] = bad;
+      in_previous[0] = bad;
+      EXPECT_FALSE(d.fields(previous, in_last, ns, steps, out)) << bad;
+      EXPECT_FALSE(d.fields(in_previous, rows, ns, steps, out)) << bad;
+      std::vector<double> isolated = rows;
+      isolated[7 * ns + 11] = bad;
+      EXPECT_FALSE(d.fields(previous, isolated, ns, steps, out)) << bad;
+    }
+    // Finite readings whose changes are not.
+    std::vector<double> huge = rows;
+    huge[3 * ns + 4] = 1.7e308;
+    huge[4 * ns + 4] = -1.7e308;
+    EXPECT_FALSE(d.fields(previous, huge, ns, steps, out));
+  });
 }
 
 TEST(Motion, BadOptionsAreInputErrors) {

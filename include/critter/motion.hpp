@@ -103,6 +103,27 @@ class MotionDetectors {
   void field(std::span<const double> previous, std::span<const double> current,
              std::span<double> field) const;
 
+  // The motion fields of many transitions at once (see fields()), and the room they are made in.
+  struct Fields {
+    std::size_t steps = 0;   // transitions held
+    std::size_t stride = 0;  // values of one row of `values`
+    // Row k < 2 * size() holds value k of field() (x, y of unit k / 2) at each transition; row
+    // 2 * size() the sum of their squares, in that order.
+    std::vector<double> values;
+    std::vector<double> columns, blurred;  // each unit's readings, one row per unit
+    double at(std::size_t k, std::size_t transition) const {
+      return values[k * stride + transition];
+    }
+  };
+  // The fields of `steps` transitions: from `previous` to the first of `rows`, then from each of
+  // `rows` to the next (full sense vectors of sense_count values, one after another; rows holds
+  // at least steps * sense_count values). Each value is field()'s for the same transition, to
+  // the bit, and true is returned, unless some reading, change or value is not finite (missing,
+  // NaN, or infinite): then false, the values unspecified, and field() tells them step by step.
+  // Runs on the widest vector lanes this processor has.
+  bool fields(std::span<const double> previous, std::span<const double> rows,
+              std::size_t sense_count, std::size_t steps, Fields& out) const;
+
   // The response of the detectors to a uniform flow of the pattern with velocity `flow[i]` at
   // each unit i (2 values per unit): sum_j w_ij (flow_i . u_ij) u_ij. Used to build the ideal
   // translation and rotation fields of a layout, for scoring.

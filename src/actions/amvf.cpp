@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <thread>
 
@@ -233,8 +234,64 @@ void AmvfAccumulator::add(std::span<const double> senses, std::span<const double
 }
 
 void AmvfAccumulator::add(const HistoryChunk& chunk) {
-  for (std::size_t row = 0; row < chunk.steps; ++row) {
-    add(chunk.sense(row), chunk.action(row), chunk.episode(row));
+  std::size_t row = 0;
+  // The first step of all, and a chunk with the wrong action count, step by step.
+  if (last_senses_.empty() || chunk.action_count != boxes_.action_count()) {
+    if (chunk.steps > 0) add(chunk.sense(0), chunk.action(0), chunk.episode(0));
+    row = 1;
+  }
+  const std::size_t ns = chunk.sense_count, na = chunk.action_count;
+  // Blocks of transitions whose fields, with the detectors' units as rows, fit a 256 KB cache.
+  const std::size_t units = std::max<std::size_t>(detectors_->size(), 1);
+  const std::size_t block = std::clamp<std::size_t>(16384 / units / 8 * 8, 8, 256);
+  // The boxes met lately, by their ids' last bits: every box, when there are at most 4096. (Local:
+  // merge and unpack replace the boxes.)
+  std::vector<std::pair<std::size_t, Box*>> cache(
+      std::min<std::size_t>(std::bit_ceil(boxes_.count()), 4096));
+  const auto box_for = [&](std::size_t id) -> Box& {
+    auto& [cached, box] = cache[id & (cache.size() - 1)];
+    if (box == nullptr || cached != id) {
+      box = &sums_[id];
+      cached = id;
+      if (box->sum.empty()) box->sum.assign(2 * detectors_->size(), 0.0);
+    }
+    return *box;
+  };
+  while (row < chunk.steps) {
+    const std::size_t steps = std::min(block, chunk.steps - row);
+    const std::span<const double> previous =
+        row == 0 ? std::span<const double>(last_senses_) : chunk.sense(row - 1);
+    const std::span<const double> rows(chunk.senses.data() + row * ns, steps * ns);
+    if (!detectors_->fields(previous, rows, ns, steps, fields_)) {
+      // A missing reading or motion: field() tells which, step by step.
+      for (std::size_t r = row; r < row + steps; ++r) {
+        add(chunk.sense(r), chunk.action(r), chunk.episode(r));
+      }
+      row += steps;
+      continue;
+    }
+    const std::size_t values = 2 * detectors_->size(), stride = fields_.stride;
+    const double* norms = fields_.values.data() + values * stride;
+    std::int64_t episode = last_episode_;
+    const double* action = last_action_.data();
+    for (std::size_t t = 0; t < steps; ++t) {
+      const std::int64_t now = chunk.episode(row + t);
+      if (now == episode) {
+        Box& box = box_for(boxes_.box_of({action, na}));
+        const double* v = fields_.values.data() + t;
+        for (std::size_t k = 0; k < values; ++k) box.sum[k] += v[k * stride];
+        box.squared_norms += norms[t];
+        ++box.count;
+        ++transitions_;
+      }
+      episode = now;
+      action = chunk.actions.data() + (row + t) * na;
+    }
+    row += steps;
+    const std::size_t last = row - 1;
+    last_senses_.assign(chunk.sense(last).begin(), chunk.sense(last).end());
+    last_action_.assign(chunk.action(last).begin(), chunk.action(last).end());
+    last_episode_ = chunk.episode(last);
   }
 }
 

@@ -4,9 +4,12 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
+#include "actions/motion_lanes.hpp"
 #include "critter/error.hpp"
 #include "critter/sense_statistics.hpp"
 
@@ -28,6 +31,145 @@ std::vector<Link> links_to(const std::vector<Point>& p, std::size_t i,
   for (Link& link : links) link.weight /= total;
   return links;
 }
+
+// The helpers below take and return vectors, and are always inlined into functions of one
+// instruction set: no call passes a vector, so GCC's notes on the ABI of vector arguments do
+// not apply.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+// Vectors of W doubles, the lanes of the block kernel.
+template <std::size_t W>
+struct Lanes {
+  // typedef, not using: GCC drops the attribute from a dependent alias declaration.
+  typedef double V __attribute__((vector_size(8 * W)));
+};
+
+template <std::size_t W>
+__attribute__((always_inline)) inline typename Lanes<W>::V load(const double* p) {
+  typename Lanes<W>::V v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+
+template <class V>
+__attribute__((always_inline)) inline void store(double* p, V v) {
+  __builtin_memcpy(p, &v, sizeof v);
+}
+
+// Transitions of one block: a multiple of every lane count, so no block has a tail.
+constexpr std::size_t kBlockLanes = 8;
+
+// One level's fields of `lanes` transitions, W at a time: unit i's readings are
+// src[i * stride + t] for t = 0..lanes, its x and y go to rows 2i and 2i + 1 of out (written
+// when `first`, else added to). The same operations in the same order as add_field, on lanes.
+// Returns the sum of every change times 0, NaN where some change is not finite.
+template <std::size_t W, class Link>
+__attribute__((always_inline)) inline typename Lanes<W>::V level_fields(
+    const std::vector<std::vector<Link>>& links, bool average, double gain, const double* src,
+    std::size_t stride, std::size_t lanes, double* out, std::size_t out_stride, bool first) {
+  using V = typename Lanes<W>::V;
+  V bad = {};
+  for (std::size_t i = 0; i < links.size(); ++i) {
+    const double* own = src + i * stride;
+    double* x = out + 2 * i * out_stride;
+    double* y = x + out_stride;
+    for (std::size_t t = 0; t < lanes; t += W) {
+      const V before = load<W>(own + t), now = load<W>(own + t + 1);
+      const V et = now - before;
+      bad += et * 0.0;
+      V vx = {}, vy = {};
+      for (const Link& link : links[i]) {
+        const double* other = src + link.to * stride;
+        V difference = load<W>(other + t + 1) - now;
+        if (average) difference = 0.5 * (difference + load<W>(other + t) - before);
+        const V v = -et * difference * link.inverse_distance * link.weight * gain;
+        vx += v * link.ux;
+        vy += v * link.uy;
+      }
+      // field() starts from zeros: 0 + vx, as there.
+      store(x + t, (first ? V{} : load<W>(x + t)) + vx);
+      store(y + t, (first ? V{} : load<W>(y + t)) + vy);
+    }
+  }
+  return bad;
+}
+
+// All levels' fields of a block (see MotionDetectors::fields), W lanes at a time; false when
+// some change or value is not finite.
+template <std::size_t W, class Link, class Level>
+__attribute__((always_inline)) inline bool block_fields(const std::vector<std::vector<Link>>& links,
+                                                        const std::vector<Level>& coarse,
+                                                        bool average, std::size_t lanes,
+                                                        std::size_t stride, const double* columns,
+                                                        double* blurred, double* out,
+                                                        std::size_t out_stride) {
+  using V = typename Lanes<W>::V;
+  V bad = level_fields<W>(links, average, 1.0, columns, stride, lanes, out, out_stride, true);
+  const std::size_t n = links.size();
+  for (const Level& level : coarse) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& members = level.blur[i];
+      const auto count = static_cast<double>(members.size());
+      // Readings t = 0..lanes: the last vector starts at lanes.
+      for (std::size_t t = 0; t <= lanes; t += W) {
+        V sum = {};
+        for (std::size_t j : members) sum += load<W>(columns + j * stride + t);
+        store(blurred + i * stride + t, sum / count);
+      }
+    }
+    bad += level_fields<W>(level.links, average, level.gain, blurred, stride, lanes, out,
+                           out_stride, false);
+  }
+  // Each transition's squared norm, summed in field()'s order, in the row after the values: not
+  // finite when some value is not (or is too large to square).
+  double* norms = out + 2 * n * out_stride;
+  for (std::size_t t = 0; t < lanes; t += W) {
+    V norm = {};
+    for (std::size_t k = 0; k < 2 * n; ++k) {
+      const V v = load<W>(out + k * out_stride + t);
+      norm += v * v;
+    }
+    store(norms + t, norm);
+    bad += norm * 0.0;
+  }
+  for (std::size_t w = 0; w < W; ++w) {
+    if (std::isnan(bad[w])) return false;
+  }
+  return true;
+}
+
+// Each instruction set's kernel, chosen at run time (as in pair_sums.cpp).
+template <class Link, class Level>
+__attribute__((target("avx512f"))) bool block_fields_avx512(
+    const std::vector<std::vector<Link>>& links, const std::vector<Level>& coarse, bool average,
+    std::size_t lanes, std::size_t stride, const double* columns, double* blurred, double* out,
+    std::size_t out_stride) {
+  return block_fields<8>(links, coarse, average, lanes, stride, columns, blurred, out, out_stride);
+}
+
+template <class Link, class Level>
+__attribute__((target("avx2"))) bool block_fields_avx2(const std::vector<std::vector<Link>>& links,
+                                                       const std::vector<Level>& coarse,
+                                                       bool average, std::size_t lanes,
+                                                       std::size_t stride, const double* columns,
+                                                       double* blurred, double* out,
+                                                       std::size_t out_stride) {
+  return block_fields<4>(links, coarse, average, lanes, stride, columns, blurred, out, out_stride);
+}
+
+template <class Link, class Level>
+bool block_fields_portable(const std::vector<std::vector<Link>>& links,
+                           const std::vector<Level>& coarse, bool average, std::size_t lanes,
+                           std::size_t stride, const double* columns, double* blurred, double* out,
+                           std::size_t out_stride) {
+  return block_fields<2>(links, coarse, average, lanes, stride, columns, blurred, out, out_stride);
+}
+
+std::size_t widest_motion_lanes() {
+  return __builtin_cpu_supports("avx512f") ? 8 : __builtin_cpu_supports("avx2") ? 4 : 2;
+}
+
+std::atomic<std::size_t> chosen_lanes{widest_motion_lanes()};
 
 double median_of(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -165,6 +307,37 @@ void MotionDetectors::field(std::span<const double> previous, std::span<const do
   }
 }
 
+bool MotionDetectors::fields(std::span<const double> previous, std::span<const double> rows,
+                             std::size_t sense_count, std::size_t steps, Fields& out) const {
+  const std::size_t n = sensors_.size();
+  const std::size_t lanes = (steps + kBlockLanes - 1) / kBlockLanes * kBlockLanes;
+  // Readings 0..lanes of each unit, and room for the last vector of a blur to start at lanes.
+  const std::size_t stride = lanes + kBlockLanes;
+  out.steps = steps;
+  // Rows a few lanes longer than the block: rows 2 KB apart would share a handful of cache sets.
+  out.stride = lanes + kBlockLanes;
+  out.values.resize((2 * n + 1) * out.stride);
+  out.columns.resize(n * stride);
+  if (!coarse_.empty()) out.blurred.resize(n * stride);
+  if (steps == 0) return true;
+  for (std::size_t i = 0; i < n; ++i) out.columns[i * stride] = previous[sensors_[i]];
+  for (std::size_t t = 0; t < steps; ++t) {
+    const double* row = rows.data() + t * sense_count;
+    for (std::size_t i = 0; i < n; ++i) out.columns[i * stride + t + 1] = row[sensors_[i]];
+  }
+  // Past the last step the readings stay as they were: still, finite when the last are.
+  for (std::size_t i = 0; i < n; ++i) {
+    double* column = out.columns.data() + i * stride;
+    std::fill(column + steps + 1, column + stride, column[steps]);
+  }
+  const std::size_t width = chosen_lanes.load(std::memory_order_relaxed);
+  const auto kernel = width == 8   ? block_fields_avx512<Link, Level>
+                      : width == 4 ? block_fields_avx2<Link, Level>
+                                   : block_fields_portable<Link, Level>;
+  return kernel(links_, coarse_, average_, lanes, stride, out.columns.data(), out.blurred.data(),
+                out.values.data(), out.stride);
+}
+
 std::vector<double> MotionDetectors::response(std::span<const double> flow) const {
   std::vector<double> out(2 * links_.size(), 0.0);
   const auto add = [&](const std::vector<std::vector<Link>>& links) {
@@ -246,5 +419,22 @@ std::size_t motion_levels(const Formation& formation, const SenseStatistics& sta
   }
   return levels;
 }
+
+namespace detail {
+
+bool motion_lanes_available(std::size_t lanes) {
+  return lanes == 2 || (lanes == 4 && __builtin_cpu_supports("avx2")) ||
+         (lanes == 8 && __builtin_cpu_supports("avx512f"));
+}
+
+std::size_t use_motion_lanes(std::size_t lanes) {
+  if (lanes == 0) lanes = widest_motion_lanes();
+  if (!motion_lanes_available(lanes)) {
+    throw std::logic_error("use_motion_lanes: this processor cannot run that many lanes");
+  }
+  return chosen_lanes.exchange(lanes);
+}
+
+}  // namespace detail
 
 }  // namespace critter
