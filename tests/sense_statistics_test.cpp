@@ -171,6 +171,55 @@ TEST(SenseStatistics, HistogramsMatchADirectCountWhateverIsStillBuffered) {
   }
 }
 
+// Whatever binning path a step takes (lanes of eight, one by one, still buffered), its bins and
+// the count outside are those of the documented rule, here done directly: values on and beyond
+// the range's edges, infinite and missing ones, and episodes that begin within a block.
+TEST(SenseStatistics, EveryStepIsBinnedByTheSameRule) {
+  const std::size_t ns = 3;
+  SenseStatisticsOptions o;
+  o.bins = 10;
+  const double nb = 10.0, low = -1.0, width = 2.0;
+  const double inf = std::numeric_limits<double>::infinity();
+  const double special[] = {-1.0, 1.0, 1.5, -3.0, inf, -inf, std::nan(""), 0.0, 1e300};
+  for (std::size_t steps : {7u, 512u, 1300u, 2100u}) {
+    Rng rng(steps);
+    std::vector<double> x(steps * ns);
+    std::vector<std::int64_t> episode(steps);
+    for (std::size_t t = 0; t < steps; ++t) {
+      // Episodes of 97 steps in the first half, then one to the end.
+      episode[t] = static_cast<std::int64_t>(t < steps / 2 ? t / 97 : steps);
+      for (std::size_t c = 0; c < ns; ++c) {
+        const double u = rng.uniform();
+        x[t * ns + c] = c > 0 && u < 0.15 ? special[static_cast<std::size_t>(u * 60.0)]
+                                          : rng.uniform(-1.0, 1.0);
+      }
+    }
+    SenseStatistics s(ns, o);
+    for (std::size_t t = 0; t < steps; ++t) s.add(std::span(x).subspan(t * ns, ns), episode[t]);
+    for (std::size_t c = 0; c < ns; ++c) {
+      std::vector<std::uint64_t> values(10, 0), deltas(10, 0);
+      std::uint64_t outside = 0;
+      const auto bin = [&](double position) -> std::size_t {
+        if (position >= 0.0 && position < nb) return static_cast<std::size_t>(position);
+        if (!(position == nb)) ++outside;
+        return position < 0.0 ? 0 : 9;
+      };
+      for (std::size_t t = 0; t < steps; ++t) {
+        const double v = x[t * ns + c];
+        if (std::isnan(v)) continue;
+        ++values[bin((v - low) * (nb / width))];
+        const double before = t > 0 ? x[(t - 1) * ns + c] : std::nan("");
+        if (t > 0 && episode[t] == episode[t - 1] && !std::isnan(before)) {
+          ++deltas[bin((v - before + width) * nb / (2.0 * width))];
+        }
+      }
+      EXPECT_EQ(s.value_histogram(c), values) << steps << " steps, sense " << c;
+      EXPECT_EQ(s.delta_histogram(c), deltas) << steps << " steps, sense " << c;
+      EXPECT_EQ(s.out_of_range(c), outside) << steps << " steps, sense " << c;
+    }
+  }
+}
+
 TEST(SenseStatistics, BadOptionsAreInputErrors) {
   SenseStatisticsOptions o;
   o.bins = 0;

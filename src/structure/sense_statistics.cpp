@@ -2,10 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <immintrin.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <thread>
 
@@ -136,6 +139,82 @@ void bin_series(const SenseStatisticsOptions& o, const double* x, std::size_t n,
   outside += out;
 }
 
+// The bins of positions p (as doubles) where counted: p in [0, nb), else an end bin; nb where
+// not counted. The counted ones not inside and not at the top edge are added to outside.
+__attribute__((target("avx512f,popcnt"), always_inline)) inline __m256i lane_bins(
+    __m512d p, __mmask8 counted, __m512d nb, __m512d last, std::uint64_t& outside) {
+  const __m512d zero = _mm512_setzero_pd();
+  const __mmask8 inside =
+      _mm512_cmp_pd_mask(p, zero, _CMP_GE_OQ) & _mm512_cmp_pd_mask(p, nb, _CMP_LT_OQ);
+  const __mmask8 edge = _mm512_cmp_pd_mask(p, nb, _CMP_EQ_OQ);
+  outside += static_cast<std::uint64_t>(__builtin_popcount(counted & ~inside & ~edge & 0xff));
+  const __m512d end = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(p, zero, _CMP_LT_OQ), last, zero);
+  const __m512d at = _mm512_mask_blend_pd(inside, end, p);
+  return _mm512_mask_cvttpd_epi32(_mm256_setzero_si256(), 0xff,
+                                  _mm512_mask_blend_pd(counted, nb, at));
+}
+
+// The value and change bins of x[t] for t in [1, n) (one series, stride 1), 8 steps at a time
+// with AVX-512, in value_bins[t] and change_bins[t]: binning.bins where the value or change is
+// not counted. Those outside their range are added to outside. Steps with episode starts among
+// them, and the tail, are left to the caller: the steps done end at the returned index. The
+// same operations and comparisons as Binning's, on lanes.
+__attribute__((target("avx512f,popcnt"))) std::size_t bin_lanes(
+    const Binning& b, const double* x, std::size_t n, const std::uint8_t* starts,
+    std::int32_t* value_bins, std::int32_t* change_bins, std::uint64_t& outside) {
+  const __m512d nb = _mm512_set1_pd(b.nb);
+  const __m512d last = _mm512_set1_pd(b.nb - 1.0), low = _mm512_set1_pd(b.low);
+  const __m512d scale = _mm512_set1_pd(b.scale), width = _mm512_set1_pd(b.width);
+  const __m512d two_width = _mm512_set1_pd(b.two_width);
+  std::uint64_t out = 0;
+  std::size_t t = 1;
+  for (; t + 8 <= n; t += 8) {
+    std::uint64_t any_start;
+    __builtin_memcpy(&any_start, starts + t, sizeof any_start);
+    if (any_start != 0) break;
+    const __m512d v = _mm512_loadu_pd(x + t), before = _mm512_loadu_pd(x + t - 1);
+    const __mmask8 seen = _mm512_cmp_pd_mask(v, v, _CMP_ORD_Q);
+    const __mmask8 both = seen & _mm512_cmp_pd_mask(before, before, _CMP_ORD_Q);
+    const __m512d position = _mm512_mul_pd(_mm512_sub_pd(v, low), scale);
+    const __m512d change =
+        _mm512_div_pd(_mm512_mul_pd(_mm512_add_pd(_mm512_sub_pd(v, before), width), nb), two_width);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(value_bins + t),
+                        lane_bins(position, seen, nb, last, out));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(change_bins + t),
+                        lane_bins(change, both, nb, last, out));
+  }
+  outside += out;
+  return t;
+}
+
+// bin_series of one block's series (stride 1, at most SenseStatistics::kBlockSteps steps): the
+// bins found on lanes, then counted.
+void bin_block_series(const SenseStatisticsOptions& o, const double* x, std::size_t n,
+                      const double* previous, const std::uint8_t* starts, std::uint64_t* values,
+                      std::uint64_t* deltas, std::uint64_t& outside) {
+  constexpr std::size_t kMost = SenseStatistics::kBlockSteps;
+  if (n == 0 || n > kMost) {
+    bin_series(o, x, n, 1, previous, starts, values, deltas, outside);
+    return;
+  }
+  const Binning binning(o);
+  std::array<std::int32_t, kMost> value_bins, change_bins;
+  // Step 0 (whose change comes from previous), then lanes, then the rest one by one.
+  bin_series(o, x, 1, 1, previous, starts, values, deltas, outside);
+  static const bool lanes = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("popcnt");
+  const std::size_t done =
+      lanes ? bin_lanes(binning, x, n, starts, value_bins.data(), change_bins.data(), outside) : 1;
+  for (std::size_t t = 1; t < done; ++t) {
+    // binning.bins where nothing is counted: one more count, taken off again below.
+    values[std::min<std::size_t>(static_cast<std::size_t>(value_bins[t]), binning.bins - 1)] +=
+        static_cast<std::size_t>(value_bins[t]) < binning.bins;
+    deltas[std::min<std::size_t>(static_cast<std::size_t>(change_bins[t]), binning.bins - 1)] +=
+        static_cast<std::size_t>(change_bins[t]) < binning.bins;
+  }
+  if (done < n)
+    bin_series(o, x + done, n - done, 1, x + done - 1, starts + done, values, deltas, outside);
+}
+
 // The extremes of n values x[t * stride], NaN left out, folded into low and high.
 void extremes(const double* x, std::size_t n, std::size_t stride, double& low, double& high) {
   // In locals: low and high could alias x, so through the references every step would store
@@ -221,9 +300,9 @@ void SenseStatistics::flush_block() {
   split(ns, std::min(threads, ns / 64), [&](std::size_t first, std::size_t last) {
     transpose_buffer(first, last, block_.data() + first * kBlockSteps, kBlockSteps);
     for (std::size_t c = first; c < last; ++c) {
-      bin_series(options_, block_.data() + c * kBlockSteps, block_steps_, 1,
-                 has_previous ? &last_[c] : nullptr, starts_.data(), values_.data() + c * nb,
-                 deltas_.data() + c * nb, out_of_range_[c]);
+      bin_block_series(options_, block_.data() + c * kBlockSteps, block_steps_,
+                       has_previous ? &last_[c] : nullptr, starts_.data(), values_.data() + c * nb,
+                       deltas_.data() + c * nb, out_of_range_[c]);
       extremes(block_.data() + c * kBlockSteps, block_steps_, 1, minimum_[c], maximum_[c]);
     }
   });
