@@ -160,6 +160,45 @@ __attribute__((noinline)) bool rare_value(const char* first, const char* end, co
   return true;
 }
 
+// Steps (3) and (4) of plain_field: the value of a field's n digits (0 to 9 each, packed at the
+// bottom of `packed`) times 10^q, with the sign of a '-' in front, or false. The field's text
+// [p, p + length) and where its digits end (e_at) are for the rare values.
+__attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool digits_value(
+    __m256i packed, unsigned n, std::int64_t q, const char* p, std::uint32_t negative,
+    std::uint64_t e_at, std::size_t length, std::uint64_t& bits) {
+  const __m256i iota = _mm256_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16,
+                                        17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31);
+  const __m256i aligned = _mm256_maskz_permutexvar_epi8(
+      static_cast<__mmask32>(~std::uint64_t{0} << (32 - n)),
+      _mm256_add_epi8(iota, _mm256_set1_epi8(static_cast<char>(n))), packed);
+  const __m256i pairs = _mm256_maddubs_epi16(aligned, _mm256_set1_epi16(0x010A));  // 10, 1
+  const __m256i fours = _mm256_madd_epi16(pairs, _mm256_set1_epi32(0x00010064));   // 100, 1
+  const __m256i eights = _mm256_madd_epi16(_mm256_packus_epi32(fours, fours),
+                                           _mm256_set1_epi32(0x00012710));  // 10000, 1
+  // Eights 1, 4 and 5: digits 8-15, 16-23 and 24-31 of the 32. With zeros in 0-7 and at most
+  // three digits in 8-15, at most 19 are not leading zeros: w is below 10^19.
+  const auto top = static_cast<std::uint32_t>(_mm256_extract_epi32(eights, 1));
+  if (_mm256_extract_epi32(eights, 0) != 0 || top > 999) return false;
+  const auto low =
+      static_cast<std::uint64_t>(_mm_cvtsi128_si64(_mm256_extracti128_si256(eights, 1)));
+  const std::uint64_t w = top * std::uint64_t{10'000'000'000'000'000} +
+                          (low & 0xffffffffu) * std::uint64_t{100'000'000} + (low >> 32);
+  bool told = true;
+  if (q == 0 || w == 0) {
+    // The integer w, rounded once by the conversion.
+    bits = std::bit_cast<std::uint64_t>(static_cast<double>(w));
+  } else if (q < 0 && q >= -static_cast<std::int64_t>(kMostAfterPoint)) [[likely]] {
+    bits = divided_by_power_of_ten(w, static_cast<std::uint64_t>(-q), told);
+  } else {
+    told = false;
+  }
+  if (!told) [[unlikely]] {
+    if (!rare_value(p + negative, p + e_at, p + length, w, q, bits)) return false;
+  }
+  bits |= static_cast<std::uint64_t>(negative) << 63;
+  return true;
+}
+
 // The bits of a plain field's value with the field's sign, or false when the field is not plain
 // (history/plain_row.hpp) or its value cannot be told here, in four steps. (1) Its bytes (at most
 // 31) are compared with '0'..'9', '.', '-' and 'e' or 'E': before an 'e' every byte must be a
@@ -208,38 +247,8 @@ __attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool plain_f
     after = e_at - 1 - at;
   }
   const __m256i packed = _mm256_maskz_compress_epi8(digits, values);
-  const __m256i iota = _mm256_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16,
-                                        17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31);
-  const __m256i aligned = _mm256_maskz_permutexvar_epi8(
-      static_cast<__mmask32>(~std::uint64_t{0} << (32 - n)),
-      _mm256_add_epi8(iota, _mm256_set1_epi8(static_cast<char>(n))), packed);
-  const __m256i pairs = _mm256_maddubs_epi16(aligned, _mm256_set1_epi16(0x010A));  // 10, 1
-  const __m256i fours = _mm256_madd_epi16(pairs, _mm256_set1_epi32(0x00010064));   // 100, 1
-  const __m256i eights = _mm256_madd_epi16(_mm256_packus_epi32(fours, fours),
-                                           _mm256_set1_epi32(0x00012710));  // 10000, 1
-  // Eights 1, 4 and 5: digits 8-15, 16-23 and 24-31 of the 32. With zeros in 0-7 and at most
-  // three digits in 8-15, at most 19 are not leading zeros: w is below 10^19.
-  const auto top = static_cast<std::uint32_t>(_mm256_extract_epi32(eights, 1));
-  if (_mm256_extract_epi32(eights, 0) != 0 || top > 999) return false;
-  const auto low =
-      static_cast<std::uint64_t>(_mm_cvtsi128_si64(_mm256_extracti128_si256(eights, 1)));
-  const std::uint64_t w = top * std::uint64_t{10'000'000'000'000'000} +
-                          (low & 0xffffffffu) * std::uint64_t{100'000'000} + (low >> 32);
   const std::int64_t q = exponent - static_cast<std::int64_t>(after);
-  bool told = true;
-  if (q == 0 || w == 0) {
-    // The integer w, rounded once by the conversion.
-    bits = std::bit_cast<std::uint64_t>(static_cast<double>(w));
-  } else if (q < 0 && q >= -static_cast<std::int64_t>(kMostAfterPoint)) [[likely]] {
-    bits = divided_by_power_of_ten(w, static_cast<std::uint64_t>(-q), told);
-  } else {
-    told = false;
-  }
-  if (!told) [[unlikely]] {
-    if (!rare_value(p + negative, p + e_at, p + length, w, q, bits)) return false;
-  }
-  bits |= static_cast<std::uint64_t>(negative) << 63;
-  return true;
+  return digits_value(packed, n, q, p, negative, e_at, length, bits);
 }
 
 // Reads a field into the next sense or action (in [-1, 1]) as its role says.
@@ -257,29 +266,85 @@ __attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool store(
   return true;
 }
 
-// The row 64 bytes at a time: the commas of each give the fields that end in it, which are read
-// independently of each other (no field waits for the one before to find its end).
+// A field that begins `from` bytes into a window of 64 (whose digits, points and minus signs are
+// the masks' bits, and whose bytes less '0' are `values`), read into the next sense or action.
+// The usual field (an optional '-', digits and a point) takes its masks from the window's, and
+// its digits are packed out of `values`; any other goes to store, which reads it alone.
+__attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool window_field(
+    const char* window, std::size_t from, std::size_t length, std::uint64_t digit_bits,
+    std::uint64_t point_bits, std::uint64_t minus_bits, __m512i values, ColumnRole role,
+    double*& senses, double*& actions) {
+  if (length == 0 || length > 31) return false;
+  const std::uint64_t field = _bzhi_u64(~std::uint64_t{0}, static_cast<unsigned>(length)) << from;
+  const std::uint64_t digits = digit_bits & field, points = point_bits & field;
+  const std::uint64_t negative = (minus_bits >> from) & 1u;
+  if ((digits | points | (negative << from)) != field) {
+    return store(window + from, length, role, senses, actions);
+  }
+  if (digits == 0) return false;
+  std::uint64_t after = 0;  // digits after the point
+  if (points != 0) {
+    if ((points & (points - 1)) != 0) return false;
+    const std::uint64_t at = _tzcnt_u64(points) - from;
+    if (at == negative || at + 1 == length) return false;
+    after = length - 1 - at;
+  }
+  const auto n = static_cast<unsigned>(__builtin_popcountll(digits));
+  const __m512i all = _mm512_maskz_compress_epi8(digits, values);
+  __m256i packed;  // its low half (through memory in the source: GCC 12's cast trips a warning)
+  __builtin_memcpy(&packed, &all, sizeof packed);
+  std::uint64_t bits = 0;
+  if (!digits_value(packed, n, -static_cast<std::int64_t>(after), window + from,
+                    static_cast<std::uint32_t>(negative), length, length, bits)) {
+    return false;
+  }
+  const auto value = std::bit_cast<double>(bits);
+  if (role == ColumnRole::action) {
+    if (!(value >= -1.0 && value <= 1.0)) return false;
+    *actions++ = value;
+  } else {
+    *senses++ = value;
+  }
+  return true;
+}
+
+// The row in windows of 64 bytes, each beginning where a field does: one load and four compares
+// give the commas, digits, points and minus signs of every field that ends in the window, which
+// are read independently of each other (no field waits for the one before to find its end). The
+// next window begins at the first field that did not end in this one.
 __attribute__((target(CRITTER_PLAIN_TARGET))) bool parse_fields(const char* text, std::size_t size,
                                                                 std::size_t columns,
                                                                 const ColumnRole* roles,
                                                                 double* senses, double* actions) {
-  std::size_t column = 0, start = 0;
-  for (std::size_t block = 0; block < size; block += 64) {
-    const std::size_t left = size - block;
+  std::size_t column = 0;
+  for (std::size_t at = 0;;) {
+    const std::size_t left = size - at;
     const __mmask64 in_row = left >= 64 ? ~std::uint64_t{0} : _bzhi_u64(~std::uint64_t{0}, left);
-    std::uint64_t commas = _mm512_cmpeq_epi8_mask(_mm512_maskz_loadu_epi8(in_row, text + block),
-                                                  _mm512_set1_epi8(','));
+    const char* window = text + at;
+    // Bytes past the row are loaded as zeros: neither commas, digits, points nor signs.
+    const __m512i bytes = _mm512_maskz_loadu_epi8(in_row, window);
+    const __m512i values = _mm512_sub_epi8(bytes, _mm512_set1_epi8('0'));
+    std::uint64_t commas = _mm512_cmpeq_epi8_mask(bytes, _mm512_set1_epi8(','));
+    const std::uint64_t digits = _mm512_cmplt_epu8_mask(values, _mm512_set1_epi8(10));
+    const std::uint64_t points = _mm512_cmpeq_epi8_mask(bytes, _mm512_set1_epi8('.'));
+    const std::uint64_t minuses = _mm512_cmpeq_epi8_mask(bytes, _mm512_set1_epi8('-'));
+    std::size_t from = 0;
     for (; commas != 0; commas = _blsr_u64(commas)) {
-      const std::size_t end = block + _tzcnt_u64(commas);
-      if (column + 1 >= columns ||
-          !store(text + start, end - start, roles[column], senses, actions)) {
+      const std::size_t end = _tzcnt_u64(commas);
+      if (column + 1 >= columns || !window_field(window, from, end - from, digits, points, minuses,
+                                                 values, roles[column], senses, actions)) {
         return false;
       }
       ++column;
-      start = end + 1;
+      from = end + 1;
     }
+    if (left <= 64) {
+      return column + 1 == columns && window_field(window, from, left - from, digits, points,
+                                                   minuses, values, roles[column], senses, actions);
+    }
+    if (from == 0) return false;  // a field of more than 64 bytes
+    at += from;
   }
-  return column + 1 == columns && store(text + start, size - start, roles[column], senses, actions);
 }
 #endif
 
