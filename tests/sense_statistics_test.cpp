@@ -176,12 +176,18 @@ TEST(SenseStatistics, HistogramsMatchADirectCountWhateverIsStillBuffered) {
 // the range's edges, infinite and missing ones, and episodes that begin within a block.
 TEST(SenseStatistics, EveryStepIsBinnedByTheSameRule) {
   const std::size_t ns = 3;
-  SenseStatisticsOptions o;
-  o.bins = 10;
-  const double nb = 10.0, low = -1.0, width = 2.0;
+  const double low = -1.0, width = 2.0;
   const double inf = std::numeric_limits<double>::infinity();
   const double special[] = {-1.0, 1.0, 1.5, -3.0, inf, -inf, std::nan(""), 0.0, 1e300};
-  for (std::size_t steps : {7u, 512u, 1300u, 2100u}) {
+  // 10 bins, and more than are counted in a table of their own.
+  for (const auto& [bins, steps] : {std::pair<std::size_t, std::size_t>{10, 7},
+                                    {10, 512},
+                                    {10, 1300},
+                                    {10, 2100},
+                                    {2000, 1300}}) {
+    SenseStatisticsOptions o;
+    o.bins = bins;
+    const auto nb = static_cast<double>(bins);
     Rng rng(steps);
     std::vector<double> x(steps * ns);
     std::vector<std::int64_t> episode(steps);
@@ -197,12 +203,12 @@ TEST(SenseStatistics, EveryStepIsBinnedByTheSameRule) {
     SenseStatistics s(ns, o);
     for (std::size_t t = 0; t < steps; ++t) s.add(std::span(x).subspan(t * ns, ns), episode[t]);
     for (std::size_t c = 0; c < ns; ++c) {
-      std::vector<std::uint64_t> values(10, 0), deltas(10, 0);
+      std::vector<std::uint64_t> values(bins, 0), deltas(bins, 0);
       std::uint64_t outside = 0;
       const auto bin = [&](double position) -> std::size_t {
         if (position >= 0.0 && position < nb) return static_cast<std::size_t>(position);
         if (!(position == nb)) ++outside;
-        return position < 0.0 ? 0 : 9;
+        return position < 0.0 ? 0 : bins - 1;
       };
       for (std::size_t t = 0; t < steps; ++t) {
         const double v = x[t * ns + c];
@@ -213,9 +219,11 @@ TEST(SenseStatistics, EveryStepIsBinnedByTheSameRule) {
           ++deltas[bin((v - before + width) * nb / (2.0 * width))];
         }
       }
-      EXPECT_EQ(s.value_histogram(c), values) << steps << " steps, sense " << c;
-      EXPECT_EQ(s.delta_histogram(c), deltas) << steps << " steps, sense " << c;
-      EXPECT_EQ(s.out_of_range(c), outside) << steps << " steps, sense " << c;
+      EXPECT_EQ(s.value_histogram(c), values)
+          << bins << " bins, " << steps << " steps, sense " << c;
+      EXPECT_EQ(s.delta_histogram(c), deltas)
+          << bins << " bins, " << steps << " steps, sense " << c;
+      EXPECT_EQ(s.out_of_range(c), outside) << bins << " bins, " << steps << " steps, sense " << c;
     }
   }
 }

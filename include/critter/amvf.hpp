@@ -93,6 +93,20 @@ class ActionBoxes {
   std::vector<double> ranges_;
 };
 
+// Here, to be inlined: pass 1 finds the boxes of three grids at every step, pass 2 one.
+inline std::size_t ActionBoxes::box_of(std::span<const double> action) const {
+  std::size_t box = 0;
+  const auto n = static_cast<double>(per_component_);
+  for (std::size_t k = 0; k < action_count_; ++k) {
+    const double a = ranges_[k] == 1.0 ? action[k] : action[k] / ranges_[k];
+    const double position = (a + 1.0) * 0.5 * n;
+    std::size_t index = position <= 0.0 ? 0 : static_cast<std::size_t>(position);
+    if (index >= per_component_) index = per_component_ - 1;
+    box = box * per_component_ + index;
+  }
+  return box;
+}
+
 // The magnitudes of every action component over a history (the last step's action, which
 // produced nothing, left out), in 4096 bins over [0, 1]: exact counts, mergeable, for the box
 // ranges of AmvfOptions::box_range.

@@ -42,19 +42,6 @@ ActionBoxes::ActionBoxes(std::size_t action_count, std::size_t per_component,
   }
 }
 
-std::size_t ActionBoxes::box_of(std::span<const double> action) const {
-  std::size_t box = 0;
-  const auto n = static_cast<double>(per_component_);
-  for (std::size_t k = 0; k < action_count_; ++k) {
-    const double a = ranges_[k] == 1.0 ? action[k] : action[k] / ranges_[k];
-    const double position = (a + 1.0) * 0.5 * n;
-    std::size_t index = position <= 0.0 ? 0 : static_cast<std::size_t>(position);
-    if (index >= per_component_) index = per_component_ - 1;
-    box = box * per_component_ + index;
-  }
-  return box;
-}
-
 std::vector<double> ActionBoxes::center(std::size_t box) const {
   std::vector<double> out(action_count_);
   const auto n = static_cast<double>(per_component_);

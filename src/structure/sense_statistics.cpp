@@ -204,12 +204,31 @@ void bin_block_series(const SenseStatisticsOptions& o, const double* x, std::siz
   static const bool lanes = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("popcnt");
   const std::size_t done =
       lanes ? bin_lanes(binning, x, n, starts, value_bins.data(), change_bins.data(), outside) : 1;
-  for (std::size_t t = 1; t < done; ++t) {
-    // binning.bins where nothing is counted: one more count, taken off again below.
-    values[std::min<std::size_t>(static_cast<std::size_t>(value_bins[t]), binning.bins - 1)] +=
-        static_cast<std::size_t>(value_bins[t]) < binning.bins;
-    deltas[std::min<std::size_t>(static_cast<std::size_t>(change_bins[t]), binning.bins - 1)] +=
-        static_cast<std::size_t>(change_bins[t]) < binning.bins;
+  // Counted here in two counts per bin, for even and odd steps, and one slot more for what is not
+  // counted: a reading mostly stays in its bin from one step to the next, and with one count per
+  // bin each step's increment waited for the last one's to be stored.
+  constexpr std::size_t kLocalBins = 1024;
+  const std::size_t nb = binning.bins, slots = nb + 1;
+  if (nb <= kLocalBins) {
+    std::array<std::uint32_t, 2 * (kLocalBins + 1)> value_counts, change_counts;
+    std::fill_n(value_counts.begin(), 2 * slots, 0u);
+    std::fill_n(change_counts.begin(), 2 * slots, 0u);
+    for (std::size_t t = 1; t < done; ++t) {
+      const std::size_t half = (t & 1) * slots;
+      ++value_counts[half + static_cast<std::size_t>(value_bins[t])];
+      ++change_counts[half + static_cast<std::size_t>(change_bins[t])];
+    }
+    for (std::size_t b = 0; b < nb; ++b) {
+      values[b] += value_counts[b] + value_counts[slots + b];
+      deltas[b] += change_counts[b] + change_counts[slots + b];
+    }
+  } else {
+    for (std::size_t t = 1; t < done; ++t) {
+      const auto v = static_cast<std::size_t>(value_bins[t]);
+      const auto c = static_cast<std::size_t>(change_bins[t]);
+      if (v < nb) ++values[v];
+      if (c < nb) ++deltas[c];
+    }
   }
   if (done < n)
     bin_series(o, x + done, n - done, 1, x + done - 1, starts + done, values, deltas, outside);
