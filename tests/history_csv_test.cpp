@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "critter/history.hpp"
+#include "history/history_internal.hpp"
 #include "test_util.hpp"
 #include "util/rng.hpp"
 
@@ -32,6 +33,23 @@ std::string error_for(const TempDir& dir, const std::string& text) {
   const auto path = dir / "h.csv";
   write_file(path, text);
   return input_error_of([&] { read_history(path); });
+}
+
+// The line ends the reader counts to size its blocks' rows, against std::count: every length
+// up to 300 bytes (the vector loop and its tail), at every alignment, ends close together and not.
+TEST(HistoryCsv, LineEndsAreCountedExactly) {
+  Rng rng(3);
+  std::string text(400, 'x');
+  for (char& c : text) c = rng.uniform() < 0.2 ? '\n' : static_cast<char>('0' + rng.uniform() * 60);
+  for (std::size_t start = 0; start < 64; start += 7) {
+    for (std::size_t n = 0; n + start <= 300 + 64; ++n) {
+      const char* p = text.data() + start;
+      ASSERT_EQ(detail::line_ends(p, n), static_cast<std::size_t>(std::count(p, p + n, '\n')))
+          << start << " + " << n;
+    }
+  }
+  const std::string ends(130, '\n');
+  EXPECT_EQ(detail::line_ends(ends.data(), ends.size()), 130u);
 }
 
 TEST(HistoryCsv, ReadsSensesAndActionsInColumnOrder) {

@@ -5,6 +5,10 @@
 // way also says what is wrong with a row.
 #include <fmt/format.h>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
@@ -40,7 +44,7 @@ constexpr std::size_t kBlockBytes = std::size_t{1} << 22;
 // x that is not zero, without carries between bytes; and multiplying the zero bytes' top bits,
 // moved to the bottom, by 0x0101.. adds them up in the top byte (no popcount instruction in the
 // default x86-64 target).
-std::size_t line_ends(const char* p, std::size_t n) {
+std::size_t line_ends_portable(const char* p, std::size_t n) {
   constexpr std::uint64_t kLow7 = 0x7f7f7f7f7f7f7f7fULL, kEnds = 0x0a0a0a0a0a0a0a0aULL;
   constexpr std::uint64_t kOnes = 0x0101010101010101ULL;
   std::size_t count = 0, k = 0;
@@ -54,6 +58,53 @@ std::size_t line_ends(const char* p, std::size_t n) {
   for (; k < n; ++k) count += p[k] == '\n' ? 1 : 0;
   return count;
 }
+
+#if defined(__x86_64__)
+// The same 64 bytes at a time with AVX-512 BW (a compare into a mask, then its popcount), 32 with
+// AVX2. (Eight at a time, `critter info` on the critter world's CSV took 0.27 s against 0.25.)
+__attribute__((target("avx512f,avx512bw,bmi2,popcnt"))) std::size_t line_ends_avx512(
+    const char* p, std::size_t n) {
+  const __m512i end = _mm512_set1_epi8('\n');
+  std::size_t count = 0, k = 0;
+  for (; k + 64 <= n; k += 64) {
+    count += static_cast<std::size_t>(
+        _mm_popcnt_u64(_mm512_cmpeq_epi8_mask(_mm512_loadu_si512(p + k), end)));
+  }
+  const __mmask64 tail = _bzhi_u64(~std::uint64_t{0}, static_cast<unsigned>(n - k));
+  return count + static_cast<std::size_t>(_mm_popcnt_u64(
+                     _mm512_cmpeq_epi8_mask(_mm512_maskz_loadu_epi8(tail, p + k), end)));
+}
+
+__attribute__((target("avx2,popcnt"))) std::size_t line_ends_avx2(const char* p, std::size_t n) {
+  const __m256i end = _mm256_set1_epi8('\n');
+  std::size_t count = 0, k = 0;
+  for (; k + 32 <= n; k += 32) {
+    const __m256i bytes = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + k));
+    count += static_cast<std::size_t>(
+        _mm_popcnt_u32(static_cast<unsigned>(_mm256_movemask_epi8(_mm256_cmpeq_epi8(bytes, end)))));
+  }
+  return count + line_ends_portable(p + k, n - k);
+}
+#endif
+
+}  // namespace
+
+// The widest of them this machine runs (chosen once, at run time).
+std::size_t line_ends(const char* p, std::size_t n) {
+#if defined(__x86_64__)
+  static const bool popcnt = __builtin_cpu_supports("popcnt");
+  static const auto best =
+      popcnt && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("bmi2")
+          ? line_ends_avx512
+      : popcnt && __builtin_cpu_supports("avx2") ? line_ends_avx2
+                                                 : line_ends_portable;
+  return best(p, n);
+#else
+  return line_ends_portable(p, n);
+#endif
+}
+
+namespace {
 
 std::string_view trim(std::string_view text) {
   while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);

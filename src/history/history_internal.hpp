@@ -37,6 +37,9 @@ std::string action_range_message(std::string_view name, double value);
 std::size_t hand_out_rows(HistoryChunk& from, std::size_t& offset, std::size_t max_steps,
                           HistoryChunk& into);
 
+// The line ends ('\n') among n bytes, on the widest vector lanes this machine has.
+std::size_t line_ends(const char* p, std::size_t n);
+
 // A CSV reader with more than one thread (set_threads) parses blocks of about this many bytes of
 // whole lines on its threads, while a thread of its own reads the next block, and hands the rows
 // out in file order.
