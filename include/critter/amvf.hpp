@@ -198,8 +198,6 @@ class AmvfAccumulator {
   std::int64_t first_episode_ = 0;
   std::int64_t last_episode_ = 0;
   std::vector<double> scratch_;
-  // Room for add(chunk): a block's fields.
-  MotionDetectors::Fields fields_;
 };
 
 // Pass 2 over a whole history of sense_count senses, one accumulator per set of detectors.

@@ -244,12 +244,15 @@ void AmvfAccumulator::add(const HistoryChunk& chunk) {
     }
     return *box;
   };
+  // The blocks' fields, made in room of this thread's: pass 2 makes new accumulators for every
+  // segment, and room of their own was allocated and cleared again each time.
+  thread_local MotionDetectors::Fields fields;
   while (row < chunk.steps) {
     const std::size_t steps = std::min(block, chunk.steps - row);
     const std::span<const double> previous =
         row == 0 ? std::span<const double>(last_senses_) : chunk.sense(row - 1);
     const std::span<const double> rows(chunk.senses.data() + row * ns, steps * ns);
-    if (!detectors_->fields(previous, rows, ns, steps, fields_)) {
+    if (!detectors_->fields(previous, rows, ns, steps, fields)) {
       // A missing reading or motion: field() tells which, step by step.
       for (std::size_t r = row; r < row + steps; ++r) {
         add(chunk.sense(r), chunk.action(r), chunk.episode(r));
@@ -257,15 +260,15 @@ void AmvfAccumulator::add(const HistoryChunk& chunk) {
       row += steps;
       continue;
     }
-    const std::size_t values = 2 * detectors_->size(), stride = fields_.stride;
-    const double* norms = fields_.values.data() + values * stride;
+    const std::size_t values = 2 * detectors_->size(), stride = fields.stride;
+    const double* norms = fields.values.data() + values * stride;
     std::int64_t episode = last_episode_;
     const double* action = last_action_.data();
     for (std::size_t t = 0; t < steps; ++t) {
       const std::int64_t now = chunk.episode(row + t);
       if (now == episode) {
         Box& box = box_for(boxes_.box_of({action, na}));
-        const double* v = fields_.values.data() + t;
+        const double* v = fields.values.data() + t;
         for (std::size_t k = 0; k < values; ++k) box.sum[k] += v[k * stride];
         box.squared_norms += norms[t];
         ++box.count;

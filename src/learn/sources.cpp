@@ -109,13 +109,14 @@ class SpillReader final : public HistoryReader {
       : HistoryReader(source), spill_(spill) {
     header_ = header;
   }
-  // Hands out the rest of the current block, or max_steps of it.
+  // Hands out max_steps steps, fewer at the end, from as many blocks as they lie in: a pass that
+  // asks for steps by the segment gets chunks of one size, which it fills without clearing
+  // storage that grew again, nor copying pieces together.
   bool read(HistoryChunk& chunk, std::size_t max_steps) override {
     const std::size_t ns = header_.sense_count(), na = header_.action_count();
     const std::size_t ne = header_.episodes ? 1 : 0;
     const auto& blocks = spill_.blocks();
-    const std::size_t steps =
-        block_ < blocks.size() ? std::min(max_steps, blocks[block_].steps - within_) : 0;
+    const std::size_t steps = std::min(max_steps, spill_.steps() - steps_read_);
     chunk.first = steps_read_;
     chunk.steps = steps;
     chunk.sense_count = ns;
@@ -124,19 +125,23 @@ class SpillReader final : public HistoryReader {
     chunk.actions.resize(steps * na);
     chunk.episodes.resize(steps * ne);
     if (steps == 0) return false;
-    const Spill::Block& block = blocks[block_];
-    const std::uint64_t actions = block.offset + block.steps * ns * sizeof(double);
-    const std::uint64_t labels = actions + block.steps * na * sizeof(double);
-    read_at(chunk.senses.data(), steps * ns * sizeof(double),
-            block.offset + within_ * ns * sizeof(double));
-    read_at(chunk.actions.data(), steps * na * sizeof(double),
-            actions + within_ * na * sizeof(double));
-    read_at(chunk.episodes.data(), steps * ne * sizeof(std::int64_t),
-            labels + within_ * ne * sizeof(std::int64_t));
-    within_ += steps;
-    if (within_ == block.steps) {
-      ++block_;
-      within_ = 0;
+    for (std::size_t done = 0; done < steps;) {
+      const Spill::Block& block = blocks[block_];
+      const std::size_t part = std::min(steps - done, block.steps - within_);
+      const std::uint64_t actions = block.offset + block.steps * ns * sizeof(double);
+      const std::uint64_t labels = actions + block.steps * na * sizeof(double);
+      read_at(chunk.senses.data() + done * ns, part * ns * sizeof(double),
+              block.offset + within_ * ns * sizeof(double));
+      read_at(chunk.actions.data() + done * na, part * na * sizeof(double),
+              actions + within_ * na * sizeof(double));
+      read_at(chunk.episodes.data() + done * ne, part * ne * sizeof(std::int64_t),
+              labels + within_ * ne * sizeof(std::int64_t));
+      done += part;
+      within_ += part;
+      if (within_ == block.steps) {
+        ++block_;
+        within_ = 0;
+      }
     }
     steps_read_ += steps;
     return true;
