@@ -91,17 +91,18 @@ constexpr double kPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7
                                    1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
 // The bits of w / 10^k as above, and in told whether they could be told.
-__attribute__((always_inline)) inline std::uint64_t divided_by_power_of_ten(std::uint64_t w,
-                                                                            std::uint64_t k,
-                                                                            bool& told) {
+__attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline std::uint64_t
+divided_by_power_of_ten(std::uint64_t w, std::uint64_t k, bool& told) {
   const int zeros = __builtin_clzll(w | 1);
   const std::uint64_t shifted = w << zeros;
   const Reciprocal& r = kReciprocals[k];
-  // The top 128 of the product's 192 bits: the low half's product adds its carry.
-  const Wide upper = static_cast<Wide>(shifted) * r.high +
-                     static_cast<std::uint64_t>((static_cast<Wide>(shifted) * r.low) >> 64);
-  const auto high = static_cast<std::uint64_t>(upper >> 64);
-  const auto middle = static_cast<std::uint64_t>(upper);
+  // The top 128 of the product's 192 bits: the low half's product adds its carry. (By mulx and
+  // add-with-carry: GCC took the sum of 128-bit products through the stack.)
+  unsigned long long high_of_high = 0, high_of_low = 0, middle = 0;
+  const unsigned long long low_of_high = _mulx_u64(shifted, r.high, &high_of_high);
+  _mulx_u64(shifted, r.low, &high_of_low);
+  unsigned long long high = 0;
+  _addcarry_u64(_addcarry_u64(0, low_of_high, high_of_low, &middle), high_of_high, 0, &high);
   const auto top = static_cast<int>(high >> 63);  // whether T reaches 2^191
   const int below = 9 + top;                      // bits of high below the 54
   told = ((high & ((std::uint64_t{1} << below) - 1)) | middle) != 0;
@@ -132,8 +133,14 @@ inline bool exponent_of(const char* p, const char* end, int& exponent) {
 // last), where need be: where the multiplication cannot tell, as for 0.5, or q > 0. When w and
 // 10^|q| are exact doubles, one division or multiplication rounds once (Clinger's fast path);
 // otherwise std::from_chars reads the text.
-__attribute__((noinline)) bool rare_value(const char* first, const char* end, const char* last,
-                                          std::uint64_t w, std::int64_t q, std::uint64_t& bits) {
+// (Its bits come back in the result, not through a reference: a reference would keep the caller's
+// bits in memory on the usual path too.)
+struct Rare {
+  bool ok;
+  std::uint64_t bits;
+};
+__attribute__((noinline)) Rare rare_value(const char* first, const char* end, const char* last,
+                                          std::uint64_t w, std::int64_t q) {
   // Trailing zeros dropped first (found in the text, then divided out at once):
   // 1.000000000000000000e+00, as numpy.savetxt writes 1, is the integer 1.
   int zeros = 0;
@@ -144,20 +151,16 @@ __attribute__((noinline)) bool rare_value(const char* first, const char* end, co
     w /= kIntegerPowersOfTen[zeros];
     q += zeros;
   }
-  if (q == 0) {
-    bits = std::bit_cast<std::uint64_t>(static_cast<double>(w));
-    return true;
-  }
+  if (q == 0) return {true, std::bit_cast<std::uint64_t>(static_cast<double>(w))};
   if (w <= (std::uint64_t{1} << 53) && q >= -22 && q <= 22) {
     const double exact = static_cast<double>(w);
-    bits = std::bit_cast<std::uint64_t>(q < 0 ? exact / kPowersOfTen[-q] : exact * kPowersOfTen[q]);
-    return true;
+    return {true, std::bit_cast<std::uint64_t>(q < 0 ? exact / kPowersOfTen[-q]
+                                                     : exact * kPowersOfTen[q])};
   }
   double value = 0.0;
   const auto [stop, error] = std::from_chars(first, last, value);
-  if (error != std::errc() || stop != last) return false;
-  bits = std::bit_cast<std::uint64_t>(value);
-  return true;
+  if (error != std::errc() || stop != last) return {false, 0};
+  return {true, std::bit_cast<std::uint64_t>(value)};
 }
 
 // Steps (3) and (4) of plain_field: the value of a field's n digits (0 to 9 each, packed at the
@@ -193,7 +196,9 @@ __attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool digits_
     told = false;
   }
   if (!told) [[unlikely]] {
-    if (!rare_value(p + negative, p + e_at, p + length, w, q, bits)) return false;
+    const Rare rare = rare_value(p + negative, p + e_at, p + length, w, q);
+    if (!rare.ok) return false;
+    bits = rare.bits;
   }
   bits |= static_cast<std::uint64_t>(negative) << 63;
   return true;
