@@ -32,9 +32,9 @@ std::vector<Link> links_to(const std::vector<Point>& p, std::size_t i,
   return links;
 }
 
-// The helpers below take and return vectors, and are always inlined into functions of one
-// instruction set: no call passes a vector, so GCC's notes on the ABI of vector arguments do
-// not apply.
+// The helpers below return vectors, and are always inlined into functions of one instruction
+// set: no call returns a vector, so GCC's warning on the ABI of vector results does not apply.
+// (To the end of the file: the templates are instantiated there.)
 #pragma GCC diagnostic ignored "-Wpsabi"
 
 // Vectors of W doubles, the lanes of the block kernel.
@@ -52,7 +52,7 @@ __attribute__((always_inline)) inline typename Lanes<W>::V load(const double* p)
 }
 
 template <class V>
-__attribute__((always_inline)) inline void store(double* p, V v) {
+__attribute__((always_inline)) inline void store(double* p, const V& v) {
   __builtin_memcpy(p, &v, sizeof v);
 }
 
@@ -166,6 +166,8 @@ bool block_fields_portable(const std::vector<std::vector<Link>>& links,
 }
 
 std::size_t widest_motion_lanes() {
+  // (Called from a static initializer, which may run before the compiler's own CPU detection.)
+  __builtin_cpu_init();
   return __builtin_cpu_supports("avx512f") ? 8 : __builtin_cpu_supports("avx2") ? 4 : 2;
 }
 

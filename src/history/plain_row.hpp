@@ -1,6 +1,7 @@
 // The CSV reader's way through the usual row (internal): every field a plain decimal, read with
-// AVX-512 a field at a time where the machine has it. Any other row, and any row on a machine
-// without it, goes the general way (history_csv.cpp), which also says what is wrong with a row.
+// AVX-512 where the machine has it, the fields that end in each 64 bytes found at once. Any other
+// row, and any row on a machine without it, goes the general way (history_csv.cpp), which also says
+// what is wrong with a row.
 #pragma once
 
 #include <cstddef>

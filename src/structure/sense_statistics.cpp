@@ -2,8 +2,11 @@
 
 #include <fmt/format.h>
 
-#include <immintrin.h>
 #include <unistd.h>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include <algorithm>
 #include <array>
@@ -139,6 +142,7 @@ void bin_series(const SenseStatisticsOptions& o, const double* x, std::size_t n,
   outside += out;
 }
 
+#if defined(__x86_64__)
 // The bins of positions p (as doubles) where counted: p in [0, nb), else an end bin; nb where
 // not counted. The counted ones not inside and not at the top edge are added to outside.
 __attribute__((target("avx512f,popcnt"), always_inline)) inline __m256i lane_bins(
@@ -187,6 +191,8 @@ __attribute__((target("avx512f,popcnt"))) std::size_t bin_lanes(
   return t;
 }
 
+#endif
+
 // bin_series of one block's series (stride 1, at most SenseStatistics::kBlockSteps steps): the
 // bins found on lanes, then counted.
 void bin_block_series(const SenseStatisticsOptions& o, const double* x, std::size_t n,
@@ -201,9 +207,13 @@ void bin_block_series(const SenseStatisticsOptions& o, const double* x, std::siz
   std::array<std::int32_t, kMost> value_bins, change_bins;
   // Step 0 (whose change comes from previous), then lanes, then the rest one by one.
   bin_series(o, x, 1, 1, previous, starts, values, deltas, outside);
+#if defined(__x86_64__)
   static const bool lanes = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("popcnt");
   const std::size_t done =
       lanes ? bin_lanes(binning, x, n, starts, value_bins.data(), change_bins.data(), outside) : 1;
+#else
+  const std::size_t done = 1;
+#endif
   // Counted here in two counts per bin, for even and odd steps, and one slot more for what is not
   // counted: a reading mostly stays in its bin from one step to the next, and with one count per
   // bin each step's increment waited for the last one's to be stored.
