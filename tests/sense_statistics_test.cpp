@@ -180,11 +180,13 @@ TEST(SenseStatistics, EveryStepIsBinnedByTheSameRule) {
   const double inf = std::numeric_limits<double>::infinity();
   const double special[] = {-1.0, 1.0, 1.5, -3.0, inf, -inf, std::nan(""), 0.0, 1e300};
   // 10 bins, and more than are counted in a table of their own.
-  for (const auto& [bins, steps] : {std::pair<std::size_t, std::size_t>{10, 7},
-                                    {10, 512},
-                                    {10, 1300},
-                                    {10, 2100},
-                                    {2000, 1300}}) {
+  for (const auto& [bins_here, steps_here] : {std::pair<std::size_t, std::size_t>{10, 7},
+                                              {10, 512},
+                                              {10, 1300},
+                                              {10, 2100},
+                                              {2000, 1300}}) {
+    // (Copies: a lambda below uses them, and clang 14 cannot capture a structured binding.)
+    const std::size_t bins = bins_here, steps = steps_here;
     SenseStatisticsOptions o;
     o.bins = bins;
     const auto nb = static_cast<double>(bins);
