@@ -214,9 +214,10 @@ void bin_block_series(const SenseStatisticsOptions& o, const double* x, std::siz
 #else
   const std::size_t done = 1;
 #endif
-  // Counted here in two counts per bin, for even and odd steps, and one slot more for what is not
-  // counted: a reading mostly stays in its bin from one step to the next, and with one count per
-  // bin each step's increment waited for the last one's to be stored.
+  // Counted here in two tables, for even and odd steps, each with a slot more for what is not
+  // counted: a reading mostly stays in its bin from one step to the next, so that with one count
+  // per bin each increment would wait for the one before (BM_Pass1Critter 81 ms that way, 75-78
+  // ms this way).
   constexpr std::size_t kLocalBins = 1024;
   const std::size_t nb = binning.bins, slots = nb + 1;
   if (nb <= kLocalBins) {
