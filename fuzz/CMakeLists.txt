@@ -2,10 +2,6 @@
 # run by ctest for a fixed number of executions from the seed corpus in corpus/<target>/, and by
 # scripts/fuzz.sh for as long as asked.
 set(CRITTER_FUZZ_RUNS 50000 CACHE STRING "Executions of each fuzz target in ctest")
-# fuzz_history_csv reads every input twice, once on two threads (whose start is most of its
-# time under ASan): 50 000 of them took 262-300 s on the 2-core machine, at the edge of the
-# 300 s timeout, and once passed it.
-set(CRITTER_FUZZ_CSV_RUNS 40000 CACHE STRING "Executions of fuzz_history_csv in ctest")
 foreach(name IN ITEMS fuzz_history_csv fuzz_history_npy fuzz_import fuzz_model_json)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE critter::critter critter_warnings)
@@ -15,12 +11,8 @@ foreach(name IN ITEMS fuzz_history_csv fuzz_history_npy fuzz_import fuzz_model_j
   if(CRITTER_BUILD_TESTS)
     # New inputs go to the build's folder, before the seeds: the sources stay as they are.
     file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/corpus/${name})
-    set(runs ${CRITTER_FUZZ_RUNS})
-    if(name STREQUAL "fuzz_history_csv")
-      set(runs ${CRITTER_FUZZ_CSV_RUNS})
-    endif()
     add_test(NAME ${name}
-             COMMAND $<TARGET_FILE:${name}> -runs=${runs} -seed=1 -max_len=8192
+             COMMAND $<TARGET_FILE:${name}> -runs=${CRITTER_FUZZ_RUNS} -seed=1 -max_len=8192
                      -rss_limit_mb=1024 -timeout=10 ${CMAKE_CURRENT_BINARY_DIR}/corpus/${name}
                      ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
     set_tests_properties(${name} PROPERTIES LABELS fuzz TIMEOUT 300)

@@ -312,12 +312,17 @@ class CsvHistoryReader final : public HistoryReader {
     std::size_t blank = blank_lines_;  // the first blank line since the last row, 0 if none
     bool at_end = eof_;
     // Appends to b up to `bytes` bytes in all, what was carried over first, then from the file
-    // (fewer at its end).
+    // (fewer at its end). The text grows as it comes, doubling from 64 KB: a small file's block
+    // is not a megabyte zeroed (which was most of the time of a small file's read).
     const auto gather = [&](Block& b, std::size_t bytes) {
-      if (b.text.size() < bytes) b.text.resize(bytes + bytes / 8);  // zeroed where it grows
       while (b.bytes < bytes) {
+        if (b.bytes == b.text.size()) {
+          b.text.resize(std::min(std::max(2 * b.text.size(), std::size_t{1} << 16),
+                                 std::max(bytes + bytes / 8, b.text.size() + 1)));
+        }
+        const std::size_t room = std::min(bytes, b.text.size()) - b.bytes;
         if (carry_from < carry.size()) {
-          const std::size_t n = std::min(bytes - b.bytes, carry.size() - carry_from);
+          const std::size_t n = std::min(room, carry.size() - carry_from);
           std::copy_n(carry.begin() + static_cast<long>(carry_from), n,
                       b.text.begin() + static_cast<long>(b.bytes));
           b.bytes += n;
@@ -330,8 +335,7 @@ class CsvHistoryReader final : public HistoryReader {
           continue;
         }
         if (at_end) return;
-        const std::size_t got =
-            std::fread(b.text.data() + b.bytes, 1, bytes - b.bytes, file_.get());
+        const std::size_t got = std::fread(b.text.data() + b.bytes, 1, room, file_.get());
         b.bytes += got;
         if (got == 0) {
           if (std::ferror(file_.get()) != 0) {
