@@ -78,6 +78,7 @@ add_library(critter
   src/util/svg.cpp
   src/util/options.cpp
   src/util/huge_pages.cpp
+  src/util/cpu.cpp
   src/history/history.cpp
   src/history/history_csv.cpp
   src/history/plain_row.cpp

@@ -12,6 +12,7 @@
 #include "actions/motion_lanes.hpp"
 #include "critter/error.hpp"
 #include "critter/sense_statistics.hpp"
+#include "util/cpu.hpp"
 
 namespace critter {
 
@@ -166,9 +167,7 @@ bool block_fields_portable(const std::vector<std::vector<Link>>& links,
 }
 
 std::size_t widest_motion_lanes() {
-  // (Called from a static initializer, which may run before the compiler's own CPU detection.)
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f") ? 8 : __builtin_cpu_supports("avx2") ? 4 : 2;
+  return detail::cpu_features().avx512f ? 8 : detail::cpu_features().avx2 ? 4 : 2;
 }
 
 std::atomic<std::size_t> chosen_lanes{widest_motion_lanes()};
@@ -425,8 +424,8 @@ std::size_t motion_levels(const Formation& formation, const SenseStatistics& sta
 namespace detail {
 
 bool motion_lanes_available(std::size_t lanes) {
-  return lanes == 2 || (lanes == 4 && __builtin_cpu_supports("avx2")) ||
-         (lanes == 8 && __builtin_cpu_supports("avx512f"));
+  return lanes == 2 || (lanes == 4 && cpu_features().avx2) ||
+         (lanes == 8 && cpu_features().avx512f);
 }
 
 std::size_t use_motion_lanes(std::size_t lanes) {

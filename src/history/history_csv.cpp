@@ -31,6 +31,7 @@
 #include "history/history_internal.hpp"
 #include "history/plain_row.hpp"
 #include "util/atomic_file.hpp"
+#include "util/cpu.hpp"
 #include "util/file.hpp"
 #include "util/in_order.hpp"
 
@@ -92,12 +93,10 @@ __attribute__((target("avx2,popcnt"))) std::size_t line_ends_avx2(const char* p,
 // The widest of them this machine runs (chosen once, at run time).
 std::size_t line_ends(const char* p, std::size_t n) {
 #if defined(__x86_64__)
-  static const bool popcnt = __builtin_cpu_supports("popcnt");
-  static const auto best =
-      popcnt && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("bmi2")
-          ? line_ends_avx512
-      : popcnt && __builtin_cpu_supports("avx2") ? line_ends_avx2
-                                                 : line_ends_portable;
+  const CpuFeatures& cpu = cpu_features();
+  static const auto best = cpu.popcnt && cpu.avx512bw && cpu.bmi2 ? line_ends_avx512
+                           : cpu.popcnt && cpu.avx2               ? line_ends_avx2
+                                                                  : line_ends_portable;
   return best(p, n);
 #else
   return line_ends_portable(p, n);

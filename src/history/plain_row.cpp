@@ -6,10 +6,11 @@
 #include <charconv>
 #include <cstdint>
 #include <system_error>
-
 #if defined(__x86_64__)
 #include <immintrin.h>
 #endif
+
+#include "util/cpu.hpp"
 
 namespace critter::detail {
 namespace {
@@ -22,10 +23,9 @@ std::atomic<bool> g_plain_rows{true};
 #define CRITTER_PLAIN_TARGET "avx512f,avx512bw,avx512vl,avx512vbmi,avx512vbmi2,avx2,bmi,bmi2,popcnt"
 
 bool machine_has_them() {
-  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-         __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512vbmi") &&
-         __builtin_cpu_supports("avx512vbmi2") && __builtin_cpu_supports("bmi") &&
-         __builtin_cpu_supports("bmi2") && __builtin_cpu_supports("popcnt");
+  const CpuFeatures& cpu = cpu_features();
+  return cpu.avx512f && cpu.avx512bw && cpu.avx512vl && cpu.avx512vbmi && cpu.avx512vbmi2 &&
+         cpu.bmi && cpu.bmi2 && cpu.popcnt;
 }
 
 // w / 10^k rounded to the nearest double, for 1 <= k <= 30 and 0 < w < 2^64, by two 64 x 64-bit

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <vector>
+#include "util/cpu.hpp"
 
 #include "util/threads.hpp"
 
@@ -151,9 +152,9 @@ double abs_difference_sum(const double* a, const double* b, std::size_t steps) {
 bool pair_kernel_supported(PairKernel kernel) {
   switch (kernel) {
     case PairKernel::avx512:
-      return __builtin_cpu_supports("avx512f");
+      return cpu_features().avx512f;
     case PairKernel::avx2:
-      return __builtin_cpu_supports("avx2");
+      return cpu_features().avx2;
     default:
       return true;
   }

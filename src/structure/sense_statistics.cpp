@@ -17,6 +17,7 @@
 
 #include "critter/error.hpp"
 #include "structure/pair_sums.hpp"
+#include "util/cpu.hpp"
 #include "util/pack.hpp"
 #include "util/threads.hpp"
 
@@ -208,7 +209,7 @@ void bin_block_series(const SenseStatisticsOptions& o, const double* x, std::siz
   // Step 0 (whose change comes from previous), then lanes, then the rest one by one.
   bin_series(o, x, 1, 1, previous, starts, values, deltas, outside);
 #if defined(__x86_64__)
-  static const bool lanes = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("popcnt");
+  static const bool lanes = detail::cpu_features().avx512f && detail::cpu_features().popcnt;
   const std::size_t done =
       lanes ? bin_lanes(binning, x, n, starts, value_bins.data(), change_bins.data(), outside) : 1;
 #else
