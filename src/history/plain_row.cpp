@@ -256,11 +256,10 @@ __attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool plain_f
   return digits_value(packed, n, q, p, negative, e_at, length, bits);
 }
 
-// Reads a field into the next sense or action (in [-1, 1]) as its role says.
-__attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool store(
-    const char* p, std::size_t length, ColumnRole role, double*& senses, double*& actions) {
-  std::uint64_t bits = 0;
-  if (!plain_field(p, length, bits)) return false;
+// Puts a field's value into the next sense or action (an action must lie in [-1, 1]) as its
+// role says.
+__attribute__((always_inline)) inline bool put(std::uint64_t bits, ColumnRole role, double*& senses,
+                                               double*& actions) {
   const auto value = std::bit_cast<double>(bits);
   if (role == ColumnRole::action) {
     if (!(value >= -1.0 && value <= 1.0)) return false;
@@ -269,6 +268,13 @@ __attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool store(
     *senses++ = value;
   }
   return true;
+}
+
+// Reads a field alone into the next sense or action.
+__attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool store(
+    const char* p, std::size_t length, ColumnRole role, double*& senses, double*& actions) {
+  std::uint64_t bits = 0;
+  return plain_field(p, length, bits) && put(bits, role, senses, actions);
 }
 
 // A field that begins `from` bytes into a window of 64 (whose digits, points and minus signs are
@@ -299,18 +305,9 @@ __attribute__((target(CRITTER_PLAIN_TARGET), always_inline)) inline bool window_
   __m256i packed;  // its low half (through memory in the source: GCC 12's cast trips a warning)
   __builtin_memcpy(&packed, &all, sizeof packed);
   std::uint64_t bits = 0;
-  if (!digits_value(packed, n, -static_cast<std::int64_t>(after), window + from,
-                    static_cast<std::uint32_t>(negative), length, length, bits)) {
-    return false;
-  }
-  const auto value = std::bit_cast<double>(bits);
-  if (role == ColumnRole::action) {
-    if (!(value >= -1.0 && value <= 1.0)) return false;
-    *actions++ = value;
-  } else {
-    *senses++ = value;
-  }
-  return true;
+  return digits_value(packed, n, -static_cast<std::int64_t>(after), window + from,
+                      static_cast<std::uint32_t>(negative), length, length, bits) &&
+         put(bits, role, senses, actions);
 }
 
 // The row in windows of 64 bytes, each beginning where a field does: one load and four compares
