@@ -11,6 +11,7 @@
 #include <limits>
 #include <memory>
 #include <stdexcept>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -63,7 +64,17 @@ class Spill {
     std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
   }
   ~Spill() {
-    if (file_ != nullptr) std::fclose(file_);
+    if (file_ == nullptr) return;
+    // The file's last close frees its pages, some 10 ms for 10^6 critter steps: done on a thread
+    // of its own, while the caller goes on (writes the model).
+    const int last = ::dup(::fileno(file_));
+    std::fclose(file_);
+    if (last < 0) return;
+    try {
+      std::thread([last] { ::close(last); }).detach();
+    } catch (const std::system_error&) {
+      ::close(last);
+    }
   }
   Spill(const Spill&) = delete;
   Spill& operator=(const Spill&) = delete;
