@@ -1,9 +1,14 @@
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <vector>
 
 #include "critter/history.hpp"
+#include "history/history_internal.hpp"
 #include "test_util.hpp"
 
 namespace critter {
@@ -270,6 +275,63 @@ TEST(HistoryNpy, NotFinite) {
   const double nan = std::nan("");
   EXPECT_EQ(senses_error(dir, npy_bytes("<f8", "(3, 2)", raw<double>({1, 2, 3, nan, 5, 6}))),
             (dir / "senses.npy").string() + ": senses[1, 1] ('s_1') is nan; values must be finite");
+}
+
+// The values are checked on vector lanes first, then one by one where one is wrong: a wrong value
+// anywhere in a long array, in the lanes or in the tail, is the one the message names, and the
+// values at the edges pass.
+TEST(HistoryNpy, EveryWrongValueIsFoundWhereverItIs) {
+  TempDir dir;
+  constexpr std::size_t kRows = 101, kSenses = 3;
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> senses(kRows * kSenses), actions(kRows * 2);
+  for (std::size_t k = 0; k < senses.size(); ++k) {
+    // Large, tiny, subnormal and negative zero are all finite.
+    senses[k] = k % 4 == 0   ? 1e308
+                : k % 4 == 1 ? -4.9e-324
+                : k % 4 == 2 ? -0.0
+                             : 0.1 * static_cast<double>(k);
+  }
+  for (std::size_t k = 0; k < actions.size(); ++k) actions[k] = k % 2 == 0 ? 1.0 : -1.0;
+  const auto write = [&] {
+    write_file(dir / "senses.npy",
+               npy_bytes("<f8", "(101, 3)",
+                         std::string(reinterpret_cast<const char*>(senses.data()),
+                                     senses.size() * sizeof(double))));
+    write_file(dir / "actions.npy",
+               npy_bytes("<f8", "(101, 2)",
+                         std::string(reinterpret_cast<const char*>(actions.data()),
+                                     actions.size() * sizeof(double))));
+  };
+  write();
+  EXPECT_EQ(read_history(dir.path()).steps, kRows);
+  for (const std::size_t at : {std::size_t{0}, std::size_t{7}, std::size_t{8}, std::size_t{150},
+                               std::size_t{295}, kRows * kSenses - 1}) {
+    for (const double wrong : {inf, -inf, std::nan("")}) {
+      const double kept = senses[at];
+      senses[at] = wrong;
+      write();
+      EXPECT_EQ(input_error_of([&] { read_history(dir.path()); }),
+                fmt::format("{}: senses[{}, {}] ('s_{}') is {}; values must be finite",
+                            (dir / "senses.npy").string(), at / kSenses, at % kSenses, at % kSenses,
+                            wrong))
+          << at;
+      senses[at] = kept;
+    }
+  }
+  for (const std::size_t at : {std::size_t{0}, std::size_t{9}, std::size_t{100}, kRows * 2 - 1}) {
+    for (const double wrong : {1.0000000000000002, -1.5, std::nan("")}) {
+      const double kept = actions[at];
+      actions[at] = wrong;
+      write();
+      EXPECT_EQ(
+          input_error_of([&] { read_history(dir.path()); }),
+          fmt::format("{}: actions[{}, {}]: {}", (dir / "actions.npy").string(), at / 2, at % 2,
+                      detail::action_range_message(fmt::format("a_{}", at % 2), wrong)))
+          << at;
+      actions[at] = kept;
+    }
+  }
 }
 
 TEST(HistoryNpy, ActionOutOfRange) {

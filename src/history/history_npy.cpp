@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -30,6 +31,33 @@ static_assert(std::endian::native == std::endian::little,
               "the NPY reader and writer assume a little-endian machine");
 
 constexpr std::string_view kMagic = "\x93NUMPY";
+
+// On x86-64 the compiler makes a version of each check for AVX-512 and one for AVX2 beside the
+// plain one, and the loader picks the widest this machine runs.
+#if defined(__x86_64__)
+#define CRITTER_VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define CRITTER_VECTOR_CLONES
+#endif
+
+// Whether no value is infinite or NaN (none has an exponent of all ones): a branchless loop
+// the compiler runs on vector lanes, where checking value after value took 5 % of learning
+// from NPY.
+CRITTER_VECTOR_CLONES bool all_finite(const double* values, std::size_t n) {
+  constexpr std::uint64_t kExponent = 0x7ff0000000000000u;
+  std::uint64_t bad = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    bad |= (std::bit_cast<std::uint64_t>(values[k]) & kExponent) == kExponent ? 1u : 0u;
+  }
+  return bad == 0;
+}
+
+// Whether every value lies in [-1, 1] (NaN does not), the same way.
+CRITTER_VECTOR_CLONES bool all_in_unit_range(const double* values, std::size_t n) {
+  std::uint64_t bad = 0;
+  for (std::size_t k = 0; k < n; ++k) bad |= std::abs(values[k]) <= 1.0 ? 0u : 1u;
+  return bad == 0;
+}
 
 // One open .npy file: a 2-D float array, (labels) a column of integers, or (integers) a 2-D
 // integer array.
@@ -314,7 +342,10 @@ class NpyHistoryReader final : public HistoryReader {
     actions_.read_rows(rows, chunk.actions.data());
     chunk.episodes.resize(episodes_ ? rows : 0);
     if (episodes_) episodes_->read_labels(rows, chunk.episodes.data());
-    for (std::size_t r = 0; r < rows; ++r) {
+    // The values are checked at once; where one is wrong, again one by one to tell which.
+    const bool ok = all_finite(chunk.senses.data(), rows * ns) &&
+                    all_in_unit_range(chunk.actions.data(), rows * na);
+    for (std::size_t r = 0; !ok && r < rows; ++r) {
       for (std::size_t c = 0; c < ns; ++c) {
         const double value = chunk.senses[r * ns + c];
         if (!std::isfinite(value)) {
