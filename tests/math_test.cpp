@@ -5,7 +5,9 @@
 
 #include <cmath>
 #include <limits>
+#include <vector>
 
+#include "util/rank_correlation.hpp"
 #include "util/rng.hpp"
 
 namespace critter {
@@ -112,6 +114,48 @@ TEST(Math, EdgesAreIeeeLike) {
   // A heading beyond the exact reduction still gives a sine, and the same one every time.
   EXPECT_LE(std::abs(math::sin(1e7)), 1.0);
   EXPECT_EQ(math::hypot(3.0, 4.0), 5.0);
+}
+
+// Ranks as defined: a value's rank is how many values lie below it, plus half of how many others
+// equal it (ties share the mean of their places), here with many ties, 0 and -0 among them; and
+// the rank correlation is Pearson's of those ranks.
+TEST(RankCorrelation, RanksAreTheDefinitionsAlsoWithTies) {
+  Rng rng(5);
+  for (const std::size_t n : {std::size_t{1}, std::size_t{2}, std::size_t{7}, std::size_t{300}}) {
+    std::vector<double> a(n), b(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto pick = static_cast<int>(rng.uniform() * 9.0);
+      a[k] = pick == 0 ? -0.0 : pick == 1 ? 0.0 : static_cast<double>(pick % 5) - 2.0;
+      b[k] = rng.uniform() < 0.5 ? a[k] + rng.uniform() : std::floor(4.0 * rng.uniform());
+    }
+    const auto naive = [](const std::vector<double>& v) {
+      std::vector<double> out(v.size());
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        std::size_t below = 0, equal = 0;
+        for (std::size_t j = 0; j < v.size(); ++j) {
+          below += v[j] < v[i] ? 1 : 0;
+          equal += j != i && v[j] == v[i] ? 1 : 0;
+        }
+        out[i] = static_cast<double>(below) + 0.5 * static_cast<double>(equal);
+      }
+      return out;
+    };
+    const std::vector<double> ra = naive(a), rb = naive(b);
+    EXPECT_EQ(detail::ranks(a), ra) << n;
+    EXPECT_EQ(detail::ranks(b), rb) << n;
+    double ma = 0, mb = 0;
+    for (std::size_t k = 0; k < n; ++k) ma += ra[k], mb += rb[k];
+    ma /= static_cast<double>(n);
+    mb /= static_cast<double>(n);
+    double sab = 0, saa = 0, sbb = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      sab += (ra[k] - ma) * (rb[k] - mb);
+      saa += (ra[k] - ma) * (ra[k] - ma);
+      sbb += (rb[k] - mb) * (rb[k] - mb);
+    }
+    const double pearson = saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0.0;
+    EXPECT_EQ(detail::rank_correlation(a, b), pearson) << n;
+  }
 }
 
 }  // namespace

@@ -6,22 +6,26 @@
 #include <cmath>
 #include <cstddef>
 #include <numeric>
+#include <utility>
 #include <vector>
 
 namespace critter::detail {
 
-// The rank of every value from 0, ties sharing the mean of their ranks.
+// The rank of every value from 0, ties sharing the mean of their ranks. The values are sorted
+// with their indices beside them, not the indices by the values they point to: the report ranks
+// the n (n - 1) / 2 distances of a layout, 2.7 million for a 48 x 48 eye, and looking each value
+// up missed the cache at every comparison. (Equal values get one rank whatever their order.)
 inline std::vector<double> ranks(const std::vector<double>& values) {
-  std::vector<std::size_t> order(values.size());
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return values[a] < values[b]; });
+  std::vector<std::pair<double, std::size_t>> sorted(values.size());
+  for (std::size_t k = 0; k < values.size(); ++k) sorted[k] = {values[k], k};
+  std::sort(sorted.begin(), sorted.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<double> out(values.size());
-  for (std::size_t k = 0; k < order.size();) {
+  for (std::size_t k = 0; k < sorted.size();) {
     std::size_t end = k;
-    while (end + 1 < order.size() && values[order[end + 1]] == values[order[k]]) ++end;
+    while (end + 1 < sorted.size() && sorted[end + 1].first == sorted[k].first) ++end;
     const double rank = 0.5 * static_cast<double>(k + end);
-    for (std::size_t m = k; m <= end; ++m) out[order[m]] = rank;
+    for (std::size_t m = k; m <= end; ++m) out[sorted[m].second] = rank;
     k = end + 1;
   }
   return out;
