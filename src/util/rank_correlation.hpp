@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <future>
 #include <numeric>
 #include <utility>
 #include <vector>
@@ -34,7 +35,12 @@ inline std::vector<double> ranks(const std::vector<double>& values) {
 // Spearman rank correlation of two equally long samples (average ranks for ties); 0 when either
 // is constant.
 inline double rank_correlation(const std::vector<double>& a, const std::vector<double>& b) {
-  const std::vector<double> ra = ranks(a), rb = ranks(b);
+  // Many values (a layout's distances) are ranked on two threads, a's beside b's.
+  std::future<std::vector<double>> of_b;
+  if (b.size() >= (std::size_t{1} << 16)) {
+    of_b = std::async(std::launch::async, [&b] { return ranks(b); });
+  }
+  const std::vector<double> ra = ranks(a), rb = of_b.valid() ? of_b.get() : ranks(b);
   const double n = static_cast<double>(a.size());
   const double ma = std::accumulate(ra.begin(), ra.end(), 0.0) / n;
   const double mb = std::accumulate(rb.begin(), rb.end(), 0.0) / n;
