@@ -23,6 +23,43 @@ std::vector<double> chain_and_pair() {
           x,   x,   x,   0.2, 0.0};
 }
 
+// The sweep against its definition: in every interval (from, to] the closure of mcrt is the
+// interval's groups, and the intervals tile [low, high) with groups that change from each to the
+// next; over distances with many ties, 0 and -0 among them.
+TEST(Grouping, TheSweepIsTheClosuresOfEveryThreshold) {
+  Rng rng(11);
+  for (const std::size_t n : {std::size_t{2}, std::size_t{9}, std::size_t{40}}) {
+    std::vector<double> d(n * n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = i + 1; j < n; ++j) {
+        const auto pick = static_cast<int>(rng.uniform() * 12.0);
+        // (Of magnitudes far apart too, so that every digit of the sort's keys varies.)
+        const double v = pick == 0  ? -0.0
+                         : pick < 6 ? 0.25 * pick
+                         : pick < 9 ? rng.uniform(0.0, 1.5)
+                                    : std::exp(rng.uniform(-9.0, 7.0));
+        d[i * n + j] = d[j * n + i] = v;
+      }
+    }
+    const double low = 0.1, high = 1.2;
+    const auto sweep = threshold_sweep(d, n, low, high);
+    ASSERT_FALSE(sweep.empty()) << n;
+    EXPECT_EQ(sweep.front().from, low) << n;
+    EXPECT_EQ(sweep.back().to, high) << n;
+    for (std::size_t k = 0; k < sweep.size(); ++k) {
+      const SweepInterval& s = sweep[k];
+      EXPECT_LT(s.from, s.to) << n;
+      if (k > 0) {
+        EXPECT_EQ(s.from, sweep[k - 1].to) << n;
+        EXPECT_NE(s.groups, sweep[k - 1].groups) << n;
+      }
+      for (const double th : {s.to, 0.5 * (s.from + s.to)}) {
+        EXPECT_EQ(closure(mcrt(d, n, th)), s.groups) << n << " at " << th;
+      }
+    }
+  }
+}
+
 TEST(Grouping, McrtThresholdsAndClosureJoinsTransitively) {
   const auto d = chain_and_pair();
   const Groups related = mcrt(d, 5, 0.15);

@@ -5,12 +5,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numeric>
 #include <optional>
-#include <tuple>
 
 #include "critter/error.hpp"
+#include "util/radix_sort.hpp"
 
 namespace critter {
 namespace {
@@ -85,17 +86,30 @@ Groups closure(const Groups& related) {
 
 std::vector<SweepInterval> threshold_sweep(const std::vector<double>& d, std::size_t n, double low,
                                            double high) {
-  std::vector<std::tuple<double, std::size_t, std::size_t>> pairs;
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t j = i + 1; j < n; ++j) pairs.emplace_back(d[i * n + j], i, j);
+  // The pairs by distance, then i, then j: made in the order of (i, j) and sorted stably by the
+  // distance's key (util/radix_sort.hpp; 2.7 million pairs for a 48 x 48 eye).
+  struct Pair {
+    std::uint64_t key;
+    double distance;
+    std::size_t i, j;
+  };
+  const std::size_t count = n > 1 ? n * (n - 1) / 2 : 0;
+  auto pairs = detail::items_for_sorting<Pair>(count);
+  {
+    std::size_t at = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = i + 1; j < n; ++j) {
+        pairs[at++] = {detail::order_key(d[i * n + j]), d[i * n + j], i, j};
+      }
+    }
+    auto scratch = detail::items_for_sorting<Pair>(count);
+    detail::radix_sort_by_key(pairs, scratch, count);
   }
-  std::sort(pairs.begin(), pairs.end());
   DisjointSets sets(n);
   std::size_t k = 0;
   const auto join_below = [&](double limit, bool inclusive) {
-    while (k < pairs.size() &&
-           (std::get<0>(pairs[k]) < limit || (inclusive && std::get<0>(pairs[k]) == limit))) {
-      sets.join(std::get<1>(pairs[k]), std::get<2>(pairs[k]));
+    while (k < count && (pairs[k].distance < limit || (inclusive && pairs[k].distance == limit))) {
+      sets.join(pairs[k].i, pairs[k].j);
       ++k;
     }
   };
@@ -105,12 +119,11 @@ std::vector<SweepInterval> threshold_sweep(const std::vector<double>& d, std::si
   double from = low;
   for (;;) {
     // The next distance at which a pair joins two different groups ends the interval.
-    while (k < pairs.size() && std::get<0>(pairs[k]) < high &&
-           sets.find(std::get<1>(pairs[k])) == sets.find(std::get<2>(pairs[k]))) {
+    while (k < count && pairs[k].distance < high &&
+           sets.find(pairs[k].i) == sets.find(pairs[k].j)) {
       ++k;
     }
-    const double to =
-        k < pairs.size() && std::get<0>(pairs[k]) < high ? std::get<0>(pairs[k]) : high;
+    const double to = k < count && pairs[k].distance < high ? pairs[k].distance : high;
     if (to > from) {
       SweepInterval interval{from, to, sets.groups(), 0};
       interval.largest = largest_group(interval.groups);

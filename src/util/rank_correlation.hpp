@@ -13,41 +13,25 @@
 #include <utility>
 #include <vector>
 
+#include "util/radix_sort.hpp"
+
 namespace critter::detail {
 
-// The rank of every value from 0, ties sharing the mean of their ranks. The values are sorted by
-// a radix sort of keys whose unsigned order is theirs (11 bits a pass, passes that every key
-// shares skipped), with their indices beside them: the report ranks the n (n - 1) / 2 distances
-// of a layout, 2.7 million for a 48 x 48 eye, which a comparison sort took 0.39 s for. (Equal
-// values, 0 and -0 too, have equal keys and get one rank, as do NaNs of the same bits.)
+// The rank of every value from 0, ties sharing the mean of their ranks: sorted by a radix sort
+// of their keys (util/radix_sort.hpp), their indices beside them. The report ranks the
+// n (n - 1) / 2 distances of a layout, 2.7 million for a 48 x 48 eye, which a comparison sort
+// took 0.39 s for. (Equal values, 0 and -0 too, have equal keys and get one rank, as do NaNs of
+// the same bits.)
 inline std::vector<double> ranks(const std::vector<double>& values) {
   const std::size_t n = values.size();
-  // (Left uninitialized until written: zeroing them first took as long as the sort.)
   struct Item {
     std::uint64_t key;
     std::size_t index;
   };
-  auto items = std::make_unique_for_overwrite<Item[]>(n);
-  auto next = std::make_unique_for_overwrite<Item[]>(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const auto bits = std::bit_cast<std::uint64_t>(values[k] == 0.0 ? 0.0 : values[k]);
-    constexpr std::uint64_t kSign = std::uint64_t{1} << 63;
-    items[k] = {(bits & kSign) != 0 ? ~bits : bits | kSign, k};
-  }
-  constexpr unsigned kDigitBits = 11;
-  constexpr std::size_t kBuckets = std::size_t{1} << kDigitBits;
-  std::vector<std::size_t> counts(kBuckets);
-  for (unsigned shift = 0; shift < 64; shift += kDigitBits) {
-    std::fill(counts.begin(), counts.end(), 0);
-    for (std::size_t k = 0; k < n; ++k) ++counts[(items[k].key >> shift) & (kBuckets - 1)];
-    if (n == 0 || counts[(items[0].key >> shift) & (kBuckets - 1)] == n) continue;
-    std::size_t at = 0;
-    for (std::size_t& c : counts) at += std::exchange(c, at);
-    for (std::size_t k = 0; k < n; ++k) {
-      next[counts[(items[k].key >> shift) & (kBuckets - 1)]++] = items[k];
-    }
-    items.swap(next);
-  }
+  auto items = items_for_sorting<Item>(n);
+  auto scratch = items_for_sorting<Item>(n);
+  for (std::size_t k = 0; k < n; ++k) items[k] = {order_key(values[k]), k};
+  radix_sort_by_key(items, scratch, n);
   std::vector<double> out(n);
   for (std::size_t k = 0; k < n;) {
     std::size_t end = k;
