@@ -22,6 +22,7 @@
 #include <exception>
 #include <future>
 #include <mutex>
+#include <optional>
 #include <string_view>
 #include <thread>
 #include <unordered_map>
@@ -128,6 +129,7 @@ class CsvHistoryReader final : public HistoryReader {
     // A small file needs no more than its size (the buffer grows for a line longer than it).
     std::error_code unknown;
     const std::uintmax_t size = std::filesystem::file_size(path, unknown);
+    if (!unknown) file_size_ = size;
     buffer_.resize(unknown ? kBlockBytes
                            : static_cast<std::size_t>(std::clamp<std::uintmax_t>(
                                  size + 1, std::uintmax_t{4096}, kBlockBytes)));
@@ -310,14 +312,30 @@ class CsvHistoryReader final : public HistoryReader {
     std::size_t next_line = line_ + 1;
     std::size_t blank = blank_lines_;  // the first blank line since the last row, 0 if none
     bool at_end = eof_;
+    // The file's bytes not yet read, when its size is known (it may still grow or shrink).
+    std::optional<std::uint64_t> unread;
+    if (file_size_ && position >= 0) {
+      unread = *file_size_ > static_cast<std::uintmax_t>(position)
+                   ? *file_size_ - static_cast<std::uintmax_t>(position)
+                   : 0;
+    }
     // Appends to b up to `bytes` bytes in all, what was carried over first, then from the file
-    // (fewer at its end). The text grows as it comes, doubling from 64 KB: a small file's block
-    // is not a megabyte zeroed (which was most of the time of a small file's read).
+    // (fewer at its end). The text is made no larger than what is left to read (a small file's
+    // block was a megabyte zeroed, most of the time of reading it); where that is not known, it
+    // grows as the text comes, doubling from 64 KB.
     const auto gather = [&](Block& b, std::size_t bytes) {
       while (b.bytes < bytes) {
         if (b.bytes == b.text.size()) {
-          b.text.resize(std::min(std::max(2 * b.text.size(), std::size_t{1} << 16),
-                                 std::max(bytes + bytes / 8, b.text.size() + 1)));
+          const std::size_t most = std::max(bytes + bytes / 8, b.text.size() + 1);
+          std::size_t grown = std::min(std::max(2 * b.text.size(), std::size_t{1} << 16), most);
+          if (unread) {
+            const std::uint64_t left = (carry.size() - carry_from) + *unread + 1;
+            grown = static_cast<std::size_t>(
+                std::clamp<std::uint64_t>(b.bytes + left, b.text.size() + 1, most));
+          }
+          // Exactly: resize alone would double the capacity.
+          b.text.reserve(grown);
+          b.text.resize(grown);
         }
         const std::size_t room = std::min(bytes, b.text.size()) - b.bytes;
         if (carry_from < carry.size()) {
@@ -336,6 +354,7 @@ class CsvHistoryReader final : public HistoryReader {
         if (at_end) return;
         const std::size_t got = std::fread(b.text.data() + b.bytes, 1, room, file_.get());
         b.bytes += got;
+        if (unread) *unread -= std::min<std::uint64_t>(*unread, got);
         if (got == 0) {
           if (std::ferror(file_.get()) != 0) {
             throw InputError(
@@ -684,7 +703,8 @@ class CsvHistoryReader final : public HistoryReader {
   }
 
   detail::UniqueFile file_;
-  std::vector<char> buffer_;  // text in [begin_, end_)
+  std::optional<std::uintmax_t> file_size_;  // when the file tells it (not a pipe)
+  std::vector<char> buffer_;                 // text in [begin_, end_)
   std::size_t begin_ = 0;
   std::size_t end_ = 0;
   bool eof_ = false;
