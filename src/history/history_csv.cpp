@@ -328,10 +328,11 @@ class CsvHistoryReader final : public HistoryReader {
         if (b.bytes == b.text.size()) {
           const std::size_t most = std::max(bytes + bytes / 8, b.text.size() + 1);
           std::size_t grown = std::min(std::max(2 * b.text.size(), std::size_t{1} << 16), most);
-          if (unread) {
-            const std::uint64_t left = (carry.size() - carry_from) + *unread + 1;
-            grown = static_cast<std::size_t>(
-                std::clamp<std::uint64_t>(b.bytes + left, b.text.size() + 1, most));
+          // What is left, and a byte more to find the end: (a file that grew since it was
+          // opened has more than it said, and doubles again once that is read).
+          const std::uint64_t left = unread ? (carry.size() - carry_from) + *unread : 0;
+          if (left > 0) {
+            grown = static_cast<std::size_t>(std::min<std::uint64_t>(b.bytes + left + 1, most));
           }
           // Exactly: resize alone would double the capacity.
           b.text.reserve(grown);
