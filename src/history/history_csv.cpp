@@ -328,8 +328,8 @@ class CsvHistoryReader final : public HistoryReader {
         if (b.bytes == b.text.size()) {
           const std::size_t most = std::max(bytes + bytes / 8, b.text.size() + 1);
           std::size_t grown = std::min(std::max(2 * b.text.size(), std::size_t{1} << 16), most);
-          // What is left, and a byte more to find the end: (a file that grew since it was
-          // opened has more than it said, and doubles again once that is read).
+          // What is left, and a byte more to find the end. (A file that grew since it was opened
+          // holds more than it said; once that is read, the text doubles again.)
           const std::uint64_t left = unread ? (carry.size() - carry_from) + *unread : 0;
           if (left > 0) {
             grown = static_cast<std::size_t>(std::min<std::uint64_t>(b.bytes + left + 1, most));

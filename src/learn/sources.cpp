@@ -67,7 +67,7 @@ class Spill {
     if (file_ == nullptr) return;
     // The file's last close frees its pages, some 10 ms for 10^6 critter steps: done on a thread
     // of its own, while the caller goes on (writes the model).
-    const int last = ::dup(::fileno(file_));
+    const int last = ::fcntl(::fileno(file_), F_DUPFD_CLOEXEC, 0);  // not inherited by a child
     std::fclose(file_);
     if (last < 0) return;
     try {

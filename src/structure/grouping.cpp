@@ -88,10 +88,12 @@ std::vector<SweepInterval> threshold_sweep(const std::vector<double>& d, std::si
                                            double high) {
   // The pairs by distance, then i, then j: made in the order of (i, j) and sorted stably by the
   // distance's key (util/radix_sort.hpp; 2.7 million pairs for a 48 x 48 eye).
+  // (24 bytes each, two arrays of them: 127 MB for the eye's pairs while they are sorted. A
+  // sensor's index fits in 32 bits: d holds n^2 values.)
   struct Pair {
     std::uint64_t key;
     double distance;
-    std::size_t i, j;
+    std::uint32_t i, j;
   };
   const std::size_t count = n > 1 ? n * (n - 1) / 2 : 0;
   auto pairs = detail::items_for_sorting<Pair>(count);
@@ -99,7 +101,8 @@ std::vector<SweepInterval> threshold_sweep(const std::vector<double>& d, std::si
     std::size_t at = 0;
     for (std::size_t i = 0; i < n; ++i) {
       for (std::size_t j = i + 1; j < n; ++j) {
-        pairs[at++] = {detail::order_key(d[i * n + j]), d[i * n + j], i, j};
+        pairs[at++] = {detail::order_key(d[i * n + j]), d[i * n + j], static_cast<std::uint32_t>(i),
+                       static_cast<std::uint32_t>(j)};
       }
     }
     auto scratch = detail::items_for_sorting<Pair>(count);

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <future>
+#include <limits>
 #include <memory>
 #include <numeric>
 #include <utility>
@@ -21,17 +22,22 @@ namespace critter::detail {
 // of their keys (util/radix_sort.hpp), their indices beside them. The report ranks the
 // n (n - 1) / 2 distances of a layout, 2.7 million for a 48 x 48 eye, which a comparison sort
 // took 0.39 s for. (Equal values, 0 and -0 too, have equal keys and get one rank, as do NaNs of
-// the same bits.)
-inline std::vector<double> ranks(const std::vector<double>& values) {
+// the same bits.) An index of 32 bits where it fits, the items packed to 12 bytes, and the
+// scratch freed before the ranks are made: the two rankings of a rank correlation run at once,
+// and at their peak they held 40-65 MB more than the comparison sort for the eye.
+template <class Index>
+std::vector<double> ranks_with(const std::vector<double>& values) {
   const std::size_t n = values.size();
-  struct Item {
+  struct __attribute__((packed)) Item {
     std::uint64_t key;
-    std::size_t index;
+    Index index;
   };
   auto items = items_for_sorting<Item>(n);
-  auto scratch = items_for_sorting<Item>(n);
-  for (std::size_t k = 0; k < n; ++k) items[k] = {order_key(values[k]), k};
-  radix_sort_by_key(items, scratch, n);
+  {
+    auto scratch = items_for_sorting<Item>(n);
+    for (std::size_t k = 0; k < n; ++k) items[k] = {order_key(values[k]), static_cast<Index>(k)};
+    radix_sort_by_key(items, scratch, n);
+  }
   std::vector<double> out(n);
   for (std::size_t k = 0; k < n;) {
     std::size_t end = k;
@@ -41,6 +47,12 @@ inline std::vector<double> ranks(const std::vector<double>& values) {
     k = end + 1;
   }
   return out;
+}
+
+inline std::vector<double> ranks(const std::vector<double>& values) {
+  return values.size() <= std::numeric_limits<std::uint32_t>::max()
+             ? ranks_with<std::uint32_t>(values)
+             : ranks_with<std::size_t>(values);
 }
 
 // Spearman rank correlation of two equally long samples (average ranks for ties); 0 when either
