@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <fstream>
+#include <future>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -703,6 +704,10 @@ void save_model(const Model& model, const std::filesystem::path& dir, const Repo
   // Every text is made first; then the folder is created and the files written under temporary
   // names and moved into place together, so that a failure, or a kill, leaves as little as can
   // be: nothing, but in the moments of writing.
+  // The report (its measures against the truth, and its own figures) is made on a thread of its
+  // own meanwhile.
+  std::future<std::string> html =
+      std::async(std::launch::async, [&model, &report] { return report_html(model, report); });
   std::vector<std::pair<std::string, std::string>> texts;
   std::vector<OutsideArray> outside;
   texts.emplace_back("model.json", json_text(model_to_json(model, &outside)));
@@ -721,7 +726,7 @@ void save_model(const Model& model, const std::filesystem::path& dir, const Repo
     texts.emplace_back(fmt::format("spectrum_{}.svg", k), spectrum_figure(model, k));
     texts.emplace_back(fmt::format("coefficients_{}.svg", k), coefficient_figure(model, k));
   }
-  texts.emplace_back("report.html", report_html(model, report));
+  texts.emplace_back("report.html", html.get());
   OutputFolder folder(dir);
   std::vector<std::unique_ptr<AtomicFile>> files;
   for (const auto& [name, text] : texts) {
