@@ -2,16 +2,12 @@
 // of whether a group is a ring use the same one.
 #pragma once
 
-#include <algorithm>
-#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <future>
 #include <limits>
-#include <memory>
 #include <numeric>
-#include <utility>
 #include <vector>
 
 #include "util/radix_sort.hpp"
