@@ -4,7 +4,8 @@
 // arguments are the parsing threads and whether rows take the plain way (history/plain_row.hpp,
 // AVX-512) or only the general one; its CPU time is the whole process's. BM_FromChars parses the
 // file's fields alone with std::from_chars, the general way's parser, and BM_PlainRows its rows
-// alone the plain way.
+// alone the plain way; BM_LaneRows the lane way alone, which the plain way tries first, and
+// BM_WindowRows the plain way without it.
 #include <benchmark/benchmark.h>
 #include <fcntl.h>
 #include <unistd.h>
@@ -132,9 +133,13 @@ void BM_FromChars(benchmark::State& state) {
 }
 BENCHMARK(BM_FromChars)->Unit(benchmark::kMillisecond);
 
-void BM_PlainRows(benchmark::State& state) {
-  if (!critter::detail::plain_rows_available()) {
+// The plain way through every row, or (lanes_only) the lane way alone, which the plain way tries
+// first, or (with lanes false) the plain way with the lane way switched off.
+void plain_rows(benchmark::State& state, bool lanes_only, bool lanes = true) {
+  if (!critter::detail::plain_rows_available() ||
+      (lanes_only && !critter::detail::lane_rows_available())) {
     state.SkipWithError("this machine lacks the AVX-512 the plain way through rows needs");
+    return;
   }
   const Fields& f = fields();
   const auto header = critter::open_history(history_file())->header();
@@ -148,14 +153,16 @@ void BM_PlainRows(benchmark::State& state) {
     const std::size_t first = f.spans[k].first, last = f.spans[k + roles.size() - 1].second;
     rows.emplace_back(f.text.data() + first, last - first);
   }
-  // A row the plain way declines is left out, and counted.
+  const auto parse =
+      lanes_only ? critter::detail::parse_lane_row : critter::detail::parse_plain_row;
+  const bool lanes_before = critter::detail::use_lane_rows(lanes);
+  // A row the way declines is left out, and counted.
   std::int64_t declined = 0;
   for (auto _ : state) {
     double sum = 0;
     declined = 0;
     for (const auto row : rows) {
-      if (critter::detail::parse_plain_row(row, roles.size(), roles.data(), senses.data(),
-                                           actions.data())) {
+      if (parse(row, roles.size(), roles.data(), senses.data(), actions.data())) {
         sum += senses[0];
       } else {
         ++declined;
@@ -163,11 +170,26 @@ void BM_PlainRows(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(sum);
   }
+  critter::detail::use_lane_rows(lanes_before);
   state.counters["declined_rows"] = static_cast<double>(declined);
   state.SetBytesProcessed(state.iterations() * file_bytes());
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(f.spans.size()));
 }
+
+void BM_PlainRows(benchmark::State& state) {
+  plain_rows(state, false);
+}
 BENCHMARK(BM_PlainRows)->Unit(benchmark::kMillisecond);
+
+void BM_LaneRows(benchmark::State& state) {
+  plain_rows(state, true);
+}
+BENCHMARK(BM_LaneRows)->Unit(benchmark::kMillisecond);
+
+void BM_WindowRows(benchmark::State& state) {
+  plain_rows(state, false, false);
+}
+BENCHMARK(BM_WindowRows)->Unit(benchmark::kMillisecond);
 
 void BM_CsvWrite(benchmark::State& state) {
   const auto source = critter::read_history(history_file());

@@ -5,6 +5,8 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -129,30 +131,35 @@ TEST(PlainRow, GivesFromCharsBitsOnTheFormsWritersGiveDoubles) {
   }
 }
 
+// A decimal halfway between two doubles, which rounds to the even one, and the decimals one unit
+// of its last digit above and below: in [2^52, 2^53) the doubles are 1 apart, so n + 0.5 is a
+// tie; in [2^51, 2^52) they are 0.5 apart (ties at .25 and .75), and so on down to 2^49 (.0625).
+std::array<std::string, 3> tie_and_neighbours(Rng& rng) {
+  const int below = static_cast<int>(rng.next() % 4);  // the binade [2^(52 - below), ...)
+  const std::uint64_t base = (std::uint64_t{1} << (52 - below)) + rng.next() % (1u << 30);
+  const std::uint64_t ulp_units = std::uint64_t{1} << (below + 1);  // ulp / 2 in 2^-(below+1)
+  // base + (2j + 1) / 2^(below + 1) for a random odd numerator below 2^(below + 1).
+  const std::uint64_t odd = 2 * (rng.next() % (ulp_units / 2)) + 1;
+  std::string fraction;
+  std::uint64_t numerator = odd;
+  for (int d = 0; d <= below; ++d) {  // odd / 2^(below + 1) in decimal: below + 1 digits
+    numerator *= 10;
+    fraction += static_cast<char>('0' + numerator / ulp_units);
+    numerator %= ulp_units;
+  }
+  const std::string tie = fmt::format("{}.{}", base, fraction);
+  // The neighbours: the last digit one up and one down (a fraction ending in 5 is never 0 or 9).
+  std::string up = tie, down = tie;
+  ++up.back();
+  --down.back();
+  return {tie, up, down};
+}
+
 TEST(PlainRow, GivesFromCharsBitsOnTiesAndTheirNeighbours) {
   SKIP_WITHOUT_PLAIN_ROWS();
-  // Decimals halfway between two doubles, rounded to the even one, and the decimals one unit of
-  // their last digit away: in [2^52, 2^53) the doubles are 1 apart, so n + 0.5 is a tie; in
-  // [2^51, 2^52) they are 0.5 apart (ties at .25 and .75), and so on down to 2^49 (.0625).
   Rng rng(13);
   for (int k = 0; k < 20'000; ++k) {
-    const int below = static_cast<int>(rng.next() % 4);  // the binade [2^(52 - below), ...)
-    const std::uint64_t base = (std::uint64_t{1} << (52 - below)) + rng.next() % (1u << 30);
-    const std::uint64_t ulp_units = std::uint64_t{1} << (below + 1);  // ulp / 2 in 2^-(below+1)
-    // base + (2j + 1) / 2^(below + 1) for a random odd numerator below 2^(below + 1).
-    const std::uint64_t odd = 2 * (rng.next() % (ulp_units / 2)) + 1;
-    std::string fraction;
-    std::uint64_t numerator = odd;
-    for (int d = 0; d <= below; ++d) {  // odd / 2^(below + 1) in decimal: below + 1 digits
-      numerator *= 10;
-      fraction += static_cast<char>('0' + numerator / ulp_units);
-      numerator %= ulp_units;
-    }
-    const std::string tie = fmt::format("{}.{}", base, fraction);
-    // The neighbours: the last digit one up and one down (a fraction ending in 5 is never 0 or 9).
-    std::string up = tie, down = tie;
-    ++up.back();
-    --down.back();
+    const auto [tie, up, down] = tie_and_neighbours(rng);
     // And each as numpy.savetxt would write it: one digit before the point, then an exponent.
     const auto scientific = [](const std::string& decimal) {
       const std::size_t point = decimal.find('.');
@@ -183,42 +190,48 @@ TEST(PlainRow, GivesFromCharsBitsOnTiesAndTheirNeighbours) {
                           "999999999999999999.9", "1.234567890123456789", "0000000000000000001"});
 }
 
+// Fields that are not plain (history/plain_row.hpp).
+const std::vector<std::string>& not_plain_fields() {
+  static const std::vector<std::string> fields = {"",
+                                                  "-",
+                                                  ".5",
+                                                  "5.",
+                                                  "-.5",
+                                                  "1.2.3",
+                                                  "1e",
+                                                  "1e+",
+                                                  "e5",
+                                                  "1e5.0",
+                                                  "1e1234",
+                                                  "1.e5",
+                                                  "1e-5e3",
+                                                  ".5e3",
+                                                  "1e 5",
+                                                  "1e--5",
+                                                  "1e400",
+                                                  "1e-400",
+                                                  "+1",
+                                                  " 1",
+                                                  "1 ",
+                                                  "--1",
+                                                  "1-",
+                                                  "0x10",
+                                                  "inf",
+                                                  "nan",
+                                                  "1,",
+                                                  "\t1",
+                                                  "12345678901234567890",
+                                                  "0.12345678901234567890",
+                                                  "0.0000000000012345678901234567891",
+                                                  "0.0000000000000000000000000000001",
+                                                  "1_000"};
+  return fields;
+}
+
 TEST(PlainRow, DeclinesEveryOtherRow) {
   SKIP_WITHOUT_PLAIN_ROWS();
   // Rows of 3 fields with one not plain, or of another count.
-  for (const char* field : {"",
-                            "-",
-                            ".5",
-                            "5.",
-                            "-.5",
-                            "1.2.3",
-                            "1e",
-                            "1e+",
-                            "e5",
-                            "1e5.0",
-                            "1e1234",
-                            "1.e5",
-                            "1e-5e3",
-                            ".5e3",
-                            "1e 5",
-                            "1e--5",
-                            "1e400",
-                            "1e-400",
-                            "+1",
-                            " 1",
-                            "1 ",
-                            "--1",
-                            "1-",
-                            "0x10",
-                            "inf",
-                            "nan",
-                            "1,",
-                            "\t1",
-                            "12345678901234567890",
-                            "0.12345678901234567890",
-                            "0.0000000000012345678901234567891",
-                            "0.0000000000000000000000000000001",
-                            "1_000"}) {
+  for (const std::string& field : not_plain_fields()) {
     for (std::size_t at = 0; at < 3; ++at) {
       std::vector<std::string> fields = {"0.5", "-2", "3.25"};
       fields[at] = field;
@@ -243,6 +256,217 @@ TEST(PlainRow, DeclinesEveryOtherRow) {
   EXPECT_EQ(action, -1.0);
   EXPECT_FALSE(detail::parse_plain_row("5,-1.01", 2, roles, &sense, &action));
   EXPECT_FALSE(detail::parse_plain_row("5,2", 2, roles, &sense, &action));
+}
+
+// Skips a test on a machine where rows do not take the lane way, saying so.
+#define SKIP_WITHOUT_LANE_ROWS()                                                                \
+  if (!detail::lane_rows_available()) {                                                         \
+    GTEST_SKIP() << "this machine lacks AVX-512 (F, BW, VL, VBMI, VBMI2, DQ, CD): rows do not " \
+                    "take the lane way";                                                        \
+  }
+
+// What the lane way alone reads from a row: its senses and actions as the roles say, or nothing
+// when it declines (taken false).
+struct Lanes {
+  bool taken = false;
+  std::vector<double> senses, actions;
+};
+
+Lanes lanes(const std::string& row, const std::vector<ColumnRole>& roles) {
+  Lanes out;
+  const auto actions =
+      static_cast<std::size_t>(std::count(roles.begin(), roles.end(), ColumnRole::action));
+  // Values past the row's own would show as a write out of place: one more of each, marked.
+  out.senses.assign(roles.size() - actions + 1, -7.0);
+  out.actions.assign(actions + 1, -7.0);
+  out.taken = detail::parse_lane_row(row, roles.size(), roles.data(), out.senses.data(),
+                                     out.actions.data());
+  EXPECT_EQ(out.senses.back(), -7.0) << row;
+  EXPECT_EQ(out.actions.back(), -7.0) << row;
+  out.senses.pop_back();
+  out.actions.pop_back();
+  return out;
+}
+
+// Checks that the lane way takes the row of these fields, with these roles (all senses when
+// empty), and reads each field to from_chars's bits into its place.
+void expect_lanes_take(const std::vector<std::string>& fields, std::vector<ColumnRole> roles = {}) {
+  if (roles.empty()) roles.assign(fields.size(), ColumnRole::sense);
+  std::string row;
+  for (const auto& f : fields) row += (row.empty() ? "" : ",") + f;
+  const Lanes read = lanes(row, roles);
+  ASSERT_TRUE(read.taken) << "declined: " << row;
+  std::size_t sense = 0, action = 0;
+  for (std::size_t k = 0; k < fields.size(); ++k) {
+    const double value =
+        roles[k] == ColumnRole::action ? read.actions[action++] : read.senses[sense++];
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(value),
+              std::bit_cast<std::uint64_t>(from_chars_of(fields[k])))
+        << fields[k] << " (field " << k << " of " << fields.size() << ") read as "
+        << fmt::format("{}", value);
+  }
+}
+
+TEST(LaneRow, GivesFromCharsBitsOnRandomDecimals) {
+  SKIP_WITHOUT_LANE_ROWS();
+  // Rows of 1 to 70 fields, so that every count of fields in the last eight comes up; random
+  // plain fields without their exponents (at most 31 bytes and 19 digits after leading zeros).
+  Rng rng(21);
+  for (int row = 0; row < 20'000; ++row) {
+    std::vector<std::string> fields(1 + rng.next() % 70);
+    for (auto& f : fields) {
+      f = random_field(rng);
+      f.resize(std::min(f.find_first_of("eE"), f.size()));
+    }
+    expect_lanes_take(fields);
+  }
+}
+
+TEST(LaneRow, GivesFromCharsBitsOnTiesAndWhatWritersGiveDoubles) {
+  SKIP_WITHOUT_LANE_ROWS();
+  Rng rng(22);
+  for (int k = 0; k < 10'000; ++k) {
+    const auto [tie, up, down] = tie_and_neighbours(rng);
+    expect_lanes_take({tie, up, down, "-" + tie, "-" + up, "-" + down, tie, up, down});
+  }
+  // Shortest and fixed forms of doubles across magnitudes, where they have no exponent.
+  std::vector<std::string> fields;
+  for (int k = 0; k < 200'000; ++k) {
+    const double scale = std::pow(10.0, static_cast<double>(rng.next() % 30) - 20.0);
+    const double x = rng.uniform(-1.0, 1.0) * scale;
+    char text[64];
+    const auto form = k % 2 == 0
+                          ? std::to_chars(text, text + sizeof text, x)
+                          : std::to_chars(text, text + sizeof text, x, std::chars_format::fixed);
+    ASSERT_TRUE(form.ec == std::errc());
+    const std::string field(text, form.ptr);
+    const auto digits =
+        std::count_if(field.begin(), field.end(), [](char c) { return c >= '0' && c <= '9'; });
+    const auto leading = field.find_first_not_of("-0.");
+    const auto significant =
+        leading == std::string::npos
+            ? 0
+            : std::count_if(field.begin() + static_cast<std::ptrdiff_t>(leading), field.end(),
+                            [](char c) { return c >= '0' && c <= '9'; });
+    if (field.find('e') == std::string::npos && field.size() <= 31 && significant <= 19 &&
+        digits > 0) {
+      fields.push_back(field);
+    }
+    if (fields.size() == 23) {
+      expect_lanes_take(fields);
+      fields.clear();
+    }
+  }
+  // Exact binary fractions (where the multiplication cannot tell), integers about 2^53 and 2^64,
+  // zeros with signs, the longest fields.
+  expect_lanes_take({"0.5", "0.25", "-0.125", "3.75", "0.0625", "1.0", "1.000", "-0.0", "0",
+                     "9007199254740993", "9999999999999999999", "-9223372036854775807",
+                     "0.00000000000000000000000000001", "00000000001234567890123456789",
+                     "999999999999999999.9", "-0.000000001234567890123456789"});
+}
+
+TEST(LaneRow, PutsSensesAndActionsInTheirPlaces) {
+  SKIP_WITHOUT_LANE_ROWS();
+  // Random roles over 1 to 40 columns; actions in [-1, 1].
+  Rng rng(23);
+  for (int row = 0; row < 5'000; ++row) {
+    std::vector<ColumnRole> roles(1 + rng.next() % 40);
+    std::vector<std::string> fields;
+    for (auto& role : roles) {
+      role = rng.next() % 3 == 0 ? ColumnRole::action : ColumnRole::sense;
+      const double x =
+          role == ColumnRole::action ? rng.uniform(-1.0, 1.0) : rng.uniform(-1.0, 1.0) * 1000.0;
+      fields.push_back(fmt::format("{:.15f}", x));
+    }
+    expect_lanes_take(fields, roles);
+    // The same row with one action just outside [-1, 1] is declined.
+    const auto action = std::find(roles.begin(), roles.end(), ColumnRole::action);
+    if (action == roles.end()) continue;
+    fields[static_cast<std::size_t>(action - roles.begin())] = row % 2 == 0 ? "1.0000001" : "-1.5";
+    std::string text;
+    for (const auto& f : fields) text += (text.empty() ? "" : ",") + f;
+    EXPECT_FALSE(lanes(text, roles).taken) << text;
+  }
+  expect_lanes_take({"1", "-1", "0.5"},
+                    {ColumnRole::action, ColumnRole::action, ColumnRole::action});
+}
+
+TEST(LaneRow, DeclinesWhatThePlainWayDeclinesAndExponentsAndTheLongestRows) {
+  SKIP_WITHOUT_LANE_ROWS();
+  const std::vector<ColumnRole> three(3, ColumnRole::sense);
+  // Every field that is not plain, at the start, middle or end of rows of 3 and of 13.
+  for (const std::string& field : not_plain_fields()) {
+    for (std::size_t columns : {3u, 13u}) {
+      for (std::size_t at : {std::size_t{0}, columns / 2, columns - 1}) {
+        std::vector<std::string> fields(columns, "0.5");
+        fields[at] = field;
+        std::string row;
+        for (const auto& f : fields) row += (row.empty() ? "" : ",") + f;
+        EXPECT_FALSE(lanes(row, std::vector<ColumnRole>(columns, ColumnRole::sense)).taken)
+            << "took '" << row << "'";
+      }
+    }
+  }
+  EXPECT_FALSE(lanes("1,2", three).taken);
+  EXPECT_FALSE(lanes("1,2,3,4", three).taken);
+  EXPECT_FALSE(lanes("", {ColumnRole::sense}).taken);
+  EXPECT_FALSE(lanes("1,2,3,", three).taken);
+  EXPECT_FALSE(lanes(",1,2", three).taken);
+  // Exponents are the plain way's to read, not the lane way's.
+  EXPECT_FALSE(lanes("1e5,2,3", three).taken);
+  EXPECT_EQ(plain("1e5,2,3", 3), (std::vector<double>{1e5, 2, 3}));
+  // A row of more than 4 096 fields, or of more than 65 535 bytes, goes to the plain way.
+  std::string row;
+  for (int k = 0; k < 4097; ++k) row += k == 0 ? "1" : ",1";
+  EXPECT_FALSE(lanes(row, std::vector<ColumnRole>(4097, ColumnRole::sense)).taken);
+  EXPECT_EQ(plain(row, 4097).size(), 4097u);
+  expect_lanes_take(std::vector<std::string>(4096, "1"));
+  row.clear();
+  const std::string wide = "0.123456789012345678";  // 20 bytes and a comma
+  for (int k = 0; k < 3121; ++k) row += (k == 0 ? "" : ",") + wide;
+  ASSERT_GT(row.size(), 65535u);
+  EXPECT_FALSE(lanes(row, std::vector<ColumnRole>(3121, ColumnRole::sense)).taken);
+  EXPECT_EQ(plain(row, 3121).size(), 3121u);
+  expect_lanes_take(std::vector<std::string>(3120, wide));
+}
+
+TEST(LaneRow, TakesTheCritterWorldsRows) {
+  SKIP_WITHOUT_LANE_ROWS();
+  // What critter simulate writes: the lane way takes the rows without an exponent, which are
+  // nearly all of them, to the values written.
+  SimulateOptions options;
+  options.steps = 2000;
+  options.seed = 8;
+  CritterWorld world;
+  const History simulated = simulate(world, options);
+  TempDir dir;
+  write_history(dir / "sim.csv", simulated, HistoryFormat::csv);
+  const std::string text = test::read_file(dir / "sim.csv");
+  std::vector<ColumnRole> roles(simulated.header.sense_count(), ColumnRole::sense);
+  roles.resize(roles.size() + simulated.header.action_count(), ColumnRole::action);
+  std::size_t taken = 0, with_exponents = 0, step = 0;
+  for (std::size_t start = text.find('\n') + 1; start < text.size(); ++step) {
+    const std::size_t end = text.find('\n', start);
+    const std::string row = text.substr(start, end - start);
+    start = end + 1;
+    const Lanes read = lanes(row, roles);
+    if (row.find('e') != std::string::npos) {
+      ++with_exponents;
+      EXPECT_FALSE(read.taken);
+      continue;
+    }
+    ASSERT_TRUE(read.taken) << row;
+    ++taken;
+    const std::size_t n = simulated.header.sense_count(), m = simulated.header.action_count();
+    EXPECT_TRUE(std::equal(read.senses.begin(), read.senses.end(),
+                           simulated.senses.begin() + static_cast<std::ptrdiff_t>(step * n)))
+        << "step " << step;
+    EXPECT_TRUE(std::equal(read.actions.begin(), read.actions.end(),
+                           simulated.actions.begin() + static_cast<std::ptrdiff_t>(step * m)))
+        << "step " << step;
+  }
+  EXPECT_EQ(step, simulated.steps);
+  EXPECT_GT(taken, 99 * simulated.steps / 100) << with_exponents << " rows with exponents";
 }
 
 // A history read whole, or the error it gives, with the plain way on or off.

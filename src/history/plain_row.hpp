@@ -30,4 +30,18 @@ bool use_plain_rows(bool on);
 bool parse_plain_row(std::string_view text, std::size_t columns, const ColumnRole* roles,
                      double* senses, double* actions);
 
+// Whether parse_plain_row tries the lane way first: the machine has AVX-512 DQ and CD besides,
+// and the way has not been switched off.
+bool lane_rows_available();
+
+// Switches the lane way on or off for the whole process; returns whether it was on. It starts on.
+bool use_lane_rows(bool on);
+
+// The lane way alone, which parse_plain_row tries first: it reads only rows whose bytes are all
+// commas, digits, points and '-' (plain fields without exponents) of at most 65 535 bytes and
+// 4 096 fields, eight fields at a time, to the same values; it declines any other row. Call only
+// where lane_rows_available().
+bool parse_lane_row(std::string_view text, std::size_t columns, const ColumnRole* roles,
+                    double* senses, double* actions);
+
 }  // namespace critter::detail

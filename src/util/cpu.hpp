@@ -11,8 +11,11 @@ struct CpuFeatures {
   bool popcnt = false;
   bool bmi = false;
   bool bmi2 = false;
+  bool lzcnt = false;
   bool avx2 = false;
   bool avx512f = false;
+  bool avx512dq = false;
+  bool avx512cd = false;
   bool avx512bw = false;
   bool avx512vl = false;
   bool avx512vbmi = false;
