@@ -40,6 +40,7 @@ namespace critter::detail {
 namespace {
 
 constexpr std::size_t kBlockBytes = std::size_t{1} << 22;
+constexpr std::size_t kFirstBytes = std::size_t{1} << 16;  // the buffer at first
 
 // The line ends ('\n') among n bytes, eight at a time: a byte of w ^ "\n\n\n\n\n\n\n\n" is zero
 // exactly where w holds a line end; ((x & 0x7f..) + 0x7f..) | x sets the top bit of every byte of
@@ -126,13 +127,15 @@ class CsvHistoryReader final : public HistoryReader {
       throw InputError(
           fmt::format("cannot open history {}: {}", path.string(), std::strerror(errno)));
     }
-    // A small file needs no more than its size (the buffer grows for a line longer than it).
+    // The header needs little: the buffer starts at 64 KB (a small file's size), and grows to
+    // kBlockBytes as rows are read here, or for a line longer than it. (Readers with threads hand
+    // it to their blocks after the header; 4 MB zeroed and read first held up their start.)
     std::error_code unknown;
     const std::uintmax_t size = std::filesystem::file_size(path, unknown);
     if (!unknown) file_size_ = size;
-    buffer_.resize(unknown ? kBlockBytes
+    buffer_.resize(unknown ? kFirstBytes
                            : static_cast<std::size_t>(std::clamp<std::uintmax_t>(
-                                 size + 1, std::uintmax_t{4096}, kBlockBytes)));
+                                 size + 1, std::uintmax_t{4096}, kFirstBytes)));
     read_header();
   }
   CsvHistoryReader(const CsvHistoryReader&) = delete;
@@ -529,14 +532,18 @@ class CsvHistoryReader final : public HistoryReader {
     return true;
   }
 
-  // Moves the unread tail to the front of the buffer and reads more, growing the buffer when a
-  // single line is longer than it.
+  // Moves the unread tail to the front of the buffer and reads more of the file after it. The
+  // buffer doubles when the tail fills it (a line longer than it), and while it is below
+  // kBlockBytes and the file holds more.
   void refill() {
     const std::size_t tail = end_ - begin_;
     if (begin_ > 0) std::memmove(buffer_.data(), buffer_.data() + begin_, tail);
     begin_ = 0;
     end_ = tail;
-    if (end_ == buffer_.size()) buffer_.resize(2 * buffer_.size());
+    if (end_ == buffer_.size() ||
+        (buffer_.size() < kBlockBytes && (!file_size_ || *file_size_ >= buffer_.size()))) {
+      buffer_.resize(2 * buffer_.size());
+    }
     const std::size_t got =
         std::fread(buffer_.data() + end_, 1, buffer_.size() - end_, file_.get());
     end_ += got;
