@@ -356,6 +356,7 @@ __attribute__((target(CRITTER_PLAIN_TARGET))) bool parse_fields(const char* text
 // fields to a vector, and the eight fields' integers and divisions by powers of ten are worked out
 // in the eight 64-bit lanes of one vector, as divided_by_power_of_ten does them one at a time.
 // Nothing waits on where a field ends: the commas' places are all found first.
+//
 // GCC 12's unmasked AVX-512 intrinsics pass an "undefined" vector as the masked-off source, which
 // -Wmaybe-uninitialized takes for a read of an uninitialized value once they are inlined here.
 #if !defined(__clang__)
@@ -416,7 +417,7 @@ __attribute__((target(CRITTER_LANE_TARGET), always_inline)) inline void multiply
   const __m512i a_high = _mm512_srli_epi64(a, 32), b_high = _mm512_srli_epi64(b, 32);
   const __m512i p00 = _mm512_mul_epu32(a, b), p01 = _mm512_mul_epu32(a, b_high);
   const __m512i p10 = _mm512_mul_epu32(a_high, b), p11 = _mm512_mul_epu32(a_high, b_high);
-  // Bits 32 to 95 less the high halves of p01 and p10: below 3 2^32, no carry lost.
+  // Bits 32 to 95 less the high halves of p01 and p10: below 3 x 2^32, so no carry is lost.
   const __m512i middle =
       _mm512_add_epi64(_mm512_add_epi64(_mm512_srli_epi64(p00, 32), _mm512_and_si512(p01, low32)),
                        _mm512_and_si512(p10, low32));
@@ -479,7 +480,8 @@ __attribute__((target(CRITTER_LANE_TARGET), always_inline)) inline bool lane_gro
     const auto points_a = static_cast<std::uint32_t>(points);
     const auto points_b = static_cast<std::uint32_t>(points >> 32);
     bad |= (points_a & (points_a - 1)) | (points_b & (points_b - 1));  // one point at most
-    // Every byte of a field is one of those, so a field that passes has a digit.
+    // A field's bytes are only digits, points and '-' (parse_lanes saw to it), so a field that
+    // passes has a digit.
     const auto digits_a =
         static_cast<unsigned>(__builtin_popcount(static_cast<std::uint32_t>(digits)));
     const auto digits_b = static_cast<unsigned>(__builtin_popcountll(digits >> 32));
