@@ -794,5 +794,53 @@ TEST(HistoryCsv, RoundTripThroughNpyIsExact) {
   EXPECT_EQ(read_file(dir / "out.csv"), text);
 }
 
+TEST(HistoryRows, HandedOutInAnyPiecesTheyAreTheRowsInOrder) {
+  // A chunk of 10 rows (2 senses, 1 action, labels or none) handed out in pieces of every size
+  // from 1 to 11: the pieces, one after the other, are its rows, each numbered from its first.
+  for (const bool labels : {false, true}) {
+    for (std::size_t most = 1; most <= 11; ++most) {
+      HistoryChunk from{100, 10, 2, 1, {}, {}, {}};
+      for (std::size_t r = 0; r < 10; ++r) {
+        from.senses.insert(from.senses.end(),
+                           {static_cast<double>(r), 0.5 + static_cast<double>(r)});
+        from.actions.push_back(-0.01 * static_cast<double>(r));
+        if (labels) from.episodes.push_back(static_cast<std::int64_t>(7 + r / 4));
+      }
+      const HistoryChunk whole = from;
+      // What the piece held before: storage of another size, which must not show.
+      HistoryChunk piece{0, 3, 2, 1, std::vector<double>(6, -1.0), std::vector<double>(3, -1.0),
+                         {}};
+      std::size_t offset = 0, seen = 0;
+      while (offset < from.steps) {
+        const std::size_t first = from.first + offset;
+        const std::size_t rows = detail::hand_out_rows(from, offset, most, piece);
+        ASSERT_EQ(rows, std::min(most, whole.steps - seen)) << most;
+        EXPECT_EQ(piece.first, first) << most;
+        EXPECT_EQ(piece.steps, rows);
+        EXPECT_EQ(piece.sense_count, 2u);
+        EXPECT_EQ(piece.action_count, 1u);
+        ASSERT_EQ(piece.senses.size(), 2 * rows);
+        ASSERT_EQ(piece.actions.size(), rows);
+        ASSERT_EQ(piece.episodes.size(), labels ? rows : 0u);
+        for (std::size_t r = 0; r < rows; ++r) {
+          EXPECT_EQ(piece.senses[2 * r], whole.senses[2 * (seen + r)]) << most << " " << r;
+          EXPECT_EQ(piece.senses[2 * r + 1], whole.senses[2 * (seen + r) + 1]);
+          EXPECT_EQ(piece.actions[r], whole.actions[seen + r]);
+          if (labels) {
+            EXPECT_EQ(piece.episodes[r], whole.episodes[seen + r]);
+          }
+        }
+        seen += rows;
+        // What is left is the rest of the rows, numbered on.
+        EXPECT_EQ(from.steps - offset, whole.steps - seen) << most;
+        if (seen < whole.steps) {
+          EXPECT_EQ(from.first + offset, whole.first + seen) << most;
+        }
+      }
+      EXPECT_EQ(seen, whole.steps) << most;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace critter

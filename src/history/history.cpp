@@ -114,6 +114,29 @@ std::size_t hand_out_rows(HistoryChunk& from, std::size_t& offset, std::size_t m
     return rows;
   }
   const std::size_t ns = from.sense_count, na = from.action_count;
+  if (offset == 0 && from.steps - rows <= rows) {
+    // The first part is the larger: the chunk itself is handed out, cut short, and its rest is
+    // copied into the storage `into` held. (Copying the part handed out would copy the rest
+    // later as well, when it is handed out from an offset.)
+    std::swap(into, from);
+    const auto cut = static_cast<long>(rows);
+    from.first = into.first + rows;
+    from.steps = into.steps - rows;
+    from.sense_count = ns;
+    from.action_count = na;
+    from.senses.assign(into.senses.begin() + cut * static_cast<long>(ns), into.senses.end());
+    from.actions.assign(into.actions.begin() + cut * static_cast<long>(na), into.actions.end());
+    if (into.episodes.empty()) {
+      from.episodes.clear();
+    } else {
+      from.episodes.assign(into.episodes.begin() + cut, into.episodes.end());
+      into.episodes.resize(rows);
+    }
+    into.steps = rows;
+    into.senses.resize(rows * ns);
+    into.actions.resize(rows * na);
+    return rows;
+  }
   into.first = from.first + offset;
   into.steps = rows;
   into.sense_count = ns;
