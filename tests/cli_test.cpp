@@ -1,5 +1,8 @@
 // The critter command line, run as a user runs it: exit codes, one-line errors, files written.
 #include <fcntl.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <gtest/gtest.h>
 #include <spawn.h>
 #include <sys/stat.h>
@@ -8,6 +11,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -606,6 +610,34 @@ TEST(Cli, AsksForHugePagesOnlyWhereTheKernelWaitsToBeAsked) {
   EXPECT_EQ(tunables_for_huge_pages(nullptr, "always madvise [never]\n"), std::nullopt);
   EXPECT_EQ(tunables_for_huge_pages(nullptr, ""), std::nullopt);
 }
+
+#if defined(__GLIBC__)
+// Whether malloc is the sanitizer's, not glibc's.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitizerMalloc = true;
+#elif defined(__has_feature)
+constexpr bool kSanitizerMalloc = __has_feature(address_sanitizer);
+#else
+constexpr bool kSanitizerMalloc = false;
+#endif
+
+TEST(Cli, PaddedHeapsGrowByThePadAtLeast) {
+  if (kSanitizerMalloc) GTEST_SKIP() << "malloc here is AddressSanitizer's, which has no pad";
+  // Blocks of 100 KB (below malloc's mmap threshold) taken until the heap grows: it grows by the
+  // pad and more, where an unpadded heap grows by little more than the block.
+  ASSERT_TRUE(detail::pad_the_heaps());
+  const std::size_t before = ::mallinfo2().arena;
+  std::vector<void*> blocks;
+  std::size_t grown = 0;
+  while (grown == 0 && blocks.size() < 4096) {
+    blocks.push_back(std::malloc(100 << 10));
+    ASSERT_NE(blocks.back(), nullptr);
+    grown = ::mallinfo2().arena - before;
+  }
+  EXPECT_GE(grown, detail::kHeapPadBytes) << blocks.size() << " blocks";
+  for (void* block : blocks) std::free(block);
+}
+#endif
 
 // The GLIBC_TUNABLES that a critter process started with `tunables` (unset when nullptr) runs
 // under (as /proc shows them), once it reads its history: it is given a FIFO, whose opening for

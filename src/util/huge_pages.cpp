@@ -11,6 +11,7 @@
 
 #if defined(__GLIBC__)
 #include <gnu/libc-version.h>
+#include <malloc.h>
 #endif
 
 namespace critter::detail {
@@ -47,6 +48,14 @@ void restart_with_huge_pages(char** argv) {
   ::execv(self.c_str(), argv);
 #else
   (void)argv;
+#endif
+}
+
+bool pad_the_heaps() {
+#if defined(__GLIBC__)
+  return ::mallopt(M_TOP_PAD, static_cast<int>(kHeapPadBytes)) == 1;
+#else
+  return false;
 #endif
 }
 

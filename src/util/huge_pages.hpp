@@ -6,6 +6,7 @@
 // starts; so the command line starts itself again with it set.
 #pragma once
 
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -23,5 +24,15 @@ std::optional<std::string> tunables_for_huge_pages(const char* tunables, std::st
 // are some, glibc knows the tunable (2.35 and later) and the process is not privileged; returns
 // when it does not, or when starting again fails (the process then goes on as it is).
 void restart_with_huge_pages(char** argv);
+
+// The padding malloc adds each time a heap grows, and keeps when it shrinks (M_TOP_PAD).
+inline constexpr std::size_t kHeapPadBytes = std::size_t{16} << 20;
+
+// Has malloc grow its heaps (the main one and every thread's) by kHeapPadBytes more than asked,
+// and keep as much when memory is freed, where glibc's malloc is used: the CSV reader's threads
+// free and allocate blocks of a megabyte over and over, and a heap that shrank and grew again
+// at each was faulted in anew, page by page. Returns whether malloc took the setting. For a
+// program's main, before its threads start (the library leaves its host's malloc alone).
+bool pad_the_heaps();
 
 }  // namespace critter::detail
