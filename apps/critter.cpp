@@ -611,6 +611,7 @@ int main(int argc, char** argv) {
   // Big arrays in huge pages where the kernel gives them only on request (util/huge_pages.hpp):
   // this starts the program again at once, before anything else is done.
   detail::restart_with_huge_pages(argv);
+  // And heaps that give back none of the last 16 MB they freed (util/huge_pages.hpp).
   detail::pad_the_heaps();
   // Under mpirun, this process is a rank of the job until main returns; only rank 0 speaks.
   const std::unique_ptr<detail::Team> team = join_team(argc, argv);

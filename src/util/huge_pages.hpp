@@ -25,14 +25,16 @@ std::optional<std::string> tunables_for_huge_pages(const char* tunables, std::st
 // when it does not, or when starting again fails (the process then goes on as it is).
 void restart_with_huge_pages(char** argv);
 
-// The padding malloc adds each time a heap grows, and keeps when it shrinks (M_TOP_PAD).
+// The padding malloc adds each time its main heap grows, and that every heap keeps when memory
+// is freed (M_TOP_PAD).
 inline constexpr std::size_t kHeapPadBytes = std::size_t{16} << 20;
 
-// Has malloc grow its heaps (the main one and every thread's) by kHeapPadBytes more than asked,
-// and keep as much when memory is freed, where glibc's malloc is used: the CSV reader's threads
-// free and allocate blocks of a megabyte over and over, and a heap that shrank and grew again
-// at each was faulted in anew, page by page. Returns whether malloc took the setting. For a
-// program's main, before its threads start (the library leaves its host's malloc alone).
+// Has glibc's malloc grow its main heap by kHeapPadBytes more than asked, and every heap (each
+// thread's too) keep as much free at its top rather than give it back: the CSV reader's threads
+// free and take blocks of a megabyte over and over, and a heap that shrank and grew again at
+// each was faulted in anew, page by page. Returns whether malloc took the setting (false with
+// another malloc). For a program's main, before its threads start: the library leaves its
+// host's malloc alone.
 bool pad_the_heaps();
 
 }  // namespace critter::detail
