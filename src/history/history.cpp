@@ -105,6 +105,29 @@ std::string action_range_message(std::string_view name, double value) {
   return fmt::format("action '{}' is {}, outside [-1, 1]; scale actions into [-1, 1]", name, value);
 }
 
+namespace {
+
+// Rows [first, first + count) of `from` into `into`, copied, numbered from their place in it.
+void copy_rows(const HistoryChunk& from, std::size_t first, std::size_t count, HistoryChunk& into) {
+  const std::size_t ns = from.sense_count, na = from.action_count;
+  into.first = from.first + first;
+  into.steps = count;
+  into.sense_count = ns;
+  into.action_count = na;
+  const auto begin = static_cast<long>(first), end = static_cast<long>(first + count);
+  into.senses.assign(from.senses.begin() + begin * static_cast<long>(ns),
+                     from.senses.begin() + end * static_cast<long>(ns));
+  into.actions.assign(from.actions.begin() + begin * static_cast<long>(na),
+                      from.actions.begin() + end * static_cast<long>(na));
+  if (from.episodes.empty()) {
+    into.episodes.clear();
+  } else {
+    into.episodes.assign(from.episodes.begin() + begin, from.episodes.begin() + end);
+  }
+}
+
+}  // namespace
+
 std::size_t hand_out_rows(HistoryChunk& from, std::size_t& offset, std::size_t max_steps,
                           HistoryChunk& into) {
   const std::size_t rows = std::min(max_steps, from.steps - offset);
@@ -113,44 +136,19 @@ std::size_t hand_out_rows(HistoryChunk& from, std::size_t& offset, std::size_t m
     from.steps = offset = 0;
     return rows;
   }
-  const std::size_t ns = from.sense_count, na = from.action_count;
   if (offset == 0 && from.steps - rows <= rows) {
     // The first part is the larger: the chunk itself is handed out, cut short, and its rest is
     // copied into the storage `into` held. (Copying the part handed out would copy the rest
     // later as well, when it is handed out from an offset.)
     std::swap(into, from);
-    const auto cut = static_cast<long>(rows);
-    from.first = into.first + rows;
-    from.steps = into.steps - rows;
-    from.sense_count = ns;
-    from.action_count = na;
-    from.senses.assign(into.senses.begin() + cut * static_cast<long>(ns), into.senses.end());
-    from.actions.assign(into.actions.begin() + cut * static_cast<long>(na), into.actions.end());
-    if (into.episodes.empty()) {
-      from.episodes.clear();
-    } else {
-      from.episodes.assign(into.episodes.begin() + cut, into.episodes.end());
-      into.episodes.resize(rows);
-    }
+    copy_rows(into, rows, into.steps - rows, from);
     into.steps = rows;
-    into.senses.resize(rows * ns);
-    into.actions.resize(rows * na);
+    into.senses.resize(rows * into.sense_count);
+    into.actions.resize(rows * into.action_count);
+    if (!into.episodes.empty()) into.episodes.resize(rows);
     return rows;
   }
-  into.first = from.first + offset;
-  into.steps = rows;
-  into.sense_count = ns;
-  into.action_count = na;
-  const auto first = static_cast<long>(offset), last = static_cast<long>(offset + rows);
-  into.senses.assign(from.senses.begin() + first * static_cast<long>(ns),
-                     from.senses.begin() + last * static_cast<long>(ns));
-  into.actions.assign(from.actions.begin() + first * static_cast<long>(na),
-                      from.actions.begin() + last * static_cast<long>(na));
-  if (from.episodes.empty()) {
-    into.episodes.clear();
-  } else {
-    into.episodes.assign(from.episodes.begin() + first, from.episodes.begin() + last);
-  }
+  copy_rows(from, offset, rows, into);
   offset += rows;
   return rows;
 }
