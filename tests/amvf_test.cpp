@@ -7,10 +7,13 @@
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <span>
+#include <vector>
 
 #include "actions/motion_lanes.hpp"
 #include "critter/action_space.hpp"
 #include "test_util.hpp"
+#include "util/pack.hpp"
 #include "util/rng.hpp"
 
 namespace critter {
@@ -138,6 +141,72 @@ TEST(ActionMagnitudes, BoxesSpanWhatTheRobotDid) {
   ActionMagnitudes last(1);
   last.add(two);
   EXPECT_DOUBLE_EQ(last.box_ranges(11)[0], std::ceil(0.1 * 4096.0) / 4096.0);
+}
+
+// Every action but the last is counted in its magnitude's bin and in its box of each grid, as
+// ActionBoxes::box_of puts it: on the edges of bins and boxes, at -1, 0 and 1, for one to five
+// components, whatever the chunks.
+TEST(ActionMagnitudes, CountsEachActionInTheBinsAndBoxesOfTheDefinition) {
+  std::vector<double> edges = {
+      -1.0, 1.0, 0.0, -0.0, std::nextafter(1.0, 0.0), std::nextafter(-1.0, 0.0)};
+  for (const double per : {11.0, 9.0, 7.0}) {
+    for (double k = 0; k <= per; ++k) {
+      const double edge = -1.0 + 2.0 * k / per;
+      edges.insert(edges.end(), {edge, std::nextafter(edge, -2.0), std::nextafter(edge, 2.0)});
+    }
+  }
+  for (double b : {1.0, 2047.0, 4095.0}) {
+    edges.insert(edges.end(), {b / 4096.0, std::nextafter(b / 4096.0, 0.0), -b / 4096.0});
+  }
+  Rng rng(21);
+  for (std::size_t na = 1; na <= 5; ++na) {
+    std::vector<double> actions;
+    const std::size_t steps = 3000;
+    for (std::size_t k = 0; k < steps * na; ++k) {
+      const double e =
+          edges[static_cast<std::size_t>(rng.uniform(0.0, static_cast<double>(edges.size())))];
+      actions.push_back(std::clamp(k % 3 == 0 ? rng.uniform(-1.0, 1.0) : e, -1.0, 1.0));
+    }
+    // What the definition counts, packed as ActionMagnitudes packs its state.
+    std::vector<std::uint64_t> bins(na * ActionMagnitudes::kBins, 0);
+    std::vector<std::vector<std::uint64_t>> grids;
+    std::vector<ActionBoxes> boxes;
+    if (na <= 4) {
+      for (std::size_t per : {11u, 9u, 7u}) {
+        boxes.emplace_back(na, per);
+        grids.emplace_back(boxes.back().count(), 0);
+      }
+    }
+    for (std::size_t t = 0; t + 1 < steps; ++t) {
+      const std::span<const double> a(actions.data() + t * na, na);
+      for (std::size_t k = 0; k < na; ++k) {
+        const double position = std::abs(a[k]) * static_cast<double>(ActionMagnitudes::kBins);
+        ++bins[k * ActionMagnitudes::kBins +
+               std::min(ActionMagnitudes::kBins - 1, static_cast<std::size_t>(position))];
+      }
+      for (std::size_t g = 0; g < boxes.size(); ++g) ++grids[g][boxes[g].box_of(a)];
+    }
+    std::vector<std::byte> expected;
+    detail::Packer p(expected);
+    p.put(bins);
+    p.put(std::vector<double>(actions.end() - static_cast<long>(na), actions.end()));
+    for (const auto& counts : grids) p.put(counts);
+    // In chunks of 1, 2, 7, 300 and 1000 steps.
+    ActionMagnitudes magnitudes(na);
+    const std::size_t sizes[] = {1, 2, 7, 300, 1000};
+    for (std::size_t t = 0, k = 0; t < steps; ++k) {
+      HistoryChunk chunk;
+      chunk.steps = std::min(sizes[k % 5], steps - t);
+      chunk.action_count = na;
+      chunk.actions.assign(actions.begin() + static_cast<long>(t * na),
+                           actions.begin() + static_cast<long>((t + chunk.steps) * na));
+      magnitudes.add(chunk);
+      t += chunk.steps;
+    }
+    std::vector<std::byte> bytes;
+    magnitudes.pack(bytes);
+    EXPECT_TRUE(bytes == expected) << na << " components";
+  }
 }
 
 // The boxes per component learn takes by default: coarser ones only for a short history of

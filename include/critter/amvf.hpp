@@ -138,7 +138,8 @@ class ActionMagnitudes {
   static constexpr std::uint64_t kStepsPerBox = 40;
 
  private:
-  void count(std::span<const double> action);
+  // Counts `rows` actions, one after the other from `actions`.
+  void count(const double* actions, std::size_t rows);
   std::size_t action_count_;
   std::vector<std::uint64_t> bins_;  // action_count x kBins
   std::vector<double> pending_;      // the last action seen, counted when another follows

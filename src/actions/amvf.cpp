@@ -78,12 +78,67 @@ ActionMagnitudes::ActionMagnitudes(std::size_t action_count)
   }
 }
 
-void ActionMagnitudes::count(std::span<const double> action) {
-  for (std::size_t k = 0; k < action_count_; ++k) {
-    const double position = std::abs(action[k]) * static_cast<double>(kBins);
-    ++bins_[k * kBins + std::min(kBins - 1, static_cast<std::size_t>(position))];
+namespace {
+
+// ActionMagnitudes::count's loop over `rows` actions of na components, with na (and so the number
+// of grids) fixed where it is known (kAnyCount: given at run time), so that the loops unroll.
+constexpr std::size_t kAnyCount = 0;
+
+template <std::size_t kCount>
+void count_magnitudes(const double* actions, std::size_t rows, std::size_t na, std::uint64_t* bins,
+                      std::size_t bin_count, std::span<std::uint64_t* const> grid_counts) {
+  // Up to kMostGridComponents components have every grid.
+  static_assert(kCount <= kMostGridComponents);
+  std::size_t grids = grid_counts.size();
+  if constexpr (kCount != kAnyCount) {
+    na = kCount;
+    grids = kGrids.size();
   }
-  for (std::size_t g = 0; g < grids_.size(); ++g) ++grid_counts_[g][grids_[g].box_of(action)];
+  // Positions are clamped to the last bin before they are truncated, which gives that bin to
+  // the same positions as clamping the bin would, and lets a signed conversion (one
+  // instruction) take the place of an unsigned one.
+  const auto bin = [](double position, double last) {
+    return static_cast<std::size_t>(static_cast<std::int64_t>(std::min(position, last)));
+  };
+  for (std::size_t r = 0; r < rows; ++r) {
+    const double* action = actions + r * na;
+    for (std::size_t k = 0; k < na; ++k) {
+      const double position = std::abs(action[k]) * static_cast<double>(bin_count);
+      ++bins[k * bin_count + bin(position, static_cast<double>(bin_count - 1))];
+    }
+    // ActionBoxes::box_of of each grid, whose ranges are all 1.
+    for (std::size_t g = 0; g < grids; ++g) {
+      const std::size_t per = kGrids[g];
+      const auto n = static_cast<double>(per);
+      std::size_t box = 0;
+      for (std::size_t k = 0; k < na; ++k) {
+        const double position = (action[k] + 1.0) * 0.5 * n;
+        box = box * per + (position <= 0.0 ? 0 : bin(position, static_cast<double>(per - 1)));
+      }
+      ++grid_counts[g][box];
+    }
+  }
+}
+
+}  // namespace
+
+void ActionMagnitudes::count(const double* actions, std::size_t rows) {
+  // Every pointer and size in locals: a store into the counts could otherwise be taken to change
+  // them, and each would be loaded again after every count.
+  std::array<std::uint64_t*, kGrids.size()> counts{};
+  for (std::size_t g = 0; g < grids_.size(); ++g) counts[g] = grid_counts_[g].data();
+  const std::span<std::uint64_t* const> grids(counts.data(), grids_.size());
+  std::uint64_t* const bins = bins_.data();
+  switch (action_count_) {
+    case 1:
+      return count_magnitudes<1>(actions, rows, 1, bins, kBins, grids);
+    case 2:
+      return count_magnitudes<2>(actions, rows, 2, bins, kBins, grids);
+    case 3:
+      return count_magnitudes<3>(actions, rows, 3, bins, kBins, grids);
+    default:
+      return count_magnitudes<kAnyCount>(actions, rows, action_count_, bins, kBins, grids);
+  }
 }
 
 std::size_t ActionMagnitudes::boxes_per_component() const {
@@ -102,17 +157,20 @@ std::size_t ActionMagnitudes::boxes_per_component() const {
 }
 
 void ActionMagnitudes::add(const HistoryChunk& chunk) {
-  for (std::size_t r = 0; r < chunk.steps; ++r) {
-    if (!pending_.empty()) count(pending_);
-    const auto a = chunk.action(r);
-    pending_.assign(a.begin(), a.end());
-  }
+  const std::size_t na = action_count_;
+  if (chunk.steps == 0 || na == 0) return;
+  // Each action is counted once the next step shows it produced something: the one kept from
+  // before, then every row but the last, which is kept.
+  if (!pending_.empty()) count(pending_.data(), 1);
+  count(chunk.actions.data(), chunk.steps - 1);
+  const auto last = chunk.action(chunk.steps - 1);
+  pending_.assign(last.begin(), last.end());
 }
 
 void ActionMagnitudes::merge(const ActionMagnitudes& next) {
   if (next.pending_.empty()) return;
   // This part's last action produced next's first step.
-  if (!pending_.empty()) count(pending_);
+  if (!pending_.empty()) count(pending_.data(), 1);
   for (std::size_t k = 0; k < bins_.size(); ++k) bins_[k] += next.bins_[k];
   for (std::size_t g = 0; g < grid_counts_.size(); ++g) {
     for (std::size_t b = 0; b < grid_counts_[g].size(); ++b) {
