@@ -328,13 +328,14 @@ void expect_same_sums(const AmvfAccumulator& a, const AmvfAccumulator& whole) {
 }
 
 // Chunks of any size give the bits of the same steps added one by one, with missing readings and
-// episodes among them, on every lane count of this processor.
-TEST(Amvf, ChunksCreditTheSameBitsAsSteps) {
-  LineWorld world;
-  auto h = world.history(5000, 5);
-  for (std::size_t t = 5; t < h.size(); t += 613) h[t].first[3] = std::nan("");
+// episodes among them, on every lane count of this processor: for the line, and for a 3 x 3
+// grid of units with random readings, whose 18 values are not a multiple of the 8 lanes.
+using Steps = std::vector<std::pair<std::vector<double>, std::vector<double>>>;
+
+void expect_chunks_credit_the_bits_of_steps(const MotionDetectors& detectors, const Steps& h,
+                                            AmvfAccumulator& steps) {
+  const std::size_t ns = h[0].first.size();
   const auto episode = [](std::size_t t) { return static_cast<std::int64_t>(t / 777); };
-  AmvfAccumulator steps(world.detectors, 2);
   for (std::size_t t = 0; t < h.size(); ++t) steps.add(h[t].first, h[t].second, episode(t));
   const auto bits = [](const std::vector<double>& v) {
     std::vector<std::uint64_t> out;
@@ -344,10 +345,10 @@ TEST(Amvf, ChunksCreditTheSameBitsAsSteps) {
   for (std::size_t lanes : {2u, 4u, 8u}) {
     if (!detail::motion_lanes_available(lanes)) continue;
     detail::use_motion_lanes(lanes);
-    AmvfAccumulator chunks(world.detectors, 2);
+    AmvfAccumulator chunks(detectors, 2);
     const std::size_t sizes[] = {1, 7, 300, 1000, 2, 3000};
     for (std::size_t t = 0, k = 0; t < h.size(); ++k) {
-      HistoryChunk chunk{t, std::min(sizes[k % 6], h.size() - t), 11, 2, {}, {}, {}};
+      HistoryChunk chunk{t, std::min(sizes[k % 6], h.size() - t), ns, 2, {}, {}, {}};
       for (std::size_t r = t; r < t + chunk.steps; ++r) {
         chunk.senses.insert(chunk.senses.end(), h[r].first.begin(), h[r].first.end());
         chunk.actions.insert(chunk.actions.end(), h[r].second.begin(), h[r].second.end());
@@ -369,6 +370,29 @@ TEST(Amvf, ChunksCreditTheSameBitsAsSteps) {
     }
   }
   detail::use_motion_lanes(0);
+}
+
+TEST(Amvf, ChunksCreditTheSameBitsAsSteps) {
+  LineWorld world;
+  auto h = world.history(5000, 5);
+  for (std::size_t t = 5; t < h.size(); t += 613) h[t].first[3] = std::nan("");
+  AmvfAccumulator steps(world.detectors, 2);
+  expect_chunks_credit_the_bits_of_steps(world.detectors, h, steps);
+  // The grid, its readings random in [-1, 1].
+  Formation grid;
+  for (std::size_t i = 0; i < 9; ++i) {
+    grid.sensors.push_back(i);
+    grid.positions.push_back({0.1 * static_cast<double>(i % 3), 0.1 * static_cast<double>(i / 3)});
+  }
+  const MotionDetectors detectors(grid, {0.15, 8, SpatialGradient::average});
+  Rng rng(12);
+  Steps random(4000);
+  for (auto& [senses, action] : random) {
+    for (std::size_t i = 0; i < 9; ++i) senses.push_back(rng.uniform(-1.0, 1.0));
+    action = {rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)};
+  }
+  AmvfAccumulator grid_steps(detectors, 2);
+  expect_chunks_credit_the_bits_of_steps(detectors, random, grid_steps);
   // Some box saw a missing motion; a chunk of another action count is an error, as a step is.
   EXPECT_TRUE(std::any_of(steps.sums().begin(), steps.sums().end(),
                           [](const auto& box) { return !box.second.missing.empty(); }));

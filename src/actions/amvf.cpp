@@ -8,7 +8,12 @@
 #include <cmath>
 #include <thread>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include "actions/amvf_tree.hpp"
+#include "actions/motion_lanes.hpp"
 #include "critter/error.hpp"
 #include "util/in_order.hpp"
 #include "util/pack.hpp"
@@ -278,6 +283,89 @@ void AmvfAccumulator::add(std::span<const double> senses, std::span<const double
   last_episode_ = episode;
 }
 
+namespace {
+
+// Adds the fields of transitions [0, steps) to their boxes' sums: value k of transition t,
+// values[k * stride + t], to sums[t][k] for k < count, where sums[t] is not null. Each sum takes
+// its values in the order of the transitions, so the bits are those of adding step by step.
+void add_fields_portable(const double* values, std::size_t stride, std::size_t count,
+                         std::size_t steps, double* const* sums) {
+  for (std::size_t t = 0; t < steps; ++t) {
+    double* sum = sums[t];
+    if (sum == nullptr) continue;
+    for (std::size_t k = 0; k < count; ++k) sum[k] += values[k * stride + t];
+  }
+}
+
+#if defined(__x86_64__)
+// The same, on tiles of eight values of eight transitions: eight rows' lanes, turned into each
+// transition's eight values (steps rounded up to eight are read; sums past steps must be null).
+//
+// (GCC 12's unmasked AVX-512 intrinsics pass an "undefined" vector as their masked-off source,
+// which -Wmaybe-uninitialized takes for a read of an uninitialized value.)
+#if !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+__attribute__((target("avx512f"))) void add_fields_avx512(const double* values, std::size_t stride,
+                                                          std::size_t count, std::size_t steps,
+                                                          double* const* sums) {
+  const std::size_t whole = count / 8 * 8;
+  for (std::size_t t = 0; t < steps; t += 8) {
+    double* const* tile_sums = sums + t;
+    for (std::size_t k = 0; k < whole; k += 8) {
+      const double* tile = values + k * stride + t;
+      __m512d row[8];
+      for (std::size_t j = 0; j < 8; ++j) row[j] = _mm512_loadu_pd(tile + j * stride);
+      // Pairs of rows, then pairs of pairs, then the halves: row j lane i goes to lane j of
+      // column i.
+      __m512d pair[8], quad[8];
+      for (std::size_t j = 0; j < 8; j += 2) {
+        pair[j] = _mm512_unpacklo_pd(row[j], row[j + 1]);      // lanes 0, 2, 4, 6
+        pair[j + 1] = _mm512_unpackhi_pd(row[j], row[j + 1]);  // lanes 1, 3, 5, 7
+      }
+      for (std::size_t j = 0; j < 2; ++j) {
+        // Of rows 0-3 and of rows 4-7: lanes {0, 4} and {2, 6} (j = 0), or {1, 5} and {3, 7}.
+        quad[j] = _mm512_shuffle_f64x2(pair[j], pair[j + 2], 0x88);
+        quad[j + 2] = _mm512_shuffle_f64x2(pair[j], pair[j + 2], 0xdd);
+        quad[j + 4] = _mm512_shuffle_f64x2(pair[j + 4], pair[j + 6], 0x88);
+        quad[j + 6] = _mm512_shuffle_f64x2(pair[j + 4], pair[j + 6], 0xdd);
+      }
+      __m512d column[8];
+      for (std::size_t j = 0; j < 2; ++j) {
+        column[j] = _mm512_shuffle_f64x2(quad[j], quad[j + 4], 0x88);
+        column[j + 4] = _mm512_shuffle_f64x2(quad[j], quad[j + 4], 0xdd);
+        column[j + 2] = _mm512_shuffle_f64x2(quad[j + 2], quad[j + 6], 0x88);
+        column[j + 6] = _mm512_shuffle_f64x2(quad[j + 2], quad[j + 6], 0xdd);
+      }
+      for (std::size_t i = 0; i < 8; ++i) {
+        double* sum = tile_sums[i];
+        if (sum == nullptr) continue;
+        _mm512_storeu_pd(sum + k, _mm512_add_pd(_mm512_loadu_pd(sum + k), column[i]));
+      }
+    }
+    for (std::size_t i = 0; i < 8; ++i) {
+      double* sum = tile_sums[i];
+      if (sum == nullptr) continue;
+      for (std::size_t k = whole; k < count; ++k) sum[k] += values[k * stride + t + i];
+    }
+  }
+}
+#if !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+#endif
+
+void add_fields(const double* values, std::size_t stride, std::size_t count, std::size_t steps,
+                double* const* sums) {
+#if defined(__x86_64__)
+  if (detail::motion_lanes() == 8) return add_fields_avx512(values, stride, count, steps, sums);
+#endif
+  add_fields_portable(values, stride, count, steps, sums);
+}
+
+}  // namespace
+
 void AmvfAccumulator::add(const HistoryChunk& chunk) {
   std::size_t row = 0;
   // The first step of all, and a chunk with the wrong action count, step by step.
@@ -305,6 +393,7 @@ void AmvfAccumulator::add(const HistoryChunk& chunk) {
   // The blocks' fields, made in room of this thread's: pass 2 makes new accumulators for every
   // segment, and room of their own was allocated and cleared again each time.
   thread_local MotionDetectors::Fields fields;
+  thread_local std::vector<double*> sums;  // each transition's box's sums (null: not credited)
   while (row < chunk.steps) {
     const std::size_t steps = std::min(block, chunk.steps - row);
     const std::span<const double> previous =
@@ -322,12 +411,13 @@ void AmvfAccumulator::add(const HistoryChunk& chunk) {
     const double* norms = fields.values.data() + values * stride;
     std::int64_t episode = last_episode_;
     const double* action = last_action_.data();
+    // Each transition's box, then their fields added to the boxes' sums all at once.
+    sums.assign((steps + 7) / 8 * 8, nullptr);  // the fields' rows hold as many lanes
     for (std::size_t t = 0; t < steps; ++t) {
       const std::int64_t now = chunk.episode(row + t);
       if (now == episode) {
         Box& box = box_for(boxes_.box_of({action, na}));
-        const double* v = fields.values.data() + t;
-        for (std::size_t k = 0; k < values; ++k) box.sum[k] += v[k * stride];
+        sums[t] = box.sum.data();
         box.squared_norms += norms[t];
         ++box.count;
         ++transitions_;
@@ -335,6 +425,7 @@ void AmvfAccumulator::add(const HistoryChunk& chunk) {
       episode = now;
       action = chunk.actions.data() + (row + t) * na;
     }
+    add_fields(fields.values.data(), stride, values, steps, sums.data());
     row += steps;
     const std::size_t last = row - 1;
     last_senses_.assign(chunk.sense(last).begin(), chunk.sense(last).end());

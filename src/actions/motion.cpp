@@ -428,6 +428,10 @@ bool motion_lanes_available(std::size_t lanes) {
          (lanes == 8 && cpu_features().avx512f);
 }
 
+std::size_t motion_lanes() {
+  return chosen_lanes.load(std::memory_order_relaxed);
+}
+
 std::size_t use_motion_lanes(std::size_t lanes) {
   if (lanes == 0) lanes = widest_motion_lanes();
   if (!motion_lanes_available(lanes)) {
