@@ -1,10 +1,12 @@
-// Work in order on threads (util/in_order.hpp): items are done one after the other in the order
-// they were filled, whatever the threads and however long each takes; no more than `threads` are
-// worked on at once; and an error is the one a run on one thread would throw.
+// Work in order on threads (util/in_order.hpp), both ways (fill and done on the caller, or on the
+// workers): items are done one after the other in the order they were filled, whatever the
+// threads and however long each takes; no more than `threads` are worked on at once; and an
+// error is the one a run on one thread would throw.
 #include "util/in_order.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <stdexcept>
@@ -40,28 +42,48 @@ void pause(int us) {
   std::this_thread::sleep_for(std::chrono::microseconds(us));
 }
 
+// Where fill and done run: on the calling thread (in_order), or on the workers
+// (in_order_on_workers).
+enum class Way { caller, workers };
+constexpr Way kWays[] = {Way::caller, Way::workers};
+
+template <class Slot, class Fill, class Work, class Done>
+void run(Way way, std::size_t threads, Fill&& fill, Work&& work, Done&& done) {
+  if (way == Way::caller) {
+    detail::in_order<Slot>(threads, fill, work, done);
+  } else {
+    detail::in_order_on_workers<Slot>(threads, fill, work, done);
+  }
+}
+
+const char* name(Way way) {
+  return way == Way::caller ? "in_order" : "in_order_on_workers";
+}
+
 TEST(InOrder, ItemsAreDoneInTheOrderTheyWereFilled) {
-  for (std::size_t threads : {1u, 2u, 3u, 8u}) {
-    std::vector<std::size_t> done;
-    std::atomic<std::size_t> busy = 0, most_busy = 0;
-    detail::in_order<Item>(
-        threads, Numbers{200},
-        [&](Item& item) {
-          const std::size_t now = ++busy;
-          for (std::size_t seen = most_busy;
-               now > seen && !most_busy.compare_exchange_weak(seen, now);) {
-          }
-          pause(item.pause_us);
-          item.result = item.index * item.index;
-          --busy;
-        },
-        [&](Item& item) {
-          EXPECT_EQ(item.result, item.index * item.index);
-          done.push_back(item.index);
-        });
-    ASSERT_EQ(done.size(), 200u) << threads;
-    for (std::size_t k = 0; k < done.size(); ++k) EXPECT_EQ(done[k], k) << threads;
-    EXPECT_LE(most_busy.load(), std::max<std::size_t>(threads, 1)) << threads;
+  for (const Way way : kWays) {
+    for (std::size_t threads : {1u, 2u, 3u, 8u}) {
+      std::vector<std::size_t> done;
+      std::atomic<std::size_t> busy = 0, most_busy = 0;
+      run<Item>(
+          way, threads, Numbers{200},
+          [&](Item& item) {
+            const std::size_t now = ++busy;
+            for (std::size_t seen = most_busy;
+                 now > seen && !most_busy.compare_exchange_weak(seen, now);) {
+            }
+            pause(item.pause_us);
+            item.result = item.index * item.index;
+            --busy;
+          },
+          [&](Item& item) {
+            EXPECT_EQ(item.result, item.index * item.index);
+            done.push_back(item.index);
+          });
+      ASSERT_EQ(done.size(), 200u) << name(way) << threads;
+      for (std::size_t k = 0; k < done.size(); ++k) EXPECT_EQ(done[k], k) << name(way) << threads;
+      EXPECT_LE(most_busy.load(), std::max<std::size_t>(threads, 1)) << name(way) << threads;
+    }
   }
 }
 
@@ -71,38 +93,41 @@ TEST(InOrder, ASlotIsFilledAgainOnlyOnceItsItemIsDone) {
     std::vector<int> data;
     bool in_use = false;
   };
-  std::size_t filled = 0, done = 0;
-  detail::in_order<Slot>(
-      2,
-      [&](Slot& slot) {
-        EXPECT_FALSE(slot.in_use) << "slot filled again while its item " << filled << " is out";
-        if (filled == 100) return false;
-        slot.in_use = true;
-        slot.data.assign(1000, static_cast<int>(filled++));
-        return true;
-      },
-      [&](Slot& slot) {
-        pause(static_cast<int>(slot.data[0] % 7) * 50);
-        for (int& v : slot.data) v += 1;
-      },
-      [&](Slot& slot) {
-        EXPECT_EQ(slot.data[999], static_cast<int>(done) + 1);
-        slot.in_use = false;
-        ++done;
-      });
-  EXPECT_EQ(done, 100u);
+  for (const Way way : kWays) {
+    std::size_t filled = 0, done = 0;
+    run<Slot>(
+        way, 2,
+        [&](Slot& slot) {
+          EXPECT_FALSE(slot.in_use) << "slot filled again while its item " << filled << " is out";
+          if (filled == 100) return false;
+          slot.in_use = true;
+          slot.data.assign(1000, static_cast<int>(filled++));
+          return true;
+        },
+        [&](Slot& slot) {
+          pause(static_cast<int>(slot.data[0] % 7) * 50);
+          for (int& v : slot.data) v += 1;
+        },
+        [&](Slot& slot) {
+          EXPECT_EQ(slot.data[999], static_cast<int>(done) + 1);
+          slot.in_use = false;
+          ++done;
+        });
+    EXPECT_EQ(done, 100u) << name(way);
+  }
 }
 
-// Throws "work k" in the work of the items in `failing`, "fill k" when filling item k, and counts
-// the works that ended. Every work begun has ended when in_order returns: none ends later.
-std::string first_error(std::size_t threads, std::vector<std::size_t> failing,
+// Throws "work k" in the work of the items in `failing`, "fill k" when filling item k, "done k"
+// when doing item k, and counts the works that ended. Every work begun has ended when in_order
+// returns: none ends later.
+std::string first_error(Way way, std::size_t threads, std::vector<std::size_t> failing,
                         std::size_t fill_fails_at, std::atomic<std::size_t>& ended,
-                        std::size_t& filled) {
+                        std::size_t& filled, std::size_t done_fails_at = 99) {
   std::size_t next = 0;
   filled = 0;
   try {
-    detail::in_order<Item>(
-        threads,
+    run<Item>(
+        way, threads,
         [&](Item& item) {
           if (next == fill_fails_at) throw std::runtime_error("fill " + std::to_string(next));
           if (next == 50) return false;
@@ -118,7 +143,11 @@ std::string first_error(std::size_t threads, std::vector<std::size_t> failing,
             if (item.index == k) throw std::runtime_error("work " + std::to_string(k));
           }
         },
-        [](Item&) {});
+        [&](Item& item) {
+          if (item.index == done_fails_at) {
+            throw std::runtime_error("done " + std::to_string(item.index));
+          }
+        });
   } catch (const std::runtime_error& e) {
     const std::size_t at_return = ended;
     pause(2000);
@@ -129,23 +158,100 @@ std::string first_error(std::size_t threads, std::vector<std::size_t> failing,
 }
 
 TEST(InOrder, TheFirstErrorInItemOrderIsThrown) {
-  for (std::size_t threads : {1u, 2u, 4u}) {
-    std::atomic<std::size_t> ended = 0;
-    std::size_t filled = 0;
-    EXPECT_EQ(first_error(threads, {5, 6}, 99, ended, filled), "work 5") << threads;
-    EXPECT_LE(ended.load(), filled) << threads;
-    // A fill that fails comes after the works of the items before it.
-    ended = 0;
-    EXPECT_EQ(first_error(threads, {6}, 7, ended, filled), "work 6") << threads;
-    EXPECT_LE(ended.load(), filled) << threads;
-    ended = 0;
-    // Every item filled before a failing fill is worked on: its error could come first.
-    EXPECT_EQ(first_error(threads, {8}, 7, ended, filled), "fill 7") << threads;
-    EXPECT_EQ(ended.load(), filled) << threads;
-    EXPECT_EQ(filled, 7u) << threads;
-    ended = 0;
-    EXPECT_EQ(first_error(threads, {}, 99, ended, filled), "") << threads;
-    EXPECT_EQ(filled, 50u) << threads;
+  for (const Way way : kWays) {
+    for (std::size_t threads : {1u, 2u, 4u}) {
+      std::atomic<std::size_t> ended = 0;
+      std::size_t filled = 0;
+      EXPECT_EQ(first_error(way, threads, {5, 6}, 99, ended, filled), "work 5")
+          << name(way) << threads;
+      EXPECT_LE(ended.load(), filled) << name(way) << threads;
+      // A fill that fails comes after the works of the items before it.
+      ended = 0;
+      EXPECT_EQ(first_error(way, threads, {6}, 7, ended, filled), "work 6") << name(way) << threads;
+      EXPECT_LE(ended.load(), filled) << name(way) << threads;
+      ended = 0;
+      // Every item filled before a failing fill is worked on: its error could come first.
+      EXPECT_EQ(first_error(way, threads, {8}, 7, ended, filled), "fill 7") << name(way) << threads;
+      EXPECT_EQ(ended.load(), filled) << name(way) << threads;
+      EXPECT_EQ(filled, 7u) << name(way) << threads;
+      ended = 0;
+      // A done that fails comes after the work of its item, and before the works after it.
+      EXPECT_EQ(first_error(way, threads, {6}, 99, ended, filled, 4), "done 4")
+          << name(way) << threads;
+      ended = 0;
+      EXPECT_EQ(first_error(way, threads, {4}, 99, ended, filled, 4), "work 4")
+          << name(way) << threads;
+      ended = 0;
+      EXPECT_EQ(first_error(way, threads, {}, 99, ended, filled), "") << name(way) << threads;
+      EXPECT_EQ(filled, 50u) << name(way) << threads;
+    }
+  }
+}
+
+// An item's done comes before the works of the items after it, even when their errors come
+// first in time: the first item's work is slow and its done fails, the second's work fails at once.
+TEST(InOrder, AFailingDoneComesBeforeTheErrorsOfLaterItems) {
+  for (const Way way : kWays) {
+    for (std::size_t threads : {2u, 4u}) {
+      std::size_t next = 0;
+      std::string error;
+      try {
+        run<Item>(
+            way, threads,
+            [&](Item& item) {
+              item.index = next++;
+              return item.index < 4;
+            },
+            [](Item& item) {
+              if (item.index == 0) pause(20000);
+              if (item.index == 1) throw std::runtime_error("work 1");
+            },
+            [](Item& item) {
+              if (item.index == 0) throw std::runtime_error("done 0");
+            });
+      } catch (const std::runtime_error& e) {
+        error = e.what();
+      }
+      EXPECT_EQ(error, "done 0") << name(way) << threads;
+    }
+  }
+}
+
+// On the workers, fill and done run on any thread, but never two at once, and fill in order.
+TEST(InOrder, OnTheWorkersFillAndDoneNeverOverlap) {
+  for (std::size_t threads : {2u, 3u, 8u}) {
+    std::atomic<int> inside = 0;
+    std::atomic<bool> overlapped = false;
+    std::vector<std::thread::id> fillers;
+    const auto enter = [&] {
+      if (inside.fetch_add(1) != 0) overlapped = true;
+    };
+    const auto leave = [&] { inside.fetch_sub(1); };
+    std::size_t next = 0, done = 0;
+    detail::in_order_on_workers<Item>(
+        threads,
+        [&](Item& item) {
+          enter();
+          pause(20);
+          fillers.push_back(std::this_thread::get_id());
+          const bool more = next < 300;
+          item.index = next++;
+          leave();
+          return more;
+        },
+        [&](Item& item) { pause(static_cast<int>(item.index % 5) * 40); },
+        [&](Item& item) {
+          enter();
+          EXPECT_EQ(item.index, done) << threads;
+          ++done;
+          pause(10);
+          leave();
+        });
+    EXPECT_FALSE(overlapped.load()) << threads;
+    EXPECT_EQ(done, 300u) << threads;
+    // Items were filled on more than one thread: the workers read for themselves.
+    std::sort(fillers.begin(), fillers.end());
+    EXPECT_GT(std::unique(fillers.begin(), fillers.end()) - fillers.begin(), 1) << threads;
   }
 }
 

@@ -10,7 +10,11 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <numeric>
+#include <string>
+#include <thread>
+#include <vector>
 
 #include "critter/critter_world.hpp"
 #include "critter/model_io.hpp"
@@ -459,6 +463,32 @@ TEST(Learn, EachPassTellsHowLongItWaitedForTheHistory) {
     ASSERT_NE(of, t.stages.end()) << stage;
     EXPECT_GT(seconds, 0.0) << stage;
     EXPECT_LE(seconds, of->second) << stage;
+  }
+}
+
+// Progress is told on the calling thread alone (Python checks for Ctrl-C there), though the
+// passes read their chunks on any of their threads; it is told for both passes, and its steps
+// never go back within a pass.
+TEST(Learn, ProgressIsToldOnTheCallingThread) {
+  TempDir dir;
+  write_history(dir / "h.csv", critter_history(60000, 6), HistoryFormat::csv);
+  for (std::size_t threads : {2u, 3u}) {
+    LearnOptions o;
+    o.threads = threads;
+    std::vector<std::thread::id> callers;
+    std::map<std::string, std::vector<std::size_t>> steps;
+    critter::learn(dir / "h.csv", o, [&](std::string_view stage, std::size_t done, std::size_t) {
+      callers.push_back(std::this_thread::get_id());
+      steps[std::string(stage)].push_back(done);
+    });
+    ASSERT_FALSE(callers.empty());
+    for (const auto& id : callers) EXPECT_EQ(id, std::this_thread::get_id()) << threads;
+    ASSERT_EQ(steps.count("pass 1"), 1u);
+    ASSERT_EQ(steps.count("pass 2"), 1u);
+    for (const auto& [stage, done] : steps) {
+      EXPECT_GE(done.size(), 2u) << stage << " " << threads;
+      EXPECT_TRUE(std::is_sorted(done.begin(), done.end())) << stage << " " << threads;
+    }
   }
 }
 

@@ -203,7 +203,8 @@ class AmvfAccumulator {
 
 // Pass 2 over a whole history of sense_count senses, one accumulator per set of detectors.
 // read(chunk, max_steps) replaces chunk with the next steps, at most max_steps of them, and returns
-// false at the end, as HistoryReader::read does. The history is cut into
+// false at the end, as HistoryReader::read does; it is called on any of the threads, one call at a
+// time, in the order of the steps. The history is cut into
 // segments whose length depends only on its width; each segment is credited by accumulators of
 // its own, `threads` segments at once (0: as many as cores), and they are merged in one canonical
 // tree of the segment indices (pairwise; docs/commands.md, "The order of the sums"), so the

@@ -249,7 +249,8 @@ Model learn(std::span<const std::filesystem::path> histories, const LearnOptions
 // statistics (its normalization records are kind none: the statistics are of the values as
 // they were scaled, if at all; a sense whose minimum equals its maximum is dead, in no mcrt and
 // no group, and the metrics are scaled among the live senses), and pass 2 with the action spaces
-// over a reader of the same history (does nothing when the history has no action component).
+// over a reader of the same history (does nothing when the history has no action component; the
+// reader is read on any of the threads of options.threads, one call at a time).
 Model learn_structure(const HistoryHeader& header, const SenseStatistics& statistics,
                       const LearnOptions& options);
 void learn_actions(Model& model, HistoryReader& history, const Progress& progress = {});

@@ -580,7 +580,7 @@ SegmentTree<AmvfParts> amvf_tree(std::span<const MotionDetectors> detectors,
     }
     return segment.steps;
   };
-  // A segment, read on the calling thread while up to `threads` segments before it are
+  // A segment, read by whichever thread is free, while up to `threads` - 1 segments before it are
   // credited, each on a thread of its own.
   struct Slot {
     HistoryChunk segment;
@@ -589,15 +589,13 @@ SegmentTree<AmvfParts> amvf_tree(std::span<const MotionDetectors> detectors,
   };
   std::size_t index = first_segment;
   bool more_to_read = true;
-  in_order<Slot>(
+  in_order_on_workers<Slot>(
       threads,
       [&](Slot& slot) {
         if (!more_to_read) return false;
         const std::size_t steps = fill(slot.segment);
         more_to_read = steps == segment_steps;
         slot.index = index++;
-        // Made here rather than on the worker, so that the sums are allocated and freed on one
-        // thread: memory given back by the merges is reused for the next segments' sums.
         slot.parts.parts.clear();
         for (const auto& d : detectors) {
           slot.parts.parts.emplace_back(d, action_count, options, box_ranges);

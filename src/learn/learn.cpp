@@ -11,6 +11,7 @@
 #include <functional>
 #include <limits>
 #include <optional>
+#include <thread>
 
 #include "actions/amvf_tree.hpp"
 #include "critter/error.hpp"
@@ -27,6 +28,17 @@ namespace {
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Progress is told on the thread that called learn (see Progress), but the passes read their
+// chunks on whichever of their threads is free: calls from the others are dropped, and the next
+// call from this thread counts their steps too.
+Progress on_this_thread(const Progress& progress) {
+  if (!progress) return {};
+  return [progress, caller = std::this_thread::get_id()](std::string_view stage, std::size_t done,
+                                                         std::size_t total) {
+    if (std::this_thread::get_id() == caller) progress(stage, done, total);
+  };
 }
 
 // reader(chunk, max_steps), its seconds added to waited.
@@ -71,6 +83,7 @@ template <class State, class Make, class Add>
 Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step, const char* stage,
                            const Progress& progress, double& waited, std::size_t threads,
                            Make&& make, Add&& add, std::function<void(State&)> merged = {}) {
+  const Progress report = on_this_thread(progress);
   const auto reader = source.open();
   Pass<State> pass{reader->header(), {}};
   pass.tree.on_merged(std::move(merged));
@@ -108,7 +121,7 @@ Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step
       } else {
         add(*slot.state, piece);
       }
-      if (progress) progress(stage, reader->steps_read(), 0);
+      if (report) report(stage, reader->steps_read(), 0);
     }
     if (filled == 0) return false;
     slot.index = index++;
@@ -121,7 +134,7 @@ Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step
     pass.tree.push(slot.index, 1, std::move(*slot.state));
     slot.state.reset();
   };
-  detail::in_order<Slot>(workers, fill, work, done);
+  detail::in_order_on_workers<Slot>(workers, fill, work, done);
   return pass;
 }
 
@@ -618,10 +631,11 @@ std::function<bool(HistoryChunk&, std::size_t)> pass_two_reader(const Model& mod
                                                                 const Progress& progress) {
   const bool scaled =
       detail::scaling_changes_values(model.normalization, model.options.sentinel_mode);
-  return [&model, &history, progress, scaled](HistoryChunk& chunk, std::size_t max_steps) {
+  return [&model, &history, report = on_this_thread(progress), scaled](HistoryChunk& chunk,
+                                                                       std::size_t max_steps) {
     if (!history.read(chunk, max_steps)) return false;
     if (scaled) detail::apply_scaling(model.normalization, model.options.sentinel_mode, chunk);
-    if (progress) progress("pass 2", history.steps_read(), model.steps);
+    if (report) report("pass 2", history.steps_read(), model.steps);
     return true;
   };
 }

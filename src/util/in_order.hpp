@@ -1,5 +1,6 @@
-// Work on a few threads while the caller reads what comes next, its results taken in order
-// (internal): how a pass over a history keeps every core busy with segments of its own.
+// Work on a few threads while the next item is read, its results taken in order (internal): how
+// a pass over a history keeps every core busy with segments of its own, and the CSV reader with
+// blocks of its own.
 #pragma once
 
 #include <condition_variable>
@@ -66,6 +67,16 @@ class Workers {
   std::vector<std::thread> threads_;
 };
 
+// Every step on the calling thread, one item after the other.
+template <class Slot, class Fill, class Work, class Done>
+void alone(Fill& fill, Work& work, Done& done) {
+  Slot slot;
+  while (fill(slot)) {
+    work(slot);
+    done(slot);
+  }
+}
+
 // Runs a sequence of items through three steps: fill(slot) on the calling thread puts the next
 // item into a slot and returns whether there was one; work(slot) runs on one of `threads`
 // workers; done(slot) runs on the calling thread, item after item in the order they were filled.
@@ -79,14 +90,7 @@ class Workers {
 // being worked on are waited for. No work runs once in_order has returned.
 template <class Slot, class Fill, class Work, class Done>
 void in_order(std::size_t threads, Fill&& fill, Work&& work, Done&& done) {
-  if (threads <= 1) {
-    Slot slot;
-    while (fill(slot)) {
-      work(slot);
-      done(slot);
-    }
-    return;
-  }
+  if (threads <= 1) return alone<Slot>(fill, work, done);
   std::vector<Slot> slots(threads + 1);
   // The items being worked on, oldest first: the future of each and its slot.
   std::deque<std::pair<std::future<void>, Slot*>> running;
@@ -124,6 +128,137 @@ void in_order(std::size_t threads, Fill&& fill, Work&& work, Done&& done) {
     if (filling && first_error) std::rethrow_exception(first_error);
     throw;
   }
+}
+
+// The same three steps with no thread of their own for fill and done: each of `threads` threads
+// (the caller one of them) fills the next item, works on it, and then does whichever items are
+// worked on and next in order, so a reader that hands out items no faster than they are worked
+// on keeps no thread waiting for it. fill and done calls never overlap, and each runs in item
+// order, but on any of the threads; up to 2 threads slots are in use (a slot may keep its
+// storage). With threads <= 1 every step runs on the calling thread, one item after the other.
+//
+// Errors are those of a run on one thread, as in_order's: the first in item order is thrown
+// (fill's of item k comes after work's and done's of the items before k). No item is filled once
+// an error is met; the items being worked on are finished (and done, when they come before the
+// error). No work runs once in_order_on_workers has returned.
+template <class Slot, class Fill, class Work, class Done>
+void in_order_on_workers(std::size_t threads, Fill&& fill, Work&& work, Done&& done) {
+  if (threads <= 1) return alone<Slot>(fill, work, done);
+  constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+  std::vector<Slot> slots(2 * threads);
+  std::vector<Slot*> free_slots;
+  for (auto it = slots.rbegin(); it != slots.rend(); ++it) free_slots.push_back(&*it);
+  // The items filled and not yet done, oldest first (item `first` at the front), and whether
+  // each is worked on.
+  std::deque<std::pair<Slot*, bool>> pending;
+  std::size_t first = 0, filled = 0;
+  bool ended = false;      // no item is to be filled: fill found none, or an error was met
+  bool finishing = false;  // some thread is doing the items in order
+  std::size_t error_at = kNone;
+  std::exception_ptr error;
+  std::mutex state;               // all the above
+  std::condition_variable freed;  // a slot came free, or the items ended
+  std::mutex serial;              // held by fill and done, and taken before `state`
+  const auto fail = [&](std::size_t item, std::exception_ptr e) {  // with `state` held
+    if (item < error_at) {
+      error_at = item;
+      error = std::move(e);
+    }
+    ended = true;
+    freed.notify_all();
+  };
+  // Does the items worked on and next in order, until the next is not (or an error comes first).
+  const auto finish = [&] {
+    const std::lock_guard in_turn(serial);
+    std::unique_lock lock(state);
+    while (!pending.empty() && pending.front().second && first < error_at) {
+      Slot* slot = pending.front().first;
+      const std::size_t item = first;
+      lock.unlock();
+      std::exception_ptr failed;
+      try {
+        done(*slot);
+      } catch (...) {
+        failed = std::current_exception();
+      }
+      lock.lock();
+      pending.pop_front();
+      ++first;
+      free_slots.push_back(slot);
+      freed.notify_all();
+      if (failed) fail(item, failed);
+    }
+    finishing = false;
+  };
+  const auto serve = [&] {
+    for (;;) {
+      Slot* slot = nullptr;
+      {
+        std::unique_lock lock(state);
+        freed.wait(lock, [&] { return ended || !free_slots.empty(); });
+        if (ended) return;
+        slot = free_slots.back();
+        free_slots.pop_back();
+      }
+      std::size_t item = 0;
+      {
+        const std::lock_guard in_turn(serial);
+        {
+          const std::lock_guard lock(state);
+          if (ended) {
+            free_slots.push_back(slot);
+            freed.notify_all();
+            return;
+          }
+          item = filled;
+        }
+        bool more = false;
+        std::exception_ptr failed;
+        try {
+          more = fill(*slot);
+        } catch (...) {
+          failed = std::current_exception();
+        }
+        const std::lock_guard lock(state);
+        free_slots.push_back(slot);
+        if (failed) {
+          fail(item, failed);
+          return;
+        }
+        if (!more) {
+          ended = true;
+          freed.notify_all();
+          return;
+        }
+        free_slots.pop_back();
+        ++filled;
+        pending.emplace_back(slot, false);
+      }
+      std::exception_ptr failed;
+      try {
+        work(*slot);
+      } catch (...) {
+        failed = std::current_exception();
+      }
+      {
+        const std::lock_guard lock(state);
+        if (failed) {
+          fail(item, failed);
+          continue;  // the loop ends: `ended` is set
+        }
+        pending[item - first].second = true;
+        if (finishing || item != first) continue;
+        finishing = true;
+      }
+      finish();
+    }
+  };
+  {
+    std::vector<std::jthread> helpers;
+    for (std::size_t k = 1; k < threads; ++k) helpers.emplace_back(serve);
+    serve();
+  }
+  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace critter::detail
