@@ -20,6 +20,7 @@
 #include "critter/model_io.hpp"
 #include "critter/motion.hpp"
 #include "critter/simulate.hpp"
+#include "learn/progress.hpp"
 #include "report/scoring.hpp"
 #include "test_util.hpp"
 #include "util/rng.hpp"
@@ -467,8 +468,8 @@ TEST(Learn, EachPassTellsHowLongItWaitedForTheHistory) {
 }
 
 // Progress is told on the calling thread alone (Python checks for Ctrl-C there), though the
-// passes read their chunks on any of their threads; it is told for both passes, and its steps
-// never go back within a pass.
+// passes read their chunks on any of their threads; it is told for both passes, its steps never
+// go back within a pass, and each pass ends with all its steps, told once.
 TEST(Learn, ProgressIsToldOnTheCallingThread) {
   TempDir dir;
   write_history(dir / "h.csv", critter_history(60000, 6), HistoryFormat::csv);
@@ -488,8 +489,31 @@ TEST(Learn, ProgressIsToldOnTheCallingThread) {
     for (const auto& [stage, done] : steps) {
       EXPECT_GE(done.size(), 2u) << stage << " " << threads;
       EXPECT_TRUE(std::is_sorted(done.begin(), done.end())) << stage << " " << threads;
+      // Told once more at the end of the pass, whichever thread read its last chunk.
+      EXPECT_EQ(done.back(), 60000u) << stage << " " << threads;
+      EXPECT_EQ(std::count(done.begin(), done.end(), 60000u), 1) << stage << " " << threads;
     }
   }
+}
+
+// The passes' progress: a call from another thread is dropped, and the end of a pass is told
+// once, unless its steps were the last told.
+TEST(Learn, CallerProgressTellsOnlyOnTheCallersThreadAndEndsOnce) {
+  std::vector<std::size_t> told;
+  detail::CallerProgress report(
+      [&](std::string_view, std::size_t done, std::size_t) { told.push_back(done); });
+  report("pass 1", 4096, 0);
+  std::thread([&] { report("pass 1", 8192, 0); }).join();
+  report.end("pass 1", 8192, 0);
+  report.end("pass 1", 8192, 0);
+  EXPECT_EQ(told, (std::vector<std::size_t>{4096, 8192}));
+  report("pass 2", 100, 0);
+  report.end("pass 2", 100, 0);
+  EXPECT_EQ(told, (std::vector<std::size_t>{4096, 8192, 100}));
+  // From another thread, end() tells nothing either.
+  std::thread([&] { report.end("pass 2", 200, 0); }).join();
+  EXPECT_EQ(told.size(), 3u);
+  EXPECT_FALSE(detail::CallerProgress(Progress{}));
 }
 
 TEST(Learn, ThreadCountDoesNotChangeTheModel) {

@@ -17,6 +17,7 @@
 #include "critter/error.hpp"
 #include "learn/normalization.hpp"
 #include "learn/pass_two.hpp"
+#include "learn/progress.hpp"
 #include "learn/segments.hpp"
 #include "learn/sources.hpp"
 #include "learn/team.hpp"
@@ -28,17 +29,6 @@ namespace {
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-// Progress is told on the thread that called learn (see Progress), but the passes read their
-// chunks on whichever of their threads is free: calls from the others are dropped, and the next
-// call from this thread counts their steps too.
-Progress on_this_thread(const Progress& progress) {
-  if (!progress) return {};
-  return [progress, caller = std::this_thread::get_id()](std::string_view stage, std::size_t done,
-                                                         std::size_t total) {
-    if (std::this_thread::get_id() == caller) progress(stage, done, total);
-  };
 }
 
 // reader(chunk, max_steps), its seconds added to waited.
@@ -83,7 +73,7 @@ template <class State, class Make, class Add>
 Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step, const char* stage,
                            const Progress& progress, double& waited, std::size_t threads,
                            Make&& make, Add&& add, std::function<void(State&)> merged = {}) {
-  const Progress report = on_this_thread(progress);
+  detail::CallerProgress report(progress);
   const auto reader = source.open();
   Pass<State> pass{reader->header(), {}};
   pass.tree.on_merged(std::move(merged));
@@ -135,6 +125,7 @@ Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step
     slot.state.reset();
   };
   detail::in_order_on_workers<Slot>(workers, fill, work, done);
+  report.end(stage, reader->steps_read(), 0);
   return pass;
 }
 
@@ -625,19 +616,22 @@ Groups in_senses(const Groups& groups, const std::vector<std::size_t>& senses) {
   return out;
 }
 
-// The reader of pass 2: scaled as pass 1 was, telling progress.
-std::function<bool(HistoryChunk&, std::size_t)> pass_two_reader(const Model& model,
-                                                                HistoryReader& history,
-                                                                const Progress& progress) {
+// Pass 2 over a reader of the history, scaled as pass 1 was, telling progress.
+void pass_two(Model& model, HistoryReader& history, const Progress& progress, detail::Team& team,
+              std::size_t first_step) {
   const bool scaled =
       detail::scaling_changes_values(model.normalization, model.options.sentinel_mode);
-  return [&model, &history, report = on_this_thread(progress), scaled](HistoryChunk& chunk,
-                                                                       std::size_t max_steps) {
-    if (!history.read(chunk, max_steps)) return false;
-    if (scaled) detail::apply_scaling(model.normalization, model.options.sentinel_mode, chunk);
-    if (report) report("pass 2", history.steps_read(), model.steps);
-    return true;
-  };
+  detail::CallerProgress report(progress);
+  learn_actions_from(
+      model,
+      [&](HistoryChunk& chunk, std::size_t max_steps) {
+        if (!history.read(chunk, max_steps)) return false;
+        if (scaled) detail::apply_scaling(model.normalization, model.options.sentinel_mode, chunk);
+        if (report) report("pass 2", history.steps_read(), model.steps);
+        return true;
+      },
+      team, first_step);
+  report.end("pass 2", history.steps_read(), model.steps);
 }
 
 Model learn_from(detail::HistorySource& source, const LearnOptions& options,
@@ -648,7 +642,7 @@ Model learn_from(detail::HistorySource& source, const LearnOptions& options,
   std::unique_ptr<HistoryReader> reader;
   detail::agree(team, [&] { reader = source.open(); });
   const std::uint64_t spilled = source.spilled_bytes();
-  learn_actions_from(model, pass_two_reader(model, *reader, progress), team, first_step);
+  pass_two(model, *reader, progress, team, first_step);
   if (spilled > 0) {
     model.timings.amounts.emplace_back("pass 2", "bytes from the spill",
                                        static_cast<double>(spilled));
@@ -755,7 +749,7 @@ Model learn_structure(const HistoryHeader& header, const SenseStatistics& statis
 }
 
 void learn_actions(Model& model, HistoryReader& history, const Progress& progress) {
-  learn_actions_from(model, pass_two_reader(model, history, progress), detail::solo_team(), 0);
+  pass_two(model, history, progress, detail::solo_team(), 0);
 }
 
 namespace {
