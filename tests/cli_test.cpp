@@ -553,6 +553,28 @@ TEST(Cli, ErrorsOfTheMachineAreBadInputAndLeaveNothing) {
   EXPECT_FALSE(std::filesystem::exists(dir / "new"));
 }
 
+// A spill that meets a full disk (a file size limit below its 3.7 MB, above every file of the
+// model's) is dropped, and pass 2 parses the history again: the same model, and no bytes from
+// the spill in --timings.
+TEST(Cli, ASpillThatMeetsAFullDiskIsDroppedAndTheHistoryParsedAgain) {
+  TempDir dir;
+  const std::string h = (dir / "h.csv").string();
+  ASSERT_EQ(run(dir, "simulate --steps 20000 -q -o " + h).code, 0);
+  const Outcome free = run(dir, "learn " + h + " -q --timings -o " + (dir / "a").string());
+  ASSERT_EQ(free.code, 0) << free.err;
+  EXPECT_NE(free.out.find("MB from the spill"), std::string::npos) << free.out;
+  // (ulimit -f counts blocks of 512 bytes in some shells, of 1024 in others: 1 or 2 MB.)
+  const std::string limited = "sh -c 'ulimit -f 2048; exec " + std::string(CRITTER_EXE) +
+                              " learn " + h + " -q --timings -o " + (dir / "b").string() + "' >" +
+                              (dir / "out.txt").string() + " 2>&1";
+  const int status = std::system(limited.c_str());
+  const std::string out = read_file(dir / "out.txt");
+  ASSERT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 0) << out;
+  EXPECT_NE(out.find("time pass 2"), std::string::npos) << out;
+  EXPECT_EQ(out.find("MB from the spill"), std::string::npos) << out;
+  EXPECT_EQ(read_file(dir / "b" / "model.json"), read_file(dir / "a" / "model.json"));
+}
+
 TEST(Cli, AnotherToolsTruthFileIsNotedAndLeftOut) {
   TempDir dir;
   ASSERT_EQ(run(dir, "simulate --steps 3000 -q -o " + (dir / "h.csv").string()).code, 0);

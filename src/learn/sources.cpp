@@ -1,9 +1,11 @@
 #include "learn/sources.hpp"
 
 #include <fcntl.h>
+#include <sys/uio.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cstdint>
 #include <cstdio>
@@ -48,66 +50,79 @@ class Spill {
     std::error_code error;
     const auto folder = std::filesystem::temp_directory_path(error);
     if (error) return;
-    int fd = ::open(folder.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
-    if (fd < 0) {
+    fd_ = ::open(folder.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
+    if (fd_ < 0) {
       // A filesystem without anonymous files: a named one, unlinked at once.
       std::string name = (folder / "critter-spill-XXXXXX").string();
-      fd = ::mkstemp(name.data());
-      if (fd < 0) return;
+      fd_ = ::mkostemp(name.data(), O_CLOEXEC);
+      if (fd_ < 0) return;
       ::unlink(name.c_str());
     }
-    file_ = ::fdopen(fd, "w+b");
-    if (file_ == nullptr) {
-      ::close(fd);
-      return;
-    }
-    std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
   }
   ~Spill() {
-    if (file_ == nullptr) return;
+    if (fd_ < 0) return;
     // The file's last close frees its pages, some 10 ms for 10^6 critter steps: done on a thread
     // of its own, while the caller goes on (writes the model).
-    const int last = ::fcntl(::fileno(file_), F_DUPFD_CLOEXEC, 0);  // not inherited by a child
-    std::fclose(file_);
-    if (last < 0) return;
     try {
-      std::thread([last] { ::close(last); }).detach();
+      std::thread([fd = fd_] { ::close(fd); }).detach();
     } catch (const std::system_error&) {
-      ::close(last);
+      ::close(fd_);
     }
   }
   Spill(const Spill&) = delete;
   Spill& operator=(const Spill&) = delete;
 
-  bool ok() const { return file_ != nullptr && !failed_; }
+  bool ok() const { return fd_ >= 0 && !failed_; }
+  // The chunk's arrays are written as they are, with no buffer between (a copy of every byte).
   void write(const HistoryChunk& chunk) {
     if (!ok() || chunk.steps == 0) return;
     const std::size_t ns = chunk.sense_count, na = chunk.action_count;
     const std::size_t labels = chunk.episodes.empty() ? 0 : chunk.steps;
     // The labels' bits, exactly: the ranks of a distributed run each spill their own steps, and
     // their labels must stay those of the whole history.
-    failed_ = failed_ ||
-              std::fwrite(chunk.senses.data(), sizeof(double), chunk.steps * ns, file_) !=
-                  chunk.steps * ns ||
-              std::fwrite(chunk.actions.data(), sizeof(double), chunk.steps * na, file_) !=
-                  chunk.steps * na ||
-              std::fwrite(chunk.episodes.data(), sizeof(std::int64_t), labels, file_) != labels;
+    std::array<::iovec, 3> parts = {
+        ::iovec{const_cast<double*>(chunk.senses.data()), chunk.steps * ns * sizeof(double)},
+        ::iovec{const_cast<double*>(chunk.actions.data()), chunk.steps * na * sizeof(double)},
+        ::iovec{const_cast<std::int64_t*>(chunk.episodes.data()), labels * sizeof(std::int64_t)}};
+    const std::size_t bytes = parts[0].iov_len + parts[1].iov_len + parts[2].iov_len;
+    failed_ = !write_all(parts);
     blocks_.push_back({chunk.steps, bytes_});
-    bytes_ += chunk.steps * (ns + na) * sizeof(double) + labels * sizeof(std::int64_t);
+    bytes_ += bytes;
     steps_ += chunk.steps;
   }
   // Whether the whole history went in.
-  bool finish() {
-    failed_ = failed_ || !ok() || std::fflush(file_) != 0;
-    return ok();
-  }
+  bool finish() const { return ok(); }
   std::size_t steps() const { return steps_; }
   const std::vector<Block>& blocks() const { return blocks_; }
   std::uint64_t bytes() const { return bytes_; }
-  int descriptor() const { return ::fileno(file_); }
+  int descriptor() const { return fd_; }
 
  private:
-  std::FILE* file_ = nullptr;
+  // Writes the parts at the end of what is written, whatever the pieces the kernel takes at once;
+  // false on an error (a full disk).
+  bool write_all(std::array<::iovec, 3>& parts) {
+    std::size_t first = 0;
+    for (;;) {
+      while (first < parts.size() && parts[first].iov_len == 0) ++first;
+      if (first == parts.size()) return true;
+      const ssize_t wrote =
+          ::pwritev(fd_, parts.data() + first, static_cast<int>(parts.size() - first),
+                    static_cast<off_t>(written_));
+      if (wrote < 0 && errno == EINTR) continue;
+      if (wrote <= 0) return false;
+      written_ += static_cast<std::uint64_t>(wrote);
+      for (auto left = static_cast<std::size_t>(wrote); left > 0;) {
+        const std::size_t part = std::min(left, parts[first].iov_len);
+        parts[first].iov_base = static_cast<char*>(parts[first].iov_base) + part;
+        parts[first].iov_len -= part;
+        left -= part;
+        if (parts[first].iov_len == 0) ++first;
+      }
+    }
+  }
+
+  int fd_ = -1;
+  std::uint64_t written_ = 0;  // bytes in the file
   std::vector<Block> blocks_;
   std::uint64_t bytes_ = 0;
   std::size_t steps_ = 0;
