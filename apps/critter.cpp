@@ -338,41 +338,74 @@ struct DemoCommand {
 
 // Each stage's work that has a ceiling, set against what this machine does now
 // (learn/ceilings.hpp): how long the work would take at that speed, against the stage's time
-// above.
-void print_ceilings(const Model& model) {
+// above; then each pass against the sum of its ceilings: its reading (the history files or the
+// spill) and its work (pass 1's statistics, whose pair sums are a part of them; pass 2's motion
+// fields). `inputs` are the history files (the reading's ceiling is measured on them).
+void print_ceilings(const Model& model, std::span<const fs::path> inputs) {
+  const std::size_t threads = detail::thread_count(model.options.threads);
+  const char* const plural = threads == 1 ? "" : "s";
+  // Each stage's ceilings: of its reading, of its statistics or motion fields, of its pair sums.
+  struct Sum {
+    double reading = 0, work = 0, pairs = 0;
+  };
+  std::map<std::string, Sum> sums;
   for (const auto& [stage, what, amount] : model.timings.amounts) {
     if (!(amount > 0)) continue;
+    Sum& sum = sums[stage];
     if (what == "pair-steps") {
-      const double speed = detail::pair_kernel_speed(model.header.sense_count(),
-                                                     detail::thread_count(model.options.threads));
+      const double speed = detail::pair_kernel_speed(model.header.sense_count(), threads);
+      sum.pairs = amount / speed;
       fmt::print(
           "  ceiling of {}: its {:.3g} pair-steps take {:.3f} s at the pair kernel's speed here "
           "now ({:.1f} G pair-steps/s)\n",
           stage, amount, amount / speed, speed / 1e9);
     } else if (what == "steps of statistics") {
-      const std::size_t threads = detail::thread_count(model.options.threads);
       const double speed =
           detail::statistics_speed(model.header.sense_count(), model.options.statistics, threads);
       if (!(speed > 0)) continue;
+      sum.work = amount / speed;
       fmt::print(
           "  ceiling of {}: its {:.0f} steps of statistics take {:.3f} s at their speed here now "
           "({:.3g} M steps/s on {} thread{}, 512 steps over and over)\n",
-          stage, amount, amount / speed, speed / 1e6, threads, threads == 1 ? "" : "s");
+          stage, amount, amount / speed, speed / 1e6, threads, plural);
     } else if (what == "steps") {
-      const std::size_t threads = detail::thread_count(model.options.threads);
       const double speed = detail::motion_field_speed(model, threads);
       if (!(speed > 0)) continue;
+      sum.work = amount / speed;
       fmt::print(
           "  ceiling of {}: its {:.0f} steps of motion fields take {:.3f} s at the detectors' "
           "speed here now ({:.3g} M steps/s on {} thread{}, 512 steps over and over)\n",
-          stage, amount, amount / speed, speed / 1e6, threads, threads == 1 ? "" : "s");
+          stage, amount, amount / speed, speed / 1e6, threads, plural);
+    } else if (what == "steps from the history files") {
+      const double speed = detail::history_reading_speed(inputs, threads);
+      if (!(speed > 0)) continue;
+      sum.reading += amount / speed;
+      fmt::print(
+          "  ceiling of {}: its {:.0f} steps from the history files take {:.3f} s at the "
+          "reader's speed here now ({:.3g} M steps/s: one reader on the first {} steps over and "
+          "over, times {} thread{})\n",
+          stage, amount, amount / speed, speed / 1e6,
+          std::min(model.steps, detail::history_reading_steps(model.header.sense_count() +
+                                                              model.header.action_count())),
+          threads, plural);
     } else if (what == "bytes from the spill") {
       const double speed = detail::memory_copy_speed();
+      sum.reading += amount / speed;
       fmt::print(
           "  ceiling of {}: its {:.0f} MB from the spill take {:.3f} s at memory speed here now "
           "({:.1f} GB/s)\n",
           stage, amount / 1e6, amount / speed, speed / 1e9);
     }
+  }
+  for (const auto& [stage, seconds] : model.timings.stages) {
+    const auto found = sums.find(stage);
+    if (found == sums.end()) continue;
+    const Sum& sum = found->second;
+    // The pair sums are a part of the statistics; alone, where those have no ceiling.
+    const double ceiling = sum.reading + (sum.work > 0 ? sum.work : sum.pairs);
+    if (!(ceiling > 0)) continue;
+    fmt::print("  {} against its ceilings: {:.3f} s, {:.2f} times their sum of {:.3f} s\n", stage,
+               seconds, seconds / ceiling, ceiling);
   }
 }
 
@@ -473,7 +506,7 @@ struct LearnCommand {
         fmt::print("  time {}: {:.3f} s{}\n", stage, seconds,
                    parts.empty() ? "" : fmt::format(" ({})", parts));
       }
-      print_ceilings(model);
+      print_ceilings(model, inputs);
     }
     std::optional<Diagnosis> result;
     if (diagnose_given->count() > 0) {

@@ -195,6 +195,20 @@ TEST(Cli, LearnWritesTheModelAndSaysWhatItFound) {
   EXPECT_NE(timed.out.find(" M steps/s on 1 thread, 512 steps over and over)"), std::string::npos)
       << timed.out;
   EXPECT_EQ(timed.out.find("MB from the spill"), std::string::npos) << timed.out;
+  // Both passes parsed the file (no spill), against the reader's speed on its first steps; and
+  // each pass against the sum of its ceilings.
+  for (const char* pass : {"pass 1", "pass 2"}) {
+    EXPECT_NE(timed.out.find(std::string("  ceiling of ") + pass +
+                             ": its 3000 steps from the history files take "),
+              std::string::npos)
+        << timed.out;
+    EXPECT_NE(timed.out.find(std::string("  ") + pass + " against its ceilings: "),
+              std::string::npos)
+        << timed.out;
+  }
+  EXPECT_NE(timed.out.find("one reader on the first 3000 steps over and over, times 1 thread)"),
+            std::string::npos)
+      << timed.out;
   EXPECT_EQ(read_file(dir / "out3" / "model.json"), read_file(dir / "out" / "model.json"));
 }
 

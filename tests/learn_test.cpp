@@ -747,7 +747,7 @@ TEST(Learn, TheSpillChangesNothingInTheModel) {
   ::setenv("TMPDIR", spills.c_str(), 1);
   History h = critter_history(3000, 4);
   write_history(dir / "h.csv", h, HistoryFormat::csv);
-  for (double& v : h.senses) v *= 7.0;  // physical units: minmax scaling
+  for (double& v : h.senses) v *= 7.0;  // physical units: scaled by their fences
   write_history(dir / "units.csv", h, HistoryFormat::csv);
   for (const char* name : {"h.csv", "units.csv"}) {
     LearnOptions spilled, parsed;
@@ -759,30 +759,47 @@ TEST(Learn, TheSpillChangesNothingInTheModel) {
   }
   // The work that --timings sets against this machine's ceilings: the pair-steps of one pass of
   // statistics, also for values in physical units (the raw statistics stop at the first chunk
-  // outside [-1, 1], before adding it; the scaled pass adds every step); pass 2's steps; and the
-  // spill read back in pass 2, absent without a spill.
-  const double pairs = 3000.0 * 21.0 * 20.0 / 2.0;
-  const auto amount = [](const Model& m, const std::string& what) {
-    for (const auto& [stage, name, value] : m.timings.amounts) {
-      if (name == what) return value;
+  // outside [-1, 1], before adding it; the scaled pass adds every step); pass 2's steps; and what
+  // each pass read: the history files, or the spill (absent without a spill).
+  const double pairs = 3000.0 * 21.0 * 20.0 / 2.0, bytes = 3000.0 * (21 + 2) * 8;
+  const auto amount = [](const Model& m, const std::string& stage, const std::string& what) {
+    for (const auto& [of, name, value] : m.timings.amounts) {
+      if (of == stage && name == what) return value;
     }
     return -1.0;
   };
+  const std::string files = "steps from the history files", spill = "bytes from the spill";
   LearnOptions parsed;
   parsed.spill = false;
   const Model plain = learn(dir / "h.csv", LearnOptions{});
-  EXPECT_EQ(amount(plain, "pair-steps"), pairs);
-  EXPECT_EQ(amount(plain, "bytes from the spill"), 3000.0 * (21 + 2) * 8);
-  EXPECT_EQ(amount(learn(dir / "h.csv", parsed), "bytes from the spill"), -1.0);
+  EXPECT_EQ(amount(plain, "pass 1", "pair-steps"), pairs);
+  EXPECT_EQ(amount(plain, "pass 1", files), 3000.0);
+  EXPECT_EQ(amount(plain, "pass 1", spill), -1.0);
+  EXPECT_EQ(amount(plain, "pass 2", spill), bytes);
+  EXPECT_EQ(amount(plain, "pass 2", files), -1.0);
+  const Model unspilled = learn(dir / "h.csv", parsed);
+  EXPECT_EQ(amount(unspilled, "pass 1", files), 3000.0);
+  EXPECT_EQ(amount(unspilled, "pass 2", files), 3000.0);
+  EXPECT_EQ(amount(unspilled, "pass 2", spill), -1.0);
   // Pass 2 adds the motion fields of every step, from the spill or not.
-  EXPECT_EQ(amount(plain, "steps"), 3000.0);
-  EXPECT_EQ(amount(learn(dir / "h.csv", parsed), "steps"), 3000.0);
-  EXPECT_EQ(amount(learn(dir / "units.csv", LearnOptions{}), "pair-steps"), pairs);
+  EXPECT_EQ(amount(plain, "pass 2", "steps"), 3000.0);
+  EXPECT_EQ(amount(unspilled, "pass 2", "steps"), 3000.0);
+  // In physical units, the pass that finds the fences and the scaled pass 1 read the spill.
+  const Model units = learn(dir / "units.csv", LearnOptions{});
+  EXPECT_EQ(amount(units, "pass 1", "pair-steps"), pairs);
+  EXPECT_EQ(amount(units, "pass 1", files), 3000.0);
+  EXPECT_EQ(amount(units, "pass 1", spill), 2 * bytes);
   // Two passes of statistics: the raw one, then (the sonars' saturation at 1 taken as missing)
-  // the scaled one.
+  // the scaled one, after the pass that finds the sentinels: two passes over the spill.
   LearnOptions missing;
   missing.sentinel_mode = SentinelMode::missing;
-  EXPECT_EQ(amount(learn(dir / "h.csv", missing), "pair-steps"), 2 * pairs);
+  const Model sentinels = learn(dir / "h.csv", missing);
+  EXPECT_EQ(amount(sentinels, "pass 1", "pair-steps"), 2 * pairs);
+  EXPECT_EQ(amount(sentinels, "pass 1", spill), 2 * bytes);
+  // A history in memory reads no files.
+  const Model memory = learn(h, LearnOptions{});
+  EXPECT_EQ(amount(memory, "pass 1", files), -1.0);
+  EXPECT_EQ(amount(memory, "pass 2", files), -1.0);
   // The spills were made there, and none is left.
   EXPECT_EQ(std::filesystem::temp_directory_path(), spills);
   EXPECT_TRUE(std::filesystem::is_empty(spills));

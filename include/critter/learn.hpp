@@ -188,8 +188,10 @@ struct StageTimings {
   // has "pair-steps", the |a - b| terms that its d1 sums added (ns (ns - 1) / 2 per step, over
   // every pass that kept statistics), and "steps of statistics", the steps those passes added
   // (binned, summed in pairs, their extremes kept); "pass 2" has "steps", those whose motion fields
-  // it added, and "bytes from the spill" when it read the history back from the spill. Under
-  // mpirun, rank 0's own share. `learn --timings` sets them against what this machine does.
+  // it added. Each pass that read history files has "steps from the history files" (over all its
+  // passes: a CSV parsed, an NPY folder copied), and "bytes from the spill" when it read the
+  // history back from the spill. Under mpirun, rank 0's own share. `learn --timings` sets them
+  // against what this machine does.
   std::vector<std::tuple<std::string, std::string, double>> amounts;
   friend bool operator==(const StageTimings&, const StageTimings&) { return true; }
 };

@@ -4,8 +4,10 @@
 #include <chrono>
 #include <cstdint>
 #include <cstring>
+#include <exception>
 #include <vector>
 
+#include "critter/history.hpp"
 #include "critter/sense_statistics.hpp"
 #include "learn/pass_two.hpp"
 #include "learn/segments.hpp"
@@ -87,6 +89,25 @@ double memory_copy_speed() {
     from[to[bytes / 2] & 1] ^= 1;  // keeps the copies from being merged or dropped
     return static_cast<double>(bytes);
   });
+}
+
+double history_reading_speed(std::span<const std::filesystem::path> paths, std::size_t threads) {
+  try {
+    const HistoryHeader header = open_histories(paths)->header();
+    const std::size_t steps = history_reading_steps(header.sense_count() + header.action_count());
+    HistoryChunk chunk;
+    const double one = best_rate([&] {
+      const auto reader = open_histories(paths);
+      std::size_t read = 0;
+      while (read < steps && reader->read(chunk, std::min<std::size_t>(4096, steps - read))) {
+        read += chunk.steps;
+      }
+      return static_cast<double>(read);
+    });
+    return one * static_cast<double>(std::max<std::size_t>(threads, 1));
+  } catch (const std::exception&) {
+    return 0.0;
+  }
 }
 
 double motion_field_speed(const Model& model, std::size_t threads) {

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <cstddef>
+#include <filesystem>
+#include <span>
 
 #include "critter/learn.hpp"
 #include "critter/sense_statistics.hpp"
@@ -25,6 +27,16 @@ double statistics_speed(std::size_t ns, const SenseStatisticsOptions& options, s
 // Bytes per second that memcpy moves between two buffers of 64 MB: the most that reading a
 // spill back (copied from the page cache) can do.
 double memory_copy_speed();
+
+// Steps per second of reading history files (open_histories: a CSV parsed, an NPY folder
+// copied): one reader on one thread reading their first history_reading_steps(width) steps over
+// and over, times `threads` (a CSV is parsed on that many). 0 when the files cannot be read.
+double history_reading_speed(std::span<const std::filesystem::path> paths, std::size_t threads);
+// 20 000 steps, or fewer for a wide history: 2^21 values, at least 64 steps.
+constexpr std::size_t history_reading_steps(std::size_t width) {
+  const std::size_t steps = (std::size_t{1} << 21) / (width > 0 ? width : 1);
+  return steps < 64 ? 64 : steps > 20000 ? 20000 : steps;
+}
 
 // Steps per second of pass 2's motion fields on `threads` threads: one thread adding the same
 // chunk of 512 steps, over and over, to one accumulator per sensorium of the model (its own

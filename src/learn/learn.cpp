@@ -639,14 +639,23 @@ Model learn_from(detail::HistorySource& source, const LearnOptions& options,
                  std::size_t first_step = 0) {
   detail::agree(team, [&] { check_learn_options(options); });
   Model model = learn_structure_from(source, options, progress, team, first_step);
+  // What each pass read, for the ceilings of its reading (this rank's, as every amount).
+  const auto read_by = [&](const char* stage, std::uint64_t steps, std::uint64_t bytes) {
+    if (team.rank() != 0) return;
+    if (steps > 0) {
+      model.timings.amounts.emplace_back(stage, "steps from the history files",
+                                         static_cast<double>(steps));
+    }
+    if (bytes > 0) {
+      model.timings.amounts.emplace_back(stage, "bytes from the spill", static_cast<double>(bytes));
+    }
+  };
+  const std::uint64_t steps = source.steps_from_files(), bytes = source.bytes_from_spill();
+  read_by("pass 1", steps, bytes);
   std::unique_ptr<HistoryReader> reader;
   detail::agree(team, [&] { reader = source.open(); });
-  const std::uint64_t spilled = source.spilled_bytes();
   pass_two(model, *reader, progress, team, first_step);
-  if (spilled > 0) {
-    model.timings.amounts.emplace_back("pass 2", "bytes from the spill",
-                                       static_cast<double>(spilled));
-  }
+  read_by("pass 2", source.steps_from_files() - steps, source.bytes_from_spill() - bytes);
   return model;
 }
 

@@ -131,8 +131,10 @@ class Spill {
 
 class SpillReader final : public HistoryReader {
  public:
-  SpillReader(const Spill& spill, const HistoryHeader& header, const std::filesystem::path& source)
-      : HistoryReader(source), spill_(spill) {
+  // Adds the bytes it reads to `bytes`.
+  SpillReader(const Spill& spill, const HistoryHeader& header, const std::filesystem::path& source,
+              std::uint64_t& bytes)
+      : HistoryReader(source), spill_(spill), bytes_(bytes) {
     header_ = header;
   }
   // Hands out max_steps steps, fewer at the end, from as many blocks as they lie in: a pass that
@@ -162,6 +164,7 @@ class SpillReader final : public HistoryReader {
               actions + within_ * na * sizeof(double));
       read_at(chunk.episodes.data() + done * ne, part * ne * sizeof(std::int64_t),
               labels + within_ * ne * sizeof(std::int64_t));
+      bytes_ += part * ((ns + na) * sizeof(double) + ne * sizeof(std::int64_t));
       done += part;
       within_ += part;
       if (within_ == block.steps) {
@@ -189,6 +192,7 @@ class SpillReader final : public HistoryReader {
   }
 
   const Spill& spill_;
+  std::uint64_t& bytes_;
   std::size_t block_ = 0;   // the block read from
   std::size_t within_ = 0;  // steps of it handed out
 };
@@ -218,6 +222,25 @@ class SpillingReader final : public HistoryReader {
   std::unique_ptr<HistoryReader> reader_;
   Spill& spill_;
   bool& complete_;
+};
+
+// A reader that hands out what `reader` reads, adding its steps to `steps`.
+class CountingReader final : public HistoryReader {
+ public:
+  CountingReader(std::unique_ptr<HistoryReader> reader, std::uint64_t& steps)
+      : HistoryReader(reader->path()), reader_(std::move(reader)), steps_(steps) {
+    header_ = reader_->header();
+  }
+  bool read(HistoryChunk& chunk, std::size_t max_steps) override {
+    const bool more = reader_->read(chunk, max_steps);
+    if (more) steps_ += chunk.steps;
+    steps_read_ = reader_->steps_read();
+    return more;
+  }
+
+ private:
+  std::unique_ptr<HistoryReader> reader_;
+  std::uint64_t& steps_;
 };
 
 // The steps [first, first + count) of a reader's history.
@@ -266,10 +289,13 @@ class FileSource final : public HistorySource {
     if (spill && any_csv_) spill_ = std::make_unique<Spill>();
   }
 
-  std::uint64_t spilled_bytes() const override { return complete_ ? spill_->bytes() : 0; }
+  std::uint64_t steps_from_files() const override { return steps_from_files_; }
+  std::uint64_t bytes_from_spill() const override { return bytes_from_spill_; }
   std::unique_ptr<HistoryReader> open() override {
-    if (complete_) return std::make_unique<SpillReader>(*spill_, header_, paths_.front());
-    auto reader = open_reader();
+    if (complete_) {
+      return std::make_unique<SpillReader>(*spill_, header_, paths_.front(), bytes_from_spill_);
+    }
+    auto reader = std::make_unique<CountingReader>(open_reader(), steps_from_files_);
     header_ = reader->header();
     // The first pass fills the spill; a later pass finds it complete, or parses again when the
     // spill failed or the first pass stopped early.
@@ -301,6 +327,7 @@ class FileSource final : public HistorySource {
   HistoryHeader header_;
   bool started_ = false;
   bool complete_ = false;
+  std::uint64_t steps_from_files_ = 0, bytes_from_spill_ = 0;
 };
 
 }  // namespace

@@ -21,9 +21,11 @@ class HistorySource {
   virtual ~HistorySource() = default;
   // A reader from the first step.
   virtual std::unique_ptr<HistoryReader> open() = 0;
-  // The bytes of the spill (a binary copy of the history) that the readers open() now gives
-  // read; 0 when they read the history itself.
-  virtual std::uint64_t spilled_bytes() const { return 0; }
+  // What the readers it gave have read so far: steps from the history files themselves (parsed,
+  // for a CSV), and bytes from the spill (a binary copy of the history). A history in memory
+  // counts neither.
+  virtual std::uint64_t steps_from_files() const { return 0; }
+  virtual std::uint64_t bytes_from_spill() const { return 0; }
 };
 
 // A history in memory (which must outlive the source), checked as it is read.
