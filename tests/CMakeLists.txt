@@ -30,6 +30,7 @@ set(CRITTER_TESTS
   episodes_test
   segments_test
   in_order_test
+  cleanup_test
   cli_test)
 foreach(name IN LISTS CRITTER_TESTS)
   add_executable(${name} ${name}.cpp)

@@ -19,6 +19,7 @@
 #include "learn/options_json.hpp"
 #include "report/figures.hpp"
 #include "util/atomic_file.hpp"
+#include "util/cleanup.hpp"
 #include "util/json_value.hpp"
 
 namespace critter {
@@ -732,7 +733,11 @@ void save_model(const Model& model, const std::filesystem::path& dir, const Repo
   for (const auto& [name, text] : texts) {
     files.push_back(std::make_unique<AtomicFile>(dir / name));
     files.back()->write(text);
+    files.back()->flush();
   }
+  // A SIGINT or SIGTERM now waits until every file is in place; a kill finds none or all of
+  // them, but in the moment of a link each.
+  const detail::SignalsHeld held;
   for (auto& file : files) file->commit();
   folder.keep();
 }

@@ -93,14 +93,29 @@ void AtomicFile::seek(long offset) {
   if (std::fseek(file_, offset, SEEK_SET) != 0) fail("write", errno);
 }
 
-void AtomicFile::commit() {
+void AtomicFile::flush() {
   if (std::fflush(file_) != 0) fail("write", errno);
+}
+
+void AtomicFile::commit() {
+  flush();
   const int fd = ::fileno(file_);
   std::error_code error;
   if (temporary_.empty()) {
-    // Link the anonymous file under a fresh name beside the target, then rename it over the
-    // target (linkat cannot replace a file).
+    // Link the anonymous file as the target where there is none; else under a fresh name beside
+    // it, then rename it over the target (linkat cannot replace a file).
     const std::string proc = fmt::format("/proc/self/fd/{}", fd);
+    if (::linkat(AT_FDCWD, proc.c_str(), AT_FDCWD, path_.c_str(), AT_SYMLINK_FOLLOW) == 0) {
+      std::FILE* file = file_;
+      file_ = nullptr;
+      if (std::fclose(file) != 0) {
+        const int closing = errno;
+        std::filesystem::remove(path_, error);
+        fail("write", closing);
+      }
+      return;
+    }
+    if (errno != EEXIST) fail("write", errno);
     std::string name;
     for (int attempt = 0;; ++attempt) {
       name = fmt::format("{}.{}.{}.partial", path_.string(), ::getpid(), attempt);

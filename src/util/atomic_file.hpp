@@ -25,6 +25,8 @@ class AtomicFile {
   void write(const void* data, std::size_t size);
   // Moves the write position to an absolute byte offset (to patch a header).
   void seek(long offset);
+  // Writes out what is buffered, so that commit() has only to put the file in place.
+  void flush();
   // Flushes and closes the file and puts it in place of the target.
   void commit();
 

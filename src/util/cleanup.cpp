@@ -21,7 +21,15 @@ struct Slot {
 Slot slots[kSlots];
 std::atomic<bool> claiming[kSlots];
 
+// Whether signals wait (SignalsHeld), and the one that came meanwhile (0: none).
+std::atomic<bool> held{false};
+std::atomic<int> pending{0};
+
 void on_signal(int signal) {
+  if (held.load()) {
+    pending.store(signal);
+    return;
+  }
   // Files first, then folders from the last created, which may hold them.
   for (auto& slot : slots) {
     if (slot.kind.load() == 1) ::unlink(slot.path);
@@ -51,6 +59,15 @@ void forget(int slot) {
   if (slot < 0 || slot >= kSlots) return;
   slots[slot].kind.store(0);
   claiming[slot].store(false);
+}
+
+SignalsHeld::SignalsHeld() {
+  held.store(true);
+}
+
+SignalsHeld::~SignalsHeld() {
+  held.store(false);
+  if (const int signal = pending.exchange(0); signal != 0) on_signal(signal);
 }
 
 void install_signal_cleanup() {

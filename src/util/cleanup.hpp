@@ -16,4 +16,15 @@ void forget(int slot);
 // process as the signal would have.
 void install_signal_cleanup();
 
+// While an object of this lives (a command puts its output files in place), SIGINT and SIGTERM
+// wait: the handler notes the signal, and the destructor then ends the process as the signal
+// would have, the output whole. Not nested.
+class SignalsHeld {
+ public:
+  SignalsHeld();
+  ~SignalsHeld();
+  SignalsHeld(const SignalsHeld&) = delete;
+  SignalsHeld& operator=(const SignalsHeld&) = delete;
+};
+
 }  // namespace critter::detail
