@@ -197,7 +197,8 @@ void bind_learn(py::module_& m) {
       .def_property_readonly(
           "timing_amounts", [](const Model& model) { return model.timings.amounts; },
           "(stage, what, how much) of the work that has a ceiling on the machine: pass 1's "
-          "'pair-steps' and pass 2's 'bytes from the spill'.")
+          "'pair-steps' and 'steps of statistics', pass 2's 'steps', and what each pass read: "
+          "'steps from the history files' or 'bytes from the spill'.")
       .def(
           "save",
           [](const Model& model, const std::filesystem::path& outdir, const py::object& history,

@@ -220,17 +220,16 @@ void in_order_on_workers(std::size_t threads, Fill&& fill, Work&& work, Done&& d
           failed = std::current_exception();
         }
         const std::lock_guard lock(state);
-        free_slots.push_back(slot);
-        if (failed) {
-          fail(item, failed);
+        if (failed || !more) {
+          free_slots.push_back(slot);
+          if (failed) {
+            fail(item, failed);
+          } else {
+            ended = true;
+            freed.notify_all();
+          }
           return;
         }
-        if (!more) {
-          ended = true;
-          freed.notify_all();
-          return;
-        }
-        free_slots.pop_back();
         ++filled;
         pending.emplace_back(slot, false);
       }
