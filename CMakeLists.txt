@@ -148,13 +148,25 @@ if(CRITTER_BUILD_CLI)
   target_link_libraries(critter_cli PRIVATE critter::critter nlohmann_json::nlohmann_json fmt::fmt
                                             CLI11::CLI11 critter_warnings)
   if(CRITTER_MPI)
+    # MPI in a module of its own (apps/mpi_module.hpp), which the command line loads only under
+    # mpirun: a command run alone loads none of MPI's libraries. Beside the executable in the
+    # build folder, in <libdir>/critter when installed.
     find_package(MPI REQUIRED COMPONENTS CXX)
-    target_sources(critter_cli PRIVATE apps/mpi_team.cpp)
-    target_link_libraries(critter_cli PRIVATE MPI::MPI_CXX)
+    add_library(critter_mpi MODULE apps/mpi_module.cpp)
+    set_target_properties(critter_mpi PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
+                                                 CXX_VISIBILITY_PRESET hidden)
+    target_link_libraries(critter_mpi PRIVATE MPI::MPI_CXX critter_warnings)
     # Only MPI's C functions are called: without the C++ bindings' header, and with libraries
-    # linked as needed, Open MPI's libmpi_cxx is not loaded at every start (0.5 ms of some 13).
-    target_compile_definitions(critter_cli PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
-    target_link_options(critter_cli PRIVATE -Wl,--as-needed)
+    # linked as needed, Open MPI's libmpi_cxx is not loaded.
+    target_compile_definitions(critter_mpi PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+    target_link_options(critter_mpi PRIVATE -Wl,--as-needed)
+    install(TARGETS critter_mpi LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/critter)
+    file(RELATIVE_PATH critter_mpi_dir ${CMAKE_INSTALL_FULL_BINDIR}
+         ${CMAKE_INSTALL_FULL_LIBDIR}/critter)
+    target_sources(critter_cli PRIVATE apps/mpi_team.cpp)
+    target_compile_definitions(critter_cli PRIVATE CRITTER_MPI_MODULE_DIR="${critter_mpi_dir}")
+    target_link_libraries(critter_cli PRIVATE ${CMAKE_DL_LIBS})
+    add_dependencies(critter_cli critter_mpi)
   else()
     target_sources(critter_cli PRIVATE apps/no_team.cpp)
   endif()

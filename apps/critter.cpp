@@ -647,7 +647,13 @@ int main(int argc, char** argv) {
   // And heaps that give back none of the last 16 MB they freed (util/huge_pages.hpp).
   detail::pad_the_heaps();
   // Under mpirun, this process is a rank of the job until main returns; only rank 0 speaks.
-  const std::unique_ptr<detail::Team> team = join_team(argc, argv);
+  std::unique_ptr<detail::Team> team;
+  try {
+    team = join_team(argc, argv);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "critter: {}\n", e.what());
+    return 1;
+  }
   const bool speaks = team == nullptr || team->rank() == 0;
   // A command ended by Ctrl-C or SIGTERM leaves no partial file and no folder it created.
   detail::install_signal_cleanup();

@@ -1,49 +1,25 @@
-// The MPI team (learn/team.hpp): the ranks of MPI_COMM_WORLD.
-#include <mpi.h>
+// The MPI team (learn/team.hpp): the ranks of MPI_COMM_WORLD, through critter's MPI module
+// (apps/mpi_module.hpp), which is loaded only when mpirun started this process.
+#include <dlfcn.h>
 
-#include <algorithm>
-#include <chrono>
-#include <climits>
-#include <cstdint>
 #include <cstdlib>
+#include <filesystem>
 #include <stdexcept>
-#include <thread>
+#include <string>
+#include <vector>
 
+#include "mpi_module.hpp"
 #include "team.hpp"
 
 namespace critter {
 namespace {
 
-int checked(std::size_t bytes) {
-  if (bytes > static_cast<std::size_t>(INT_MAX)) {
-    throw std::runtime_error("a state of more than 2 GB cannot be sent in one MPI message");
-  }
-  return static_cast<int>(bytes);
-}
-
-// Waits for a collective to complete without spinning: a rank that waits (for rank 0's formation,
-// say) sleeps instead of taking a core from the ranks that work. Polled every 0.1 to 5 ms.
-void wait(MPI_Request& request) {
-  auto pause = std::chrono::microseconds(100);
-  for (int done = 0;;) {
-    MPI_Test(&request, &done, MPI_STATUS_IGNORE);
-    if (done != 0) return;
-    std::this_thread::sleep_for(pause);
-    pause = std::min<std::chrono::microseconds>(2 * pause, std::chrono::milliseconds(5));
-  }
-}
-
 class MpiTeam final : public detail::Team {
  public:
-  MpiTeam(int& argc, char**& argv) {
-    MPI_Init(&argc, &argv);
-    int rank = 0, size = 1;
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
-    rank_ = static_cast<std::size_t>(rank);
-    size_ = static_cast<std::size_t>(size);
+  MpiTeam(const mpi::Calls& calls, int& argc, char**& argv) : calls_(calls) {
+    calls_.init(&argc, &argv, &rank_, &size_);
   }
-  ~MpiTeam() override { MPI_Finalize(); }
+  ~MpiTeam() override { calls_.finalize(); }
   MpiTeam(const MpiTeam&) = delete;
   MpiTeam& operator=(const MpiTeam&) = delete;
 
@@ -51,66 +27,56 @@ class MpiTeam final : public detail::Team {
   std::size_t size() const override { return size_; }
 
   detail::Gathered gather(const detail::Bytes& mine) override {
-    const int length = checked(mine.size());
-    std::vector<int> lengths(rank_ == 0 ? size_ : 0);
-    MPI_Request request;
-    MPI_Igather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, 0, MPI_COMM_WORLD, &request);
-    wait(request);
-    std::vector<int> offsets(lengths.size());
-    std::size_t total = 0;
-    for (std::size_t r = 0; r < lengths.size(); ++r) {
-      offsets[r] = checked(total);
-      total += static_cast<std::size_t>(lengths[r]);
-    }
     detail::Gathered out;
-    out.bytes.resize(total);
-    MPI_Gatherv(mine.data(), length, MPI_BYTE, out.bytes.data(), lengths.data(), offsets.data(),
-                MPI_BYTE, 0, MPI_COMM_WORLD);
+    std::vector<std::size_t> lengths;
+    calls_.gather(mine, out.bytes, lengths);
     const std::span<const std::byte> all(out.bytes);
-    for (std::size_t r = 0; r < lengths.size(); ++r) {
-      out.parts.push_back(
-          all.subspan(static_cast<std::size_t>(offsets[r]), static_cast<std::size_t>(lengths[r])));
+    std::size_t offset = 0;
+    for (const std::size_t length : lengths) {
+      out.parts.push_back(all.subspan(offset, length));
+      offset += length;
     }
     return out;
   }
-
-  // Point to point: the length, then the bytes.
-  void send(std::size_t to, const detail::Bytes& bytes) override {
-    const int rank = static_cast<int>(to);
-    std::uint64_t length = bytes.size();
-    MPI_Request request;
-    MPI_Isend(&length, 1, MPI_UINT64_T, rank, kTag, MPI_COMM_WORLD, &request);
-    wait(request);
-    MPI_Isend(bytes.data(), checked(bytes.size()), MPI_BYTE, rank, kTag, MPI_COMM_WORLD, &request);
-    wait(request);
-  }
-
+  void send(std::size_t to, const detail::Bytes& bytes) override { calls_.send(to, bytes); }
   detail::Bytes receive(std::size_t from) override {
-    const int rank = static_cast<int>(from);
-    std::uint64_t length = 0;
-    MPI_Request request;
-    MPI_Irecv(&length, 1, MPI_UINT64_T, rank, kTag, MPI_COMM_WORLD, &request);
-    wait(request);
-    detail::Bytes bytes(length);
-    MPI_Irecv(bytes.data(), checked(length), MPI_BYTE, rank, kTag, MPI_COMM_WORLD, &request);
-    wait(request);
+    detail::Bytes bytes;
+    calls_.receive(from, bytes);
     return bytes;
   }
-
-  void broadcast(detail::Bytes& bytes) override {
-    std::uint64_t length = bytes.size();
-    MPI_Request request;
-    MPI_Ibcast(&length, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD, &request);
-    wait(request);
-    bytes.resize(length);
-    MPI_Ibcast(bytes.data(), checked(length), MPI_BYTE, 0, MPI_COMM_WORLD, &request);
-    wait(request);
-  }
+  void broadcast(detail::Bytes& bytes) override { calls_.broadcast(bytes); }
 
  private:
-  static constexpr int kTag = 17;
+  const mpi::Calls& calls_;
   std::size_t rank_ = 0, size_ = 1;
 };
+
+// The module: beside this executable (the build folder), else where it is installed
+// (CRITTER_MPI_MODULE_DIR, relative to the executable's folder).
+const mpi::Calls& load_module() {
+  std::error_code error;
+  const auto folder = std::filesystem::read_symlink("/proc/self/exe", error).parent_path();
+  std::vector<std::filesystem::path> places = {folder / mpi::kModuleFile,
+                                               folder / CRITTER_MPI_MODULE_DIR / mpi::kModuleFile};
+  std::string why;
+  for (const auto& place : places) {
+    if (!std::filesystem::exists(place, error)) continue;
+    // Kept loaded to the end of the process, as MPI's libraries must be.
+    void* module = ::dlopen(place.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (module == nullptr) {
+      why = ::dlerror();
+      continue;
+    }
+    const auto calls = reinterpret_cast<mpi::CallsFunction>(::dlsym(module, mpi::kCallsSymbol));
+    if (calls != nullptr) return *calls();
+    why = place.string() + " has no " + mpi::kCallsSymbol;
+  }
+  throw std::runtime_error("started by mpirun, but critter's MPI module (" +
+                           std::string(mpi::kModuleFile) + ") could not be loaded from " +
+                           places.front().parent_path().string() + " or " +
+                           places.back().parent_path().lexically_normal().string() +
+                           (why.empty() ? std::string(": it is in neither") : ": " + why));
+}
 
 }  // namespace
 
@@ -120,7 +86,7 @@ std::unique_ptr<detail::Team> join_team(int& argc, char**& argv) {
   if (std::getenv("OMPI_COMM_WORLD_SIZE") == nullptr && std::getenv("PMIX_RANK") == nullptr) {
     return nullptr;
   }
-  return std::make_unique<MpiTeam>(argc, argv);
+  return std::make_unique<MpiTeam>(load_module(), argc, argv);
 }
 
 }  // namespace critter

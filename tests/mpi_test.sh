@@ -71,3 +71,17 @@ case "$message" in *"bad.csv:2000:1:"*"'oops' is not a number"*) ;; *) fail "sol
 grep -qxF "$message" ranks.err || fail "the ranks' message differs from '$message'"
 [ ! -e bad.2 ] || fail "a failed run left its output folder"
 echo "ok: a bad file on rank 1 ends both ranks with exit 2 and '$message'"
+
+# Run alone, critter loads none of MPI's libraries (they are in its module); under mpirun with
+# no module beside it or installed, it says so and exits 1.
+ldd "$critter" | grep -q 'libmpi' && fail "critter itself links MPI's libraries"
+mkdir -p alone
+cp "$critter" alone/critter
+set +e
+run 1 alone/critter learn critter.csv -o alone/m -q 2>alone.err
+alone=$?
+set -e
+[ "$alone" -eq 1 ] || fail "mpirun with no MPI module exits $alone, not 1"
+grep -q "^critter: started by mpirun, but critter's MPI module (libcritter_mpi.so) could not be loaded" alone.err ||
+  fail "no MPI module: $(head -1 alone.err)"
+echo "ok: critter alone loads no MPI library; with no module, mpirun says so"
