@@ -156,6 +156,7 @@ if(CRITTER_BUILD_CLI)
     set_target_properties(critter_mpi PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
                                                  CXX_VISIBILITY_PRESET hidden)
     target_link_libraries(critter_mpi PRIVATE MPI::MPI_CXX critter_warnings)
+    target_compile_features(critter_mpi PRIVATE cxx_std_20)
     # Only MPI's C functions are called: without the C++ bindings' header, and with libraries
     # linked as needed, Open MPI's libmpi_cxx is not loaded.
     target_compile_definitions(critter_mpi PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
