@@ -377,17 +377,17 @@ void print_ceilings(const Model& model, std::span<const fs::path> inputs) {
           "speed here now ({:.3g} M steps/s on {} thread{}, 512 steps over and over)\n",
           stage, amount, amount / speed, speed / 1e6, threads, plural);
     } else if (what == "steps from the history files") {
-      const double speed = detail::history_reading_speed(inputs, threads);
+      const std::size_t steps = std::min(
+          model.steps,
+          detail::history_reading_steps(model.header.sense_count() + model.header.action_count()));
+      const double speed = detail::history_reading_speed(inputs, steps, threads);
       if (!(speed > 0)) continue;
       sum.reading += amount / speed;
       fmt::print(
           "  ceiling of {}: its {:.0f} steps from the history files take {:.3f} s at the "
           "reader's speed here now ({:.3g} M steps/s: one reader on the first {} steps over and "
           "over, times {} thread{})\n",
-          stage, amount, amount / speed, speed / 1e6,
-          std::min(model.steps, detail::history_reading_steps(model.header.sense_count() +
-                                                              model.header.action_count())),
-          threads, plural);
+          stage, amount, amount / speed, speed / 1e6, steps, threads, plural);
     } else if (what == "bytes from the spill") {
       const double speed = detail::memory_copy_speed();
       sum.reading += amount / speed;

@@ -91,10 +91,9 @@ double memory_copy_speed() {
   });
 }
 
-double history_reading_speed(std::span<const std::filesystem::path> paths, std::size_t threads) {
+double history_reading_speed(std::span<const std::filesystem::path> paths, std::size_t steps,
+                             std::size_t threads) {
   try {
-    const HistoryHeader header = open_histories(paths)->header();
-    const std::size_t steps = history_reading_steps(header.sense_count() + header.action_count());
     HistoryChunk chunk;
     const double one = best_rate([&] {
       const auto reader = open_histories(paths);

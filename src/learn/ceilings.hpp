@@ -29,10 +29,12 @@ double statistics_speed(std::size_t ns, const SenseStatisticsOptions& options, s
 double memory_copy_speed();
 
 // Steps per second of reading history files (open_histories: a CSV parsed, an NPY folder
-// copied): one reader on one thread reading their first history_reading_steps(width) steps over
-// and over, times `threads` (a CSV is parsed on that many). 0 when the files cannot be read.
-double history_reading_speed(std::span<const std::filesystem::path> paths, std::size_t threads);
-// 20 000 steps, or fewer for a wide history: 2^21 values, at least 64 steps.
+// copied): one reader on one thread reading their first `steps` steps over and over, times
+// `threads` (a CSV is parsed on that many). 0 when the files cannot be read.
+double history_reading_speed(std::span<const std::filesystem::path> paths, std::size_t steps,
+                             std::size_t threads);
+// The steps history_reading_speed is given for a history of `width` numbers a step: 20 000, or
+// fewer for a wide history (2^21 values, at least 64 steps).
 constexpr std::size_t history_reading_steps(std::size_t width) {
   const std::size_t steps = (std::size_t{1} << 21) / (width > 0 ? width : 1);
   return steps < 64 ? 64 : steps > 20000 ? 20000 : steps;

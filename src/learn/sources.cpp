@@ -85,7 +85,7 @@ class Spill {
         ::iovec{const_cast<double*>(chunk.actions.data()), chunk.steps * na * sizeof(double)},
         ::iovec{const_cast<std::int64_t*>(chunk.episodes.data()), labels * sizeof(std::int64_t)}};
     const std::size_t bytes = parts[0].iov_len + parts[1].iov_len + parts[2].iov_len;
-    failed_ = !write_all(parts);
+    failed_ = !write_all(parts, bytes_);
     blocks_.push_back({chunk.steps, bytes_});
     bytes_ += bytes;
     steps_ += chunk.steps;
@@ -98,19 +98,19 @@ class Spill {
   int descriptor() const { return fd_; }
 
  private:
-  // Writes the parts at the end of what is written, whatever the pieces the kernel takes at once;
-  // false on an error (a full disk).
-  bool write_all(std::array<::iovec, 3>& parts) {
+  // Writes the parts at byte `offset`, whatever the pieces the kernel takes at once; false on an
+  // error (a full disk).
+  bool write_all(std::array<::iovec, 3>& parts, std::uint64_t offset) {
     std::size_t first = 0;
     for (;;) {
       while (first < parts.size() && parts[first].iov_len == 0) ++first;
       if (first == parts.size()) return true;
       const ssize_t wrote =
           ::pwritev(fd_, parts.data() + first, static_cast<int>(parts.size() - first),
-                    static_cast<off_t>(written_));
+                    static_cast<off_t>(offset));
       if (wrote < 0 && errno == EINTR) continue;
       if (wrote <= 0) return false;
-      written_ += static_cast<std::uint64_t>(wrote);
+      offset += static_cast<std::uint64_t>(wrote);
       for (auto left = static_cast<std::size_t>(wrote); left > 0;) {
         const std::size_t part = std::min(left, parts[first].iov_len);
         parts[first].iov_base = static_cast<char*>(parts[first].iov_base) + part;
@@ -122,7 +122,6 @@ class Spill {
   }
 
   int fd_ = -1;
-  std::uint64_t written_ = 0;  // bytes in the file
   std::vector<Block> blocks_;
   std::uint64_t bytes_ = 0;
   std::size_t steps_ = 0;

@@ -151,7 +151,7 @@ void in_order_on_workers(std::size_t threads, Fill&& fill, Work&& work, Done&& d
   // The items filled and not yet done, oldest first (item `first` at the front), and whether
   // each is worked on.
   std::deque<std::pair<Slot*, bool>> pending;
-  std::size_t first = 0, filled = 0;
+  std::size_t first = 0;
   bool ended = false;      // no item is to be filled: fill found none, or an error was met
   bool finishing = false;  // some thread is doing the items in order
   std::size_t error_at = kNone;
@@ -210,7 +210,7 @@ void in_order_on_workers(std::size_t threads, Fill&& fill, Work&& work, Done&& d
             freed.notify_all();
             return;
           }
-          item = filled;
+          item = first + pending.size();
         }
         bool more = false;
         std::exception_ptr failed;
@@ -230,7 +230,6 @@ void in_order_on_workers(std::size_t threads, Fill&& fill, Work&& work, Done&& d
           }
           return;
         }
-        ++filled;
         pending.emplace_back(slot, false);
       }
       std::exception_ptr failed;
