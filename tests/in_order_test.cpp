@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -114,6 +115,52 @@ TEST(InOrder, ASlotIsFilledAgainOnlyOnceItsItemIsDone) {
           ++done;
         });
     EXPECT_EQ(done, 100u) << name(way);
+  }
+}
+
+// Inputs given back once worked on (Recycled) are taken again by later fills: however many items
+// wait to be done, no more inputs are made than there are threads (one more for in_order, whose
+// caller fills while the threads work), each input is taken by one item at a time, and an item's
+// own input reaches its work unchanged.
+TEST(InOrder, RecycledInputsAreOneAThreadAtMost) {
+  struct Slot {
+    std::unique_ptr<std::vector<int>> input;
+    std::size_t index = 0;
+    std::size_t sum = 0;
+  };
+  for (const Way way : kWays) {
+    for (std::size_t threads : {1u, 2u, 3u}) {
+      detail::Recycled<std::unique_ptr<std::vector<int>>> spare;
+      std::atomic<std::size_t> made = 0;
+      std::size_t next = 0;
+      std::vector<std::size_t> sums;
+      run<Slot>(
+          way, threads,
+          [&](Slot& slot) {
+            if (next == 300) return false;
+            slot.input = spare.take();
+            if (!slot.input) {
+              slot.input = std::make_unique<std::vector<int>>();
+              ++made;
+            }
+            slot.index = next++;
+            slot.input->assign(100, static_cast<int>(slot.index));
+            return true;
+          },
+          [&](Slot& slot) {
+            // Early items pause longest, so that later ones wait to be done.
+            pause(slot.index % 10 == 0 ? 400 : static_cast<int>(slot.index * 37 % 50));
+            slot.sum = 0;
+            for (int v : *slot.input) slot.sum += static_cast<std::size_t>(v);
+            spare.give(std::move(slot.input));
+          },
+          [&](Slot& slot) { sums.push_back(slot.sum); });
+      ASSERT_EQ(sums.size(), 300u) << name(way) << threads;
+      for (std::size_t k = 0; k < sums.size(); ++k) EXPECT_EQ(sums[k], 100 * k) << k;
+      EXPECT_GE(made.load(), 1u);
+      const std::size_t most = threads + (way == Way::caller && threads > 1 ? 1 : 0);
+      EXPECT_LE(made.load(), most) << name(way) << threads;
+    }
   }
 }
 

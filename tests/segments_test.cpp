@@ -64,6 +64,30 @@ TEST(SegmentTree, EverySplitMakesTheSameMerges) {
   EXPECT_EQ(split(7, {}), "((((0 1) (2 3)) (4 5)) 6)");
 }
 
+// A state that notes whether it was settled.
+struct Settled {
+  std::size_t first = 0;
+  bool settled = false;
+  void merge(const Settled&) {}
+  void settle() { settled = true; }
+};
+
+// Every node the tree keeps is settled, and a segment merged as soon as it is pushed is given
+// back to on_merged unsettled (a pass reuses it for the next segment, storage and all).
+TEST(SegmentTree, NodesKeptAreSettledAndSegmentsMergedAtOnceAreNot) {
+  detail::SegmentTree<Settled> tree;
+  std::vector<std::size_t> unsettled, settled;
+  tree.on_merged([&](Settled& s) { (s.settled ? settled : unsettled).push_back(s.first); });
+  for (std::size_t k = 0; k < 11; ++k) {
+    tree.push(k, 1, {k});
+    for (const auto& node : tree.nodes()) EXPECT_TRUE(node.state.settled) << "after " << k;
+  }
+  // Segments 1, 3, 5, 7, 9 merge into their left sibling as they come; 2 and 6 (into 0 and 4)
+  // and then 4 (into 0) were kept for a while first.
+  EXPECT_EQ(unsettled, (std::vector<std::size_t>{1, 3, 5, 7, 9}));
+  EXPECT_EQ(settled, (std::vector<std::size_t>{2, 6, 4}));
+}
+
 TEST(SegmentTree, SegmentsAreWholeBlocksOfPassOne) {
   for (std::size_t width : {1u, 13u, 24u, 66u, 1026u, 5000u, 100000u}) {
     const std::size_t s = detail::segment_steps(width);

@@ -127,6 +127,42 @@ TEST(SenseStatistics, AResetStateIsANewOne) {
   }
 }
 
+// Releasing the scratch storage loses nothing: a state released after every step (a no-op while
+// steps are buffered, a release at each block's end) packs to the bytes of one never released,
+// merges into the same, and reads the same extremes in between.
+TEST(SenseStatistics, ReleasingTheScratchLosesNoStep) {
+  const History h = random_history(1700, 5, 12);
+  SenseStatistics kept(5), released(5);
+  for (std::size_t t = 0; t < h.steps; ++t) {
+    const auto step = std::span(h.senses).subspan(t * 5, 5);
+    kept.add(step, t < 900 ? 0 : 1);
+    released.add(step, t < 900 ? 0 : 1);
+    released.release_scratch();
+    if (t % 97 == 0 || t == 1023 || t == 1024) {
+      for (std::size_t c = 0; c < 5; ++c) {
+        ASSERT_EQ(released.minimum(c), kept.minimum(c)) << "step " << t;
+        ASSERT_EQ(released.maximum(c), kept.maximum(c)) << "step " << t;
+      }
+    }
+  }
+  std::vector<std::byte> a, b;
+  kept.pack(a);
+  released.pack(b);
+  EXPECT_TRUE(a == b);
+  // Merged as the left side (a whole block: released) and as the right (steps buffered).
+  const History next = random_history(700, 5, 13);
+  SenseStatistics left = accumulate(h, 0, 1024), right = accumulate(next, 0, next.steps);
+  SenseStatistics left_kept = left, right_kept = right;
+  left.release_scratch();
+  right.release_scratch();
+  left.merge(right);
+  left_kept.merge(right_kept);
+  left.pack(a);
+  left_kept.pack(b);
+  EXPECT_TRUE(a == b);
+  EXPECT_EQ(left.pair_sums(), left_kept.pair_sums());
+}
+
 TEST(SenseStatistics, HistogramsBinValuesAndDerivatives) {
   SenseStatisticsOptions o;
   o.bins = 4;  // value bins [-1,-.5) [-.5,0) [0,.5) [.5,1]; delta bins of width 1 over [-2,2]

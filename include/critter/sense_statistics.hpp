@@ -81,6 +81,11 @@ class SenseStatistics {
   // a pass that starts a state for every segment of the history reuses the memory of a state
   // merged away instead of mapping and zeroing fresh pages (a 2 304-sense state is 60 MB).
   void reset();
+  // Frees the storage that only adding steps uses (two blocks of kBlockSteps steps, 2 *
+  // sense_count * kBlockSteps doubles) when no step is buffered; the next step added takes it
+  // again. For a state that is, for now, only merged or read: the learner's segment tree holds
+  // one per level.
+  void release_scratch();
   // The whole state as bytes, and a state set from such bytes, for another process of a
   // distributed run (the same build). unpack() keeps this object's thread count and throws
   // std::runtime_error when the bytes are not statistics of this sense count and binning.

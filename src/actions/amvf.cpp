@@ -589,10 +589,14 @@ SegmentTree<AmvfParts> amvf_tree(std::span<const MotionDetectors> detectors,
   };
   std::size_t index = first_segment;
   bool more_to_read = true;
+  // A segment's steps go back once credited: one waiting for the one ahead of it to be done
+  // keeps its sums alone.
+  Recycled<HistoryChunk> spare_segments;
   in_order_on_workers<Slot>(
       threads,
       [&](Slot& slot) {
         if (!more_to_read) return false;
+        slot.segment = spare_segments.take();
         const std::size_t steps = fill(slot.segment);
         more_to_read = steps == segment_steps;
         slot.index = index++;
@@ -604,6 +608,7 @@ SegmentTree<AmvfParts> amvf_tree(std::span<const MotionDetectors> detectors,
       },
       [&](Slot& slot) {
         for (auto& part : slot.parts.parts) part.add(slot.segment);
+        spare_segments.give(std::move(slot.segment));
       },
       [&](Slot& slot) { tree.push(slot.index, 1, std::move(slot.parts)); });
   return tree;

@@ -91,8 +91,12 @@ Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step
   };
   std::size_t index = first_step / steps;
   bool ended = false;
+  // A segment's pieces go back once added: a segment worked on before the one ahead of it is
+  // done waits with its state alone.
+  detail::Recycled<std::vector<HistoryChunk>> spare_pieces;
   const auto read = [&](HistoryChunk& into, std::size_t max) { return reader->read(into, max); };
   const auto fill = [&](Slot& slot) {
+    if (slot.pieces.empty()) slot.pieces = spare_pieces.take();
     slot.used = 0;
     std::size_t filled = 0;
     while (!ended && filled < steps) {
@@ -119,6 +123,8 @@ Pass<State> segmented_pass(detail::HistorySource& source, std::size_t first_step
   };
   const auto work = [&](Slot& slot) {
     for (std::size_t k = 0; k < slot.used; ++k) add(*slot.state, slot.pieces[k]);
+    spare_pieces.give(std::move(slot.pieces));
+    slot.pieces.clear();
   };
   const auto done = [&](Slot& slot) {
     pass.tree.push(slot.index, 1, std::move(*slot.state));
@@ -204,6 +210,7 @@ std::optional<State> combine(detail::Team& team, detail::SegmentTree<State> tree
 struct StatisticsState {
   SenseStatistics statistics;
   void merge(const StatisticsState& next) { statistics.merge(next.statistics); }
+  void settle() { statistics.release_scratch(); }
   void pack(detail::Bytes& out) const { statistics.pack(out); }
   void unpack(std::span<const std::byte> in) { statistics.unpack(in); }
 };
@@ -344,6 +351,9 @@ struct FirstState {
     } else {
       statistics.reset();
     }
+  }
+  void settle() {
+    if (statistics) statistics->release_scratch();
   }
   void pack(detail::Bytes& out) const {
     detail::Packer p(out);

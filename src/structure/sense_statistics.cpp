@@ -85,6 +85,12 @@ void SenseStatistics::reset() {
   std::fill(block_.begin(), block_.end(), 0.0);
 }
 
+void SenseStatistics::release_scratch() {
+  if (block_steps_ > 0) return;
+  std::vector<double>().swap(buffer_);
+  std::vector<double>().swap(block_);
+}
+
 namespace {
 
 // The options' binning, in locals: read through the options while counts are stored, which might
@@ -276,6 +282,7 @@ void split(std::size_t n, std::size_t parts, const Work& work) {
 
 void SenseStatistics::bin_buffered(std::size_t first, std::size_t last, std::uint64_t* values,
                                    std::uint64_t* deltas, std::uint64_t* outside) const {
+  if (block_steps_ == 0) return;  // (the buffer may be released)
   const std::size_t nb = options_.bins;
   const bool has_previous = steps_ > block_steps_;
   for (std::size_t c = first; c < last; ++c) {
@@ -311,6 +318,7 @@ void SenseStatistics::add(std::span<const double> senses, std::int64_t episode) 
     first_.assign(senses.begin(), senses.end());
     first_episode_ = episode;
   }
+  if (buffer_.empty()) buffer_.assign(sense_count_ * kBlockSteps, 0.0);
   std::copy(senses.begin(), senses.end(), buffer_.begin() + block_steps_ * sense_count_);
   starts_[block_steps_] = steps_ > 0 && episode != last_episode_ ? 1 : 0;
   boundaries_ += starts_[block_steps_];
@@ -328,6 +336,7 @@ void SenseStatistics::flush_block() {
   const std::size_t ns = sense_count_, nb = options_.bins, threads = threads_;
   // Components are dealt to threads in ranges: each turns its rows sense-major and bins them.
   const bool has_previous = steps_ > block_steps_;
+  if (block_.empty()) block_.assign(ns * kBlockSteps, 0.0);
   split(ns, std::min(threads, ns / 64), [&](std::size_t first, std::size_t last) {
     transpose_buffer(first, last, block_.data() + first * kBlockSteps, kBlockSteps);
     for (std::size_t c = first; c < last; ++c) {
@@ -548,13 +557,13 @@ bool SenseStatistics::has_missing() const {
 
 double SenseStatistics::minimum(std::size_t c) const {
   double low = minimum_[c], high = maximum_[c];
-  extremes(buffer_.data() + c, block_steps_, sense_count_, low, high);
+  if (block_steps_ > 0) extremes(buffer_.data() + c, block_steps_, sense_count_, low, high);
   return low;
 }
 
 double SenseStatistics::maximum(std::size_t c) const {
   double low = minimum_[c], high = maximum_[c];
-  extremes(buffer_.data() + c, block_steps_, sense_count_, low, high);
+  if (block_steps_ > 0) extremes(buffer_.data() + c, block_steps_, sense_count_, low, high);
   return high;
 }
 

@@ -130,6 +130,30 @@ void in_order(std::size_t threads, Fill&& fill, Work&& work, Done&& done) {
   }
 }
 
+// Storage handed from thread to thread: an item's input, given back once it is worked on, for
+// the next item to fill. Items waiting to be done in order then keep only their results, and the
+// inputs in use are those of the items being filled or worked on, one a thread at most.
+template <class T>
+class Recycled {
+ public:
+  // Storage given back before (empty when there is none).
+  T take() {
+    const std::lock_guard lock(mutex_);
+    if (free_.empty()) return T{};
+    T t = std::move(free_.back());
+    free_.pop_back();
+    return t;
+  }
+  void give(T&& t) {
+    const std::lock_guard lock(mutex_);
+    free_.push_back(std::move(t));
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<T> free_;
+};
+
 // The same three steps with no thread of their own for fill and done: each of `threads` threads
 // (the caller one of them) fills the next item, works on it, and then does whichever items are
 // worked on and next in order, so a reader that hands out items no faster than they are worked
