@@ -20,6 +20,7 @@
 #include "critter/model_io.hpp"
 #include "critter/motion.hpp"
 #include "critter/simulate.hpp"
+#include "learn/ceilings.hpp"
 #include "learn/progress.hpp"
 #include "report/scoring.hpp"
 #include "test_util.hpp"
@@ -808,6 +809,18 @@ TEST(Learn, TheSpillChangesNothingInTheModel) {
   } else {
     ::unsetenv("TMPDIR");
   }
+}
+
+// Pass 1's statistics have a ceiling at every width, a wide history's too (its --timings sets
+// pass 1 against it, not against the pair kernel alone); more senses a step take longer.
+TEST(Ceilings, StatisticsHaveASpeedAtEveryWidth) {
+  std::vector<double> speeds;
+  for (std::size_t ns : {1u, 21u, 97u, 513u, 1030u}) {
+    speeds.push_back(detail::statistics_speed(ns, {}, 2));
+    EXPECT_TRUE(std::isfinite(speeds.back()) && speeds.back() > 0) << ns << " senses";
+  }
+  EXPECT_GT(speeds[1], speeds[4]);
+  EXPECT_EQ(detail::statistics_speed(0, {}, 2), 0.0);
 }
 
 }  // namespace

@@ -69,7 +69,7 @@ double pair_kernel_speed(std::size_t ns, std::size_t threads) {
 
 double statistics_speed(std::size_t ns, const SenseStatisticsOptions& options,
                         std::size_t threads) {
-  if (ns == 0 || ns > 512) return 0.0;
+  if (ns == 0) return 0.0;
   const bool side_by_side = segments_side_by_side(ns, threads);
   SenseStatistics statistics(ns, options, side_by_side ? 1 : threads);
   constexpr std::size_t kSteps = SenseStatistics::kBlockSteps;

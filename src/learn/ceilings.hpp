@@ -21,7 +21,8 @@ double pair_kernel_speed(std::size_t ns, std::size_t threads);
 // (detail::segments_side_by_side): a state adding the same chunk of 512 steps over and over,
 // its values binned, summed in pairs and their extremes kept; times the threads when segments
 // are added side by side. Random values in [0, 1]; the reading, the ranges and the action
-// magnitudes are not in it. 0 above 512 senses, where the pair kernel is the ceiling.
+// magnitudes are not in it. Above 512 senses a block no longer fits in the cache, as in pass 1:
+// 4 096 senses take about 170 MB and a third of a second to measure.
 double statistics_speed(std::size_t ns, const SenseStatisticsOptions& options, std::size_t threads);
 
 // Bytes per second that memcpy moves between two buffers of 64 MB: the most that reading a
