@@ -380,7 +380,12 @@ void print_ceilings(const Model& model, std::span<const fs::path> inputs) {
       const std::size_t steps = std::min(
           model.steps,
           detail::history_reading_steps(model.header.sense_count() + model.header.action_count()));
-      const double speed = detail::history_reading_speed(inputs, steps, threads);
+      double speed = 0;
+      {
+        // As in the pass, whose reader keeps its buffers (util/huge_pages.hpp).
+        const detail::HeapKeepsBigBlocks kept;
+        speed = detail::history_reading_speed(inputs, steps, threads);
+      }
       if (!(speed > 0)) continue;
       sum.reading += amount / speed;
       fmt::print(

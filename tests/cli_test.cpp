@@ -673,6 +673,32 @@ TEST(Cli, PaddedHeapsGrowByThePadAtLeast) {
   EXPECT_GE(grown, detail::kHeapPadBytes) << blocks.size() << " blocks";
   for (void* block : blocks) std::free(block);
 }
+
+// A block of 30 MB that the heap has no room for is mapped on its own, except while
+// HeapKeepsBigBlocks lives: then the heap grows for it; and after, it is mapped again. (The heap
+// is trimmed first, so that its free top cannot hold the block.)
+TEST(Cli, BigBlocksComeFromTheHeapWhileItKeepsThem) {
+  if (kSanitizerMalloc) GTEST_SKIP() << "malloc here is AddressSanitizer's";
+  ASSERT_TRUE(detail::pad_the_heaps());
+  constexpr std::size_t kBig = std::size_t{30} << 20;
+  // Whether a fresh block of kBig is a mapping of its own.
+  const auto mapped_alone = [&] {
+    ::malloc_trim(0);
+    const std::size_t before = ::mallinfo2().hblks;
+    void* block = std::malloc(kBig);
+    [[maybe_unused]] static void* volatile seen;  // so that the compiler keeps the block
+    seen = block;
+    const bool alone = ::mallinfo2().hblks == before + 1;
+    std::free(block);
+    return alone;
+  };
+  EXPECT_TRUE(mapped_alone());
+  {
+    const detail::HeapKeepsBigBlocks kept;
+    EXPECT_FALSE(mapped_alone());
+  }
+  EXPECT_TRUE(mapped_alone());
+}
 #endif
 
 // The GLIBC_TUNABLES that a critter process started with `tunables` (unset when nullptr) runs

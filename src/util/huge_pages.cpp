@@ -59,4 +59,16 @@ bool pad_the_heaps() {
 #endif
 }
 
+HeapKeepsBigBlocks::HeapKeepsBigBlocks() {
+#if defined(__GLIBC__)
+  ::mallopt(M_MMAP_THRESHOLD, 32 << 20);
+#endif
+}
+
+HeapKeepsBigBlocks::~HeapKeepsBigBlocks() {
+#if defined(__GLIBC__)
+  ::mallopt(M_MMAP_THRESHOLD, 128 << 10);
+#endif
+}
+
 }  // namespace critter::detail

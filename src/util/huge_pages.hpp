@@ -37,4 +37,18 @@ inline constexpr std::size_t kHeapPadBytes = std::size_t{16} << 20;
 // host's malloc alone.
 bool pad_the_heaps();
 
+// While it lives, malloc takes blocks of up to 32 MB from its heaps rather than mapping each
+// afresh (M_MMAP_THRESHOLD, which pad_the_heaps' setting fixes at glibc's 128 KB): for a reader
+// opened again and again, as `learn --timings` times the reading, whose buffers of some
+// megabytes would otherwise be faulted in anew at each open (each fresh huge page about 2 ms
+// here) and make the reading's ceiling up to five times too low. For a program's main thread,
+// like pad_the_heaps; nothing with another malloc.
+class HeapKeepsBigBlocks {
+ public:
+  HeapKeepsBigBlocks();
+  ~HeapKeepsBigBlocks();
+  HeapKeepsBigBlocks(const HeapKeepsBigBlocks&) = delete;
+  HeapKeepsBigBlocks& operator=(const HeapKeepsBigBlocks&) = delete;
+};
+
 }  // namespace critter::detail
