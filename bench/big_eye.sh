@@ -2,7 +2,8 @@
 # A big roving eye learned end to end, against scipy's cdist on the same senses (issue 18, item 5).
 #   bench/big_eye.sh [RETINA] [STEPS] [BUILD_DIR]   (default 48 20000 build; needs python3-scipy)
 # Simulates a RETINA x RETINA eye (seed 1) into an NPY folder, then, back to back:
-#   - `critter learn` on it (default flags), wall time, peak RSS and its --timings stages;
+#   - `critter learn` on it (default flags), wall time and peak RSS; then again with --timings for
+#     its stages (whose ceilings take some tenths of a second more at this width, so not timed);
 #   - scipy.spatial.distance.cdist(X.T, X.T, "cityblock") over the same senses in chunks of 2 000
 #     steps, summed (pass 1's d1 alone: one call over every step is far slower, its rows thrash
 #     the cache);
@@ -22,9 +23,10 @@ echo "eye ${retina} x ${retina} ($((retina * retina)) receptors), ${steps} steps
   "$(nproc) cores, $(date -u +%Y-%m-%d)"
 for run in $(seq "$runs"); do
   rm -rf "$work/m"
-  /usr/bin/time -f '%e %M' -o "$work/time" "$critter" learn "$work/eye" -o "$work/m" --timings \
-    --quiet > "$work/timings" 2>&1
+  /usr/bin/time -f '%e %M' -o "$work/time" "$critter" learn "$work/eye" -o "$work/m" --quiet \
+    > /dev/null 2>&1
   read -r wall rss < "$work/time"
+  "$critter" learn "$work/eye" -o "$work/m" --timings --quiet > "$work/timings" 2>&1
   cdist=$(/usr/bin/python3 - "$work/eye" <<'PY'
 import sys, time
 import numpy as np

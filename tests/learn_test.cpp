@@ -518,8 +518,8 @@ TEST(Learn, CallerProgressTellsOnlyOnTheCallersThreadAndEndsOnce) {
 }
 
 TEST(Learn, ThreadCountDoesNotChangeTheModel) {
-  // 50 000 critter steps make three pass 2 segments (2^19 / 23 values = 22 795 steps each), so
-  // two or three threads credit them at once.
+  // 50 000 critter steps make 13 segments of 4 096 steps (detail::segment_steps), so two or three
+  // threads add them at once in both passes.
   const History h = critter_history(50000, 5);
   std::string first;
   for (std::size_t threads : {1u, 2u, 3u}) {
