@@ -22,7 +22,7 @@ double pair_kernel_speed(std::size_t ns, std::size_t threads);
 // its values binned, summed in pairs and their extremes kept; times the threads when segments
 // are added side by side. Random values in [0, 1]; the reading, the ranges and the action
 // magnitudes are not in it. Above 512 senses a block no longer fits in the cache, as in pass 1:
-// 4 096 senses take about 170 MB and a third of a second to measure.
+// measuring it takes 0.08 s at 1 024 senses, 0.3 s at 2 304 and 0.9 s (and 190 MB) at 4 096.
 double statistics_speed(std::size_t ns, const SenseStatisticsOptions& options, std::size_t threads);
 
 // Bytes per second that memcpy moves between two buffers of 64 MB: the most that reading a

@@ -43,8 +43,9 @@ constexpr bool segments_side_by_side(std::size_t senses, std::size_t threads) {
 // A stack of tree nodes over consecutive segments. State: movable, with
 // merge(const State& next), which adds the state of the steps that follow, and optionally
 // settle(), called on a node's state once it is pushed: from then on it is only merged (or
-// merged into), so it may drop what adding steps needs. A tree over n segments holds up to
-// log2(n) nodes; what each keeps is what makes the peak memory of a long history grow.
+// merged into), so it may drop what adding steps needs. A tree over n segments holds one node
+// per set bit of n (at most log2(n) + 1); what each keeps is what makes the peak memory of a
+// long history grow.
 template <class State>
 class SegmentTree {
  public:

@@ -132,7 +132,8 @@ void in_order(std::size_t threads, Fill&& fill, Work&& work, Done&& done) {
 
 // Storage handed from thread to thread: an item's input, given back once it is worked on, for
 // the next item to fill. Items waiting to be done in order then keep only their results, and the
-// inputs in use are those of the items being filled or worked on, one a thread at most.
+// inputs in use are those of the items being filled or worked on: one a thread at most with
+// in_order_on_workers, and one more for in_order's caller.
 template <class T>
 class Recycled {
  public:
